@@ -1,20 +1,31 @@
 cmake_minimum_required(VERSION 3.25)
-project(ShakeArray VERSION 0.1.0 DESCRIPTION "Electrohydraulic shaking tables and shaking-table arrays" LANGUAGES CXX)
+project(ShakeArray VERSION 0.2.0 DESCRIPTION "Electrohydraulic shaking tables and shaking-table arrays" LANGUAGES CXX)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+# Position-independent static libraries, so that a shared object (the Python module) can
+# link them.
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
+include(GNUInstallDirs)
 
 option(SHAKEARRAY_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(SHAKEARRAY_BUILD_BENCH "Build the Catch2 speed benchmarks (bench/)" OFF)
+option(SHAKEARRAY_WERROR "Treat compiler warnings as errors (CI)" OFF)
+set(SHAKEARRAY_SANITIZE "" CACHE STRING "Sanitizers for every target, e.g. address,undefined (empty: none)")
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)
   set(CMAKE_CXX_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
+endif()
+
+if(SHAKEARRAY_SANITIZE)
+  add_compile_options(-fsanitize=${SHAKEARRAY_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=${SHAKEARRAY_SANITIZE})
 endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
@@ -29,12 +40,40 @@ find_library(LAPACKE_LIBRARY lapacke REQUIRED)
 # python3-matplotlib; a pyenv or venv python earlier on PATH usually does not.
 set(SHAKEARRAY_PYTHON "/usr/bin/python3" CACHE FILEPATH "python3 with matplotlib, used for figures")
 
+# Headers are included as "shakearray/<layer>/<file>.hpp", in the build tree and installed
+# (<prefix>/include/shakearray/...). In the build tree, <build>/include/shakearray links to
+# the source tree; the generated version header lives beside it in <build>/generated.
+set(SHAKEARRAY_BUILD_INCLUDE "${PROJECT_BINARY_DIR}/include")
+file(MAKE_DIRECTORY "${SHAKEARRAY_BUILD_INCLUDE}")
+file(CREATE_LINK "${PROJECT_SOURCE_DIR}" "${SHAKEARRAY_BUILD_INCLUDE}/shakearray" SYMBOLIC)
+configure_file(cmake/version.hpp.in "${PROJECT_BINARY_DIR}/generated/shakearray/version.hpp" @ONLY)
+# Run-time resources (core/resources.hpp): the build tree's programs find datasets/ and
+# tools/ through <build>/share/shakearray, as installed ones through <prefix>/share/shakearray.
+file(MAKE_DIRECTORY "${PROJECT_BINARY_DIR}/share/shakearray")
+foreach(dir datasets tools)
+  file(CREATE_LINK "${PROJECT_SOURCE_DIR}/${dir}" "${PROJECT_BINARY_DIR}/share/shakearray/${dir}" SYMBOLIC)
+endforeach()
+
 add_library(shakearray_warnings INTERFACE)
-# -Wno-restrict: GCC 12 reports false overlaps inside std::string concatenation (GCC bug 105329).
-target_compile_options(shakearray_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion -Wno-restrict)
+target_compile_options(shakearray_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion
+  # GCC 12 reports false overlaps inside std::string concatenation (GCC bug 105329).
+  $<$<CXX_COMPILER_ID:GNU>:-Wno-restrict>
+  $<$<BOOL:${SHAKEARRAY_WERROR}>:-Werror>)
+
+# One library per layer; each links only the layers before it (../shared/DESIGN.md).
+function(shakearray_library name)
+  target_include_directories(${name} PUBLIC
+    "$<BUILD_INTERFACE:${SHAKEARRAY_BUILD_INCLUDE}>"
+    "$<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/generated>"
+    "$<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>")
+  target_link_libraries(${name} PRIVATE $<BUILD_INTERFACE:shakearray_warnings>)
+  set_target_properties(${name} PROPERTIES OUTPUT_NAME shakearray_${ARGV1} EXPORT_NAME ${ARGV1})
+  add_library(ShakeArray::${ARGV1} ALIAS ${name})
+endfunction()
 
 add_subdirectory(core)
 add_subdirectory(compensators)
+add_subdirectory(experiments)
 add_subdirectory(apps)
 
 if(SHAKEARRAY_BUILD_TESTS)
@@ -45,3 +84,20 @@ add_subdirectory(examples)
 if(SHAKEARRAY_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
+
+# The package: find_package(ShakeArray) gives ShakeArray::core, ::compensators, ::experiments.
+include(CMakePackageConfigHelpers)
+install(TARGETS shakearray_core shakearray_compensators shakearray_experiments EXPORT ShakeArrayTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(TARGETS shakearray RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+foreach(layer core compensators experiments)
+  install(DIRECTORY ${layer}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/shakearray/${layer} FILES_MATCHING PATTERN "*.hpp")
+endforeach()
+install(FILES "${PROJECT_BINARY_DIR}/generated/shakearray/version.hpp" DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/shakearray)
+install(DIRECTORY datasets tools DESTINATION ${CMAKE_INSTALL_DATADIR}/shakearray PATTERN "__pycache__" EXCLUDE)
+install(EXPORT ShakeArrayTargets NAMESPACE ShakeArray:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/ShakeArray)
+configure_package_config_file(cmake/ShakeArrayConfig.cmake.in "${PROJECT_BINARY_DIR}/ShakeArrayConfig.cmake"
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/ShakeArray)
+write_basic_package_version_file("${PROJECT_BINARY_DIR}/ShakeArrayConfigVersion.cmake" COMPATIBILITY SameMinorVersion)
+install(FILES "${PROJECT_BINARY_DIR}/ShakeArrayConfig.cmake" "${PROJECT_BINARY_DIR}/ShakeArrayConfigVersion.cmake"
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/ShakeArray)

@@ -18,8 +18,8 @@
 #include <cstdio>
 #include <numeric>
 
-#include "core/config.hpp"
-#include "core/simulator.hpp"
+#include "shakearray/core/config.hpp"
+#include "shakearray/core/simulator.hpp"
 
 namespace {
 

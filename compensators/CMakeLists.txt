@@ -1,4 +1,4 @@
-add_library(shakearray_compensators
+add_library(shakearray_compensators STATIC
   builtin.cpp
   dob.cpp
   ffc.cpp
@@ -6,5 +6,5 @@ add_library(shakearray_compensators
   notch.cpp
   registry.cpp
   rfc.cpp)
-target_include_directories(shakearray_compensators PUBLIC "${PROJECT_SOURCE_DIR}")
-target_link_libraries(shakearray_compensators PUBLIC shakearray_core PRIVATE shakearray_warnings)
+shakearray_library(shakearray_compensators compensators)
+target_link_libraries(shakearray_compensators PUBLIC shakearray_core)

@@ -1,7 +1,7 @@
-#include "compensators/dob.hpp"
-#include "compensators/ffc.hpp"
-#include "compensators/notch.hpp"
-#include "compensators/rfc.hpp"
+#include "shakearray/compensators/dob.hpp"
+#include "shakearray/compensators/ffc.hpp"
+#include "shakearray/compensators/notch.hpp"
+#include "shakearray/compensators/rfc.hpp"
 
 namespace shakearray {
 

@@ -1,22 +1,24 @@
-#include "compensators/dob.hpp"
+#include "shakearray/compensators/dob.hpp"
 
 #include <numbers>
 
-#include "core/validate.hpp"
+#include "shakearray/core/validate.hpp"
 
 namespace shakearray {
 
-void DobParams::validate(double fs) const {
-  check::positive("compensator", "cutoff_hz", cutoff_hz);
-  if (cutoff_hz >= 0.5 * fs)
-    check::fail("compensator", "cutoff_hz", cutoff_hz, "must be below the Nyquist frequency " + check::format_value(0.5 * fs) + " Hz");
-  check::half_open("compensator", "mass_error", mass_error, -0.9, 10.0);
+const ParamTable<DobParams>& DobParams::table() {
+  static const ParamTable<DobParams> t{
+      number("cutoff_hz", &DobParams::cutoff_hz, "Hz", Range::above(0.0), "corner of the fourth-order Q-filter"),
+      number("mass_error", &DobParams::mass_error, "1", Range::half_open(-0.9, 10.0),
+             "relative error of the nominal table mass"),
+  };
+  return t;
 }
 
-std::vector<ParamSpec> DobParams::specs() {
-  const DobParams d;
-  return {{"cutoff_hz", "Hz", "corner of the fourth-order Q-filter", d.cutoff_hz},
-          {"mass_error", "1", "relative error of the nominal table mass", d.mass_error}};
+void DobParams::validate(double fs) const {
+  check_params(table(), *this, "compensator");
+  if (cutoff_hz >= 0.5 * fs)
+    check::fail("compensator", "cutoff_hz", cutoff_hz, "must be below the Nyquist frequency " + check::format_value(0.5 * fs) + " Hz");
 }
 
 StateSpace dob_realization(const ModelParams& model, const DobParams& p) {
@@ -62,16 +64,13 @@ StateSpace dob_realization(const ModelParams& model, const DobParams& p) {
 }
 
 void register_dob(CompensatorRegistry& r) {
-  r.add({"dob",
-         "disturbance observer (after Iwasaki et al.): the specimen's reaction as an input disturbance, from the "
-         "measured velocity and the drive through a nominal bare-table model and a Q-filter",
-         DobParams::specs(), [](const ParamReader& in, const CompensatorContext& ctx) -> std::unique_ptr<Compensator> {
-           DobParams p;
-           p.cutoff_hz = in.number("cutoff_hz");
-           p.mass_error = in.number("mass_error");
-           p.validate(ctx.sample_rate_hz);
-           return std::make_unique<DisturbanceObserver>(*ctx.model, p, ctx.sample_rate_hz);
-         }});
+  r.add(compensator_entry<DobParams>(
+      "dob",
+      "disturbance observer (after Iwasaki et al.): the specimen's reaction as an input disturbance, from the "
+      "measured velocity and the drive through a nominal bare-table model and a Q-filter",
+      DobParams::table(), [](const DobParams& p, const CompensatorContext& ctx) {
+        return std::make_unique<DisturbanceObserver>(*ctx.model, p, ctx.sample_rate_hz);
+      }));
 }
 
 }  // namespace shakearray

@@ -12,16 +12,17 @@
 // from its inputs v_m and the TVC drive u_tvc. The sensor dynamics are left out of P_n
 // (they are above the Q-filter's band); mass_error scales the nominal table mass.
 
-#include "compensators/lti.hpp"
-#include "compensators/registry.hpp"
+#include "shakearray/compensators/lti.hpp"
+#include "shakearray/compensators/registry.hpp"
 
 namespace shakearray {
 
 struct DobParams {
   double cutoff_hz = 5.0;    // of Q
   double mass_error = 0.0;   // relative error of the nominal table mass
+  [[nodiscard]] static const ParamTable<DobParams>& table();
+  /// The table's limits, and cutoff_hz below the Nyquist frequency.
   void validate(double sample_rate_hz) const;
-  [[nodiscard]] static std::vector<ParamSpec> specs();
 };
 
 [[nodiscard]] StateSpace dob_realization(const ModelParams& model, const DobParams& p);

@@ -1,9 +1,9 @@
-#include "compensators/ffc.hpp"
+#include "shakearray/compensators/ffc.hpp"
 
 #include <numbers>
 #include <stdexcept>
 
-#include "core/validate.hpp"
+#include "shakearray/core/validate.hpp"
 
 namespace shakearray {
 
@@ -12,27 +12,26 @@ using cd = std::complex<double>;
 constexpr double kTwoPi = 2.0 * std::numbers::pi;
 }  // namespace
 
-void FfcParams::validate(double fs) const {
-  if (inverse != "given_motion" && inverse != "free_table")
-    throw std::invalid_argument("compensator.inverse = \"" + inverse + "\" must be \"given_motion\" or \"free_table\"");
-  if (force_signal != "delta_p" && force_signal != "force")
-    throw std::invalid_argument("compensator.force_signal = \"" + force_signal + "\" must be \"delta_p\" or \"force\"");
-  check::half_open("compensator", "acceleration_error", acceleration_error, -0.99, 0.99);
-  check::half_open("compensator", "force_error", force_error, -0.99, 0.99);
-  check::positive("compensator", "cutoff_hz", cutoff_hz);
-  if (cutoff_hz >= 0.5 * fs)
-    check::fail("compensator", "cutoff_hz", cutoff_hz, "must be below the Nyquist frequency " + check::format_value(0.5 * fs) + " Hz");
+const ParamTable<FfcParams>& FfcParams::table() {
+  static const ParamTable<FfcParams> t{
+      choice("inverse", &FfcParams::inverse, {"given_motion", "free_table"},
+             "given_motion (valve opening for a force at the measured motion) or free_table (eq. 13)"),
+      number("acceleration_error", &FfcParams::acceleration_error, "1", Range::half_open(-0.99, 0.99),
+             "alpha of eq. 15: relative error of the acceleration sensor"),
+      number("force_error", &FfcParams::force_error, "1", Range::half_open(-0.99, 0.99),
+             "gamma of eq. 15: relative error of the force or delta-P sensor"),
+      choice("force_signal", &FfcParams::force_signal, {"delta_p", "force"},
+             "delta_p (A_p times the measured delta-P) or force (the actuator load cell)"),
+      number("cutoff_hz", &FfcParams::cutoff_hz, "Hz", Range::above(0.0),
+             "corner of the third-order low pass that makes the inverse causal"),
+  };
+  return t;
 }
 
-std::vector<ParamSpec> FfcParams::specs() {
-  const FfcParams d;
-  return {
-      {"inverse", "", "given_motion (valve opening for a force at the measured motion) or free_table (eq. 13)", d.inverse},
-      {"acceleration_error", "1", "alpha of eq. 15: relative error of the acceleration sensor", d.acceleration_error},
-      {"force_error", "1", "gamma of eq. 15: relative error of the force or delta-P sensor", d.force_error},
-      {"force_signal", "", "delta_p (A_p times the measured delta-P) or force (the actuator load cell)", d.force_signal},
-      {"cutoff_hz", "Hz", "corner of the third-order low pass that makes the inverse causal", d.cutoff_hz},
-  };
+void FfcParams::validate(double fs) const {
+  check_params(table(), *this, "compensator");
+  if (cutoff_hz >= 0.5 * fs)
+    check::fail("compensator", "cutoff_hz", cutoff_hz, "must be below the Nyquist frequency " + check::format_value(0.5 * fs) + " Hz");
 }
 
 cd ffc_inverse(const TableParams& t, const std::string& inverse, cd s) {
@@ -93,19 +92,13 @@ ForceFeedbackCompensator::ForceFeedbackCompensator(const ModelParams& model, con
     : LtiCompensator(ffc_realization(model, p), fs), p_(p) {}
 
 void register_ffc(CompensatorRegistry& r) {
-  r.add({"ffc",
-         "force feedback compensation (paper eqs. 12-15): the interaction force from the measured acceleration and "
-         "delta-P or force, through an inverse of the valve-to-force path, fed back to the drive",
-         FfcParams::specs(), [](const ParamReader& in, const CompensatorContext& ctx) -> std::unique_ptr<Compensator> {
-           FfcParams p;
-           p.inverse = in.text("inverse");
-           p.acceleration_error = in.number("acceleration_error");
-           p.force_error = in.number("force_error");
-           p.force_signal = in.text("force_signal");
-           p.cutoff_hz = in.number("cutoff_hz");
-           p.validate(ctx.sample_rate_hz);
-           return std::make_unique<ForceFeedbackCompensator>(*ctx.model, p, ctx.sample_rate_hz);
-         }});
+  r.add(compensator_entry<FfcParams>(
+      "ffc",
+      "force feedback compensation (paper eqs. 12-15): the interaction force from the measured acceleration and "
+      "delta-P or force, through an inverse of the valve-to-force path, fed back to the drive",
+      FfcParams::table(), [](const FfcParams& p, const CompensatorContext& ctx) {
+        return std::make_unique<ForceFeedbackCompensator>(*ctx.model, p, ctx.sample_rate_hz);
+      }));
 }
 
 }  // namespace shakearray

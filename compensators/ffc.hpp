@@ -24,8 +24,8 @@
 #include <complex>
 #include <string>
 
-#include "compensators/lti.hpp"
-#include "compensators/registry.hpp"
+#include "shakearray/compensators/lti.hpp"
+#include "shakearray/compensators/registry.hpp"
 
 namespace shakearray {
 
@@ -35,8 +35,10 @@ struct FfcParams {
   double force_error = 0.0;              // gamma
   std::string force_signal = "delta_p";  // "delta_p" (A_p p_m) | "force" (load cell)
   double cutoff_hz = 300.0;              // of L(s)
+  /// Name, member, unit, limits and help of every field.
+  [[nodiscard]] static const ParamTable<FfcParams>& table();
+  /// The table's limits, and cutoff_hz below the Nyquist frequency.
   void validate(double sample_rate_hz) const;
-  [[nodiscard]] static std::vector<ParamSpec> specs();
 };
 
 /// C(s), the ideal inverse, for one table [1/N].

@@ -8,7 +8,7 @@
 
 #include <Eigen/Dense>
 
-#include "compensators/compensator.hpp"
+#include "shakearray/core/compensator.hpp"
 
 namespace shakearray {
 
@@ -42,18 +42,5 @@ class LtiCompensator : public Compensator {
   std::vector<std::size_t> output_table_;
   Eigen::VectorXd x_, xn_, u_, y_;
 };
-
-/// Transfer-function building blocks as state spaces (one input, one output), to assemble
-/// realizations by `series`:
-///   first_order(b1, b0, a0)            = (b1 s + b0) / (s + a0)
-///   second_order(b2, b1, b0, a1, a0)   = (b2 s^2 + b1 s + b0) / (s^2 + a1 s + a0)
-///   gain(k)
-[[nodiscard]] StateSpace first_order(double b1, double b0, double a0);
-[[nodiscard]] StateSpace second_order(double b2, double b1, double b0, double a1, double a0);
-[[nodiscard]] StateSpace gain(double k);
-/// Block diagonal: each system on its own inputs and outputs.
-[[nodiscard]] StateSpace append(const std::vector<StateSpace>& systems);
-/// Renames the inputs and outputs (sizes must match).
-[[nodiscard]] StateSpace named(StateSpace s, std::vector<Signal> inputs, std::vector<Signal> outputs);
 
 }  // namespace shakearray

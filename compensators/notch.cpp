@@ -1,20 +1,35 @@
-#include "compensators/notch.hpp"
+#include "shakearray/compensators/notch.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <numbers>
 
-#include "core/validate.hpp"
+#include "shakearray/core/validate.hpp"
 
 namespace shakearray {
 
+const ParamTable<NotchParams>& NotchParams::table() {
+  static const ParamTable<NotchParams> t{
+      number("gain_s2_per_m", &NotchParams::gain_s2_per_m, "s^2/m", Range::at_least(0.0),
+             "resonant feedback gain at the identified frequency"),
+      number("damping_ratio", &NotchParams::damping_ratio, "1", Range::half_open(1e-3, 1.0),
+             "damping ratio of the resonant band pass"),
+      number("memory_s", &NotchParams::memory_s, "s", Range::above(0.0),
+             "memory of the frequency identification (recursive least squares with forgetting)"),
+      number("smoothing_s", &NotchParams::smoothing_s, "s", Range::above(0.0),
+             "time constant with which the band pass follows the identified frequency"),
+      number("f_min_hz", &NotchParams::f_min_hz, "Hz", Range::above(0.0), "lowest frequency the identification may settle on"),
+      number("f_max_hz", &NotchParams::f_max_hz, "Hz", Range::above(0.0), "highest frequency the identification may settle on"),
+      number("initial_frequency_hz", &NotchParams::initial_frequency_hz, "Hz", Range::above(0.0),
+             "where the identification starts"),
+      flag("adapt", &NotchParams::adapt, "false keeps the band pass at initial_frequency_hz (a fixed, linear compensator)"),
+  };
+  return t;
+}
+
 void NotchParams::validate(double fs) const {
   const std::string w = "compensator";
-  check::non_negative(w, "gain_s2_per_m", gain_s2_per_m);
-  check::half_open(w, "damping_ratio", damping_ratio, 1e-3, 1.0);
-  check::positive(w, "memory_s", memory_s);
-  check::positive(w, "smoothing_s", smoothing_s);
-  check::positive(w, "f_min_hz", f_min_hz);
+  check_params(table(), *this, w);
   if (!(f_max_hz > f_min_hz)) check::fail(w, "f_max_hz", f_max_hz, "must be > compensator.f_min_hz");
   const double id_rate = fs / std::max(1.0, std::round(fs / 256.0));  // see the constructor
   if (f_max_hz >= 0.25 * id_rate)
@@ -22,20 +37,6 @@ void NotchParams::validate(double fs) const {
                 "must be below " + check::format_value(0.25 * id_rate) + " Hz, a quarter of the identification rate");
   if (initial_frequency_hz < f_min_hz || initial_frequency_hz > f_max_hz)
     check::fail(w, "initial_frequency_hz", initial_frequency_hz, "must be within [f_min_hz, f_max_hz]");
-}
-
-std::vector<ParamSpec> NotchParams::specs() {
-  const NotchParams d;
-  return {
-      {"gain_s2_per_m", "s^2/m", "resonant feedback gain at the identified frequency", d.gain_s2_per_m},
-      {"damping_ratio", "1", "damping ratio of the resonant band pass", d.damping_ratio},
-      {"memory_s", "s", "memory of the frequency identification (recursive least squares with forgetting)", d.memory_s},
-      {"smoothing_s", "s", "time constant with which the band pass follows the identified frequency", d.smoothing_s},
-      {"f_min_hz", "Hz", "lowest frequency the identification may settle on", d.f_min_hz},
-      {"f_max_hz", "Hz", "highest frequency the identification may settle on", d.f_max_hz},
-      {"initial_frequency_hz", "Hz", "where the identification starts", d.initial_frequency_hz},
-      {"adapt", "", "false keeps the band pass at initial_frequency_hz (a fixed, linear compensator)", d.adapt},
-  };
 }
 
 AdaptiveNotchCompensator::AdaptiveNotchCompensator(const ModelParams& model, const NotchParams& p, double fs)
@@ -100,23 +101,14 @@ void AdaptiveNotchCompensator::step(const LoopSignals& in, std::span<double> out
 }
 
 void register_notch(CompensatorRegistry& r) {
-  r.add({"notch",
-         "adaptive notch compensation (after Seki et al.): an adaptive notch filter identifies the interaction "
-         "frequency online from the measured interaction force; a resonant feedback on the acceleration error at that "
-         "frequency suppresses it",
-         NotchParams::specs(), [](const ParamReader& in, const CompensatorContext& ctx) -> std::unique_ptr<Compensator> {
-           NotchParams p;
-           p.gain_s2_per_m = in.number("gain_s2_per_m");
-           p.damping_ratio = in.number("damping_ratio");
-           p.memory_s = in.number("memory_s");
-           p.smoothing_s = in.number("smoothing_s");
-           p.f_min_hz = in.number("f_min_hz");
-           p.f_max_hz = in.number("f_max_hz");
-           p.initial_frequency_hz = in.number("initial_frequency_hz");
-           p.adapt = in.flag("adapt");
-           p.validate(ctx.sample_rate_hz);
-           return std::make_unique<AdaptiveNotchCompensator>(*ctx.model, p, ctx.sample_rate_hz);
-         }});
+  r.add(compensator_entry<NotchParams>(
+      "notch",
+      "adaptive notch compensation (after Seki et al.): an adaptive notch filter identifies the interaction "
+      "frequency online from the measured interaction force; a resonant feedback on the acceleration error at that "
+      "frequency suppresses it",
+      NotchParams::table(), [](const NotchParams& p, const CompensatorContext& ctx) {
+        return std::make_unique<AdaptiveNotchCompensator>(*ctx.model, p, ctx.sample_rate_hz);
+      }));
 }
 
 }  // namespace shakearray

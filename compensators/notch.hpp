@@ -24,7 +24,7 @@
 
 #include <vector>
 
-#include "compensators/registry.hpp"
+#include "shakearray/compensators/registry.hpp"
 
 namespace shakearray {
 
@@ -36,8 +36,10 @@ struct NotchParams {
   double f_min_hz = 1.0, f_max_hz = 40.0;
   double initial_frequency_hz = 5.0;
   bool adapt = true;               // false: the band pass stays at initial_frequency_hz (LTI)
+  [[nodiscard]] static const ParamTable<NotchParams>& table();
+  /// The table's limits, f_max_hz > f_min_hz, f_max_hz below a quarter of the
+  /// identification rate, initial_frequency_hz within [f_min_hz, f_max_hz].
   void validate(double sample_rate_hz) const;
-  [[nodiscard]] static std::vector<ParamSpec> specs();
 };
 
 class AdaptiveNotchCompensator final : public Compensator {

@@ -1,66 +1,79 @@
 #pragma once
 // Compensators built by name. The built-ins are registered by an explicit call
 // (register_builtin_compensators), not by static initializers, which a static library
-// would drop. Adding a compensator: one file, one `registry.add(...)`, one config line
-// (`[compensator] name = "..."`).
+// would drop. Adding a compensator: one file, one `registry.add(compensator_entry<P>(...))`,
+// one config line (`[compensator] name = "..."`).
+//
+// A compensator's parameters are described once, by the ParamTable of its parameter
+// struct P (core/parameters.hpp); compensator_entry<P> makes from it everything else:
+// reading the [compensator] keys into P, checking their types and limits (and P's own
+// validate(sample_rate_hz) for limits the table cannot say, if P has one), the complete
+// values for config.json, and the listing of `shakearray compensators`.
 
 #include <functional>
-#include <map>
 #include <memory>
 #include <string>
-#include <variant>
 #include <vector>
 
-#include "compensators/compensator.hpp"
-#include "core/model.hpp"
+#include "shakearray/core/compensator.hpp"
+#include "shakearray/core/model.hpp"
+#include "shakearray/core/parameters.hpp"
 
 namespace shakearray {
-
-struct ParamSpec {
-  std::string name;         // with its unit suffix, e.g. "cutoff_hz"
-  std::string unit;         // "Hz", "1", ... ("" for words)
-  std::string description;
-  ParamValue default_value;
-};
 
 /// What a factory may use: the model (nominal parameters), the controller rate, the
 /// signals the loop measures.
 struct CompensatorContext {
   const ModelParams* model = nullptr;
   double sample_rate_hz = 4096.0;
-  std::vector<std::string> measured;  // e.g. {"displacement", "velocity", "acceleration", "delta_p"}
-};
-
-/// Typed access to a compensator's parameters, with the defaults of its specs.
-class ParamReader {
- public:
-  ParamReader(std::string compensator, const ParamMap& given, const std::vector<ParamSpec>& specs);
-  [[nodiscard]] double number(const std::string& name) const;
-  [[nodiscard]] std::string text(const std::string& name) const;
-  [[nodiscard]] bool flag(const std::string& name) const;
-
- private:
-  [[nodiscard]] const ParamValue& value(const std::string& name) const;
-  std::string compensator_;
-  ParamMap values_;
+  std::vector<std::string> measured{"displacement", "velocity", "acceleration", "delta_p"};
 };
 
 struct CompensatorEntry {
   std::string name;
   std::string summary;
   std::vector<ParamSpec> params;
-  std::function<std::unique_ptr<Compensator>(const ParamReader&, const CompensatorContext&)> make;
+  /// The given parameters completed by the defaults, checked (std::invalid_argument).
+  std::function<ParamMap(const ParamMap& given, double sample_rate_hz)> resolve;
+  /// Builds the compensator from the given parameters (checked as by resolve).
+  std::function<std::unique_ptr<Compensator>(const ParamMap& given, const CompensatorContext&)> make;
 };
+
+/// The entry of a compensator whose parameters are the struct P described by `table`;
+/// `factory(const P&, const CompensatorContext&)` returns std::unique_ptr<Compensator>.
+template <class P, class Factory>
+[[nodiscard]] CompensatorEntry compensator_entry(std::string name, std::string summary, const ParamTable<P>& table,
+                                                 Factory factory) {
+  auto parse = [table, name](const ParamMap& given, double fs) {
+    const P p = read_params(table, given, "compensator '" + name + "'", "compensator");
+    if constexpr (requires(const P& q) { q.validate(fs); })
+      p.validate(fs);  // the table's limits and P's own
+    else
+      check_params(table, p, "compensator");
+    return p;
+  };
+  CompensatorEntry e;
+  e.name = std::move(name);
+  e.summary = std::move(summary);
+  e.params = param_specs(table);
+  e.resolve = [parse, table](const ParamMap& given, double fs) { return param_values(table, parse(given, fs)); };
+  e.make = [parse, factory](const ParamMap& given, const CompensatorContext& ctx) -> std::unique_ptr<Compensator> {
+    return factory(parse(given, ctx.sample_rate_hz), ctx);
+  };
+  return e;
+}
 
 class CompensatorRegistry {
  public:
   /// Throws std::invalid_argument on a duplicate name.
   void add(CompensatorEntry entry);
   /// Builds `name` with `params`. Throws std::invalid_argument for an unknown name (listing
-  /// the known ones), an unknown parameter (listing the compensator's), a parameter out of
-  /// range (the compensator's validate()), or a signal the loop does not measure.
+  /// the known ones), an unknown parameter (listing the compensator's), a parameter of the
+  /// wrong type or out of range, or a signal the loop does not measure.
   [[nodiscard]] std::unique_ptr<Compensator> create(const std::string& name, const ParamMap& params,
                                                     const CompensatorContext& context) const;
+  /// The entry of `name`; throws std::invalid_argument as create() does for an unknown name.
+  [[nodiscard]] const CompensatorEntry& entry(const std::string& name) const;
   [[nodiscard]] const std::vector<CompensatorEntry>& entries() const noexcept { return entries_; }
   [[nodiscard]] std::string known_names() const;
 
@@ -73,8 +86,5 @@ void register_builtin_compensators(CompensatorRegistry& registry);
 
 /// A registry holding the built-ins.
 [[nodiscard]] CompensatorRegistry builtin_registry();
-
-/// "12.5", "delta_p", "true": how `shakearray compensators` prints a default.
-[[nodiscard]] std::string to_string(const ParamValue& v);
 
 }  // namespace shakearray

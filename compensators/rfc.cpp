@@ -1,28 +1,28 @@
-#include "compensators/rfc.hpp"
+#include "shakearray/compensators/rfc.hpp"
 
 #include <stdexcept>
 
-#include "core/validate.hpp"
+#include "shakearray/core/validate.hpp"
 
 namespace shakearray {
 
-void RfcParams::validate(double fs) const {
-  FfcParams f;
-  f.inverse = inverse;
-  f.cutoff_hz = cutoff_hz;
-  f.validate(fs);
-  check::half_open("compensator", "mass_error", mass_error, -0.9, 10.0);
-  check::half_open("compensator", "stiffness_error", stiffness_error, -0.9, 10.0);
+const ParamTable<RfcParams>& RfcParams::table() {
+  static const ParamTable<RfcParams> t{
+      choice("inverse", &RfcParams::inverse, {"given_motion", "free_table"}, "given_motion or free_table, as for ffc"),
+      number("cutoff_hz", &RfcParams::cutoff_hz, "Hz", Range::above(0.0),
+             "corner of the third-order low pass that makes the inverse causal"),
+      number("mass_error", &RfcParams::mass_error, "1", Range::half_open(-0.9, 10.0),
+             "relative error of the model specimen's mass"),
+      number("stiffness_error", &RfcParams::stiffness_error, "1", Range::half_open(-0.9, 10.0),
+             "relative error of the model specimen's stiffness"),
+  };
+  return t;
 }
 
-std::vector<ParamSpec> RfcParams::specs() {
-  const RfcParams d;
-  return {
-      {"inverse", "", "given_motion or free_table, as for ffc", d.inverse},
-      {"cutoff_hz", "Hz", "corner of the third-order low pass that makes the inverse causal", d.cutoff_hz},
-      {"mass_error", "1", "relative error of the model specimen's mass", d.mass_error},
-      {"stiffness_error", "1", "relative error of the model specimen's stiffness", d.stiffness_error},
-  };
+void RfcParams::validate(double fs) const {
+  check_params(table(), *this, "compensator");
+  if (cutoff_hz >= 0.5 * fs)
+    check::fail("compensator", "cutoff_hz", cutoff_hz, "must be below the Nyquist frequency " + check::format_value(0.5 * fs) + " Hz");
 }
 
 StateSpace rfc_realization(const ModelParams& model, const RfcParams& p) {
@@ -70,18 +70,13 @@ StateSpace rfc_realization(const ModelParams& model, const RfcParams& p) {
 }
 
 void register_rfc(CompensatorRegistry& r) {
-  r.add({"rfc",
-         "reaction force compensation (after Tang et al.): the specimen's force on each table from the theoretical "
-         "specimen model and the measured table motion, through the FFC inverse",
-         RfcParams::specs(), [](const ParamReader& in, const CompensatorContext& ctx) -> std::unique_ptr<Compensator> {
-           RfcParams p;
-           p.inverse = in.text("inverse");
-           p.cutoff_hz = in.number("cutoff_hz");
-           p.mass_error = in.number("mass_error");
-           p.stiffness_error = in.number("stiffness_error");
-           p.validate(ctx.sample_rate_hz);
-           return std::make_unique<ReactionForceCompensator>(*ctx.model, p, ctx.sample_rate_hz);
-         }});
+  r.add(compensator_entry<RfcParams>(
+      "rfc",
+      "reaction force compensation (after Tang et al.): the specimen's force on each table from the theoretical "
+      "specimen model and the measured table motion, through the FFC inverse",
+      RfcParams::table(), [](const RfcParams& p, const CompensatorContext& ctx) {
+        return std::make_unique<ReactionForceCompensator>(*ctx.model, p, ctx.sample_rate_hz);
+      }));
 }
 
 }  // namespace shakearray

@@ -12,7 +12,7 @@
 // the configured specimen scaled by (1 + mass_error) and (1 + stiffness_error), damping
 // unchanged, to study model error. Works for any N and any specimen (matrix form too).
 
-#include "compensators/ffc.hpp"
+#include "shakearray/compensators/ffc.hpp"
 
 namespace shakearray {
 
@@ -21,8 +21,9 @@ struct RfcParams {
   double cutoff_hz = 300.0;
   double mass_error = 0.0;       // relative error of the model's mass matrix
   double stiffness_error = 0.0;  // relative error of the model's stiffness matrix
+  [[nodiscard]] static const ParamTable<RfcParams>& table();
+  /// The table's limits, and cutoff_hz below the Nyquist frequency.
   void validate(double sample_rate_hz) const;
-  [[nodiscard]] static std::vector<ParamSpec> specs();
 };
 
 [[nodiscard]] StateSpace rfc_realization(const ModelParams& model, const RfcParams& p);

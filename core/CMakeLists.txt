@@ -5,25 +5,34 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS "${default_toml}"
 file(READ "${default_toml}" SHAKEARRAY_DEFAULT_TOML)
 configure_file(default_config.cpp.in "${CMAKE_CURRENT_BINARY_DIR}/default_config.cpp" @ONLY)
 
-add_library(shakearray_core
+add_library(shakearray_core STATIC
   analytic.cpp
-  params.cpp
+  compensator.cpp
   config.cpp
   frf_features.cpp
   loop.cpp
+  loop_signals.cpp
   metrics.cpp
   motion.cpp
-  record.cpp
-  signal.cpp
-  simulator.cpp
+  parameters.cpp
+  params.cpp
   plant.cpp
+  record.cpp
+  resources.cpp
+  signal.cpp
+  simulation_options.cpp
+  simulator.cpp
   specimen.cpp
   state_space.cpp
+  time_history.cpp
   tvc.cpp
   "${CMAKE_CURRENT_BINARY_DIR}/default_config.cpp")
-target_include_directories(shakearray_core PUBLIC "${PROJECT_SOURCE_DIR}")
+shakearray_library(shakearray_core core)
 target_link_libraries(shakearray_core
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
-  PRIVATE tomlplusplus::tomlplusplus "${LAPACKE_LIBRARY}" shakearray_warnings)
+  PRIVATE tomlplusplus::tomlplusplus "${LAPACKE_LIBRARY}")
 target_include_directories(shakearray_core PRIVATE "${LAPACKE_INCLUDE_DIR}")
-target_compile_definitions(shakearray_core PRIVATE SHAKEARRAY_DATASETS_DIR="${PROJECT_SOURCE_DIR}/datasets")
+# The installed location of the shipped datasets/ and tools/ (resources.hpp): the last
+# place searched, for programs linked against the installed package.
+target_compile_definitions(shakearray_core PRIVATE
+  SHAKEARRAY_INSTALL_DATA_DIR="${CMAKE_INSTALL_FULL_DATADIR}/shakearray")

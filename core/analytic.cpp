@@ -1,4 +1,4 @@
-#include "core/analytic.hpp"
+#include "shakearray/core/analytic.hpp"
 
 #include <numbers>
 #include <stdexcept>

@@ -23,7 +23,7 @@
 #include <Eigen/Dense>
 #include <complex>
 
-#include "core/model.hpp"
+#include "shakearray/core/model.hpp"
 
 namespace shakearray::analytic {
 

@@ -1,4 +1,4 @@
-#include "core/config.hpp"
+#include "shakearray/core/config.hpp"
 
 #include <algorithm>
 #include <charconv>
@@ -7,7 +7,8 @@
 #include <toml++/toml.h>
 #include <vector>
 
-#include "core/validate.hpp"
+#include "shakearray/core/resources.hpp"
+#include "shakearray/core/validate.hpp"
 
 namespace shakearray {
 
@@ -387,8 +388,13 @@ RecordSpec Config::record_spec() const {
   r.path = c.text("simulate.record");
   std::error_code ec;
   if (r.path.is_relative() && !std::filesystem::exists(r.path, ec)) {
-    const std::filesystem::path shipped = std::filesystem::path(SHAKEARRAY_DATASETS_DIR) / r.path;
-    if (std::filesystem::exists(shipped, ec)) r.path = shipped;
+    // Inside the shipped datasets/ folder (resources.hpp), if there is one.
+    try {
+      const std::filesystem::path shipped = resource_dir("datasets") / r.path;
+      if (std::filesystem::exists(shipped, ec)) r.path = shipped;
+    } catch (const std::runtime_error&) {
+      // none found: the path stays as given, and loading it names it
+    }
   }
   r.format = c.text("simulate.record_format");
   r.unit = c.text("simulate.record_unit");

@@ -11,10 +11,11 @@
 #include <string>
 #include <string_view>
 
-#include "core/model.hpp"
-#include "core/motion.hpp"
-#include "core/record.hpp"
-#include "core/simulator.hpp"
+#include "shakearray/core/model.hpp"
+#include "shakearray/core/motion.hpp"
+#include "shakearray/core/record.hpp"
+#include "shakearray/core/parameters.hpp"
+#include "shakearray/core/simulation_options.hpp"
 
 namespace shakearray {
 

@@ -1,4 +1,4 @@
-#include "core/frf_features.hpp"
+#include "shakearray/core/frf_features.hpp"
 
 #include <cmath>
 #include <stdexcept>

@@ -1,67 +1,51 @@
-#include "core/loop.hpp"
+#include "shakearray/core/loop.hpp"
 
 #include <cmath>
 #include <cstdio>
 #include <numbers>
 
-#include "compensators/compensator.hpp"
-#include "core/plant.hpp"
-#include "core/tvc.hpp"
+#include "shakearray/core/loop_signals.hpp"
+#include "shakearray/core/plant.hpp"
+#include "shakearray/core/tvc.hpp"
 
 namespace shakearray {
 
 namespace {
 
-// The TVC law plus an LTI compensator as one controller with inputs [3N references;
-// 5N measurements (x_m, v_m, a_m, p_m, F_m per table)] and outputs the N drives.
-StateSpace controller_with(int N, const TvcGains& g, const StateSpace* comp) {
-  const StateSpace tvc = tvc_feedback(N, g);  // inputs [3N refs; 3N (x_m, v_m, a_m)]
-  const Eigen::Index nin = 8 * static_cast<Eigen::Index>(N);
-  auto meas = [N](int i, int k) { return static_cast<Eigen::Index>(3 * N + 5 * i + k); };
+// The TVC law plus an LTI compensator as one controller with inputs [r; m] (the layout of
+// loop_signals.hpp) and outputs the N drives.
+StateSpace controller_with(const LoopSignalLayout& L, const StateSpace& plant, const StateSpace* comp) {
+  const int N = L.n_tables;
+  const Eigen::Index nr = L.from_reference.cols(), nm = L.from_measurement.cols();
   StateSpace c;
-  c.inputs.assign(tvc.inputs.begin(), tvc.inputs.begin() + 3 * N);
   for (int i = 0; i < N; ++i)
-    for (const char* m : {"measured_displacement", "measured_velocity", "measured_acceleration", "measured_delta_p",
-                          "measured_force"})
-      c.inputs.push_back({"table" + std::to_string(i + 1) + "." + m, ""});
-  c.outputs = tvc.outputs;
-  // The TVC part, spread onto the wider input layout.
-  Eigen::MatrixXd Dtvc = Eigen::MatrixXd::Zero(N, nin);
-  Dtvc.leftCols(3 * N) = tvc.D.leftCols(3 * N);
-  for (int i = 0; i < N; ++i)
-    for (int k = 0; k < 3; ++k) Dtvc.col(meas(i, k)) = tvc.D.col(3 * N + 3 * i + k);
+    for (const char* k : {"reference_acceleration", "reference_velocity", "reference_displacement"})
+      c.inputs.push_back({"table" + std::to_string(i + 1) + "." + k, ""});
+  for (Eigen::Index o : L.measured_outputs) c.inputs.push_back(plant.outputs[static_cast<std::size_t>(o)]);
+  for (int i = 0; i < N; ++i) c.outputs.push_back({"table" + std::to_string(i + 1) + ".valve_drive", "1"});
+  Eigen::MatrixXd Dtvc(N, nr + nm);
+  Dtvc << L.tvc_reference, -L.tvc_feedback;
   if (!comp) {
     c.A.resize(0, 0);
-    c.B.resize(0, nin);
+    c.B.resize(0, nr + nm);
     c.C.resize(N, 0);
     c.D = Dtvc;
     return c;
   }
   // Each compensator input as a row over the controller inputs.
-  Eigen::MatrixXd S = Eigen::MatrixXd::Zero(comp->nu(), nin);
+  Eigen::MatrixXd S(comp->nu(), nr + nm);
   for (Eigen::Index k = 0; k < comp->nu(); ++k) {
     const std::string& name = comp->inputs[static_cast<std::size_t>(k)].name;
-    const auto dot = name.find('.');
-    const int t = std::stoi(name.substr(5, dot - 5)) - 1;
-    if (t < 0 || t >= N) throw std::invalid_argument("compensator input '" + name + "' names a table the loop does not have");
-    switch (parse_loop_signal(name.substr(dot + 1))) {
-      case LoopSignal::kReferenceAcceleration: S(k, 3 * t) = 1.0; break;
-      case LoopSignal::kReferenceVelocity: S(k, 3 * t + 1) = 1.0; break;
-      case LoopSignal::kReferenceDisplacement: S(k, 3 * t + 2) = 1.0; break;
-      case LoopSignal::kMeasuredDisplacement: S(k, meas(t, 0)) = 1.0; break;
-      case LoopSignal::kMeasuredVelocity: S(k, meas(t, 1)) = 1.0; break;
-      case LoopSignal::kMeasuredAcceleration: S(k, meas(t, 2)) = 1.0; break;
-      case LoopSignal::kMeasuredDeltaP: S(k, meas(t, 3)) = 1.0; break;
-      case LoopSignal::kMeasuredForce: S(k, meas(t, 4)) = 1.0; break;
-      case LoopSignal::kTvcDrive: S.row(k) = Dtvc.row(t); break;
-      case LoopSignal::kCount: break;
-    }
+    if (split_table_signal(name).table >= N)
+      throw std::invalid_argument("compensator input '" + name + "' names a table the loop does not have");
+    const auto idx = static_cast<Eigen::Index>(loop_signal_index(name));
+    S.row(k) << L.from_reference.row(idx), L.from_measurement.row(idx);
   }
   Eigen::MatrixXd G = Eigen::MatrixXd::Zero(N, comp->ny());
   for (Eigen::Index j = 0; j < comp->ny(); ++j) {
     const std::string& name = comp->outputs[static_cast<std::size_t>(j)].name;
-    const int t = std::stoi(name.substr(5, name.find('.') - 5)) - 1;
-    if (t < 0 || t >= N) throw std::invalid_argument("compensator output '" + name + "' names a table the loop does not have");
+    const int t = split_table_signal(name).table;
+    if (t >= N) throw std::invalid_argument("compensator output '" + name + "' names a table the loop does not have");
     G(t, j) = 1.0;
   }
   c.A = comp->A;
@@ -79,14 +63,10 @@ ClosedLoop build_closed_loop(const ModelParams& params, const StateSpace* compen
   params.validate();
   const int N = params.n_tables();
   const StateSpace plant = plant_state_space(params);
-  std::vector<Eigen::Index> measured;
-  for (int i = 0; i < N; ++i)
-    for (PlantOutput o : {PlantOutput::kMeasuredDisplacement, PlantOutput::kMeasuredVelocity,
-                          PlantOutput::kMeasuredAcceleration, PlantOutput::kMeasuredDeltaP, PlantOutput::kMeasuredForce})
-      measured.push_back(plant_output(i, o));
+  const LoopSignalLayout layout = loop_signal_layout(N, params.tvc);
   ClosedLoop loop;
   loop.n_tables = N;
-  loop.feedback_loop = close_loop(plant, controller_with(N, params.tvc, compensator), measured);
+  loop.feedback_loop = close_loop(plant, controller_with(layout, plant, compensator), layout.measured_outputs);
   loop.system = series(reference_generator(N), loop.feedback_loop);
   loop.loop_poles = poles(loop.feedback_loop);
   loop.system_response = FrequencyEvaluator(loop.system);

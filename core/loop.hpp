@@ -1,14 +1,14 @@
 #pragma once
 // The N-table loop under three-variable control, assembled from its blocks:
 //
-//   acceleration commands u ─► reference generator ─► [a_r v_r d_r] ─► TVC law ─► u_v ─► plant
+//   reference accelerations u ─► reference generator ─► [a_r v_r d_r] ─► TVC law ─► u_v ─► plant
 //                                                                          ▲                │
 //                                                                          └── x_m v_m a_m ◄┘
 //
 // `feedback_loop` is the plant closed by the TVC law, with the 3N references as inputs;
 // its eigenvalues are the closed-loop poles checked for stability. `system` is the
-// reference generator in series with it, inputs the N acceleration commands: its
-// transfer matrix from command j to table i's acceleration is the paper's H_ij (eq. 10).
+// reference generator in series with it, inputs the N reference accelerations: its
+// transfer matrix from reference j to table i's acceleration is the paper's H_ij (eq. 10).
 // The reference generator's integrators (poles at s = 0) are feed-forward only, outside
 // every feedback path, and are not loop poles.
 
@@ -17,8 +17,8 @@
 #include <string>
 #include <vector>
 
-#include "core/model.hpp"
-#include "core/state_space.hpp"
+#include "shakearray/core/model.hpp"
+#include "shakearray/core/state_space.hpp"
 
 namespace shakearray {
 
@@ -32,7 +32,7 @@ struct ClosedLoop {
   /// Unstable poles: real part >= -1e-9 |lambda| (marginal poles count as unstable).
   [[nodiscard]] std::vector<std::complex<double>> unstable_poles() const;
   [[nodiscard]] bool stable() const { return unstable_poles().empty(); }
-  /// H_ij(f): acceleration of table i [m/s^2] per acceleration command of table j [m/s^2].
+  /// H_ij(f): acceleration of table i [m/s^2] per reference acceleration of table j [m/s^2].
   [[nodiscard]] Eigen::MatrixXcd acceleration_frf(double f_hz) const;
 };
 

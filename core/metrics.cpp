@@ -1,10 +1,10 @@
-#include "core/metrics.hpp"
+#include "shakearray/core/metrics.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <unsupported/Eigen/FFT>
 
-#include "core/signal.hpp"
+#include "shakearray/core/signal.hpp"
 
 namespace shakearray {
 
@@ -89,9 +89,9 @@ RunMetrics compute_metrics(const TimeHistory& log, double lo, double hi) {
   for (int i = 0; i < log.n_tables; ++i) {
     const auto u = static_cast<std::size_t>(i);
     a[u] = log.channel(channel_name(i, Channel::kAcceleration));
-    ra[u] = log.channel(channel_name(i, Channel::kCommandAcceleration));
+    ra[u] = log.channel(channel_name(i, Channel::kReferenceAcceleration));
     d[u] = log.channel(channel_name(i, Channel::kDisplacement));
-    rd[u] = log.channel(channel_name(i, Channel::kCommandDisplacement));
+    rd[u] = log.channel(channel_name(i, Channel::kReferenceDisplacement));
     TableMetrics t;
     t.acceleration = tracking(a[u], ra[u], fs);
     t.displacement = tracking(d[u], rd[u], fs);

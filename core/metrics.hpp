@@ -24,7 +24,7 @@
 #include <string>
 #include <vector>
 
-#include "core/simulator.hpp"
+#include "shakearray/core/time_history.hpp"
 
 namespace shakearray {
 

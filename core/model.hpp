@@ -6,8 +6,8 @@
 #include <stdexcept>
 #include <vector>
 
-#include "core/params.hpp"
-#include "core/specimen.hpp"
+#include "shakearray/core/params.hpp"
+#include "shakearray/core/specimen.hpp"
 
 namespace shakearray {
 

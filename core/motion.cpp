@@ -1,12 +1,12 @@
-#include "core/motion.hpp"
+#include "shakearray/core/motion.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <numbers>
 
-#include "core/signal.hpp"
-#include "core/validate.hpp"
+#include "shakearray/core/signal.hpp"
+#include "shakearray/core/validate.hpp"
 
 namespace shakearray {
 

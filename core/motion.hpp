@@ -20,7 +20,7 @@
 #include <stdexcept>
 #include <vector>
 
-#include "core/record.hpp"
+#include "shakearray/core/record.hpp"
 
 namespace shakearray {
 

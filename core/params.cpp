@@ -1,8 +1,8 @@
-#include "core/params.hpp"
+#include "shakearray/core/params.hpp"
 
 #include <cmath>
 
-#include "core/validate.hpp"
+#include "shakearray/core/validate.hpp"
 
 namespace shakearray {
 

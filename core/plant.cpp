@@ -1,4 +1,4 @@
-#include "core/plant.hpp"
+#include "shakearray/core/plant.hpp"
 
 #include <numbers>
 

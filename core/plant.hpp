@@ -25,8 +25,8 @@
 
 #include <Eigen/Dense>
 
-#include "core/model.hpp"
-#include "core/state_space.hpp"
+#include "shakearray/core/model.hpp"
+#include "shakearray/core/state_space.hpp"
 
 namespace shakearray {
 

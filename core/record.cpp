@@ -1,4 +1,4 @@
-#include "core/record.hpp"
+#include "shakearray/core/record.hpp"
 
 #include <algorithm>
 #include <charconv>

@@ -1,4 +1,4 @@
-#include "core/signal.hpp"
+#include "shakearray/core/signal.hpp"
 
 #include <cmath>
 #include <numbers>

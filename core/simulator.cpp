@@ -1,11 +1,11 @@
-#include "core/simulator.hpp"
+#include "shakearray/core/simulator.hpp"
 
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
 
-#include "core/plant.hpp"
-#include "core/validate.hpp"
+#include "shakearray/core/plant.hpp"
+#include "shakearray/core/validate.hpp"
 
 namespace shakearray {
 
@@ -17,47 +17,6 @@ const char* to_string(RunStatus s) noexcept {
     case RunStatus::kDiverged: return "diverged";
   }
   return "?";
-}
-
-void SimulationOptions::validate() const {
-  const std::string w = "simulate";
-  check::finite(w, "sample_rate_hz", sample_rate_hz);
-  if (sample_rate_hz < 1024.0 || sample_rate_hz > 8192.0)
-    check::fail(w, "sample_rate_hz", sample_rate_hz, "must be in [1024, 8192]");
-  if (delay_samples < 0 || delay_samples > 64) check::fail(w, "delay_samples", delay_samples, "must be in [0, 64]");
-  check::positive(w, "supply_pressure_pa", supply_pressure_pa);
-  check::positive(w, "drive_limit", drive_limit);
-  check::positive("table", "stroke_m", stroke_m);
-  check::non_negative(w, "noise_displacement_m", noise_displacement_m);
-  check::non_negative(w, "noise_velocity_m_s", noise_velocity_m_s);
-  check::non_negative(w, "noise_acceleration_m_s2", noise_acceleration_m_s2);
-  check::non_negative(w, "noise_delta_p_pa", noise_delta_p_pa);
-  check::positive(w, "adc_range_delta_p_pa", adc_range_delta_p_pa);
-  if (adc_bits < 0 || adc_bits > 32) check::fail(w, "adc_bits", adc_bits, "must be in [0, 32] (0 = off)");
-  check::positive(w, "adc_range_displacement_m", adc_range_displacement_m);
-  check::positive(w, "adc_range_velocity_m_s", adc_range_velocity_m_s);
-  check::positive(w, "adc_range_acceleration_m_s2", adc_range_acceleration_m_s2);
-  if (rk4_substeps < 1 || rk4_substeps > 64) check::fail(w, "rk4_substeps", rk4_substeps, "must be in [1, 64]");
-}
-
-std::string channel_name(int table, Channel c) {
-  static const char* names[] = {"command_m_s2", "command_displacement_m", "displacement_m", "velocity_m_s",
-                                "acceleration_m_s2", "measured_acceleration_m_s2", "drive", "force_n",
-                                "delta_p_pa"};
-  return "table" + std::to_string(table + 1) + "." + names[static_cast<int>(c)];
-}
-
-Eigen::Index TimeHistory::column(const std::string& name) const {
-  for (std::size_t i = 0; i < channels.size(); ++i)
-    if (channels[i] == name) return static_cast<Eigen::Index>(i);
-  throw std::out_of_range("time history has no channel '" + name + "'");
-}
-
-std::vector<double> TimeHistory::channel(const std::string& name) const {
-  const Eigen::Index c = column(name);
-  std::vector<double> v(samples);
-  for (std::size_t k = 0; k < samples; ++k) v[k] = data(static_cast<Eigen::Index>(k), c);
-  return v;
 }
 
 Simulator::Simulator(const ModelParams& params, const SimulationOptions& options,
@@ -76,38 +35,29 @@ Simulator::Simulator(const ModelParams& params, const SimulationOptions& options
   Gamma_ = d.Gamma;
   balance_ = balancing_scale(A_);
   const Eigen::Index nx = plant.nx();
-  C_meas_.resize(3 * N, nx);
+  const LoopSignalLayout layout = loop_signal_layout(N, params_.tvc);
+  C_meas_ = layout.measurement_matrix(plant);
   C_log_.resize(3 * N, nx);
-  C_press_.resize(N, nx);
-  K_ref_ = Eigen::MatrixXd::Zero(N, 3 * N);
-  K_fb_ = Eigen::MatrixXd::Zero(N, 3 * N);
-  const TvcGains& g = params_.tvc;
+  K_ref_ = layout.tvc_reference;
+  K_fb_ = layout.tvc_feedback;
+  S_ref_ = layout.from_reference;
+  S_meas_ = layout.from_measurement;
   for (int i = 0; i < N; ++i) {
-    C_meas_.row(3 * i) = plant.C.row(plant_output(i, PlantOutput::kMeasuredDisplacement));
-    C_meas_.row(3 * i + 1) = plant.C.row(plant_output(i, PlantOutput::kMeasuredVelocity));
-    C_meas_.row(3 * i + 2) = plant.C.row(plant_output(i, PlantOutput::kMeasuredAcceleration));
     C_log_.row(3 * i) = plant.C.row(plant_output(i, PlantOutput::kAcceleration));
     C_log_.row(3 * i + 1) = plant.C.row(plant_output(i, PlantOutput::kActuatorForce));
     C_log_.row(3 * i + 2) = plant.C.row(plant_output(i, PlantOutput::kDeltaP));
-    C_press_.row(i) = plant.C.row(plant_output(i, PlantOutput::kMeasuredDeltaP));
-    area_.push_back(params_.tables[static_cast<std::size_t>(i)].piston_area_m2);
-    K_ref_(i, 3 * i) = g.ka_ref_s2_per_m;
-    K_ref_(i, 3 * i + 1) = g.kv_ref_s_per_m;
-    K_ref_(i, 3 * i + 2) = g.kd_ref_per_m;
-    K_fb_(i, 3 * i) = g.kd_fb_per_m;
-    K_fb_(i, 3 * i + 1) = g.kv_fb_s_per_m;
-    K_fb_(i, 3 * i + 2) = g.ka_fb_s2_per_m;
     const TableParams& t = params_.tables[static_cast<std::size_t>(i)];
+    area_.push_back(t.piston_area_m2);
     flow_coeff_.push_back(4.0 * t.bulk_modulus_pa / t.oil_volume_m3 * t.flow_gain_m3_per_s);
   }
   for (auto* v : {&x_, &xt_, &k1_, &k2_, &k3_, &k4_}) v->setZero(nx);
-  y_.setZero(3 * N);
-  r_.setZero(3 * N);
+  y_.setZero(kMeasurementsPerTable * N);
+  r_.setZero(kReferencesPerTable * N);
   logv_.setZero(3 * N);
   u_.setZero(N);
   u_applied_.setZero(N);
   delay_line_ = Eigen::MatrixXd::Zero(N, opt_.delay_samples + 1);
-  signals_.assign(static_cast<std::size_t>(N * kLoopSignalsPerTable), 0.0);
+  signals_.setZero(N * kLoopSignalsPerTable);
   correction_.assign(static_cast<std::size_t>(N), 0.0);
 }
 
@@ -143,43 +93,41 @@ void Simulator::derivatives(const Eigen::VectorXd& x, const Eigen::VectorXd& u, 
 Simulator::TickResult Simulator::tick(std::span<const Reference> refs, std::size_t k, double* row) noexcept {
   const int N = n_tables_;
   TickResult res;
-  // 1. sensors
+  // 1. sensors: m = C_m x (+ noise) (-> ADC); the delta-P sensor (and the load cell, which
+  //    sees A_p times the same measured pressure) only when a compensator reads them
   y_.noalias() = C_meas_ * x_;
   for (int i = 0; i < N; ++i) {
+    const auto x = measurement_index(i, LoopSignal::kMeasuredDisplacement),
+               v = measurement_index(i, LoopSignal::kMeasuredVelocity),
+               a = measurement_index(i, LoopSignal::kMeasuredAcceleration),
+               p = measurement_index(i, LoopSignal::kMeasuredDeltaP),
+               f = measurement_index(i, LoopSignal::kMeasuredForce);
     if (opt_.sensor_noise) {
-      y_(3 * i) += opt_.noise_displacement_m * normal_(rng_);
-      y_(3 * i + 1) += opt_.noise_velocity_m_s * normal_(rng_);
-      y_(3 * i + 2) += opt_.noise_acceleration_m_s2 * normal_(rng_);
+      y_(x) += opt_.noise_displacement_m * normal_(rng_);
+      y_(v) += opt_.noise_velocity_m_s * normal_(rng_);
+      y_(a) += opt_.noise_acceleration_m_s2 * normal_(rng_);
     }
-    y_(3 * i) = quantize(y_(3 * i), opt_.adc_range_displacement_m);
-    y_(3 * i + 1) = quantize(y_(3 * i + 1), opt_.adc_range_velocity_m_s);
-    y_(3 * i + 2) = quantize(y_(3 * i + 2), opt_.adc_range_acceleration_m_s2);
+    y_(x) = quantize(y_(x), opt_.adc_range_displacement_m);
+    y_(v) = quantize(y_(v), opt_.adc_range_velocity_m_s);
+    y_(a) = quantize(y_(a), opt_.adc_range_acceleration_m_s2);
+    if (compensator_) {
+      if (opt_.sensor_noise) y_(p) += opt_.noise_delta_p_pa * normal_(rng_);
+      y_(p) = quantize(y_(p), opt_.adc_range_delta_p_pa);
+      y_(f) = area_[static_cast<std::size_t>(i)] * y_(p);
+    }
     const Reference& r = refs.size() == 1 ? refs[0] : refs[static_cast<std::size_t>(i)];
-    r_(3 * i) = r.acceleration_m_s2[k];
-    r_(3 * i + 1) = r.velocity_m_s[k];
-    r_(3 * i + 2) = r.displacement_m[k];
+    r_(reference_index(i, 0)) = r.acceleration_m_s2[k];
+    r_(reference_index(i, 1)) = r.velocity_m_s[k];
+    r_(reference_index(i, 2)) = r.displacement_m[k];
   }
   // 2. controller
   u_.noalias() = K_ref_ * r_;
   u_.noalias() -= K_fb_ * y_;
-  // 3. compensator
+  // 3. compensator, on the loop signals of this tick (loop_signals.hpp)
   if (compensator_) {
-    for (int i = 0; i < N; ++i) {
-      double* s = signals_.data() + static_cast<std::ptrdiff_t>(i) * kLoopSignalsPerTable;
-      double dp = C_press_.row(i).dot(x_);
-      if (opt_.sensor_noise) dp += opt_.noise_delta_p_pa * normal_(rng_);
-      dp = quantize(dp, opt_.adc_range_delta_p_pa);
-      s[static_cast<int>(LoopSignal::kReferenceAcceleration)] = r_(3 * i);
-      s[static_cast<int>(LoopSignal::kReferenceVelocity)] = r_(3 * i + 1);
-      s[static_cast<int>(LoopSignal::kReferenceDisplacement)] = r_(3 * i + 2);
-      s[static_cast<int>(LoopSignal::kMeasuredDisplacement)] = y_(3 * i);
-      s[static_cast<int>(LoopSignal::kMeasuredVelocity)] = y_(3 * i + 1);
-      s[static_cast<int>(LoopSignal::kMeasuredAcceleration)] = y_(3 * i + 2);
-      s[static_cast<int>(LoopSignal::kMeasuredDeltaP)] = dp;
-      s[static_cast<int>(LoopSignal::kMeasuredForce)] = area_[static_cast<std::size_t>(i)] * dp;
-      s[static_cast<int>(LoopSignal::kTvcDrive)] = u_(i);
-    }
-    const LoopSignals in{N, static_cast<double>(k) * T_, T_, signals_};
+    signals_.noalias() = S_ref_ * r_;
+    signals_.noalias() += S_meas_ * y_;
+    const LoopSignals in{N, static_cast<double>(k) * T_, T_, std::span<const double>(signals_.data(), signals_.size())};
     compensator_->step(in, correction_);
     for (int i = 0; i < N; ++i) u_(i) += correction_[static_cast<std::size_t>(i)];
   }
@@ -201,12 +149,12 @@ Simulator::TickResult Simulator::tick(std::span<const Reference> refs, std::size
   logv_.noalias() = C_log_ * x_;
   for (int i = 0; i < N; ++i) {
     double* c = row + static_cast<std::ptrdiff_t>(i) * kChannelsPerTable;
-    c[static_cast<int>(Channel::kCommandAcceleration)] = r_(3 * i);
-    c[static_cast<int>(Channel::kCommandDisplacement)] = r_(3 * i + 2);
+    c[static_cast<int>(Channel::kReferenceAcceleration)] = r_(reference_index(i, 0));
+    c[static_cast<int>(Channel::kReferenceDisplacement)] = r_(reference_index(i, 2));
     c[static_cast<int>(Channel::kDisplacement)] = x_(plant_state(i, PlantState::kDisplacement));
     c[static_cast<int>(Channel::kVelocity)] = x_(plant_state(i, PlantState::kVelocity));
     c[static_cast<int>(Channel::kAcceleration)] = logv_(3 * i);
-    c[static_cast<int>(Channel::kMeasuredAcceleration)] = y_(3 * i + 2);
+    c[static_cast<int>(Channel::kMeasuredAcceleration)] = y_(measurement_index(i, LoopSignal::kMeasuredAcceleration));
     c[static_cast<int>(Channel::kDrive)] = u_applied_(i);
     c[static_cast<int>(Channel::kActuatorForce)] = logv_(3 * i + 1);
     c[static_cast<int>(Channel::kDeltaP)] = logv_(3 * i + 2);
@@ -244,27 +192,13 @@ Eigen::MatrixXcd Simulator::digital_frf(double f_hz) const {
   const Eigen::MatrixXd Gam = sc.cwiseInverse().asDiagonal() * Gamma_;
   const Eigen::MatrixXd Cm = C_meas_ * sc.asDiagonal(), Ca = C_log_ * sc.asDiagonal();
   // The compensator's discrete transfer matrix Kc(z) from its inputs (loop signals, a
-  // linear function S_x x + S_r r of the state and the references) to the drive.
+  // linear function Sx x + Sr r of the state and the references) to the drive.
   Eigen::MatrixXcd fb = (K_fb_ * Cm).cast<cd>(), ff = K_ref_.cast<cd>();
   if (const DiscreteRealization dr = compensator_ ? compensator_->discrete_realization() : DiscreteRealization{};
       dr.Ad != nullptr) {
     const Eigen::Index nS = N * kLoopSignalsPerTable;
-    Eigen::MatrixXd Sx = Eigen::MatrixXd::Zero(nS, Phi.rows()), Sr = Eigen::MatrixXd::Zero(nS, 3 * N);
-    const Eigen::MatrixXd Cp = C_press_ * sc.asDiagonal();
-    const Eigen::MatrixXd Kfb_Cm = K_fb_ * Cm;
-    for (int i = 0; i < N; ++i) {
-      auto row = [&](LoopSignal sig) { return static_cast<Eigen::Index>(i * kLoopSignalsPerTable + static_cast<int>(sig)); };
-      Sr(row(LoopSignal::kReferenceAcceleration), 3 * i) = 1.0;
-      Sr(row(LoopSignal::kReferenceVelocity), 3 * i + 1) = 1.0;
-      Sr(row(LoopSignal::kReferenceDisplacement), 3 * i + 2) = 1.0;
-      Sx.row(row(LoopSignal::kMeasuredDisplacement)) = Cm.row(3 * i);
-      Sx.row(row(LoopSignal::kMeasuredVelocity)) = Cm.row(3 * i + 1);
-      Sx.row(row(LoopSignal::kMeasuredAcceleration)) = Cm.row(3 * i + 2);
-      Sx.row(row(LoopSignal::kMeasuredDeltaP)) = Cp.row(i);
-      Sx.row(row(LoopSignal::kMeasuredForce)) = area_[static_cast<std::size_t>(i)] * Cp.row(i);
-      Sx.row(row(LoopSignal::kTvcDrive)) = -Kfb_Cm.row(i);
-      Sr.row(row(LoopSignal::kTvcDrive)) = K_ref_.row(i);
-    }
+    const Eigen::MatrixXd Sx = S_meas_ * Cm;
+    const Eigen::MatrixXd& Sr = S_ref_;
     const auto& idx = dr.input_indices;
     Eigen::MatrixXd P = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(idx.size()), nS);
     for (std::size_t k = 0; k < idx.size(); ++k) P(static_cast<Eigen::Index>(k), static_cast<Eigen::Index>(idx[k])) = 1.0;
@@ -283,9 +217,9 @@ Eigen::MatrixXcd Simulator::digital_frf(double f_hz) const {
   Eigen::MatrixXcd R = Eigen::MatrixXcd::Zero(3 * N, N);
   const cd jw(0.0, w);
   for (int j = 0; j < N; ++j) {
-    R(3 * j, j) = 1.0;
-    R(3 * j + 1, j) = 1.0 / jw;
-    R(3 * j + 2, j) = 1.0 / (jw * jw);
+    R(reference_index(j, 0), j) = 1.0;
+    R(reference_index(j, 1), j) = 1.0 / jw;
+    R(reference_index(j, 2), j) = 1.0 / (jw * jw);
   }
   const Eigen::MatrixXcd X = M.partialPivLu().solve(zd * Gam.cast<cd>() * ff * R);
   Eigen::MatrixXcd H(N, N);

@@ -28,35 +28,14 @@
 #include <string>
 #include <vector>
 
-#include "compensators/compensator.hpp"
-#include "core/model.hpp"
-#include "core/motion.hpp"
+#include "shakearray/core/compensator.hpp"
+#include "shakearray/core/loop_signals.hpp"
+#include "shakearray/core/simulation_options.hpp"
+#include "shakearray/core/time_history.hpp"
+#include "shakearray/core/model.hpp"
+#include "shakearray/core/motion.hpp"
 
 namespace shakearray {
-
-struct SimulationOptions {
-  double sample_rate_hz = 4096.0;       // fs, 1024 to 8192
-  int delay_samples = 0;                // computational delay of whole samples
-  bool valve_flow_nonlinearity = false;
-  double supply_pressure_pa = 21.0e6;   // P_s, for the nonlinearity
-  bool drive_saturation = false;
-  double drive_limit = 1.0;             // |u_v| <= drive_limit (1 = full opening)
-  bool stroke_limit = false;
-  double stroke_m = 0.25;               // +- stroke of every actuator
-  bool sensor_noise = false;
-  double noise_displacement_m = 1e-5;   // standard deviations
-  double noise_velocity_m_s = 1e-4;
-  double noise_acceleration_m_s2 = 1e-2;
-  double noise_delta_p_pa = 1e3;
-  std::uint64_t seed = 1;
-  int adc_bits = 0;                     // 0 = no quantization
-  double adc_range_displacement_m = 0.25;  // +- full scale
-  double adc_range_velocity_m_s = 1.0;
-  double adc_range_acceleration_m_s2 = 20.0;
-  double adc_range_delta_p_pa = 21.0e6;
-  int rk4_substeps = 4;
-  void validate() const;
-};
 
 enum class RunStatus { kOk, kSaturated, kInterlock, kDiverged };
 [[nodiscard]] const char* to_string(RunStatus s) noexcept;
@@ -68,26 +47,6 @@ struct RunReport {
   std::size_t saturated_samples = 0;
   std::string message;                // for kInterlock and kDiverged: what and when
 };
-
-/// Logged signals, one row per tick. Columns: see channel_names().
-struct TimeHistory {
-  double fs_hz = 0.0;
-  int n_tables = 0;
-  std::vector<std::string> channels;
-  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> data;
-  std::size_t samples = 0;
-  [[nodiscard]] Eigen::Index column(const std::string& name) const;
-  /// One channel, the first `samples` rows.
-  [[nodiscard]] std::vector<double> channel(const std::string& name) const;
-};
-
-/// Per table, in this order.
-enum class Channel : int {
-  kCommandAcceleration, kCommandDisplacement, kDisplacement, kVelocity, kAcceleration,
-  kMeasuredAcceleration, kDrive, kActuatorForce, kDeltaP, kCount
-};
-inline constexpr int kChannelsPerTable = static_cast<int>(Channel::kCount);
-[[nodiscard]] std::string channel_name(int table, Channel c);
 
 class Simulator {
  public:
@@ -102,7 +61,7 @@ class Simulator {
   RunReport run(std::span<const Reference> refs, TimeHistory* log);
 
   /// Frequency view of this digital loop, hold and delay included exactly: the N x N
-  /// steady-state response of the sampled table accelerations to sampled sine commands
+  /// steady-state response of the sampled table accelerations to sampled sine references
   /// (references a = e^{jwt}, v = a/(jw), d = a/(jw)^2 per table) at f [Hz],
   ///   H_d = C_a [zI - Phi + z^{-d} Gamma K_fb C_m]^{-1} z^{-d} Gamma K_ref R(w),  z = e^{jwT}.
   /// Linear model only (no noise, quantization, saturation or valve nonlinearity). An LTI
@@ -128,17 +87,18 @@ class Simulator {
   double T_ = 0.0;
   Eigen::MatrixXd A_, B_, Phi_, Gamma_;
   Eigen::VectorXd balance_;  // balancing_scale(A_), for digital_frf
-  Eigen::MatrixXd C_meas_;   // 3N x nx: x_m, v_m, a_m per table
-  Eigen::MatrixXd C_log_;    // 4N x nx: a, force, delta_p, x per table... (see .cpp)
-  Eigen::MatrixXd K_ref_, K_fb_;  // N x 3N each
+  Eigen::MatrixXd C_meas_;   // 5N x nx: m of loop_signals.hpp (x_m, v_m, a_m, p_m, F_m per table)
+  Eigen::MatrixXd C_log_;    // 3N x nx: a, A_p p_L, p_L per table
+  Eigen::MatrixXd K_ref_, K_fb_;     // N x 3N, N x 5N: the TVC law on r and m
+  Eigen::MatrixXd S_ref_, S_meas_;   // loop signals from r and m (loop_signals.hpp)
   std::vector<double> flow_coeff_;  // c_h k_q per table (nonlinear flow)
   // Run state, sized in the constructor.
   Eigen::VectorXd x_, y_, r_, u_, u_applied_, k1_, k2_, k3_, k4_, xt_, logv_;
   Eigen::MatrixXd delay_line_;  // N x (delay + 1), ring buffer
-  Eigen::MatrixXd C_press_;     // N x nx: measured delta-p per table
   std::vector<double> area_;    // A_p per table
   std::unique_ptr<Compensator> compensator_;
-  std::vector<double> signals_, correction_;
+  Eigen::VectorXd signals_;
+  std::vector<double> correction_;
   std::size_t delay_head_ = 0;
   std::mt19937_64 rng_;
   std::normal_distribution<double> normal_{0.0, 1.0};

@@ -1,10 +1,10 @@
-#include "core/specimen.hpp"
+#include "shakearray/core/specimen.hpp"
 
 #include <cmath>
 #include <numbers>
 #include <stdexcept>
 
-#include "core/validate.hpp"
+#include "shakearray/core/validate.hpp"
 
 namespace shakearray {
 

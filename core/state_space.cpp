@@ -1,4 +1,4 @@
-#include "core/state_space.hpp"
+#include "shakearray/core/state_space.hpp"
 
 #include <cmath>
 #include <lapacke.h>
@@ -177,6 +177,67 @@ StateSpace close_loop(const StateSpace& plant, const StateSpace& controller, std
   s.states.insert(s.states.end(), controller.states.begin(), controller.states.end());
   s.inputs.assign(controller.inputs.begin(), controller.inputs.begin() + nr);
   s.outputs = plant.outputs;
+  return s;
+}
+
+namespace {
+StateSpace siso(Eigen::MatrixXd A, Eigen::MatrixXd B, Eigen::MatrixXd C, double d) {
+  StateSpace s;
+  s.A = std::move(A);
+  s.B = std::move(B);
+  s.C = std::move(C);
+  s.D = Eigen::MatrixXd::Constant(1, 1, d);
+  for (Eigen::Index i = 0; i < s.A.rows(); ++i) s.states.push_back({"x" + std::to_string(i), "1"});
+  s.inputs = {{"u", "1"}};
+  s.outputs = {{"y", "1"}};
+  return s;
+}
+}  // namespace
+
+StateSpace first_order(double b1, double b0, double a0) {
+  // (b1 s + b0)/(s + a0) = b1 + (b0 - b1 a0)/(s + a0)
+  return siso(Eigen::MatrixXd::Constant(1, 1, -a0), Eigen::MatrixXd::Constant(1, 1, 1.0),
+              Eigen::MatrixXd::Constant(1, 1, b0 - b1 * a0), b1);
+}
+
+StateSpace second_order(double b2, double b1, double b0, double a1, double a0) {
+  // Controllable canonical form of b2 + ((b1 - b2 a1) s + (b0 - b2 a0)) / (s^2 + a1 s + a0).
+  Eigen::MatrixXd A(2, 2), B(2, 1), C(1, 2);
+  A << 0.0, 1.0, -a0, -a1;
+  B << 0.0, 1.0;
+  C << b0 - b2 * a0, b1 - b2 * a1;
+  return siso(A, B, C, b2);
+}
+
+StateSpace gain(double k) { return siso(Eigen::MatrixXd(0, 0), Eigen::MatrixXd(0, 1), Eigen::MatrixXd(1, 0), k); }
+
+StateSpace append(const std::vector<StateSpace>& systems) {
+  StateSpace s;
+  Eigen::Index n = 0, m = 0, p = 0;
+  for (const auto& x : systems) n += x.nx(), m += x.nu(), p += x.ny();
+  s.A = Eigen::MatrixXd::Zero(n, n);
+  s.B = Eigen::MatrixXd::Zero(n, m);
+  s.C = Eigen::MatrixXd::Zero(p, n);
+  s.D = Eigen::MatrixXd::Zero(p, m);
+  Eigen::Index i = 0, j = 0, k = 0;
+  for (const auto& x : systems) {
+    s.A.block(i, i, x.nx(), x.nx()) = x.A;
+    s.B.block(i, j, x.nx(), x.nu()) = x.B;
+    s.C.block(k, i, x.ny(), x.nx()) = x.C;
+    s.D.block(k, j, x.ny(), x.nu()) = x.D;
+    s.states.insert(s.states.end(), x.states.begin(), x.states.end());
+    s.inputs.insert(s.inputs.end(), x.inputs.begin(), x.inputs.end());
+    s.outputs.insert(s.outputs.end(), x.outputs.begin(), x.outputs.end());
+    i += x.nx(), j += x.nu(), k += x.ny();
+  }
+  return s;
+}
+
+StateSpace named(StateSpace s, std::vector<Signal> inputs, std::vector<Signal> outputs) {
+  if (static_cast<Eigen::Index>(inputs.size()) != s.nu() || static_cast<Eigen::Index>(outputs.size()) != s.ny())
+    throw std::logic_error("named: signal lists do not match the system's size");
+  s.inputs = std::move(inputs);
+  s.outputs = std::move(outputs);
   return s;
 }
 

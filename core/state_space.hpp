@@ -35,6 +35,19 @@ struct StateSpace {
 /// `second` driven by `first`: first.outputs feed second.inputs one to one.
 [[nodiscard]] StateSpace series(const StateSpace& first, const StateSpace& second);
 
+/// Generic LTI blocks. Transfer-function building blocks as state spaces (one input, one
+/// output), to assemble realizations by `series`:
+///   first_order(b1, b0, a0)            = (b1 s + b0) / (s + a0)
+///   second_order(b2, b1, b0, a1, a0)   = (b2 s^2 + b1 s + b0) / (s^2 + a1 s + a0)
+///   gain(k)
+[[nodiscard]] StateSpace first_order(double b1, double b0, double a0);
+[[nodiscard]] StateSpace second_order(double b2, double b1, double b0, double a1, double a0);
+[[nodiscard]] StateSpace gain(double k);
+/// Block diagonal: each system on its own inputs and outputs.
+[[nodiscard]] StateSpace append(const std::vector<StateSpace>& systems);
+/// Renames the inputs and outputs (sizes must match).
+[[nodiscard]] StateSpace named(StateSpace s, std::vector<Signal> inputs, std::vector<Signal> outputs);
+
 /// The same system keeping only the listed outputs (in that order).
 [[nodiscard]] StateSpace select_outputs(const StateSpace& sys, std::span<const Eigen::Index> rows);
 

@@ -1,8 +1,8 @@
-#include "core/tvc.hpp"
+#include "shakearray/core/tvc.hpp"
 
 #include <numbers>
 
-#include "core/validate.hpp"
+#include "shakearray/core/validate.hpp"
 
 namespace shakearray {
 
@@ -26,7 +26,7 @@ StateSpace reference_generator(int n_tables) {
     s.C(3 * i + 1, v) = 1.0;
     s.C(3 * i + 2, d) = 1.0;
     const std::string tn = table_name(static_cast<int>(i));
-    s.inputs.push_back({tn + ".acceleration_command", "m/s^2"});
+    s.inputs.push_back({tn + ".reference_acceleration", "m/s^2"});
     s.states.push_back({tn + ".reference_velocity", "m/s"});
     s.states.push_back({tn + ".reference_displacement", "m"});
     s.outputs.push_back({tn + ".reference_acceleration", "m/s^2"});

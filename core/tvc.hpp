@@ -1,10 +1,10 @@
 #pragma once
 // Three-variable control (TVC), default structure (paper eq. 11, DESIGN.md).
 //
-// Reference generator, per table: from the acceleration command u [m/s^2] it forms the
+// Reference generator, per table: from the reference acceleration u [m/s^2] it forms the
 // consistent references a_r = u, v_r = integral of u, d_r = integral of v_r. In the time
 // view these come from the baseline-corrected record instead.
-//   inputs  table{i}.acceleration_command [m/s^2]
+//   inputs  table{i}.reference_acceleration [m/s^2]
 //   states  table{i}.reference_velocity [m/s], table{i}.reference_displacement [m]
 //   outputs table{i}.reference_{acceleration,velocity,displacement}
 //
@@ -30,8 +30,8 @@
 
 #include <complex>
 
-#include "core/params.hpp"
-#include "core/state_space.hpp"
+#include "shakearray/core/params.hpp"
+#include "shakearray/core/state_space.hpp"
 
 namespace shakearray {
 

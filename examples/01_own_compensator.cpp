@@ -1,17 +1,23 @@
-// 01: a compensator of your own, in one file: registered, chosen by a config line, run on
-// El Centro with the specimen, and checked. It feeds the measured interaction force,
-// F = M_T a_m - A_p p_m, back to the drive through a plain gain (FFC with C(s) = const).
-// Checks: with gain 0 the run is TVC's to the last digit; with the default gain it acts.
+// 01: a compensator of your own, in one file: described, registered, chosen by a config
+// line, run on El Centro with the specimen, and checked. It feeds the measured
+// interaction force, F = M_T a_m - A_p p_m, back to the drive through a plain gain (FFC
+// with C(s) = const). Checks: with gain 0 the run is TVC's to the last digit; with the
+// default gain it acts; and the conformance suite passes on it.
 #include <cstdio>
-#include "apps/shakearray/compensation.hpp"
-#include "apps/shakearray/simulation_run.hpp"
-#include "core/validate.hpp"
+
+#include "shakearray/experiments/conformance.hpp"
+#include "shakearray/experiments/run.hpp"
 
 namespace sa = shakearray;
 
 struct ForceGainParams {
   double gain_per_n = 5e-8;  // drive per newton of interaction force
-  void validate() const { sa::check::non_negative("compensator", "gain_per_n", gain_per_n); }
+  // Name, member, unit, limits and help, once: this reads, checks, lists and writes it.
+  static const sa::ParamTable<ForceGainParams>& table() {
+    static const sa::ParamTable<ForceGainParams> t{
+        sa::number("gain_per_n", &ForceGainParams::gain_per_n, "1/N", sa::Range::at_least(0.0), "drive per newton")};
+    return t;
+  }
 };
 
 class ForceGain final : public sa::Compensator {
@@ -27,19 +33,16 @@ class ForceGain final : public sa::Compensator {
     }
   }
   std::vector<std::string> required_signals() const override { return {"measured_acceleration", "measured_delta_p"}; }
+
  private:
   ForceGainParams p_;
   sa::TableParams t_;
 };
 
 int main() {
-  sa::app::registry().add({"force_gain", "interaction force times a gain, fed back to the drive",
-                           {{"gain_per_n", "1/N", "drive per newton", ForceGainParams{}.gain_per_n}},
-                           [](const sa::ParamReader& in, const sa::CompensatorContext& ctx) -> std::unique_ptr<sa::Compensator> {
-                             ForceGainParams p{in.number("gain_per_n")};
-                             p.validate();
-                             return std::make_unique<ForceGain>(*ctx.model, p);
-                           }});
+  sa::registry().add(sa::compensator_entry<ForceGainParams>(
+      "force_gain", "interaction force times a gain, fed back to the drive", ForceGainParams::table(),
+      [](const ForceGainParams& p, const sa::CompensatorContext& ctx) { return std::make_unique<ForceGain>(*ctx.model, p); }));
   sa::Config tvc, zero, mine;
   zero.merge_text("[compensator]\nname = \"force_gain\"\ngain_per_n = 0.0\n", "example");
   mine.merge_text("[compensator]\nname = \"force_gain\"\n", "example");  // the config line
@@ -47,13 +50,17 @@ int main() {
   sa::RunStatus status[3];
   int k = 0;
   for (const sa::Config* c : {&tvc, &zero, &mine}) {
-    const sa::app::SimulationRun r = sa::app::run_simulation(*c);
+    const sa::SimulationRun r = sa::run_simulation(*c);
     e[k] = r.metrics.tables[0].acceleration.nrms_error_percent;
     status[k++] = r.report.status;
   }
   std::printf("table 1 acceleration NRMS error: TVC %.4f %%, gain 0 %.4f %%, gain %g: %.4f %%\n", e[0], e[1],
               ForceGainParams{}.gain_per_n, e[2]);
-  const bool ok = status[1] == sa::RunStatus::kOk && status[2] == sa::RunStatus::kOk && e[1] == e[0] && e[2] != e[0];
+  // The conformance suite, as the test suite runs it on every built-in.
+  const sa::ConformanceReport conf = sa::check_conformance(sa::registry(), "force_gain");
+  std::printf("%s", conf.text().c_str());
+  const bool ok = status[1] == sa::RunStatus::kOk && status[2] == sa::RunStatus::kOk && e[1] == e[0] && e[2] != e[0] &&
+                  conf.passed();
   std::printf("%s\n", ok ? "example 01: ok" : "example 01: FAILED");
   return ok ? 0 : 1;
 }

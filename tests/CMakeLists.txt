@@ -4,6 +4,7 @@ include(GoogleTest)
 add_executable(shakearray_tests
   alloc_counter.cpp
   test_compensators.cpp
+  test_conformance.cpp
   test_state_space.cpp
   test_frequency_views.cpp
   test_tvc.cpp
@@ -13,7 +14,7 @@ add_executable(shakearray_tests
   test_time_view.cpp
   test_records.cpp
   test_metrics.cpp)
-target_link_libraries(shakearray_tests PRIVATE shakearray_app GTest::gtest_main shakearray_warnings)
+target_link_libraries(shakearray_tests PRIVATE shakearray_experiments GTest::gtest_main shakearray_warnings)
 target_compile_definitions(shakearray_tests PRIVATE SHAKEARRAY_BIN="$<TARGET_FILE:shakearray>"
   SHAKEARRAY_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(shakearray_tests shakearray)

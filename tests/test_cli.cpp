@@ -10,7 +10,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "core/loop.hpp"
+#include "shakearray/core/loop.hpp"
 #include "test_support.hpp"
 
 namespace shakearray {
@@ -83,7 +83,7 @@ TEST_F(Cli, FreqOnTheDefaultWritesCsvConfigAndBodeFigures) {
   EXPECT_EQ(cfg["array"]["tables"], 2);
   EXPECT_GT(cfg["specimen"]["derived"]["stiffness_n_per_m"].get<double>(), 0.0);
   EXPECT_EQ(cfg["closed_loop_poles"].size(), 20u);  // 9 states per table, 2 of the specimen
-  for (const char* png : {"bode_command1.png", "bode_command2.png"}) {
+  for (const char* png : {"bode_reference1.png", "bode_reference2.png"}) {
     ASSERT_TRUE(fs::exists(out / png)) << png;
     EXPECT_GT(fs::file_size(out / png), 20000u) << png;
   }
@@ -138,7 +138,7 @@ TEST_F(Cli, ExportedStateSpaceReproducesTheResponse) {
       (k[0] == 's' ? s.states : k[0] == 'i' ? s.inputs : s.outputs).push_back({sig["name"], sig["unit"]});
     }
   ASSERT_NO_THROW(s.check_dimensions());
-  EXPECT_EQ(s.inputs[0].name, "table1.acceleration_command");
+  EXPECT_EQ(s.inputs[0].name, "table1.reference_acceleration");
   EXPECT_EQ(s.inputs[0].unit, "m/s^2");
   const Eigen::Index a2 = s.output_index("table2.acceleration");
   const ClosedLoop loop = build_closed_loop(testing::model_with());
@@ -230,7 +230,7 @@ TEST_F(Cli, SimulateOnTheDefaultWritesHistoryMetricsAndFigures) {
   std::ifstream csv(out / "time_history.csv");
   std::string header;
   std::getline(csv, header);
-  EXPECT_EQ(header.rfind("t_s,table1.command_m_s2,table1.command_displacement_m,table1.displacement_m,"
+  EXPECT_EQ(header.rfind("t_s,table1.reference_acceleration_m_s2,table1.reference_displacement_m,table1.displacement_m,"
                          "table1.velocity_m_s,table1.acceleration_m_s2",
                          0),
             0u)

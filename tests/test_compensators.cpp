@@ -6,12 +6,12 @@
 #include <numbers>
 
 #include "alloc_counter.hpp"
-#include "apps/shakearray/compensation.hpp"
-#include "compensators/ffc.hpp"
-#include "compensators/notch.hpp"
-#include "core/analytic.hpp"
-#include "core/loop.hpp"
-#include "core/signal.hpp"
+#include "shakearray/experiments/run.hpp"
+#include "shakearray/compensators/ffc.hpp"
+#include "shakearray/compensators/notch.hpp"
+#include "shakearray/core/analytic.hpp"
+#include "shakearray/core/loop.hpp"
+#include "shakearray/core/signal.hpp"
 #include "test_support.hpp"
 
 namespace shakearray {
@@ -28,7 +28,7 @@ CompensatorContext context(const ModelParams& m, std::vector<std::string> measur
 
 std::string error_of(const std::string& name, const ParamMap& params, const CompensatorContext& ctx) {
   try {
-    (void)app::registry().create(name, params, ctx);
+    (void)registry().create(name, params, ctx);
   } catch (const std::invalid_argument& e) {
     return e.what();
   }
@@ -36,7 +36,7 @@ std::string error_of(const std::string& name, const ParamMap& params, const Comp
 }
 
 TEST(Registry, ListsEveryBuiltInWithItsParameters) {
-  const std::string text = app::describe_compensators(app::registry());
+  const std::string text = describe_compensators(registry());
   for (const char* name : {"ffc", "notch", "dob", "rfc"}) EXPECT_NE(text.find("\n" + std::string(name) + "\n"), std::string::npos) << name;
   EXPECT_NE(text.find("cutoff_hz           default 300 [Hz]"), std::string::npos) << text;
 }
@@ -72,7 +72,7 @@ TEST(Registry, SignalTheLoopDoesNotMeasureIsNamed) {
 }
 
 std::unique_ptr<Compensator> make(const std::string& name, const ModelParams& m, ParamMap p = {}) {
-  return app::registry().create(name, p, context(m));
+  return registry().create(name, p, context(m));
 }
 
 TEST(Compensators, StepAllocatesNothing) {
@@ -244,7 +244,7 @@ TEST(Compensators, AdaptiveNotchIdentifiesASineAndRunsStablyForOneTwoAndThreeTab
     for (double& a : r.acceleration_m_s2) a *= 0.2;
     integrate_periodic(r.acceleration_m_s2, 4096.0, &r.velocity_m_s, &r.displacement_m);
     std::vector<Reference> refs(static_cast<std::size_t>(N), integrate_reference(std::vector<double>(n, 0.0), 4096.0));
-    refs[0] = r;  // table 1 excited, the others commanded to rest: the H1 estimate is H11
+    refs[0] = r;  // table 1 excited, the others held at rest: the H1 estimate is H11
     TimeHistory log;
     ASSERT_EQ(sim.run(refs, &log).status, RunStatus::kOk) << N;
     std::vector<StateSpace> parts;

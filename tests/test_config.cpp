@@ -4,7 +4,7 @@
 #include <cstdio>
 #include <fstream>
 
-#include "core/config.hpp"
+#include "shakearray/core/config.hpp"
 #include "test_support.hpp"
 
 namespace shakearray {

@@ -2,9 +2,9 @@
 // N-table form) against the state-space realization assembled from the blocks.
 #include <gtest/gtest.h>
 
-#include "core/analytic.hpp"
-#include "core/loop.hpp"
-#include "core/plant.hpp"
+#include "shakearray/core/analytic.hpp"
+#include "shakearray/core/loop.hpp"
+#include "shakearray/core/plant.hpp"
 #include "test_support.hpp"
 
 namespace shakearray {

@@ -4,7 +4,7 @@
 #include <cmath>
 #include <numbers>
 
-#include "core/metrics.hpp"
+#include "shakearray/core/metrics.hpp"
 
 namespace shakearray {
 namespace {
@@ -47,7 +47,7 @@ TEST(Metrics, SynchronizationErrorIsThatOfTheRelativeMotion) {
   log.data = Eigen::MatrixXd::Zero(n, 2 * kChannelsPerTable).eval();
   log.samples = n;
   const auto r = chirp_like(1000.0, n);
-  const int cmd = static_cast<int>(Channel::kCommandAcceleration), acc = static_cast<int>(Channel::kAcceleration);
+  const int cmd = static_cast<int>(Channel::kReferenceAcceleration), acc = static_cast<int>(Channel::kAcceleration);
   for (std::size_t k = 0; k < n; ++k) {
     const auto K = static_cast<Eigen::Index>(k);
     for (int i = 0; i < 2; ++i) log.data(K, i * kChannelsPerTable + cmd) = r[k];

@@ -2,9 +2,9 @@
 // `shakearray paper` reports.
 #include <gtest/gtest.h>
 
-#include "apps/shakearray/paper_section2.hpp"
+#include "shakearray/experiments/paper.hpp"
 
-namespace shakearray::app::paper {
+namespace shakearray::paper {
 namespace {
 
 const Section2& section2() {
@@ -70,4 +70,4 @@ TEST(PaperSection2, RefinedPeakIsAtLeastTheGridMaximum) {
 }
 
 }  // namespace
-}  // namespace shakearray::app::paper
+}  // namespace shakearray::paper

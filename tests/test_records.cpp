@@ -6,9 +6,9 @@
 #include <filesystem>
 #include <fstream>
 
-#include "core/motion.hpp"
-#include "core/record.hpp"
-#include "core/signal.hpp"
+#include "shakearray/core/motion.hpp"
+#include "shakearray/core/record.hpp"
+#include "shakearray/core/signal.hpp"
 
 namespace shakearray {
 namespace {

@@ -3,7 +3,7 @@
 
 #include <numbers>
 
-#include "core/state_space.hpp"
+#include "shakearray/core/state_space.hpp"
 
 namespace shakearray {
 namespace {

@@ -6,9 +6,9 @@
 #include <string>
 #include <vector>
 
-#include "core/config.hpp"
-#include "core/motion.hpp"
-#include "core/state_space.hpp"
+#include "shakearray/core/config.hpp"
+#include "shakearray/core/motion.hpp"
+#include "shakearray/core/state_space.hpp"
 
 namespace shakearray::testing {
 

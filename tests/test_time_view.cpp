@@ -7,10 +7,10 @@
 #include <cstdlib>
 #include <new>
 
-#include "core/analytic.hpp"
-#include "core/loop.hpp"
-#include "core/signal.hpp"
-#include "core/simulator.hpp"
+#include "shakearray/core/analytic.hpp"
+#include "shakearray/core/loop.hpp"
+#include "shakearray/core/signal.hpp"
+#include "shakearray/core/simulator.hpp"
 #include "alloc_counter.hpp"
 #include "test_support.hpp"
 

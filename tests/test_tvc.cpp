@@ -3,8 +3,8 @@
 
 #include <cmath>
 
-#include "core/loop.hpp"
-#include "core/tvc.hpp"
+#include "shakearray/core/loop.hpp"
+#include "shakearray/core/tvc.hpp"
 #include "test_support.hpp"
 
 namespace shakearray {

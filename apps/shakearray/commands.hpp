@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "core/config.hpp"
+#include "shakearray/core/config.hpp"
 
 namespace shakearray::app {
 

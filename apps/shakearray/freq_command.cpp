@@ -1,11 +1,11 @@
 #include <cmath>
 #include <iostream>
 
-#include "apps/shakearray/commands.hpp"
-#include "apps/shakearray/compensation.hpp"
-#include "apps/shakearray/output_dir.hpp"
-#include "apps/shakearray/plots.hpp"
-#include "core/loop.hpp"
+#include "commands.hpp"
+#include "shakearray/experiments/run.hpp"
+#include "shakearray/experiments/output.hpp"
+#include "shakearray/experiments/figures.hpp"
+#include "shakearray/core/loop.hpp"
 
 namespace shakearray::app {
 
@@ -52,7 +52,7 @@ json matrix_json(const Eigen::MatrixXd& m) {
 json state_space_json(const ClosedLoop& loop) {
   const StateSpace& s = loop.system;
   return {{"description",
-           "ShakeArray N-table loop under three-variable control: acceleration commands in, plant outputs out"},
+           "ShakeArray N-table loop under three-variable control: reference accelerations in, plant outputs out"},
           {"convention", "x' = A x + B u, y = C x + D u; continuous time; SI units (each signal's unit given)"},
           {"A", matrix_json(s.A)},
           {"B", matrix_json(s.B)},
@@ -63,8 +63,9 @@ json state_space_json(const ClosedLoop& loop) {
           {"outputs", signals_json(s.outputs)},
           {"loop_poles", poles_json(loop.loop_poles)},
           {"note",
-           "The last 2N states are the reference generator's integrators (eigenvalues 0): feed-forward, outside "
-           "every feedback path. loop_poles are the eigenvalues of the rest, the closed feedback loop."}};
+           "The first 2N states (table{i}.reference_velocity, table{i}.reference_displacement) are the reference "
+           "generator's integrators (eigenvalues 0): feed-forward, outside every feedback path. loop_poles are the "
+           "eigenvalues of the rest, the closed feedback loop."}};
 }
 
 }  // namespace
@@ -101,9 +102,9 @@ int run_freq(const CommandLine& cl) {
     for (int j = 0; j < N; ++j) {
       BodeFigure fig;
       fig.csv = out.file("frequency_response.csv");
-      fig.png = out.file("bode_command" + std::to_string(j + 1) + ".png");
+      fig.png = out.file("bode_reference" + std::to_string(j + 1) + ".png");
       fig.title = std::string(comp ? "TVC + " + std::string(comp->name()) : std::string("TVC")) +
-                  " loop: acceleration of each table per acceleration command of table " + std::to_string(j + 1);
+                  " loop: acceleration of each table per reference acceleration of table " + std::to_string(j + 1);
       fig.f_min_hz = grid.f_min_hz;
       fig.f_max_hz = grid.f_max_hz;
       fig.band_lo_hz = 0.4;

@@ -6,8 +6,8 @@
 #include <string>
 #include <string_view>
 
-#include "apps/shakearray/commands.hpp"
-#include "apps/shakearray/compensation.hpp"
+#include "commands.hpp"
+#include "shakearray/experiments/run.hpp"
 
 namespace {
 
@@ -82,7 +82,7 @@ int main(int argc, char** argv) {
       return shakearray::app::run_paper(cl);
     }
     if (cl.subcommand == "compensators") {
-      std::cout << shakearray::app::describe_compensators(shakearray::app::registry());
+      std::cout << shakearray::describe_compensators(shakearray::registry());
       return 0;
     }
     if (cl.subcommand == "simulate") {

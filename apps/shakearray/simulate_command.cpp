@@ -1,11 +1,10 @@
 #include <cstdio>
 #include <iostream>
 
-#include "apps/shakearray/commands.hpp"
-#include "apps/shakearray/compensation.hpp"
-#include "apps/shakearray/output_dir.hpp"
-#include "apps/shakearray/plots.hpp"
-#include "apps/shakearray/simulation_run.hpp"
+#include "commands.hpp"
+#include "shakearray/experiments/run.hpp"
+#include "shakearray/experiments/output.hpp"
+#include "shakearray/experiments/figures.hpp"
 
 namespace shakearray::app {
 
@@ -15,22 +14,22 @@ void draw_run_figures(const StagedOutput& out, const std::string& csv, int n_tab
   acc.png = out.file("acceleration.png");
   acc.x_column = "t_s";
   acc.x_label = "time [s]";
-  acc.title = title + ": table acceleration, command and achieved";
+  acc.title = title + ": table acceleration, reference and achieved";
   for (int i = 0; i < n_tables; ++i) {
     const std::string t = "table" + std::to_string(i + 1);
-    acc.series.push_back({i, t + ".command_m_s2", "command"});
+    acc.series.push_back({i, t + ".reference_acceleration_m_s2", "reference"});
     acc.series.push_back({i, t + ".acceleration_m_s2", t + " achieved"});
     acc.panel_labels.push_back(t + " [m/s^2]");
   }
   draw_lines(acc);
   LineFigure disp = acc;
   disp.png = out.file("displacement.png");
-  disp.title = title + ": table displacement, command and achieved";
+  disp.title = title + ": table displacement, reference and achieved";
   disp.series.clear();
   disp.panel_labels.clear();
   for (int i = 0; i < n_tables; ++i) {
     const std::string t = "table" + std::to_string(i + 1);
-    disp.series.push_back({i, t + ".command_displacement_m", "command"});
+    disp.series.push_back({i, t + ".reference_displacement_m", "reference"});
     disp.series.push_back({i, t + ".displacement_m", t + " achieved"});
     disp.panel_labels.push_back(t + " [m]");
   }

@@ -1,12 +1,13 @@
 #pragma once
 // The extension point: a compensator reads every table's signals at one controller tick
-// and returns a correction for each table's drive.
+// and returns a correction for each table's drive. The loop defines this contract, so it
+// lives in core; compensators/ implements it (built-ins and the registry).
 //
-// Writing one (see examples/01_own_compensator.cpp, under 60 lines):
+// Writing one (see examples/01_own_compensator.cpp):
 //
 //   struct MyParams {                       // units in the field names
 //     double gain_s2_per_m = 0.001;
-//     void validate() const { check::non_negative("compensator", "gain_s2_per_m", gain_s2_per_m); }
+//     static const ParamTable<MyParams>& table();   // name, member, unit, limits, help: once
 //   };
 //   class MyCompensator final : public Compensator {
 //    public:
@@ -21,12 +22,16 @@
 //    private:
 //     MyParams p_;
 //   };
-//   registry.add({"mine", "what it does", {{"gain_s2_per_m", "s^2/m", "...", 0.001}}, factory});
+//   registry.add(compensator_entry<MyParams>("mine", "what it does", MyParams::table(),
+//       [](const MyParams& p, const CompensatorContext&) { return std::make_unique<MyCompensator>(p); }));
 //
 // Rules: step() is noexcept and allocates nothing (size buffers in the constructor); a
-// linear time-invariant compensator derives from LtiCompensator (lti.hpp) and so gives
-// the frequency view its exact continuous-time realization; parameters live in a value
-// struct whose validate() throws a sentence naming the field, the value and the limit.
+// linear time-invariant compensator derives from LtiCompensator (compensators/lti.hpp)
+// and so gives the frequency view its exact continuous-time realization; parameters live
+// in a value struct described once by a ParamTable (core/parameters.hpp), with a
+// validate() for what the table cannot say (limits that depend on another field or the
+// sample rate). The conformance suite (experiments/conformance.hpp) checks every rule
+// that can be checked, for any registered compensator.
 
 #include <iterator>
 #include <map>
@@ -40,7 +45,8 @@
 
 #include <Eigen/Dense>
 
-#include "core/state_space.hpp"
+#include "shakearray/core/parameters.hpp"
+#include "shakearray/core/state_space.hpp"
 
 namespace shakearray {
 
@@ -80,19 +86,32 @@ static_assert(std::size(kLoopSignalNames) == kLoopSignalsPerTable);
   throw std::invalid_argument("unknown loop signal '" + std::string(name) + "' (known: " + known + ")");
 }
 
+/// Where table `table`'s signal `s` sits in LoopSignals::values (table-major).
+[[nodiscard]] constexpr std::size_t loop_signal_index(int table, LoopSignal s) noexcept {
+  return static_cast<std::size_t>(table * kLoopSignalsPerTable + static_cast<int>(s));
+}
+
+/// "table3.measured_force" -> {2, kMeasuredForce}. Throws std::invalid_argument for a name
+/// not of the form table<N>.<signal> or an unknown signal.
+struct TableSignal {
+  int table = 0;  // 0-based
+  std::string signal;
+};
+[[nodiscard]] TableSignal split_table_signal(const std::string& name);
+[[nodiscard]] inline std::size_t loop_signal_index(const std::string& name) {
+  const TableSignal ts = split_table_signal(name);
+  return loop_signal_index(ts.table, parse_loop_signal(ts.signal));
+}
+
 struct LoopSignals {
   int n_tables = 0;
   double t_s = 0.0;   // time of this tick
   double dt_s = 0.0;  // controller period
   std::span<const double> values;  // n_tables x kLoopSignalsPerTable, table-major
   [[nodiscard]] double get(int table, LoopSignal s) const noexcept {
-    return values[static_cast<std::size_t>(table * kLoopSignalsPerTable + static_cast<int>(s))];
+    return values[loop_signal_index(table, s)];
   }
 };
-
-/// A compensator's parameters as given in the config ([compensator] table).
-using ParamValue = std::variant<double, std::string, bool>;
-using ParamMap = std::map<std::string, ParamValue>;
 
 /// The time-view form of an LTI compensator: z[k+1] = Ad z[k] + Bd u[k], y[k] = Cd z[k] +
 /// Dd u[k], input k read from LoopSignals::values[input_indices[k]], output j added to the

@@ -1,21 +1,22 @@
-#include "apps/shakearray/plots.hpp"
+#include "shakearray/experiments/figures.hpp"
 
 #include <cstdlib>
 #include <spawn.h>
 #include <stdexcept>
 #include <sys/wait.h>
 
-#include "core/validate.hpp"
+#include "shakearray/core/resources.hpp"
+#include "shakearray/core/validate.hpp"
 
 extern char** environ;
 
-namespace shakearray::app {
+namespace shakearray {
 
 void run_tool(const std::string& script, const std::vector<std::string>& args) {
   const char* env_python = std::getenv("SHAKEARRAY_PYTHON");
   const std::string python = env_python && *env_python ? env_python : SHAKEARRAY_DEFAULT_PYTHON;
   // -B: no __pycache__ written into the source tree.
-  std::vector<std::string> argv_s{python, "-B", std::string(SHAKEARRAY_TOOLS_DIR) + "/" + script};
+  std::vector<std::string> argv_s{python, "-B", (resource_dir("tools") / script).string()};
   argv_s.insert(argv_s.end(), args.begin(), args.end());
   std::vector<char*> argv;
   for (auto& a : argv_s) argv.push_back(a.data());
@@ -57,9 +58,9 @@ void draw_bode(const BodeFigure& fig) {
   run_tool("bode.py", args);
 }
 
-}  // namespace shakearray::app
+}  // namespace shakearray
 
-namespace shakearray::app {
+namespace shakearray {
 
 void draw_lines(const LineFigure& fig) {
   std::vector<std::string> args{"--csv=" + fig.csv.string(), "--out=" + fig.png.string(), "--x=" + fig.x_column,
@@ -75,4 +76,4 @@ void draw_lines(const LineFigure& fig) {
   run_tool("lines.py", args);
 }
 
-}  // namespace shakearray::app
+}  // namespace shakearray

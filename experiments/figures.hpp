@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-namespace shakearray::app {
+namespace shakearray {
 
 /// One curve of a Bode figure: the CSV columns PREFIX_re and PREFIX_im, and its legend.
 struct BodeCurve {
@@ -36,9 +36,9 @@ void draw_bode(const BodeFigure& fig);
 /// Runs tools/SCRIPT with arguments; throws std::runtime_error naming the script on failure.
 void run_tool(const std::string& script, const std::vector<std::string>& args);
 
-}  // namespace shakearray::app
+}  // namespace shakearray
 
-namespace shakearray::app {
+namespace shakearray {
 
 /// A stacked line figure drawn by tools/lines.py.
 struct LineFigure {
@@ -55,4 +55,4 @@ struct LineFigure {
 };
 void draw_lines(const LineFigure& fig);
 
-}  // namespace shakearray::app
+}  // namespace shakearray

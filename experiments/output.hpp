@@ -1,13 +1,22 @@
 #pragma once
-// An output folder that appears only when complete. Everything is written into a
-// staging folder beside the target; commit() swaps it into place. If the run fails
-// (the object is destroyed uncommitted) the staging folder is removed and any earlier
-// result at the target is left untouched.
+// Writing results: an output folder that appears only when complete, and the CSV and JSON
+// writers every run uses. Computing happens elsewhere (run.hpp, paper.hpp); these only
+// write.
+//
+// StagedOutput: everything is written into a staging folder beside the target;
+// commit() swaps it into place. If the run fails (the object is destroyed uncommitted)
+// the staging folder is removed and any earlier result at the target is left untouched.
 
+#include <cmath>
+#include <complex>
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <string>
+#include <vector>
 
-namespace shakearray::app {
+#include "shakearray/experiments/run.hpp"
+
+namespace shakearray {
 
 class StagedOutput {
  public:
@@ -30,15 +39,6 @@ class StagedOutput {
 /// Writes text to a file, throwing std::runtime_error naming the file on failure.
 void write_text(const std::filesystem::path& path, const std::string& text);
 
-}  // namespace shakearray::app
-
-#include <cmath>
-#include <complex>
-#include <utility>
-#include <vector>
-
-namespace shakearray::app {
-
 /// A named complex curve on a frequency grid; written as PREFIX_re, PREFIX_im.
 struct ComplexColumn {
   std::string prefix;
@@ -50,14 +50,20 @@ struct ComplexColumn {
 void write_real_csv(const std::filesystem::path& path, const std::vector<std::string>& names,
                     const std::vector<std::vector<double>>& columns, std::size_t step = 1);
 
+/// CSV with f_hz then PREFIX_re, PREFIX_im for each column, 10 significant digits.
+void write_complex_csv(const std::filesystem::path& path, const std::vector<double>& f_hz,
+                       const std::vector<ComplexColumn>& columns);
+
 /// printf-style formatting of one number, e.g. format_number(3.14159, "%.2f") == "3.14".
 [[nodiscard]] std::string format_number(double v, const char* fmt);
 
 /// 20 log10 |h|.
 [[nodiscard]] inline double db(std::complex<double> h) { return 20.0 * std::log10(std::abs(h)); }
 
-/// CSV with f_hz then PREFIX_re, PREFIX_im for each column, 10 significant digits.
-void write_complex_csv(const std::filesystem::path& path, const std::vector<double>& f_hz,
-                       const std::vector<ComplexColumn>& columns);
+/// t_s then every channel of the log, every `decimation`-th sample.
+void write_time_history_csv(const std::filesystem::path& path, const TimeHistory& log, int decimation);
 
-}  // namespace shakearray::app
+/// metrics.json of a run: status, record, reference, per-table tracking, synchronization.
+[[nodiscard]] nlohmann::json metrics_json(const SimulationRun& run);
+
+}  // namespace shakearray

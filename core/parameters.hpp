@@ -1,0 +1,200 @@
+#pragma once
+// One description per parameter. A parameter's name (with its unit suffix), the struct
+// member it lives in, its unit, its limits and its help text are written once, in a
+// ParamTable, and that table drives everything else:
+//   read_params()      a ParamMap (from TOML or --set) into the struct, defaults kept,
+//                      unknown names and wrong types refused;
+//   check_params()     the limits, with a sentence naming the field, the value and the limit;
+//   param_values()     the struct back into a ParamMap (config.json);
+//   param_specs()      the type-erased description (`shakearray compensators`).
+//
+// Example (a compensator's parameters):
+//
+//   struct MyParams {
+//     double gain_s2_per_m = 0.001;
+//     std::string mode = "fast";
+//     static const ParamTable<MyParams>& table() {
+//       static const ParamTable<MyParams> t{
+//           number("gain_s2_per_m", &MyParams::gain_s2_per_m, "s^2/m", Range::at_least(0.0), "drive per m/s^2"),
+//           choice("mode", &MyParams::mode, {"fast", "slow"}, "which variant"),
+//       };
+//       return t;
+//     }
+//   };
+
+#include <cmath>
+#include <functional>
+#include <limits>
+#include <map>
+#include <stdexcept>
+#include <string>
+#include <variant>
+#include <vector>
+
+#include "shakearray/core/validate.hpp"
+
+namespace shakearray {
+
+/// A parameter's value as given in a config ([compensator] table) or --set.
+using ParamValue = std::variant<double, std::string, bool>;
+using ParamMap = std::map<std::string, ParamValue>;
+
+/// "12.5", "delta_p", "true".
+[[nodiscard]] inline std::string to_string(const ParamValue& v) {
+  if (const auto* d = std::get_if<double>(&v)) return check::format_value(*d);
+  if (const auto* s = std::get_if<std::string>(&v)) return *s;
+  return std::get<bool>(v) ? "true" : "false";
+}
+
+/// Limits of a number: lo <= v (or lo < v) and v < hi (or v <= hi); infinite ends are open.
+struct Range {
+  double lo = -std::numeric_limits<double>::infinity();
+  double hi = std::numeric_limits<double>::infinity();
+  bool lo_inclusive = false, hi_inclusive = false;
+
+  [[nodiscard]] static Range any() { return {}; }
+  [[nodiscard]] static Range above(double lo) { return {lo, std::numeric_limits<double>::infinity(), false, false}; }
+  [[nodiscard]] static Range at_least(double lo) { return {lo, std::numeric_limits<double>::infinity(), true, false}; }
+  /// lo <= v < hi
+  [[nodiscard]] static Range half_open(double lo, double hi) { return {lo, hi, true, false}; }
+  /// lo <= v <= hi
+  [[nodiscard]] static Range closed(double lo, double hi) { return {lo, hi, true, true}; }
+
+  [[nodiscard]] bool contains(double v) const noexcept {
+    if (!std::isfinite(v)) return false;
+    const bool lo_ok = lo_inclusive ? v >= lo : v > lo;
+    const bool hi_ok = hi_inclusive ? v <= hi : v < hi;
+    return lo_ok && hi_ok;
+  }
+  /// "must be > 0", "must be >= 0", "must be in [-0.99, 0.99)", "" for any finite number.
+  [[nodiscard]] std::string text() const {
+    const bool has_lo = std::isfinite(lo), has_hi = std::isfinite(hi);
+    if (has_lo && has_hi)
+      return "must be in " + std::string(lo_inclusive ? "[" : "(") + check::format_value(lo) + ", " +
+             check::format_value(hi) + (hi_inclusive ? "]" : ")");
+    if (has_lo) return std::string("must be ") + (lo_inclusive ? ">= " : "> ") + check::format_value(lo);
+    if (has_hi) return std::string("must be ") + (hi_inclusive ? "<= " : "< ") + check::format_value(hi);
+    return "";
+  }
+};
+
+/// The type-erased description of one parameter.
+struct ParamSpec {
+  std::string name;         // with its unit suffix, e.g. "cutoff_hz"
+  std::string unit;         // "Hz", "1", ... ("" for words and flags)
+  std::string help;
+  ParamValue default_value;
+  Range range;                       // numbers
+  std::vector<std::string> choices;  // words; empty = any
+  /// "in [-0.99, 0.99)", "> 0", "given_motion | free_table", "" (no limit).
+  [[nodiscard]] std::string limits_text() const;
+};
+
+/// One parameter of the struct P: its description, and typed access to its member.
+template <class P>
+struct ParamField {
+  std::string name;
+  std::string unit;
+  std::string help;
+  Range range;
+  std::vector<std::string> choices;
+  std::function<ParamValue(const P&)> get;
+  std::function<bool(P&, const ParamValue&)> set;  // false: the value is of the wrong type
+};
+
+template <class P>
+using ParamTable = std::vector<ParamField<P>>;
+
+namespace detail {
+template <class P, class T>
+ParamField<P> field(std::string name, T P::*member, std::string unit, Range range, std::vector<std::string> choices,
+                    std::string help) {
+  return {std::move(name),
+          std::move(unit),
+          std::move(help),
+          range,
+          std::move(choices),
+          [member](const P& p) { return ParamValue(p.*member); },
+          [member](P& p, const ParamValue& v) {
+            const T* x = std::get_if<T>(&v);
+            if (x) p.*member = *x;
+            return x != nullptr;
+          }};
+}
+}  // namespace detail
+
+template <class P>
+[[nodiscard]] ParamField<P> number(std::string name, double P::*member, std::string unit, Range range, std::string help) {
+  return detail::field(std::move(name), member, std::move(unit), range, {}, std::move(help));
+}
+template <class P>
+[[nodiscard]] ParamField<P> choice(std::string name, std::string P::*member, std::vector<std::string> choices,
+                                   std::string help) {
+  return detail::field(std::move(name), member, "", Range{}, std::move(choices), std::move(help));
+}
+template <class P>
+[[nodiscard]] ParamField<P> flag(std::string name, bool P::*member, std::string help) {
+  return detail::field(std::move(name), member, "", Range{}, {}, std::move(help));
+}
+
+namespace detail {
+[[noreturn]] void unknown_parameter(const std::string& owner, const std::string& name, const std::vector<std::string>& known);
+[[noreturn]] void wrong_type(const std::string& where, const std::string& name, const ParamValue& given,
+                             const ParamValue& wanted);
+void check_number(const std::string& where, const std::string& name, double v, const Range& r);
+void check_choice(const std::string& where, const std::string& name, const std::string& v,
+                  const std::vector<std::string>& choices);
+}  // namespace detail
+
+/// Throws std::invalid_argument naming the first field outside its limits,
+/// e.g. "compensator.force_error = 1.5 must be in [-0.99, 0.99)".
+template <class P>
+void check_params(const ParamTable<P>& table, const P& p, const std::string& where) {
+  for (const ParamField<P>& f : table) {
+    const ParamValue v = f.get(p);
+    if (const auto* d = std::get_if<double>(&v)) detail::check_number(where, f.name, *d, f.range);
+    if (const auto* t = std::get_if<std::string>(&v)) detail::check_choice(where, f.name, *t, f.choices);
+  }
+}
+
+/// The struct's values as a map, one entry per field.
+template <class P>
+[[nodiscard]] ParamMap param_values(const ParamTable<P>& table, const P& p) {
+  ParamMap out;
+  for (const ParamField<P>& f : table) out[f.name] = f.get(p);
+  return out;
+}
+
+/// The description, with the defaults of P{}.
+template <class P>
+[[nodiscard]] std::vector<ParamSpec> param_specs(const ParamTable<P>& table) {
+  const P d{};
+  std::vector<ParamSpec> out;
+  for (const ParamField<P>& f : table) {
+    out.push_back(ParamSpec{f.name, f.unit, f.help, f.get(d), f.range, f.choices});
+  }
+  return out;
+}
+
+/// P{} overwritten by the given values. Throws std::invalid_argument for a name the table
+/// does not have (listing those it has; `owner` names whose parameters they are) or a
+/// value of the wrong type. Limits are not checked here (check_params).
+template <class P>
+[[nodiscard]] P read_params(const ParamTable<P>& table, const ParamMap& given, const std::string& owner,
+                            const std::string& where) {
+  P p{};
+  for (const auto& [name, value] : given) {
+    const ParamField<P>* field = nullptr;
+    for (const ParamField<P>& f : table)
+      if (f.name == name) field = &f;
+    if (!field) {
+      std::vector<std::string> known;
+      for (const ParamField<P>& f : table) known.push_back(f.name);
+      detail::unknown_parameter(owner, name, known);
+    }
+    if (!field->set(p, value)) detail::wrong_type(where, name, value, field->get(P{}));
+  }
+  return p;
+}
+
+}  // namespace shakearray

@@ -1,0 +1,26 @@
+#pragma once
+// Where ShakeArray finds what it ships beside the code: the ground-motion records
+// (datasets/) and the figure scripts (tools/). No build path is compiled in; the folder
+// holding datasets/ and tools/ is, in this order:
+//   1. $SHAKEARRAY_DATA_DIR, if set;
+//   2. <folder of the running program>/../share/shakearray: the installed layout
+//      (bin/shakearray, share/shakearray/), and the build tree, where CMake makes
+//      <build>/share/shakearray link to the source tree's datasets/ and tools/;
+//   3. the installed location of this library's package, <prefix>/share/shakearray
+//      (CMAKE_INSTALL_PREFIX at configure time: for programs of a user's own, linked
+//      against the installed package).
+// The first that holds the wanted subfolder wins.
+
+#include <filesystem>
+#include <string>
+
+namespace shakearray {
+
+/// The folder `sub` ("datasets" or "tools") by the search above. Throws
+/// std::runtime_error listing where it looked if none holds it.
+[[nodiscard]] std::filesystem::path resource_dir(const std::string& sub);
+
+/// Every place resource_dir() looks, in order (for messages and `--help`).
+[[nodiscard]] std::string resource_search_path();
+
+}  // namespace shakearray

@@ -1,0 +1,11 @@
+# Runs built from a configuration, the paper's sections (computed), and their writers.
+add_library(shakearray_experiments STATIC
+  conformance.cpp
+  figures.cpp
+  output.cpp
+  paper.cpp
+  paper_report.cpp
+  run.cpp)
+shakearray_library(shakearray_experiments experiments)
+target_link_libraries(shakearray_experiments PUBLIC shakearray_compensators)
+target_compile_definitions(shakearray_experiments PRIVATE SHAKEARRAY_DEFAULT_PYTHON="${SHAKEARRAY_PYTHON}")

@@ -1,0 +1,57 @@
+#pragma once
+// The conformance suite: what every compensator must do, checked for any registered one,
+// so that a user's compensator is tested the moment it is registered. For each number of
+// tables N (1, 2, 3 by default), on the default configuration with N tables (the lumped
+// specimen on all of them):
+//   builds          the registry builds it with the given parameters (defaults if none);
+//   finite          1000 steps on seeded signals of plausible size give finite corrections;
+//   no allocation   step() allocates nothing, counted by the caller's counter (a program
+//                   that replaces operator new, as tests/alloc_counter.cpp does); without
+//                   one the check is reported as skipped;
+//   reset           reset() gives the same run again: two time-view runs (1 s of seeded
+//                   noise, core/simulator.hpp, which resets the compensator) log the same
+//                   samples, bit for bit, and so do two step sequences around a reset();
+//   views agree     (LTI compensators, realization() given) the time view (step()) and
+//                   the frequency view (the realization) agree: each input driven alone by
+//                   a sine at 1, 5 and 20 Hz for 8 s, the last second fitted by least squares
+//                   to a sine, a cosine and a constant, gives the realization's response
+//                   within 1e-3 of the largest response of that input (Tustin's frequency
+//                   warping at 20 Hz and 4096 Hz is 8e-5).
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "shakearray/compensators/registry.hpp"
+
+namespace shakearray {
+
+struct ConformanceCheck {
+  std::string name;  // "builds", "finite", "no allocation", "reset", "views agree"
+  int n_tables = 0;
+  bool passed = false;
+  bool skipped = false;
+  std::string detail;
+};
+
+struct ConformanceReport {
+  std::string compensator;
+  std::vector<ConformanceCheck> checks;
+  /// Every check passed or was skipped.
+  [[nodiscard]] bool passed() const noexcept;
+  /// One line per check.
+  [[nodiscard]] std::string text() const;
+};
+
+struct ConformanceOptions {
+  std::vector<int> n_tables{1, 2, 3};
+  ParamMap params;  // the compensator's parameters (empty: its defaults)
+  double sample_rate_hz = 4096.0;
+  /// Runs f and returns how many allocations it made; empty: "no allocation" is skipped.
+  std::function<long(const std::function<void()>& f)> count_allocations;
+};
+
+[[nodiscard]] ConformanceReport check_conformance(const CompensatorRegistry& registry, const std::string& name,
+                                                  const ConformanceOptions& options = {});
+
+}  // namespace shakearray

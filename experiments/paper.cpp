@@ -1,0 +1,370 @@
+#include "shakearray/experiments/paper.hpp"
+
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+
+#include "shakearray/compensators/ffc.hpp"
+#include "shakearray/core/analytic.hpp"
+#include "shakearray/core/loop.hpp"
+#include "shakearray/experiments/output.hpp"
+
+namespace shakearray::paper {
+
+namespace {
+
+using cd = std::complex<double>;
+
+std::vector<double> to_db(const std::vector<cd>& h) {
+  std::vector<double> out;
+  out.reserve(h.size());
+  for (cd x : h) out.push_back(db(x));
+  return out;
+}
+
+// Refines a grid extremum with the exact response of element (i, j).
+FrfExtremum refined(const ClosedLoop& loop, int i, int j, const std::vector<double>& f, FrfExtremum coarse,
+                    bool maximize) {
+  if (!coarse.found()) return coarse;
+  std::size_t k = 0;
+  while (k + 1 < f.size() && f[k] < coarse.f_hz) ++k;
+  const double left = f[k > 0 ? k - 1 : 0], right = f[std::min(k + 1, f.size() - 1)];
+  return refine_extremum([&](double fr) { return db(loop.acceleration_frf(fr)(i, j)); }, coarse, left, right,
+                         maximize);
+}
+
+Config with(const Config& base, const std::vector<std::string>& sets) {
+  Config c = base;
+  for (const auto& s : sets) c.set(s);
+  return c;
+}
+
+std::unique_ptr<Compensator> build(const Config& c) {
+  const ModelParams p = c.model();
+  return make_compensator(c, p, c.simulation_options().sample_rate_hz);
+}
+
+Curve state_space_curve(const std::string& id, const std::string& label, const Config& c, const std::vector<double>& f) {
+  Curve k;
+  k.id = id;
+  k.label = label;
+  const std::unique_ptr<Compensator> comp = build(c);
+  try {
+    const SweepCurve s = compute_curve(c, f, 0.0, comp ? comp->realization() : nullptr);
+    k.h11 = s.h11;
+    k.h12 = s.h12;
+    k.features = s.features;
+  } catch (const UnstableLoopError& e) {
+    k.stable = false;
+    k.note = e.what();
+  }
+  return k;
+}
+
+// The ideal (improper) FFC inverse, analytic view: no state space can hold it.
+Curve ideal_ffc_curve(const std::string& id, const std::string& label, const Config& c, const std::vector<double>& f) {
+  Curve k;
+  k.id = id;
+  k.label = label;
+  const ModelParams p = c.model();
+  const auto spec = c.compensator_spec();
+  const auto get = [&](const char* key, double d) {
+    return spec.params.contains(key) ? std::get<double>(spec.params.at(key)) : d;
+  };
+  const std::string inverse =
+      spec.params.contains("inverse") ? std::get<std::string>(spec.params.at("inverse")) : FfcParams{}.inverse;
+  for (double fk : f) {
+    const cd s(0.0, 2.0 * std::numbers::pi * fk);
+    const analytic::ForceFeedbackAt ffc{ffc_inverse(p.tables[0], inverse, s), get("acceleration_error", 0.0),
+                                        get("force_error", 0.0)};
+    const Eigen::MatrixXcd H = analytic::lumped_transfer_matrix(p, s, &ffc);
+    k.h11.push_back(H(0, 0));
+    k.h12.push_back(H(1, 0));
+  }
+  k.features = grid_features(f, k.h11, k.h12, p.lumped->natural_frequency_hz);
+  return k;
+}
+
+// H1 estimate of H11 and H12 from a seeded noise run on table 1 (adaptive compensators).
+Curve measured_curve(const std::string& id, const std::string& label, const Config& c, const std::vector<double>& f) {
+  Curve k;
+  k.id = id;
+  k.label = label;
+  const ModelParams p = c.model();
+  const SimulationOptions o = c.simulation_options();
+  const FrfMeasurementOptions how;  // 200 s, the first 20 s (adaptation, start-up) left out
+  const MeasuredFrf m = measure_frf(p, o, build(c), how);
+  if (m.outputs.empty()) {
+    k.stable = false;
+    k.note = m.report.message;
+    return k;
+  }
+  const FrfEstimate& e11 = m.outputs[0];
+  const FrfEstimate& e21 = m.outputs[1];
+  // Onto the report's grid by nearest estimate bin (0.125 Hz apart).
+  const double df = o.sample_rate_hz / static_cast<double>(how.segment_length);
+  for (double fk : f) {
+    const auto b = static_cast<std::size_t>(std::llround(fk / df));
+    k.h11.push_back(e11.h[std::min(b, e11.h.size() - 1)]);
+    k.h12.push_back(e21.h[std::min(b, e21.h.size() - 1)]);
+  }
+  // Features on the estimate's own grid (the report grid repeats its bins).
+  const std::vector<double> fe(e11.f_hz.begin() + 1, e11.f_hz.end());
+  const std::vector<cd> h11e(e11.h.begin() + 1, e11.h.end()), h21e(e21.h.begin() + 1, e21.h.end());
+  k.features = grid_features(fe, h11e, h21e, p.lumped->natural_frequency_hz);
+  k.note = "H1 estimate from a " + format_number(how.duration_s, "%g") + " s noise run";
+  return k;
+}
+
+// |H| at f0 (nearest grid point) [dB].
+double db_at(const std::vector<double>& f, const std::vector<cd>& h, double f0) {
+  std::size_t best = 0;
+  for (std::size_t k = 0; k < f.size(); ++k)
+    if (std::abs(f[k] - f0) < std::abs(f[best] - f0)) best = k;
+  return db(h[best]);
+}
+
+}  // namespace
+
+const Sweep& Section2::sweep(const std::string& id) const {
+  for (const Sweep& s : sweeps)
+    if (s.id == id) return s;
+  throw std::out_of_range("Section 2 has no sweep '" + id + "'");
+}
+
+const Curve& CurveSet::at(const std::string& id) const {
+  for (const Curve& c : curves)
+    if (c.id == id) return c;
+  throw std::out_of_range("no curve '" + id + "'");
+}
+
+std::vector<Curve> CurveSet::pick(const std::vector<std::string>& ids) const {
+  std::vector<Curve> out;
+  for (const auto& id : ids) out.push_back(at(id));
+  return out;
+}
+
+const SimulationRun& CompensationSection::run(const std::string& name) const {
+  const auto it = runs.find(name);
+  if (it == runs.end()) throw std::out_of_range("no El Centro run '" + name + "'");
+  return it->second;
+}
+
+double bandwidth_hz(const std::vector<double>& f, const std::vector<cd>& h11) {
+  for (std::size_t k = 0; k < f.size(); ++k)
+    if (f[k] > 20.0 && db(h11[k]) < -3.0) return f[k];
+  return f.back();
+}
+
+CurveFeatures grid_features(const std::vector<double>& f, const std::vector<std::complex<double>>& h11,
+                            const std::vector<std::complex<double>>& h12, double fp) {
+  const std::vector<double> m11 = to_db(h11), m12 = to_db(h12);
+  CurveFeatures c;
+  c.h11_peak = highest_local_peak(f, m11, 0.5 * fp, 2.0 * fp);
+  c.h11_notch = deepest_notch(f, m11, 0.5 * fp, 2.0 * fp);
+  c.h12_peak = max_in_band(f, m12, 0.4, 50.0);
+  return c;
+}
+
+SweepCurve compute_curve(const Config& config, const std::vector<double>& f, double value, const StateSpace* comp) {
+  const ModelParams p = config.model();
+  const ClosedLoop loop = build_closed_loop(p, comp);
+  require_stable(loop);
+  SweepCurve c;
+  c.value = value;
+  for (double fk : f) {
+    const Eigen::MatrixXcd H = loop.acceleration_frf(fk);
+    c.h11.push_back(H(0, 0));
+    c.h12.push_back(H(1, 0));  // the paper's H12: reference of table 1 to acceleration of table 2
+  }
+  const double fp = p.lumped->natural_frequency_hz;
+  const std::vector<double> m11 = to_db(c.h11), m12 = to_db(c.h12);
+  c.features.h11_peak = refined(loop, 0, 0, f, highest_local_peak(f, m11, 0.5 * fp, 2.0 * fp), true);
+  c.features.h11_notch = refined(loop, 0, 0, f, deepest_notch(f, m11, 0.5 * fp, 2.0 * fp), false);
+  c.features.h12_peak = refined(loop, 1, 0, f, max_in_band(f, m12, 0.4, 50.0), true);
+  return c;
+}
+
+Section2 compute_section2(const Config& base) {
+  Section2 s2;
+  s2.f_hz = log_frequencies(0.1, 100.0, 1500);
+  {
+    Config bare = base;
+    bare.set("specimen.model=none");
+    const ClosedLoop loop = build_closed_loop(bare.model());
+    require_stable(loop);
+    for (double f : s2.f_hz) s2.bare_h11.push_back(loop.acceleration_frf(f)(0, 0));
+  }
+  struct Spec {
+    Sweep sweep;
+    std::vector<std::string> held;
+    std::vector<double> values;
+  };
+  // The paper's figures do not give their curves' values in the text; these bracket the
+  // held values the paper names (Section 2) and the Section 4 specimen.
+  std::vector<Spec> specs{
+      {{"mass", "specimen.mass_kg", "specimen mass", "M_p", "kg", "f_p = 5 Hz, ζ_p = 0.035", 3, 4, {}},
+       {"specimen.natural_frequency_hz=5", "specimen.damping_ratio=0.035"},
+       {4000, 8000, 12000, 16000, 20000}},
+      {{"frequency", "specimen.natural_frequency_hz", "specimen natural frequency", "f_p", "Hz",
+        "M_p = 12000 kg, ζ_p = 0.035", 5, 6, {}},
+       {"specimen.mass_kg=12000", "specimen.damping_ratio=0.035"},
+       {3, 5, 7, 9, 11}},
+      {{"damping", "specimen.damping_ratio", "specimen damping ratio", "ζ_p", "", "M_p = 12000 kg, f_p = 5 Hz", 7,
+        8, {}},
+       {"specimen.mass_kg=12000", "specimen.natural_frequency_hz=5"},
+       {0.01, 0.035, 0.05, 0.1, 0.2}},
+  };
+  for (Spec& spec : specs) {
+    Config held = base;
+    held.set("specimen.model=lumped");
+    for (const auto& h : spec.held) held.set(h);
+    for (double v : spec.values) {
+      Config c = held;
+      c.set(spec.sweep.key + "=" + format_number(v, "%.17g"));
+      spec.sweep.curves.push_back(compute_curve(c, s2.f_hz, v));
+    }
+    s2.sweeps.push_back(std::move(spec.sweep));
+  }
+  return s2;
+}
+
+ModelSummary compute_model_summary(const Config& config) {
+  ModelSummary s;
+  s.model = config.model();
+  Config bare = config;
+  bare.set("specimen.model=none");
+  const ClosedLoop loop = build_closed_loop(bare.model());
+  s.bare_h11_min_db = 1e9;
+  s.bare_h11_max_db = -1e9;
+  for (double f : log_frequencies(0.4, 50.0, 800)) {
+    const double d = db(loop.acceleration_frf(f)(0, 0));
+    s.bare_h11_min_db = std::min(s.bare_h11_min_db, d);
+    s.bare_h11_max_db = std::max(s.bare_h11_max_db, d);
+  }
+  s.bare_stable = loop.stable();
+  s.bare_least_damping_ratio = 1.0;
+  for (const auto& z : loop.loop_poles) s.bare_least_damping_ratio = std::min(s.bare_least_damping_ratio, -z.real() / std::abs(z));
+  s.has_section4_specimen = s.model.lumped.has_value();
+  if (s.has_section4_specimen) s.section4_tvc = compute_curve(config, log_frequencies(0.1, 100.0, 1500), 0.0).features;
+  return s;
+}
+
+TimeSection compute_time_section(const Config& base) {
+  TimeSection ts;
+  Config bare = base;
+  bare.set("specimen.model=none");
+  ts.bare = run_simulation(bare);
+  ts.with_specimen = run_simulation(base);
+  return ts;
+}
+
+CompensationSection compute_compensation_section(const Config& base, const TimeSection& tvc) {
+  CompensationSection cs;
+  const ModelParams p0 = base.model();
+  if (!p0.lumped) throw std::invalid_argument("the compensation sections need the paper's lumped specimen");
+  cs.fp_hz = p0.lumped->natural_frequency_hz;
+  cs.ffc_cutoff_hz = FfcParams{}.cutoff_hz;
+  cs.f_hz = log_frequencies(0.1, 100.0, 2000);
+  const std::vector<double>& f = cs.f_hz;
+  const Config ffc = with(base, {"compensator.name=ffc"});
+  const Config free = with(ffc, {"compensator.inverse=free_table"});
+
+  // Figures 11-12.
+  cs.ffc.curves = {
+      state_space_curve("bare", "TVC, no specimen", with(base, {"specimen.model=none"}), f),
+      state_space_curve("tvc", "TVC, with specimen", base, f),
+      state_space_curve("ffc", "TVC + FFC given_motion (realized)", ffc, f),
+      ideal_ffc_curve("ideal", "TVC + FFC given_motion (ideal inverse)", ffc, f),
+      state_space_curve("free", "TVC + FFC free_table, eq. 13 (realized)", free, f),
+      ideal_ffc_curve("freeideal", "TVC + FFC free_table, eq. 13 (ideal inverse)", free, f),
+  };
+  cs.ffc.curves[0].has_h12 = false;  // the bare tables do not couple
+
+  // Figures 17-20.
+  for (double e : {0.0, 0.05, 0.10, 0.15}) {
+    const std::string pct = format_number(100.0 * e, "%g"), v = format_number(e, "%g");
+    cs.alpha.curves.push_back(
+        state_space_curve("a" + pct, "alpha = " + pct + " %", with(ffc, {"compensator.acceleration_error=" + v}), f));
+    cs.gamma.curves.push_back(
+        state_space_curve("g" + pct, "gamma = " + pct + " %", with(ffc, {"compensator.force_error=" + v}), f));
+  }
+
+  // Baselines, and the robustness of each to a 15 % error in what it relies on.
+  cs.baselines.curves = {
+      cs.ffc.at("tvc"),
+      cs.ffc.at("ffc"),
+      state_space_curve("rfc", "TVC + RFC (Tang et al.)", with(base, {"compensator.name=rfc"}), f),
+      state_space_curve("dob", "TVC + DOB (Iwasaki et al.)", with(base, {"compensator.name=dob"}), f),
+      measured_curve("notch", "TVC + adaptive notch (Seki et al.), H1 from the time view",
+                     with(base, {"compensator.name=notch"}), f),
+  };
+  cs.robustness.curves = {
+      cs.gamma.at("g15"),
+      state_space_curve("rfc_k15", "TVC + RFC, model stiffness 15 % high",
+                        with(base, {"compensator.name=rfc", "compensator.stiffness_error=0.15"}), f),
+      state_space_curve("rfc_m15", "TVC + RFC, model mass 15 % high",
+                        with(base, {"compensator.name=rfc", "compensator.mass_error=0.15"}), f),
+      state_space_curve("dob_m15", "TVC + DOB, nominal table mass 15 % high",
+                        with(base, {"compensator.name=dob", "compensator.mass_error=0.15"}), f),
+  };
+  cs.robustness.curves[0].label = "TVC + FFC, gamma = 15 %";
+
+  // El Centro with the specimen under each compensator.
+  for (const char* name : {"ffc", "rfc", "dob", "notch"})
+    cs.runs.emplace(name, run_simulation(with(base, {std::string("compensator.name=") + name})));
+
+  // Headline numbers.
+  Headline& h = cs.headline;
+  const Curve& tvc_c = cs.ffc.at("tvc");
+  const Curve& ffc_c = cs.ffc.at("ffc");
+  h.fp_hz = cs.fp_hz;
+  h.h12_tvc_at_fp_db = db_at(f, tvc_c.h12, cs.fp_hz);
+  h.h12_tvc_peak = tvc_c.features.h12_peak;
+  h.h12_ffc_at_fp_db = db_at(f, ffc_c.h12, cs.fp_hz);
+  h.h12_ideal_at_fp_db = db_at(f, cs.ffc.at("ideal").h12, cs.fp_hz);
+  h.h12_ffc_peak = ffc_c.features.h12_peak;
+  h.h12_drop_5hz_db = db_at(f, tvc_c.h12, 5.0) - db_at(f, ffc_c.h12, 5.0);
+  h.h12_drop_2hz_db = db_at(f, tvc_c.h12, 2.0) - db_at(f, ffc_c.h12, 2.0);
+  h.h12_drop_0p1hz_db = db_at(f, tvc_c.h12, 0.1) - db_at(f, ffc_c.h12, 0.1);
+  h.h12_gamma15_peak = cs.gamma.at("g15").features.h12_peak;
+  for (const CurveSet* set : {&cs.alpha, &cs.gamma}) {
+    double worst = 0.0;
+    for (const Curve& c : set->curves) {
+      if (!c.stable) continue;
+      const double edge = 0.5 * bandwidth_hz(f, c.h11);
+      for (std::size_t k = 0; k < f.size(); ++k)
+        if (f[k] >= 0.4 && f[k] <= edge) worst = std::max(worst, std::abs(db(c.h11[k])));
+    }
+    (set == &cs.alpha ? h.h11_worst_alpha_db : h.h11_worst_gamma_db) = worst;
+  }
+  h.bandwidth_gamma0_hz = bandwidth_hz(f, cs.gamma.at("g0").h11);
+  h.bandwidth_gamma15_hz = bandwidth_hz(f, cs.gamma.at("g15").h11);
+  h.j2_bare_pct = tvc.bare.metrics.tables[0].acceleration.nrms_error_percent;
+  h.j2_tvc_pct = tvc.with_specimen.metrics.tables[0].acceleration.nrms_error_percent;
+  h.j2_ffc_pct = cs.run("ffc").metrics.tables[0].acceleration.nrms_error_percent;
+  h.free_table_stable = cs.ffc.at("free").stable;
+  h.free_table_note = cs.ffc.at("free").note;
+  return cs;
+}
+
+Paper compute_paper(const Config& config) {
+  // Bad input fails before anything is computed.
+  if (const ModelParams p = config.model(); p.n_tables() < 2)
+    throw std::invalid_argument("paper reproduces a dual-table study: array.tables = " + std::to_string(p.n_tables()) +
+                                " must be >= 2");
+  if (const auto comp = config.compensator_spec(); comp.name != "none")
+    throw std::invalid_argument("paper sets its own compensators case by case: compensator.name = \"" + comp.name +
+                                "\" must be \"none\" here (use simulate or freq for one of your choice)");
+  Paper paper;
+  paper.model = compute_model_summary(config);
+  paper.section2 = compute_section2(config);
+  paper.section4 = compute_time_section(config);
+  for (const SimulationRun* r : {&paper.section4.bare, &paper.section4.with_specimen})
+    if (r->stopped()) throw std::runtime_error("paper: the El Centro run " + r->report.message);
+  paper.has_compensation = paper.model.has_section4_specimen;
+  if (paper.has_compensation) paper.compensation = compute_compensation_section(config, paper.section4);
+  return paper;
+}
+
+}  // namespace shakearray::paper

@@ -1,0 +1,98 @@
+#include "shakearray/experiments/run.hpp"
+
+#include <algorithm>
+
+namespace shakearray {
+
+CompensatorRegistry& registry() {
+  static CompensatorRegistry r = builtin_registry();
+  return r;
+}
+
+std::unique_ptr<Compensator> make_compensator(const Config& config, const ModelParams& model, double fs) {
+  const Config::CompensatorSpec spec = config.compensator_spec();
+  if (spec.name == "none") return nullptr;
+  CompensatorContext ctx;
+  ctx.model = &model;
+  ctx.sample_rate_hz = fs;
+  ctx.measured = config.measured_signals();
+  return registry().create(spec.name, spec.params, ctx);
+}
+
+nlohmann::json resolved_config_json(const Config& config) {
+  nlohmann::json j = config.resolved_json();
+  const Config::CompensatorSpec spec = config.compensator_spec();
+  if (spec.name == "none") return j;
+  const ParamMap all = registry().entry(spec.name).resolve(spec.params, config.simulation_options().sample_rate_hz);
+  for (const auto& [name, v] : all) std::visit([&](const auto& x) { j["compensator"][name] = x; }, v);
+  return j;
+}
+
+std::string describe_compensators(const CompensatorRegistry& r) {
+  std::string out = "compensators (config: [compensator] name = \"...\", then its parameters as keys):\n";
+  for (const CompensatorEntry& e : r.entries()) {
+    out += "\n" + e.name + "\n  " + e.summary + "\n";
+    std::size_t w = 4;
+    for (const ParamSpec& p : e.params) w = std::max(w, p.name.size());
+    for (const ParamSpec& p : e.params) {
+      std::string name = p.name;
+      name.resize(w, ' ');
+      const std::string limits = p.limits_text();
+      out += "  " + name + "  default " + to_string(p.default_value) + (p.unit.empty() ? "" : " [" + p.unit + "]") +
+             (limits.empty() ? "" : ", " + limits) + ": " + p.help + "\n";
+    }
+  }
+  return out;
+}
+
+SimulationRun run_simulation(const Config& config) {
+  const ModelParams params = config.model();
+  const SimulationOptions options = config.simulation_options();
+  const MotionProcessing processing = config.motion_processing();
+  const Config::OutputOptions output = config.simulation_output();
+  SimulationRun run;
+  run.record = load_record(config.record_spec());
+  run.reference = prepare_reference(run.record, processing, options.sample_rate_hz);
+  const TableParams& t = params.tables[0];
+  check_table_limits(run.reference, t.stroke_m, t.max_velocity_m_s());
+  Simulator sim(params, options, make_compensator(config, params, options.sample_rate_hz));
+  run.report = sim.run(std::span<const Reference>(&run.reference, 1), &run.log);
+  run.metrics = compute_metrics(run.log, output.band_lo_hz, output.band_hi_hz);
+  return run;
+}
+
+MeasuredFrf measure_frf(const ModelParams& model, const SimulationOptions& options,
+                        std::unique_ptr<Compensator> compensator, const FrfMeasurementOptions& how) {
+  const int N = model.n_tables();
+  if (how.input_table < 0 || how.input_table >= N)
+    throw std::invalid_argument("measure_frf: input table " + std::to_string(how.input_table + 1) + " of " +
+                                std::to_string(N));
+  const double fs = options.sample_rate_hz;
+  const auto n = static_cast<std::size_t>(fs * how.duration_s);
+  const auto skip = static_cast<std::size_t>(fs * how.discard_s);
+  if (n < skip + how.segment_length)
+    throw std::invalid_argument("measure_frf: " + std::to_string(how.duration_s) + " s leave less than one segment");
+  Reference excited;
+  excited.fs_hz = fs;
+  excited.acceleration_m_s2 = band_limited_noise(n, fs, how.f_lo_hz, how.f_hi_hz, how.seed);
+  for (double& a : excited.acceleration_m_s2) a *= how.rms_m_s2;
+  integrate_periodic(excited.acceleration_m_s2, fs, &excited.velocity_m_s, &excited.displacement_m);
+  const Reference rest = integrate_reference(std::vector<double>(n, 0.0), fs);
+  std::vector<Reference> refs(static_cast<std::size_t>(N), rest);
+  refs[static_cast<std::size_t>(how.input_table)] = excited;
+  Simulator sim(model, options, std::move(compensator));
+  TimeHistory log;
+  MeasuredFrf out;
+  out.report = sim.run(refs, &log);
+  if (out.report.status == RunStatus::kDiverged || out.report.status == RunStatus::kInterlock) return out;
+  const std::vector<double> u(excited.acceleration_m_s2.begin() + static_cast<std::ptrdiff_t>(skip),
+                              excited.acceleration_m_s2.end());
+  for (int i = 0; i < N; ++i) {
+    const std::vector<double> y = log.channel(channel_name(i, Channel::kAcceleration));
+    out.outputs.push_back(
+        h1_estimate(u, std::vector<double>(y.begin() + static_cast<std::ptrdiff_t>(skip), y.end()), fs, how.segment_length));
+  }
+  return out;
+}
+
+}  // namespace shakearray

@@ -1,0 +1,76 @@
+#pragma once
+// Runs built from a configuration: the compensator it names, one time-view run on its
+// record, and an H1 measurement of the loop's transfer matrix from a noise run. Every
+// program (the CLI, tests, examples, the Python module) calls these; none rebuilds them.
+
+#include <cstdint>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "shakearray/compensators/registry.hpp"
+#include "shakearray/core/config.hpp"
+#include "shakearray/core/metrics.hpp"
+#include "shakearray/core/motion.hpp"
+#include "shakearray/core/signal.hpp"
+#include "shakearray/core/simulator.hpp"
+
+namespace shakearray {
+
+/// The registry every run uses: the built-ins, and whatever a program of a user's own adds
+/// before it runs anything.
+[[nodiscard]] CompensatorRegistry& registry();
+
+/// The configured compensator (nullptr for "none"); throws std::invalid_argument for an
+/// unknown name, a bad parameter or a signal the loop does not measure.
+[[nodiscard]] std::unique_ptr<Compensator> make_compensator(const Config& config, const ModelParams& model,
+                                                            double sample_rate_hz);
+
+/// config.resolved_json() with the compensator's parameters completed by its defaults.
+[[nodiscard]] nlohmann::json resolved_config_json(const Config& config);
+
+/// The text of `shakearray compensators`: every entry with its parameters, units,
+/// defaults, limits and help.
+[[nodiscard]] std::string describe_compensators(const CompensatorRegistry& r);
+
+/// One time-view run: the record, its references, the run's report, log and metrics.
+struct SimulationRun {
+  GroundMotion record;
+  Reference reference;
+  RunReport report;
+  TimeHistory log;
+  RunMetrics metrics;
+  /// Diverged or interlock tripped (the log then ends there).
+  [[nodiscard]] bool stopped() const noexcept {
+    return report.status == RunStatus::kDiverged || report.status == RunStatus::kInterlock;
+  }
+};
+
+/// Loads and prepares the record, checks it against the table's stroke and velocity
+/// (LimitError), runs the loop with the configured compensator and computes the metrics.
+/// Throws for bad input only; a run that diverges returns with report.status saying so.
+[[nodiscard]] SimulationRun run_simulation(const Config& config);
+
+/// How measure_frf excites the loop.
+struct FrfMeasurementOptions {
+  int input_table = 0;             // 0-based: this table gets the noise, the others rest
+  double duration_s = 200.0;
+  double discard_s = 20.0;         // start-up and adaptation, left out of the estimate
+  double f_lo_hz = 0.1, f_hi_hz = 150.0;  // band of the noise
+  double rms_m_s2 = 0.3;           // acceleration RMS of the reference
+  std::size_t segment_length = 32768;     // Welch segments (0.125 Hz at 4096 Hz)
+  std::uint64_t seed = 20261213;
+};
+
+/// The H1 estimate of column `input_table` of the loop's transfer matrix, as a lab
+/// measures it: seeded band-limited noise as the reference acceleration of one table, the
+/// others at rest, and h1_estimate (core/signal.hpp) from that reference to each table's
+/// true acceleration.
+struct MeasuredFrf {
+  std::vector<FrfEstimate> outputs;  // one per table i: H_{i, input_table}
+  RunReport report;                  // of the noise run; a stopped run leaves outputs empty
+};
+[[nodiscard]] MeasuredFrf measure_frf(const ModelParams& model, const SimulationOptions& options,
+                                      std::unique_ptr<Compensator> compensator, const FrfMeasurementOptions& how = {});
+
+}  // namespace shakearray
