@@ -66,9 +66,10 @@ void report(const char* name, Simulator& sim) {
   const double sd = std::sqrt(var / static_cast<double>(ms.size() - 1));
   const double worst = *std::max_element(ms.begin(), ms.end());
   const double sim_s = s.reference.duration_s();
-  std::printf("%-44s %zu ticks (%.2f s simulated, record %.2f s): mean %.2f ms, sd %.2f ms, worst %.2f ms; "
-              "real-time factor %.0f (mean), %.0f (worst)\n",
-              name, s.reference.size(), sim_s, s.record_s, mean, sd, worst, 1e3 * sim_s / mean, 1e3 * sim_s / worst);
+  std::printf(
+      "%-44s %zu ticks (%.2f s simulated, record %.2f s): mean %.2f ms, sd %.2f ms, worst %.2f ms; "
+      "real-time factor %.0f (mean), %.0f (worst)\n",
+      name, s.reference.size(), sim_s, s.record_s, mean, sd, worst, 1e3 * sim_s / mean, 1e3 * sim_s / worst);
 }
 
 }  // namespace

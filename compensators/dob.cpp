@@ -18,7 +18,8 @@ const ParamTable<DobParams>& DobParams::table() {
 void DobParams::validate(double fs) const {
   check_params(table(), *this, "compensator");
   if (cutoff_hz >= 0.5 * fs)
-    check::fail("compensator", "cutoff_hz", cutoff_hz, "must be below the Nyquist frequency " + check::format_value(0.5 * fs) + " Hz");
+    check::fail("compensator", "cutoff_hz", cutoff_hz,
+                "must be below the Nyquist frequency " + check::format_value(0.5 * fs) + " Hz");
 }
 
 StateSpace dob_realization(const ModelParams& model, const DobParams& p) {
@@ -28,14 +29,15 @@ StateSpace dob_realization(const ModelParams& model, const DobParams& p) {
     const TableParams& t = model.tables[static_cast<std::size_t>(i)];
     const double wv = 2.0 * std::numbers::pi * t.valve.natural_frequency_hz, zv = t.valve.damping_ratio;
     const double A = t.piston_area_m2, M = (1.0 + p.mass_error) * t.mass_kg;
-    const double h2 = M * t.oil_volume_m3 / (4.0 * t.bulk_modulus_pa * A * A), h1 = M * t.total_flow_pressure_coefficient() / (A * A);
+    const double h2 = M * t.oil_volume_m3 / (4.0 * t.bulk_modulus_pa * A * A),
+                 h1 = M * t.total_flow_pressure_coefficient() / (A * A);
     const double kp = t.flow_gain_m3_per_s / A;
     // Q P_n^-1 = wq^4 (h2 s^2 + h1 s + 1)(s^2 + 2 zv wv s + wv^2) / (kp wv^2 (s + wq)^4), and Q.
     const StateSpace qp = series(series(second_order(h2, h1, 1.0, 2.0 * wq, wq * wq),
                                         second_order(1.0, 2.0 * zv * wv, wv * wv, 2.0 * wq, wq * wq)),
                                  gain(std::pow(wq, 4) / (kp * wv * wv)));
-    const StateSpace q = series(second_order(0.0, 0.0, wq * wq, 2.0 * wq, wq * wq),
-                                second_order(0.0, 0.0, wq * wq, 2.0 * wq, wq * wq));
+    const StateSpace q =
+        series(second_order(0.0, 0.0, wq * wq, 2.0 * wq, wq * wq), second_order(0.0, 0.0, wq * wq, 2.0 * wq, wq * wq));
     // y = QP v_m - Q (u_tvc + c), c = -y  (Q strictly proper, so no algebraic loop):
     // with z = [x_qp; x_q] and y = Cqp x_qp + Dqp v_m - Cq x_q,
     //   x_qp' = Aqp x_qp + Bqp v_m

@@ -18,8 +18,8 @@
 namespace shakearray {
 
 struct DobParams {
-  double cutoff_hz = 5.0;    // of Q
-  double mass_error = 0.0;   // relative error of the nominal table mass
+  double cutoff_hz = 5.0;   // of Q
+  double mass_error = 0.0;  // relative error of the nominal table mass
   [[nodiscard]] static const ParamTable<DobParams>& table();
   /// The table's limits, and cutoff_hz below the Nyquist frequency.
   void validate(double sample_rate_hz) const;

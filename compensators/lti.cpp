@@ -5,7 +5,6 @@
 
 namespace shakearray {
 
-
 LtiCompensator::LtiCompensator(StateSpace sys, double fs) : continuous_(std::move(sys)) {
   continuous_.check_dimensions();
   for (const Signal& s : continuous_.inputs) {

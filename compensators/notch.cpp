@@ -18,11 +18,14 @@ const ParamTable<NotchParams>& NotchParams::table() {
              "memory of the frequency identification (recursive least squares with forgetting)"),
       number("smoothing_s", &NotchParams::smoothing_s, "s", Range::above(0.0),
              "time constant with which the band pass follows the identified frequency"),
-      number("f_min_hz", &NotchParams::f_min_hz, "Hz", Range::above(0.0), "lowest frequency the identification may settle on"),
-      number("f_max_hz", &NotchParams::f_max_hz, "Hz", Range::above(0.0), "highest frequency the identification may settle on"),
+      number("f_min_hz", &NotchParams::f_min_hz, "Hz", Range::above(0.0),
+             "lowest frequency the identification may settle on"),
+      number("f_max_hz", &NotchParams::f_max_hz, "Hz", Range::above(0.0),
+             "highest frequency the identification may settle on"),
       number("initial_frequency_hz", &NotchParams::initial_frequency_hz, "Hz", Range::above(0.0),
              "where the identification starts"),
-      flag("adapt", &NotchParams::adapt, "false keeps the band pass at initial_frequency_hz (a fixed, linear compensator)"),
+      flag("adapt", &NotchParams::adapt,
+           "false keeps the band pass at initial_frequency_hz (a fixed, linear compensator)"),
   };
   return t;
 }
@@ -77,13 +80,15 @@ void AdaptiveNotchCompensator::step(const LoopSignals& in, std::span<double> out
     TableState& s = st_[static_cast<std::size_t>(i)];
     const double am = in.get(i, LoopSignal::kMeasuredAcceleration);
     const double e = am - in.get(i, LoopSignal::kReferenceAcceleration);
-    s.sum += mass_[static_cast<std::size_t>(i)] * am - area_[static_cast<std::size_t>(i)] * in.get(i, LoopSignal::kMeasuredDeltaP);
+    s.sum += mass_[static_cast<std::size_t>(i)] * am -
+             area_[static_cast<std::size_t>(i)] * in.get(i, LoopSignal::kMeasuredDeltaP);
     if (update) {  // identification, once per block
       const double ed = s.sum / decimation_;
       s.sum = 0.0;
       s.num = lambda_ * s.num + (ed + s.e2) * s.e1;
       s.den = lambda_ * s.den + s.e1 * s.e1;
-      if (p_.adapt && s.den > 1e-300) s.theta = std::clamp(-s.num / s.den, theta_lo_, theta_hi_);  // rises with frequency
+      if (p_.adapt && s.den > 1e-300)
+        s.theta = std::clamp(-s.num / s.den, theta_lo_, theta_hi_);  // rises with frequency
       s.e2 = s.e1, s.e1 = ed;
     }
     // Band pass at the (smoothed) identified frequency, bilinear with the centre prewarped.

@@ -6,14 +6,14 @@
 // Per table i:
 //   identification  on the measured interaction force F = M_T a_m - A_p p_m (the specimen's
 //                   pull, whose dominant frequency is the interaction's; the tracking error
-//                   itself is dominated by TVC's own roll-off), the adaptive notch N(z) = 1 + theta z^-1 + z^-2, theta = -2 cos(w T_d),
-//                   whose zeros sit on the unit circle at +-w, placed to minimize its output
-//                   power: recursive least squares with forgetting,
+//                   itself is dominated by TVC's own roll-off), the adaptive notch N(z) = 1 + theta z^-1 + z^-2, theta
+//                   = -2 cos(w T_d), whose zeros sit on the unit circle at +-w, placed to minimize its output power:
+//                   recursive least squares with forgetting,
 //                     theta = -sum lambda^j (e[k-j] + e[k-j-2]) e[k-j-1] / sum lambda^j e[k-j-1]^2,
 //                   exact for a single sinusoid (e[k] + e[k-2] = 2 cos(w T_d) e[k-1]; here e
-//                   stands for F). It runs on F block-averaged down to about 256 Hz (at 4096 Hz theta would move by only
-//                   4e-5 per Hz); theta is kept within [f_min_hz, f_max_hz], and the memory
-//                   1 / (1 - lambda) is memory_s.
+//                   stands for F). It runs on F block-averaged down to about 256 Hz (at 4096 Hz theta would move by
+//                   only 4e-5 per Hz); theta is kept within [f_min_hz, f_max_hz], and the memory 1 / (1 - lambda) is
+//                   memory_s.
 //   compensation    correction = -gain * BP(z) e on the tracking error e = a_m - a_r, BP the
 //                   bilinear band pass
 //                     (2 zeta w s) / (s^2 + 2 zeta w s + w^2)   at the identified w,
@@ -29,13 +29,13 @@
 namespace shakearray {
 
 struct NotchParams {
-  double gain_s2_per_m = 0.02;     // drive per m/s^2 of error at the identified frequency
-  double damping_ratio = 0.1;      // of the band pass
-  double memory_s = 2.0;           // forgetting of the identification
-  double smoothing_s = 0.5;        // time constant of the frequency the band pass uses
+  double gain_s2_per_m = 0.02;  // drive per m/s^2 of error at the identified frequency
+  double damping_ratio = 0.1;   // of the band pass
+  double memory_s = 2.0;        // forgetting of the identification
+  double smoothing_s = 0.5;     // time constant of the frequency the band pass uses
   double f_min_hz = 1.0, f_max_hz = 40.0;
   double initial_frequency_hz = 5.0;
-  bool adapt = true;               // false: the band pass stays at initial_frequency_hz (LTI)
+  bool adapt = true;  // false: the band pass stays at initial_frequency_hz (LTI)
   [[nodiscard]] static const ParamTable<NotchParams>& table();
   /// The table's limits, f_max_hz > f_min_hz, f_max_hz below a quarter of the
   /// identification rate, initial_frequency_hz within [f_min_hz, f_max_hz].

@@ -34,8 +34,9 @@ std::unique_ptr<Compensator> CompensatorRegistry::create(const std::string& name
     if (std::find(ctx.measured.begin(), ctx.measured.end(), what) == ctx.measured.end()) {
       std::string list;
       for (const auto& m : ctx.measured) list += (list.empty() ? "" : ", ") + ("\"" + m + "\"");
-      throw std::invalid_argument("compensator '" + name + "' needs the " + sig + " signal, but the loop does not measure " +
-                                  what + " (sensors.measured = [" + list + "])");
+      throw std::invalid_argument("compensator '" + name + "' needs the " + sig +
+                                  " signal, but the loop does not measure " + what + " (sensors.measured = [" + list +
+                                  "])");
     }
   }
   return c;

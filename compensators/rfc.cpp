@@ -22,14 +22,16 @@ const ParamTable<RfcParams>& RfcParams::table() {
 void RfcParams::validate(double fs) const {
   check_params(table(), *this, "compensator");
   if (cutoff_hz >= 0.5 * fs)
-    check::fail("compensator", "cutoff_hz", cutoff_hz, "must be below the Nyquist frequency " + check::format_value(0.5 * fs) + " Hz");
+    check::fail("compensator", "cutoff_hz", cutoff_hz,
+                "must be below the Nyquist frequency " + check::format_value(0.5 * fs) + " Hz");
 }
 
 StateSpace rfc_realization(const ModelParams& model, const RfcParams& p) {
   const Specimen& sp = model.specimen;
   const int N = model.n_tables();
   const Eigen::Index n = sp.interior_dofs(), nb = sp.boundary_dofs();
-  if (nb == 0) throw std::invalid_argument("compensator 'rfc' needs a specimen attached to the tables (specimen.model)");
+  if (nb == 0)
+    throw std::invalid_argument("compensator 'rfc' needs a specimen attached to the tables (specimen.model)");
   const Eigen::MatrixXd K = (1.0 + p.stiffness_error) * sp.stiffness_n_per_m, C = sp.damping_n_s_per_m;
   const Eigen::MatrixXd M = (1.0 + p.mass_error) * sp.mass_kg;
   // The model specimen: states [q; q'], inputs [x_b (nb); v_b (nb)], outputs the force on
@@ -54,14 +56,18 @@ StateSpace rfc_realization(const ModelParams& model, const RfcParams& p) {
   for (Eigen::Index b = 0; b < nb; ++b) sum(sp.attachment_tables[static_cast<std::size_t>(b)], b) = 1.0;
   s.C = sum * Cb;
   s.D = sum * Db;
-  for (Eigen::Index j = 0; j < n; ++j) s.states.push_back({"rfc.model." + sp.dof_names[static_cast<std::size_t>(j)] + ".q", "m"});
-  for (Eigen::Index j = 0; j < n; ++j) s.states.push_back({"rfc.model." + sp.dof_names[static_cast<std::size_t>(j)] + ".qdot", "m/s"});
+  for (Eigen::Index j = 0; j < n; ++j)
+    s.states.push_back({"rfc.model." + sp.dof_names[static_cast<std::size_t>(j)] + ".q", "m"});
+  for (Eigen::Index j = 0; j < n; ++j)
+    s.states.push_back({"rfc.model." + sp.dof_names[static_cast<std::size_t>(j)] + ".qdot", "m/s"});
   for (const char* kind : {"measured_displacement", "measured_velocity"})
     for (Eigen::Index b = 0; b < nb; ++b)
-      s.inputs.push_back({"table" + std::to_string(sp.attachment_tables[static_cast<std::size_t>(b)] + 1) + "." + kind, ""});
+      s.inputs.push_back(
+          {"table" + std::to_string(sp.attachment_tables[static_cast<std::size_t>(b)] + 1) + "." + kind, ""});
   for (int i = 0; i < N; ++i) s.outputs.push_back({"table" + std::to_string(i + 1) + ".specimen_force", "N"});
   std::vector<StateSpace> chains;
-  for (int i = 0; i < N; ++i) chains.push_back(inverse_chain(model.tables[static_cast<std::size_t>(i)], p.inverse, p.cutoff_hz));
+  for (int i = 0; i < N; ++i)
+    chains.push_back(inverse_chain(model.tables[static_cast<std::size_t>(i)], p.inverse, p.cutoff_hz));
   StateSpace out = series(s, append(chains));
   out.inputs = s.inputs;
   out.outputs.clear();

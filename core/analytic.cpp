@@ -21,7 +21,9 @@ cd g3(const TvcGains& g, cd s) { return g.ka_ref_s2_per_m + g.kv_ref_s_per_m / s
 cd g4(const TableParams& t, const TvcGains& g, cd s) {
   return second_order(t.sensor, s) * (g.ka_fb_s2_per_m + g.kv_fb_s_per_m / s + g.kd_fb_per_m / (s * s));
 }
-cd valve_factor(const TableParams& t, cd s) { return t.flow_gain_m3_per_s * second_order(t.valve, s) / t.piston_area_m2; }
+cd valve_factor(const TableParams& t, cd s) {
+  return t.flow_gain_m3_per_s * second_order(t.valve, s) / t.piston_area_m2;
+}
 }  // namespace
 
 DualTableResponse paper_eq11(const TableParams& t, const LumpedSpecimen& sp, const TvcGains& g, cd s) {

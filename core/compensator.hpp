@@ -36,8 +36,8 @@
 #include <iterator>
 #include <map>
 #include <memory>
-#include <stdexcept>
 #include <span>
+#include <stdexcept>
 #include <string>
 #include <string_view>
 #include <variant>
@@ -105,12 +105,10 @@ struct TableSignal {
 
 struct LoopSignals {
   int n_tables = 0;
-  double t_s = 0.0;   // time of this tick
-  double dt_s = 0.0;  // controller period
+  double t_s = 0.0;                // time of this tick
+  double dt_s = 0.0;               // controller period
   std::span<const double> values;  // n_tables x kLoopSignalsPerTable, table-major
-  [[nodiscard]] double get(int table, LoopSignal s) const noexcept {
-    return values[loop_signal_index(table, s)];
-  }
+  [[nodiscard]] double get(int table, LoopSignal s) const noexcept { return values[loop_signal_index(table, s)]; }
 };
 
 /// The time-view form of an LTI compensator: z[k+1] = Ad z[k] + Bd u[k], y[k] = Cd z[k] +

@@ -1,10 +1,10 @@
 #include "shakearray/core/config.hpp"
 
+#include <toml++/toml.h>
 #include <algorithm>
 #include <charconv>
 #include <map>
 #include <set>
-#include <toml++/toml.h>
 #include <vector>
 
 #include "shakearray/core/resources.hpp"
@@ -27,21 +27,29 @@ struct Value {
 
 const char* kind_name(Value::Kind k) {
   switch (k) {
-    case Value::Kind::kBool: return "a boolean";
-    case Value::Kind::kInt: return "an integer";
-    case Value::Kind::kFloat: return "a number";
-    case Value::Kind::kString: return "a string";
-    case Value::Kind::kArray: return "an array";
+    case Value::Kind::kBool:
+      return "a boolean";
+    case Value::Kind::kInt:
+      return "an integer";
+    case Value::Kind::kFloat:
+      return "a number";
+    case Value::Kind::kString:
+      return "a string";
+    case Value::Kind::kArray:
+      return "an array";
   }
   return "?";
 }
 
 std::string show(const Value& v) {
   switch (v.kind) {
-    case Value::Kind::kBool: return v.flag ? "true" : "false";
+    case Value::Kind::kBool:
+      return v.flag ? "true" : "false";
     case Value::Kind::kInt:
-    case Value::Kind::kFloat: return check::format_value(v.number);
-    case Value::Kind::kString: return "\"" + v.text + "\"";
+    case Value::Kind::kFloat:
+      return check::format_value(v.number);
+    case Value::Kind::kString:
+      return "\"" + v.text + "\"";
     case Value::Kind::kArray: {
       std::string s = "[";
       for (std::size_t i = 0; i < v.items.size(); ++i) s += (i ? ", " : "") + show(v.items[i]);
@@ -69,7 +77,8 @@ Value from_node(const toml::node& n, const std::string& key, const std::string& 
   } else if (auto a = n.as_array()) {
     v.kind = Value::Kind::kArray;
     for (const auto& item : *a) {
-      if (item.is_table()) throw ConfigError("config key '" + key + "' (" + v.origin + "): tables inside arrays are not supported");
+      if (item.is_table())
+        throw ConfigError("config key '" + key + "' (" + v.origin + "): tables inside arrays are not supported");
       v.items.push_back(from_node(item, key, source));
     }
   } else {
@@ -96,8 +105,8 @@ std::map<std::string, Value> parse_toml(std::string_view text, const std::string
     flatten(t, "", source, flat);
     return flat;
   } catch (const toml::parse_error& e) {
-    throw ConfigError(source + ":" + std::to_string(e.source().begin.line) + ": malformed TOML: " +
-                      std::string(e.description()));
+    throw ConfigError(source + ":" + std::to_string(e.source().begin.line) +
+                      ": malformed TOML: " + std::string(e.description()));
   }
 }
 
@@ -169,7 +178,8 @@ struct Config::Impl {
       // by the compensator registry.
       if (key.rfind("compensator.", 0) == 0 && key != "compensator.name") {
         if (v.kind == Value::Kind::kArray)
-          throw ConfigError("config key '" + key + "' (" + v.origin + "): a compensator parameter must be a number, "
+          throw ConfigError("config key '" + key + "' (" + v.origin +
+                            "): a compensator parameter must be a number, "
                             "a string or a boolean");
         values[key] = v;
         continue;
@@ -179,8 +189,8 @@ struct Config::Impl {
       const bool ok = v.kind == want || (want == Value::Kind::kFloat && v.kind == Value::Kind::kInt) ||
                       (key == "specimen.attached_to" && v.kind == Value::Kind::kArray);
       if (!ok)
-        throw ConfigError("config key '" + key + "' = " + show(v) + " (" + v.origin + ") must be " +
-                          kind_name(want) + ", not " + kind_name(v.kind));
+        throw ConfigError("config key '" + key + "' = " + show(v) + " (" + v.origin + ") must be " + kind_name(want) +
+                          ", not " + kind_name(v.kind));
       values[key] = v;
     }
   }
@@ -239,8 +249,8 @@ struct Config::Impl {
       throw ConfigError("config key '" + key + "': '" + name + "' is not a table name (table1 ... table" +
                         std::to_string(n_tables) + ")");
     if (k < 1 || k > n_tables)
-      throw ConfigError("config key '" + key + "': " + name + " does not exist (array.tables = " +
-                        std::to_string(n_tables) + ")");
+      throw ConfigError("config key '" + key + "': " + name +
+                        " does not exist (array.tables = " + std::to_string(n_tables) + ")");
     return k - 1;
   }
 };
@@ -268,8 +278,8 @@ void Config::merge_file(const std::filesystem::path& path) {
     flatten(t, "", path.string(), flat);
     impl_->merge(flat);
   } catch (const toml::parse_error& e) {
-    throw ConfigError(path.string() + ":" + std::to_string(e.source().begin.line) + ": malformed TOML: " +
-                      std::string(e.description()));
+    throw ConfigError(path.string() + ":" + std::to_string(e.source().begin.line) +
+                      ": malformed TOML: " + std::string(e.description()));
   }
 }
 
@@ -337,7 +347,10 @@ ModelParams Config::model() const {
       for (const std::string& name : c.string_list("specimen.attached_to"))
         ls.tables.push_back(c.table_index("specimen.attached_to", name, N));
     }
-    rethrow_as_config_error([&] { ls.validate(N); return 0; });
+    rethrow_as_config_error([&] {
+      ls.validate(N);
+      return 0;
+    });
     p.lumped = ls;
     p.specimen = ls.to_specimen();
   } else if (model == "none") {
@@ -360,9 +373,13 @@ ModelParams Config::model() const {
     s.stiffness_n_per_m = c.matrix("specimen.stiffness_matrix_n_per_m");
     s.damping_n_s_per_m = c.matrix("specimen.damping_matrix_n_s_per_m");
   } else {
-    throw ConfigError("config key 'specimen.model' = \"" + model + "\" must be one of \"lumped\", \"matrices\", \"none\"");
+    throw ConfigError("config key 'specimen.model' = \"" + model +
+                      "\" must be one of \"lumped\", \"matrices\", \"none\"");
   }
-  rethrow_as_config_error([&] { p.validate(); return 0; });
+  rethrow_as_config_error([&] {
+    p.validate();
+    return 0;
+  });
   return p;
 }
 
@@ -378,7 +395,10 @@ FrequencyGrid Config::frequency_grid() const {
   g.f_max_hz = impl_->number("freq.f_max_hz");
   const long pts = impl_->integer("freq.points");
   g.points = static_cast<int>(std::clamp(pts, -1L, 2000000L));
-  rethrow_as_config_error([&] { g.validate(); return 0; });
+  rethrow_as_config_error([&] {
+    g.validate();
+    return 0;
+  });
   return g;
 }
 
@@ -413,7 +433,10 @@ MotionProcessing Config::motion_processing() const {
   m.taper_s = c.number("simulate.taper_s");
   m.pad_s = c.number("simulate.pad_s");
   m.baseline_correction = c.flag("simulate.baseline_correction");
-  rethrow_as_config_error([&] { m.validate(); return 0; });
+  rethrow_as_config_error([&] {
+    m.validate();
+    return 0;
+  });
   return m;
 }
 
@@ -447,7 +470,10 @@ SimulationOptions Config::simulation_options() const {
   o.adc_range_displacement_m = c.number("simulate.adc_range_displacement_m");
   o.adc_range_velocity_m_s = c.number("simulate.adc_range_velocity_m_s");
   o.adc_range_acceleration_m_s2 = c.number("simulate.adc_range_acceleration_m_s2");
-  rethrow_as_config_error([&] { o.validate(); return 0; });
+  rethrow_as_config_error([&] {
+    o.validate();
+    return 0;
+  });
   return o;
 }
 
@@ -458,11 +484,18 @@ Config::CompensatorSpec Config::compensator_spec() const {
     if (k.rfind("compensator.", 0) != 0 || k == "compensator.name") continue;
     const std::string name = k.substr(12);
     switch (v.kind) {
-      case Value::Kind::kBool: spec.params[name] = v.flag; break;
+      case Value::Kind::kBool:
+        spec.params[name] = v.flag;
+        break;
       case Value::Kind::kInt:
-      case Value::Kind::kFloat: spec.params[name] = v.number; break;
-      case Value::Kind::kString: spec.params[name] = v.text; break;
-      case Value::Kind::kArray: break;
+      case Value::Kind::kFloat:
+        spec.params[name] = v.number;
+        break;
+      case Value::Kind::kString:
+        spec.params[name] = v.text;
+        break;
+      case Value::Kind::kArray:
+        break;
     }
   }
   if (spec.name == "none" && !spec.params.empty())
@@ -512,7 +545,8 @@ nlohmann::json to_json(const ModelParams& p) {
         {"flow_gain_m3_per_s", t.flow_gain_m3_per_s},
         {"stroke_m", t.stroke_m},
         {"valve", {{"natural_frequency_hz", t.valve.natural_frequency_hz}, {"damping_ratio", t.valve.damping_ratio}}},
-        {"sensor", {{"natural_frequency_hz", t.sensor.natural_frequency_hz}, {"damping_ratio", t.sensor.damping_ratio}}},
+        {"sensor",
+         {{"natural_frequency_hz", t.sensor.natural_frequency_hz}, {"damping_ratio", t.sensor.damping_ratio}}},
         {"derived",
          {{"total_flow_pressure_coefficient_m5_per_n_s", t.total_flow_pressure_coefficient()},
           {"oil_column_frequency_hz", t.oil_column_frequency_rad_s() / (2.0 * 3.14159265358979323846)},
@@ -545,7 +579,9 @@ nlohmann::json to_json(const ModelParams& p) {
     spec["mass_kg"] = l.mass_kg;
     spec["natural_frequency_hz"] = l.natural_frequency_hz;
     spec["damping_ratio"] = l.damping_ratio;
-    spec["convention"] = "f_p and zeta_p of the specimen mode with the tables held still: (2 pi f_p)^2 = n_a k / M_p, c = 2 zeta_p sqrt(k M_p / n_a)";
+    spec["convention"] =
+        "f_p and zeta_p of the specimen mode with the tables held still: (2 pi f_p)^2 = n_a k / M_p, c = 2 zeta_p "
+        "sqrt(k M_p / n_a)";
     spec["derived"] = {{"stiffness_n_per_m", l.stiffness_n_per_m()}, {"damping_n_s_per_m", l.damping_n_s_per_m()}};
   }
   return {
@@ -572,11 +608,21 @@ nlohmann::json Config::resolved_json() const {
     if (k.rfind("simulate.", 0) == 0) {
       const std::string name = k.substr(9);
       switch (v.kind) {
-        case Value::Kind::kBool: sim[name] = v.flag; break;
-        case Value::Kind::kInt: sim[name] = static_cast<long>(v.number); break;
-        case Value::Kind::kFloat: sim[name] = v.number; break;
-        case Value::Kind::kString: sim[name] = v.text; break;
-        case Value::Kind::kArray: sim[name] = show(v); break;
+        case Value::Kind::kBool:
+          sim[name] = v.flag;
+          break;
+        case Value::Kind::kInt:
+          sim[name] = static_cast<long>(v.number);
+          break;
+        case Value::Kind::kFloat:
+          sim[name] = v.number;
+          break;
+        case Value::Kind::kString:
+          sim[name] = v.text;
+          break;
+        case Value::Kind::kArray:
+          sim[name] = show(v);
+          break;
       }
     }
   sim["record_resolved_path"] = record_spec().path.string();

@@ -13,8 +13,8 @@
 
 #include "shakearray/core/model.hpp"
 #include "shakearray/core/motion.hpp"
-#include "shakearray/core/record.hpp"
 #include "shakearray/core/parameters.hpp"
+#include "shakearray/core/record.hpp"
 #include "shakearray/core/simulation_options.hpp"
 
 namespace shakearray {

@@ -25,7 +25,7 @@ namespace shakearray {
 struct ClosedLoop {
   StateSpace feedback_loop;
   StateSpace system;
-  Eigen::VectorXcd loop_poles;  // [rad/s]
+  Eigen::VectorXcd loop_poles;         // [rad/s]
   FrequencyEvaluator system_response;  // of `system`, balanced once
   int n_tables = 0;
 

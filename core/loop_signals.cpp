@@ -7,18 +7,24 @@ namespace shakearray {
 namespace {
 PlantOutput plant_output_of(LoopSignal s) {
   switch (s) {
-    case LoopSignal::kMeasuredDisplacement: return PlantOutput::kMeasuredDisplacement;
-    case LoopSignal::kMeasuredVelocity: return PlantOutput::kMeasuredVelocity;
-    case LoopSignal::kMeasuredAcceleration: return PlantOutput::kMeasuredAcceleration;
-    case LoopSignal::kMeasuredDeltaP: return PlantOutput::kMeasuredDeltaP;
-    default: return PlantOutput::kMeasuredForce;
+    case LoopSignal::kMeasuredDisplacement:
+      return PlantOutput::kMeasuredDisplacement;
+    case LoopSignal::kMeasuredVelocity:
+      return PlantOutput::kMeasuredVelocity;
+    case LoopSignal::kMeasuredAcceleration:
+      return PlantOutput::kMeasuredAcceleration;
+    case LoopSignal::kMeasuredDeltaP:
+      return PlantOutput::kMeasuredDeltaP;
+    default:
+      return PlantOutput::kMeasuredForce;
   }
 }
 }  // namespace
 
 Eigen::MatrixXd LoopSignalLayout::measurement_matrix(const StateSpace& plant) const {
   Eigen::MatrixXd C(static_cast<Eigen::Index>(measured_outputs.size()), plant.nx());
-  for (std::size_t k = 0; k < measured_outputs.size(); ++k) C.row(static_cast<Eigen::Index>(k)) = plant.C.row(measured_outputs[k]);
+  for (std::size_t k = 0; k < measured_outputs.size(); ++k)
+    C.row(static_cast<Eigen::Index>(k)) = plant.C.row(measured_outputs[k]);
   return C;
 }
 
@@ -36,8 +42,7 @@ LoopSignalLayout loop_signal_layout(int N, const TvcGains& gains) {
   const LoopSignal tvc_measured[3] = {LoopSignal::kMeasuredDisplacement, LoopSignal::kMeasuredVelocity,
                                       LoopSignal::kMeasuredAcceleration};
   for (int i = 0; i < N; ++i)
-    for (int k = 0; k < 3; ++k)
-      L.tvc_feedback.col(measurement_index(i, tvc_measured[k])) = -tvc.D.col(nr + 3 * i + k);
+    for (int k = 0; k < 3; ++k) L.tvc_feedback.col(measurement_index(i, tvc_measured[k])) = -tvc.D.col(nr + 3 * i + k);
   L.from_reference = Eigen::MatrixXd::Zero(ns, nr);
   L.from_measurement = Eigen::MatrixXd::Zero(ns, nm);
   auto row = [](int i, LoopSignal s) { return static_cast<Eigen::Index>(loop_signal_index(i, s)); };

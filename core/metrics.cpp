@@ -21,7 +21,8 @@ double peak(const std::vector<double>& x) {
 }
 }  // namespace
 
-double cross_correlation_delay(const std::vector<double>& x, const std::vector<double>& r, double fs, double max_lag_s) {
+double cross_correlation_delay(const std::vector<double>& x, const std::vector<double>& r, double fs,
+                               double max_lag_s) {
   const std::size_t n = std::min(x.size(), r.size());
   if (n < 3) return 0.0;
   const std::size_t L = fft_friendly_length(2 * n);

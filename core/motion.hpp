@@ -43,8 +43,7 @@ struct Reference {
   [[nodiscard]] double peak_acceleration_m_s2() const noexcept;
 };
 
-[[nodiscard]] Reference prepare_reference(const GroundMotion& record, const MotionProcessing& processing,
-                                          double fs_hz);
+[[nodiscard]] Reference prepare_reference(const GroundMotion& record, const MotionProcessing& processing, double fs_hz);
 
 /// Consistent references from an acceleration already at fs: step 6 only.
 [[nodiscard]] Reference integrate_reference(std::vector<double> acceleration_m_s2, double fs_hz);

@@ -17,13 +17,13 @@ namespace detail {
 void unknown_parameter(const std::string& owner, const std::string& name, const std::vector<std::string>& known) {
   std::string list;
   for (const auto& k : known) list += (list.empty() ? "" : ", ") + k;
-  throw std::invalid_argument(owner + " has no parameter '" + name + "' (its parameters: " +
-                              (list.empty() ? "none" : list) + ")");
+  throw std::invalid_argument(owner + " has no parameter '" + name +
+                              "' (its parameters: " + (list.empty() ? "none" : list) + ")");
 }
 
 void wrong_type(const std::string& where, const std::string& name, const ParamValue& given, const ParamValue& wanted) {
   throw std::invalid_argument(check::qualified(where, name) + " = " + to_string(given) + " must be " +
-                              (std::holds_alternative<double>(wanted)   ? "a number"
+                              (std::holds_alternative<double>(wanted) ? "a number"
                                : std::holds_alternative<bool>(wanted) ? "true or false"
                                                                       : "a string"));
 }

@@ -80,8 +80,8 @@ struct Range {
 
 /// The type-erased description of one parameter.
 struct ParamSpec {
-  std::string name;         // with its unit suffix, e.g. "cutoff_hz"
-  std::string unit;         // "Hz", "1", ... ("" for words and flags)
+  std::string name;  // with its unit suffix, e.g. "cutoff_hz"
+  std::string unit;  // "Hz", "1", ... ("" for words and flags)
   std::string help;
   ParamValue default_value;
   Range range;                       // numbers
@@ -124,7 +124,8 @@ ParamField<P> field(std::string name, T P::*member, std::string unit, Range rang
 }  // namespace detail
 
 template <class P>
-[[nodiscard]] ParamField<P> number(std::string name, double P::*member, std::string unit, Range range, std::string help) {
+[[nodiscard]] ParamField<P> number(std::string name, double P::*member, std::string unit, Range range,
+                                   std::string help) {
   return detail::field(std::move(name), member, std::move(unit), range, {}, std::move(help));
 }
 template <class P>
@@ -138,7 +139,8 @@ template <class P>
 }
 
 namespace detail {
-[[noreturn]] void unknown_parameter(const std::string& owner, const std::string& name, const std::vector<std::string>& known);
+[[noreturn]] void unknown_parameter(const std::string& owner, const std::string& name,
+                                    const std::vector<std::string>& known);
 [[noreturn]] void wrong_type(const std::string& where, const std::string& name, const ParamValue& given,
                              const ParamValue& wanted);
 void check_number(const std::string& where, const std::string& name, double v, const Range& r);

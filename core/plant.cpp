@@ -110,10 +110,16 @@ StateSpace plant_state_space(const ModelParams& params) {
   // Names and units.
   for (int i = 0; i < N; ++i) {
     const std::string tn = table_name(i);
-    for (const auto& [name, unit] : std::initializer_list<std::pair<const char*, const char*>>{
-             {"displacement", "m"}, {"velocity", "m/s"}, {"delta_p", "Pa"}, {"spool", "1"},
-             {"spool_rate", "1/s"}, {"sensor_displacement", "m"}, {"sensor_velocity", "m/s"},
-             {"sensor_delta_p", "Pa"}, {"sensor_delta_p_rate", "Pa/s"}})
+    for (const auto& [name, unit] :
+         std::initializer_list<std::pair<const char*, const char*>>{{"displacement", "m"},
+                                                                    {"velocity", "m/s"},
+                                                                    {"delta_p", "Pa"},
+                                                                    {"spool", "1"},
+                                                                    {"spool_rate", "1/s"},
+                                                                    {"sensor_displacement", "m"},
+                                                                    {"sensor_velocity", "m/s"},
+                                                                    {"sensor_delta_p", "Pa"},
+                                                                    {"sensor_delta_p_rate", "Pa/s"}})
       s.states.push_back({tn + "." + name, unit});
   }
   for (Eigen::Index j = 0; j < n; ++j)
@@ -123,10 +129,17 @@ StateSpace plant_state_space(const ModelParams& params) {
   for (int i = 0; i < N; ++i) s.inputs.push_back({table_name(i) + ".valve_drive", "1"});
   for (int i = 0; i < N; ++i) {
     const std::string tn = table_name(i);
-    for (const auto& [name, unit] : std::initializer_list<std::pair<const char*, const char*>>{
-             {"measured_displacement", "m"}, {"measured_velocity", "m/s"}, {"measured_acceleration", "m/s^2"},
-             {"acceleration", "m/s^2"}, {"displacement", "m"}, {"velocity", "m/s"}, {"actuator_force", "N"},
-             {"delta_p", "Pa"}, {"measured_delta_p", "Pa"}, {"measured_force", "N"}})
+    for (const auto& [name, unit] :
+         std::initializer_list<std::pair<const char*, const char*>>{{"measured_displacement", "m"},
+                                                                    {"measured_velocity", "m/s"},
+                                                                    {"measured_acceleration", "m/s^2"},
+                                                                    {"acceleration", "m/s^2"},
+                                                                    {"displacement", "m"},
+                                                                    {"velocity", "m/s"},
+                                                                    {"actuator_force", "N"},
+                                                                    {"delta_p", "Pa"},
+                                                                    {"measured_delta_p", "Pa"},
+                                                                    {"measured_force", "N"}})
       s.outputs.push_back({tn + "." + name, unit});
   }
   for (Eigen::Index j = 0; j < n; ++j)

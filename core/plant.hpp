@@ -31,7 +31,15 @@
 namespace shakearray {
 
 enum class PlantState : int {
-  kDisplacement, kVelocity, kDeltaP, kSpool, kSpoolRate, kSensor, kSensorRate, kPressureSensor, kPressureSensorRate,
+  kDisplacement,
+  kVelocity,
+  kDeltaP,
+  kSpool,
+  kSpoolRate,
+  kSensor,
+  kSensorRate,
+  kPressureSensor,
+  kPressureSensorRate,
   kCount
 };
 inline constexpr int kStatesPerTable = static_cast<int>(PlantState::kCount);

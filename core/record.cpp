@@ -19,9 +19,12 @@ AccelerationUnit parse_acceleration_unit(const std::string& t) {
 
 double to_metre_per_second2(AccelerationUnit u) noexcept {
   switch (u) {
-    case AccelerationUnit::kG: return kStandardGravity;
-    case AccelerationUnit::kMetrePerSecond2: return 1.0;
-    case AccelerationUnit::kCentimetrePerSecond2: return 0.01;
+    case AccelerationUnit::kG:
+      return kStandardGravity;
+    case AccelerationUnit::kMetrePerSecond2:
+      return 1.0;
+    case AccelerationUnit::kCentimetrePerSecond2:
+      return 0.01;
   }
   return 1.0;
 }
@@ -111,10 +114,12 @@ GroundMotion read_at2(const RecordSpec& spec, const std::vector<Line>& lines, do
   if (!(g.dt_s > 0.0)) fail(spec.path, lines[card].number, "DT must be > 0");
   if (card >= 1) g.source = spec.path.string() + " (" + lines[1].text + ")";
   for (std::size_t i = card + 1; i < lines.size(); ++i)
-    for (const std::string& tok : split(lines[i].text)) g.acceleration_m_s2.push_back(number_at(spec.path, lines[i], tok));
+    for (const std::string& tok : split(lines[i].text))
+      g.acceleration_m_s2.push_back(number_at(spec.path, lines[i], tok));
   if (static_cast<long>(g.acceleration_m_s2.size()) != npts)
-    fail(spec.path, 0, "truncated or overlong AT2: NPTS = " + std::to_string(npts) + " but " +
-                           std::to_string(g.acceleration_m_s2.size()) + " values");
+    fail(spec.path, 0,
+         "truncated or overlong AT2: NPTS = " + std::to_string(npts) + " but " +
+             std::to_string(g.acceleration_m_s2.size()) + " values");
   return g;
 }
 
@@ -133,8 +138,9 @@ void check_uniform(const RecordSpec& spec, const std::vector<double>& t, const s
   for (std::size_t i = 1; i < t.size(); ++i) {
     const double step = t[i] - t[i - 1];
     if (std::abs(step - *dt) > 1e-3 * *dt)
-      fail(spec.path, line_no[i], "non-uniform time step: " + std::to_string(step) + " s where the mean step is " +
-                                      std::to_string(*dt) + " s");
+      fail(
+          spec.path, line_no[i],
+          "non-uniform time step: " + std::to_string(step) + " s where the mean step is " + std::to_string(*dt) + " s");
   }
 }
 
@@ -171,9 +177,8 @@ GroundMotion load_record(const RecordSpec& spec) {
     } else {
       const auto first = split(data.front()->text);
       double v = 0.0;
-      const bool numeric = !first.empty() && std::all_of(first.begin(), first.end(), [&](const std::string& t) {
-        return parse_double(t, &v);
-      });
+      const bool numeric = !first.empty() && std::all_of(first.begin(), first.end(),
+                                                         [&](const std::string& t) { return parse_double(t, &v); });
       if (!numeric) {
         format = "csv";
       } else if (first.size() == 2 && data.size() >= 2) {
@@ -220,8 +225,8 @@ GroundMotion load_record(const RecordSpec& spec) {
       const auto tok = split(data[i]->text);
       const int need = std::max(col, tcol) + 1;
       if (static_cast<int>(tok.size()) < need)
-        fail(spec.path, data[i]->number, "row has " + std::to_string(tok.size()) + " value(s), expected at least " +
-                                             std::to_string(need));
+        fail(spec.path, data[i]->number,
+             "row has " + std::to_string(tok.size()) + " value(s), expected at least " + std::to_string(need));
       g.acceleration_m_s2.push_back(number_at(spec.path, *data[i], tok[static_cast<std::size_t>(col)]));
       if (tcol >= 0) t.push_back(number_at(spec.path, *data[i], tok[static_cast<std::size_t>(tcol)]));
       line_no.push_back(data[i]->number);

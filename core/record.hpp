@@ -43,8 +43,8 @@ struct RecordSpec {
 struct GroundMotion {
   double dt_s = 0.0;
   std::vector<double> acceleration_m_s2;
-  std::string source;       // the path, and for AT2 the event line
-  std::string format;       // the format actually read
+  std::string source;  // the path, and for AT2 the event line
+  std::string format;  // the format actually read
   [[nodiscard]] double duration_s() const noexcept {
     return acceleration_m_s2.empty() ? 0.0 : dt_s * static_cast<double>(acceleration_m_s2.size() - 1);
   }

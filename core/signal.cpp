@@ -106,7 +106,8 @@ FrfEstimate h1_estimate(std::span<const double> x, std::span<const double> y, do
   if (x.size() != y.size()) throw std::invalid_argument("h1_estimate: input and output differ in length");
   if (L < 8 || x.size() < L) throw std::invalid_argument("h1_estimate: the signals are shorter than one segment");
   std::vector<double> w(L);
-  for (std::size_t i = 0; i < L; ++i) w[i] = 0.5 - 0.5 * std::cos(kTwoPi * static_cast<double>(i) / static_cast<double>(L));
+  for (std::size_t i = 0; i < L; ++i)
+    w[i] = 0.5 - 0.5 * std::cos(kTwoPi * static_cast<double>(i) / static_cast<double>(L));
   const std::size_t hop = L / 2, nb = L / 2 + 1;
   std::vector<cd> sxy(nb, 0.0);
   std::vector<double> sxx(nb, 0.0), syy(nb, 0.0);

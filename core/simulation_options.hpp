@@ -8,21 +8,21 @@
 namespace shakearray {
 
 struct SimulationOptions {
-  double sample_rate_hz = 4096.0;       // fs, 1024 to 8192
-  int delay_samples = 0;                // computational delay of whole samples
+  double sample_rate_hz = 4096.0;  // fs, 1024 to 8192
+  int delay_samples = 0;           // computational delay of whole samples
   bool valve_flow_nonlinearity = false;
-  double supply_pressure_pa = 21.0e6;   // P_s, for the nonlinearity
+  double supply_pressure_pa = 21.0e6;  // P_s, for the nonlinearity
   bool drive_saturation = false;
-  double drive_limit = 1.0;             // |u_v| <= drive_limit (1 = full opening)
+  double drive_limit = 1.0;  // |u_v| <= drive_limit (1 = full opening)
   bool stroke_limit = false;
-  double stroke_m = 0.25;               // +- stroke of every actuator
+  double stroke_m = 0.25;  // +- stroke of every actuator
   bool sensor_noise = false;
-  double noise_displacement_m = 1e-5;   // standard deviations
+  double noise_displacement_m = 1e-5;  // standard deviations
   double noise_velocity_m_s = 1e-4;
   double noise_acceleration_m_s2 = 1e-2;
   double noise_delta_p_pa = 1e3;
   std::uint64_t seed = 1;
-  int adc_bits = 0;                     // 0 = no quantization
+  int adc_bits = 0;                        // 0 = no quantization
   double adc_range_displacement_m = 0.25;  // +- full scale
   double adc_range_velocity_m_s = 1.0;
   double adc_range_acceleration_m_s2 = 20.0;

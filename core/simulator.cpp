@@ -11,10 +11,14 @@ namespace shakearray {
 
 const char* to_string(RunStatus s) noexcept {
   switch (s) {
-    case RunStatus::kOk: return "ok";
-    case RunStatus::kSaturated: return "saturated";
-    case RunStatus::kInterlock: return "interlock tripped";
-    case RunStatus::kDiverged: return "diverged";
+    case RunStatus::kOk:
+      return "ok";
+    case RunStatus::kSaturated:
+      return "saturated";
+    case RunStatus::kInterlock:
+      return "interlock tripped";
+    case RunStatus::kDiverged:
+      return "diverged";
   }
   return "?";
 }
@@ -201,7 +205,8 @@ Eigen::MatrixXcd Simulator::digital_frf(double f_hz) const {
     const Eigen::MatrixXd& Sr = S_ref_;
     const auto& idx = dr.input_indices;
     Eigen::MatrixXd P = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(idx.size()), nS);
-    for (std::size_t k = 0; k < idx.size(); ++k) P(static_cast<Eigen::Index>(k), static_cast<Eigen::Index>(idx[k])) = 1.0;
+    for (std::size_t k = 0; k < idx.size(); ++k)
+      P(static_cast<Eigen::Index>(k), static_cast<Eigen::Index>(idx[k])) = 1.0;
     Eigen::MatrixXd G = Eigen::MatrixXd::Zero(N, static_cast<Eigen::Index>(dr.output_tables.size()));
     for (std::size_t j = 0; j < dr.output_tables.size(); ++j)
       G(static_cast<Eigen::Index>(dr.output_tables[j]), static_cast<Eigen::Index>(j)) = 1.0;

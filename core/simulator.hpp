@@ -30,10 +30,10 @@
 
 #include "shakearray/core/compensator.hpp"
 #include "shakearray/core/loop_signals.hpp"
-#include "shakearray/core/simulation_options.hpp"
-#include "shakearray/core/time_history.hpp"
 #include "shakearray/core/model.hpp"
 #include "shakearray/core/motion.hpp"
+#include "shakearray/core/simulation_options.hpp"
+#include "shakearray/core/time_history.hpp"
 
 namespace shakearray {
 
@@ -42,10 +42,10 @@ enum class RunStatus { kOk, kSaturated, kInterlock, kDiverged };
 
 struct RunReport {
   RunStatus status = RunStatus::kOk;
-  std::size_t samples = 0;            // ticks logged
-  double stopped_at_s = -1.0;         // < 0: ran to the end
+  std::size_t samples = 0;     // ticks logged
+  double stopped_at_s = -1.0;  // < 0: ran to the end
   std::size_t saturated_samples = 0;
-  std::string message;                // for kInterlock and kDiverged: what and when
+  std::string message;  // for kInterlock and kDiverged: what and when
 };
 
 class Simulator {
@@ -86,11 +86,11 @@ class Simulator {
   int n_tables_ = 0;
   double T_ = 0.0;
   Eigen::MatrixXd A_, B_, Phi_, Gamma_;
-  Eigen::VectorXd balance_;  // balancing_scale(A_), for digital_frf
-  Eigen::MatrixXd C_meas_;   // 5N x nx: m of loop_signals.hpp (x_m, v_m, a_m, p_m, F_m per table)
-  Eigen::MatrixXd C_log_;    // 3N x nx: a, A_p p_L, p_L per table
-  Eigen::MatrixXd K_ref_, K_fb_;     // N x 3N, N x 5N: the TVC law on r and m
-  Eigen::MatrixXd S_ref_, S_meas_;   // loop signals from r and m (loop_signals.hpp)
+  Eigen::VectorXd balance_;         // balancing_scale(A_), for digital_frf
+  Eigen::MatrixXd C_meas_;          // 5N x nx: m of loop_signals.hpp (x_m, v_m, a_m, p_m, F_m per table)
+  Eigen::MatrixXd C_log_;           // 3N x nx: a, A_p p_L, p_L per table
+  Eigen::MatrixXd K_ref_, K_fb_;    // N x 3N, N x 5N: the TVC law on r and m
+  Eigen::MatrixXd S_ref_, S_meas_;  // loop signals from r and m (loop_signals.hpp)
   std::vector<double> flow_coeff_;  // c_h k_q per table (nonlinear flow)
   // Run state, sized in the constructor.
   Eigen::VectorXd x_, y_, r_, u_, u_applied_, k1_, k2_, k3_, k4_, xt_, logv_;

@@ -9,9 +9,7 @@
 namespace shakearray {
 
 namespace {
-std::string dims(const Eigen::MatrixXd& m) {
-  return std::to_string(m.rows()) + "x" + std::to_string(m.cols());
-}
+std::string dims(const Eigen::MatrixXd& m) { return std::to_string(m.rows()) + "x" + std::to_string(m.cols()); }
 
 void check_symmetric_psd(const Eigen::MatrixXd& m, const std::string& key) {
   if (m.size() == 0) return;
@@ -31,8 +29,8 @@ void Specimen::validate(int n_tables) const {
   const Eigen::Index n = interior_dofs();
   const Eigen::Index nt = n + boundary_dofs();
   if (attachment_names.size() != attachment_tables.size())
-    throw std::invalid_argument("specimen.attachments: " + std::to_string(attachment_names.size()) +
-                                " names for " + std::to_string(attachment_tables.size()) + " attachment points");
+    throw std::invalid_argument("specimen.attachments: " + std::to_string(attachment_names.size()) + " names for " +
+                                std::to_string(attachment_tables.size()) + " attachment points");
   for (std::size_t b = 0; b < attachment_tables.size(); ++b) {
     const int t = attachment_tables[b];
     if (t < 0 || t >= n_tables)
@@ -40,8 +38,8 @@ void Specimen::validate(int n_tables) const {
                                   std::to_string(t + 1) + ", but array.tables = " + std::to_string(n_tables));
   }
   if (mass_kg.rows() != n || mass_kg.cols() != n)
-    throw std::invalid_argument("specimen.mass_matrix_kg is " + dims(mass_kg) + ", expected " +
-                                std::to_string(n) + "x" + std::to_string(n) + " (one row per interior DOF)");
+    throw std::invalid_argument("specimen.mass_matrix_kg is " + dims(mass_kg) + ", expected " + std::to_string(n) +
+                                "x" + std::to_string(n) + " (one row per interior DOF)");
   if (stiffness_n_per_m.rows() != nt || stiffness_n_per_m.cols() != nt)
     throw std::invalid_argument("specimen.stiffness_matrix_n_per_m is " + dims(stiffness_n_per_m) + ", expected " +
                                 std::to_string(nt) + "x" + std::to_string(nt) + " (interior then attachment DOFs)");

@@ -24,12 +24,12 @@
 namespace shakearray {
 
 struct Specimen {
-  std::vector<std::string> dof_names;          // interior DOFs, size n
-  std::vector<std::string> attachment_names;   // boundary DOFs, size n_b
-  std::vector<int> attachment_tables;          // table index (0-based) of each boundary DOF
-  Eigen::MatrixXd mass_kg;                     // n x n
-  Eigen::MatrixXd stiffness_n_per_m;           // (n+n_b) x (n+n_b)
-  Eigen::MatrixXd damping_n_s_per_m;           // (n+n_b) x (n+n_b)
+  std::vector<std::string> dof_names;         // interior DOFs, size n
+  std::vector<std::string> attachment_names;  // boundary DOFs, size n_b
+  std::vector<int> attachment_tables;         // table index (0-based) of each boundary DOF
+  Eigen::MatrixXd mass_kg;                    // n x n
+  Eigen::MatrixXd stiffness_n_per_m;          // (n+n_b) x (n+n_b)
+  Eigen::MatrixXd damping_n_s_per_m;          // (n+n_b) x (n+n_b)
 
   [[nodiscard]] int interior_dofs() const noexcept { return static_cast<int>(dof_names.size()); }
   [[nodiscard]] int boundary_dofs() const noexcept { return static_cast<int>(attachment_tables.size()); }
@@ -42,9 +42,9 @@ struct Specimen {
 /// The paper's specimen: one mass tied to each listed table by spring k and damper c.
 struct LumpedSpecimen {
   double mass_kg = 12000.0;
-  double natural_frequency_hz = 9.0;   // tables held still (see the convention above)
+  double natural_frequency_hz = 9.0;  // tables held still (see the convention above)
   double damping_ratio = 0.03;
-  std::vector<int> tables{0, 1};       // 0-based indices of the attached tables
+  std::vector<int> tables{0, 1};  // 0-based indices of the attached tables
 
   /// k and c from the convention above [N/m], [N s/m].
   [[nodiscard]] double stiffness_n_per_m() const noexcept;

@@ -1,10 +1,10 @@
 #include "shakearray/core/state_space.hpp"
 
-#include <cmath>
 #include <lapacke.h>
-#include <unsupported/Eigen/MatrixFunctions>
+#include <cmath>
 #include <numbers>
 #include <stdexcept>
+#include <unsupported/Eigen/MatrixFunctions>
 
 namespace shakearray {
 

@@ -5,8 +5,14 @@
 namespace shakearray {
 
 std::string channel_name(int table, Channel c) {
-  static const char* names[] = {"reference_acceleration_m_s2", "reference_displacement_m", "displacement_m", "velocity_m_s",
-                                "acceleration_m_s2", "measured_acceleration_m_s2", "drive", "force_n",
+  static const char* names[] = {"reference_acceleration_m_s2",
+                                "reference_displacement_m",
+                                "displacement_m",
+                                "velocity_m_s",
+                                "acceleration_m_s2",
+                                "measured_acceleration_m_s2",
+                                "drive",
+                                "force_n",
                                 "delta_p_pa"};
   return "table" + std::to_string(table + 1) + "." + names[static_cast<int>(c)];
 }

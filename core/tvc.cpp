@@ -20,9 +20,9 @@ StateSpace reference_generator(int n_tables) {
   s.D = Eigen::MatrixXd::Zero(3 * N, N);
   for (Eigen::Index i = 0; i < N; ++i) {
     const Eigen::Index v = 2 * i, d = 2 * i + 1;
-    s.B(v, i) = 1.0;     // v_r' = u
-    s.A(d, v) = 1.0;     // d_r' = v_r
-    s.D(3 * i, i) = 1.0; // a_r = u
+    s.B(v, i) = 1.0;      // v_r' = u
+    s.A(d, v) = 1.0;      // d_r' = v_r
+    s.D(3 * i, i) = 1.0;  // a_r = u
     s.C(3 * i + 1, v) = 1.0;
     s.C(3 * i + 2, d) = 1.0;
     const std::string tn = table_name(static_cast<int>(i));
@@ -48,9 +48,9 @@ StateSpace tvc_feedback(int n_tables, const TvcGains& g) {
     s.D(i, 3 * i) = g.ka_ref_s2_per_m;
     s.D(i, 3 * i + 1) = g.kv_ref_s_per_m;
     s.D(i, 3 * i + 2) = g.kd_ref_per_m;
-    s.D(i, 3 * N + 3 * i) = -g.kd_fb_per_m;      // x_m
-    s.D(i, 3 * N + 3 * i + 1) = -g.kv_fb_s_per_m; // v_m
-    s.D(i, 3 * N + 3 * i + 2) = -g.ka_fb_s2_per_m; // a_m
+    s.D(i, 3 * N + 3 * i) = -g.kd_fb_per_m;         // x_m
+    s.D(i, 3 * N + 3 * i + 1) = -g.kv_fb_s_per_m;   // v_m
+    s.D(i, 3 * N + 3 * i + 2) = -g.ka_fb_s2_per_m;  // a_m
   }
   for (Eigen::Index i = 0; i < N; ++i) {
     const std::string tn = table_name(static_cast<int>(i));

@@ -39,8 +39,7 @@ inline void non_negative(const std::string& where, const std::string& field, dou
 /// lo <= v < hi
 inline void half_open(const std::string& where, const std::string& field, double v, double lo, double hi) {
   finite(where, field, v);
-  if (v < lo || v >= hi)
-    fail(where, field, v, "must be in [" + format_value(lo) + ", " + format_value(hi) + ")");
+  if (v < lo || v >= hi) fail(where, field, v, "must be in [" + format_value(lo) + ", " + format_value(hi) + ")");
 }
 
 }  // namespace shakearray::check

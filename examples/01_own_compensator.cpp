@@ -42,7 +42,9 @@ class ForceGain final : public sa::Compensator {
 int main() {
   sa::registry().add(sa::compensator_entry<ForceGainParams>(
       "force_gain", "interaction force times a gain, fed back to the drive", ForceGainParams::table(),
-      [](const ForceGainParams& p, const sa::CompensatorContext& ctx) { return std::make_unique<ForceGain>(*ctx.model, p); }));
+      [](const ForceGainParams& p, const sa::CompensatorContext& ctx) {
+        return std::make_unique<ForceGain>(*ctx.model, p);
+      }));
   sa::Config tvc, zero, mine;
   zero.merge_text("[compensator]\nname = \"force_gain\"\ngain_per_n = 0.0\n", "example");
   mine.merge_text("[compensator]\nname = \"force_gain\"\n", "example");  // the config line

@@ -1,6 +1,20 @@
-# One small program per feature; each checks its own result (exit code), and runs as a test.
+# One small program per feature; each checks its own result (exit code). Built two ways:
+# in the main build (and run as a test), and on its own against an installed package,
+#   cmake -S examples -B build-examples -DCMAKE_PREFIX_PATH=<prefix>
+# which tests/install_test.sh does in the test suite.
+if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
+  cmake_minimum_required(VERSION 3.25)
+  project(ShakeArrayExamples LANGUAGES CXX)
+  set(CMAKE_CXX_STANDARD 20)
+  set(CMAKE_CXX_STANDARD_REQUIRED ON)
+  if(NOT CMAKE_BUILD_TYPE)
+    set(CMAKE_BUILD_TYPE Release)
+  endif()
+  find_package(ShakeArray 0.2 REQUIRED)
+endif()
+
 add_executable(example_01_own_compensator 01_own_compensator.cpp)
-target_link_libraries(example_01_own_compensator PRIVATE shakearray_experiments)
+target_link_libraries(example_01_own_compensator PRIVATE ShakeArray::experiments)
 if(SHAKEARRAY_BUILD_TESTS)
   add_test(NAME example_01_own_compensator COMMAND example_01_own_compensator)
 endif()

@@ -6,8 +6,8 @@
 #include <random>
 
 #include "shakearray/core/config.hpp"
-#include "shakearray/core/simulator.hpp"
 #include "shakearray/core/signal.hpp"
+#include "shakearray/core/simulator.hpp"
 
 namespace shakearray {
 
@@ -21,7 +21,10 @@ std::string ConformanceReport::text() const {
   std::string s;
   for (const auto& c : checks)
     s += "conformance " + compensator + ", N = " + std::to_string(c.n_tables) + ", " + c.name + ": " +
-         (c.skipped ? "skipped" : c.passed ? "ok" : "FAILED") + (c.detail.empty() ? "" : " (" + c.detail + ")") + "\n";
+         (c.skipped  ? "skipped"
+          : c.passed ? "ok"
+                     : "FAILED") +
+         (c.detail.empty() ? "" : " (" + c.detail + ")") + "\n";
   return s;
 }
 
@@ -31,14 +34,20 @@ namespace {
 double scale_of(LoopSignal s) {
   switch (s) {
     case LoopSignal::kReferenceAcceleration:
-    case LoopSignal::kMeasuredAcceleration: return 1.0;     // m/s^2
+    case LoopSignal::kMeasuredAcceleration:
+      return 1.0;  // m/s^2
     case LoopSignal::kReferenceVelocity:
-    case LoopSignal::kMeasuredVelocity: return 0.05;        // m/s
+    case LoopSignal::kMeasuredVelocity:
+      return 0.05;  // m/s
     case LoopSignal::kReferenceDisplacement:
-    case LoopSignal::kMeasuredDisplacement: return 0.005;   // m
-    case LoopSignal::kMeasuredDeltaP: return 1e6;           // Pa
-    case LoopSignal::kMeasuredForce: return 1e4;            // N
-    default: return 0.01;                                   // drive
+    case LoopSignal::kMeasuredDisplacement:
+      return 0.005;  // m
+    case LoopSignal::kMeasuredDeltaP:
+      return 1e6;  // Pa
+    case LoopSignal::kMeasuredForce:
+      return 1e4;  // N
+    default:
+      return 0.01;  // drive
   }
 }
 
@@ -122,9 +131,9 @@ ConformanceReport check_conformance(const CompensatorRegistry& registry, const s
       TimeHistory a, b;
       const RunReport ra = sim.run(std::span<const Reference>(&r, 1), &a);
       const RunReport rb = sim.run(std::span<const Reference>(&r, 1), &b);
-      const bool runs_same = ra.samples == rb.samples && ra.status == rb.status &&
-                             a.data.topRows(static_cast<Eigen::Index>(a.samples)) ==
-                                 b.data.topRows(static_cast<Eigen::Index>(b.samples));
+      const bool runs_same =
+          ra.samples == rb.samples && ra.status == rb.status &&
+          a.data.topRows(static_cast<Eigen::Index>(a.samples)) == b.data.topRows(static_cast<Eigen::Index>(b.samples));
       if (!runs_same) detail += std::string(detail.empty() ? "" : "; ") + "two time-view runs differ";
       same = same && runs_same;
     } catch (const std::exception& e) {
@@ -176,8 +185,8 @@ ConformanceReport check_conformance(const CompensatorRegistry& registry, const s
           if (err > worst) {
             worst = err;
             char buf[160];
-            std::snprintf(buf, sizeof buf, "input %s at %g Hz, table %d", real->inputs[static_cast<std::size_t>(k)].name.c_str(),
-                          f, i + 1);
+            std::snprintf(buf, sizeof buf, "input %s at %g Hz, table %d",
+                          real->inputs[static_cast<std::size_t>(k)].name.c_str(), f, i + 1);
             where = buf;
           }
         }

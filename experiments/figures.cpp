@@ -1,9 +1,9 @@
 #include "shakearray/experiments/figures.hpp"
 
-#include <cstdlib>
 #include <spawn.h>
-#include <stdexcept>
 #include <sys/wait.h>
+#include <cstdlib>
+#include <stdexcept>
 
 #include "shakearray/core/resources.hpp"
 #include "shakearray/core/validate.hpp"

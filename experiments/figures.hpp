@@ -16,7 +16,7 @@ struct BodeCurve {
 };
 
 struct BodeFigure {
-  std::filesystem::path csv;   // columns f_hz, PREFIX_re, PREFIX_im, ...
+  std::filesystem::path csv;  // columns f_hz, PREFIX_re, PREFIX_im, ...
   std::filesystem::path png;
   std::string title;
   std::vector<BodeCurve> curves;

@@ -3,10 +3,9 @@
 #include <cmath>
 #include <cstdio>
 
-
+#include <unistd.h>
 #include <fstream>
 #include <stdexcept>
-#include <unistd.h>
 
 namespace shakearray {
 
@@ -59,11 +58,11 @@ void write_text(const fs::path& path, const std::string& text) {
   if (!out) throw std::runtime_error("cannot write '" + path.string() + "'");
 }
 
-
 void write_complex_csv(const fs::path& path, const std::vector<double>& f, const std::vector<ComplexColumn>& cols) {
   std::string text = "f_hz";
   for (const auto& c : cols) {
-    if (c.values.size() != f.size()) throw std::logic_error("write_complex_csv: column " + c.prefix + " has the wrong length");
+    if (c.values.size() != f.size())
+      throw std::logic_error("write_complex_csv: column " + c.prefix + " has the wrong length");
     text += "," + c.prefix + "_re," + c.prefix + "_im";
   }
   text += "\n";
@@ -79,7 +78,6 @@ void write_complex_csv(const fs::path& path, const std::vector<double>& f, const
   }
   write_text(path, text);
 }
-
 
 void write_real_csv(const fs::path& path, const std::vector<std::string>& names,
                     const std::vector<std::vector<double>>& cols, std::size_t step) {
@@ -173,8 +171,9 @@ nlohmann::json metrics_json(const SimulationRun& run) {
       {"fas_band_hz", {run.metrics.band_lo_hz, run.metrics.band_hi_hz}},
       {"tables", tables},
       {"synchronization", sync},
-      {"definitions", "core/metrics.hpp: J1 delay by cross-correlation (x lags r if > 0), J2 normalized RMS, J3 "
-                      "normalized peak error; achieved = true table motion, reference = the consistent a, v, d fed to TVC"},
+      {"definitions",
+       "core/metrics.hpp: J1 delay by cross-correlation (x lags r if > 0), J2 normalized RMS, J3 "
+       "normalized peak error; achieved = true table motion, reference = the consistent a, v, d fed to TVC"},
   };
 }
 

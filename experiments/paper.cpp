@@ -29,8 +29,7 @@ FrfExtremum refined(const ClosedLoop& loop, int i, int j, const std::vector<doub
   std::size_t k = 0;
   while (k + 1 < f.size() && f[k] < coarse.f_hz) ++k;
   const double left = f[k > 0 ? k - 1 : 0], right = f[std::min(k + 1, f.size() - 1)];
-  return refine_extremum([&](double fr) { return db(loop.acceleration_frf(fr)(i, j)); }, coarse, left, right,
-                         maximize);
+  return refine_extremum([&](double fr) { return db(loop.acceleration_frf(fr)(i, j)); }, coarse, left, right, maximize);
 }
 
 Config with(const Config& base, const std::vector<std::string>& sets) {
@@ -44,7 +43,8 @@ std::unique_ptr<Compensator> build(const Config& c) {
   return make_compensator(c, p, c.simulation_options().sample_rate_hz);
 }
 
-Curve state_space_curve(const std::string& id, const std::string& label, const Config& c, const std::vector<double>& f) {
+Curve state_space_curve(const std::string& id, const std::string& label, const Config& c,
+                        const std::vector<double>& f) {
   Curve k;
   k.id = id;
   k.label = label;
@@ -206,12 +206,26 @@ Section2 compute_section2(const Config& base) {
       {{"mass", "specimen.mass_kg", "specimen mass", "M_p", "kg", "f_p = 5 Hz, ζ_p = 0.035", 3, 4, {}},
        {"specimen.natural_frequency_hz=5", "specimen.damping_ratio=0.035"},
        {4000, 8000, 12000, 16000, 20000}},
-      {{"frequency", "specimen.natural_frequency_hz", "specimen natural frequency", "f_p", "Hz",
-        "M_p = 12000 kg, ζ_p = 0.035", 5, 6, {}},
+      {{"frequency",
+        "specimen.natural_frequency_hz",
+        "specimen natural frequency",
+        "f_p",
+        "Hz",
+        "M_p = 12000 kg, ζ_p = 0.035",
+        5,
+        6,
+        {}},
        {"specimen.mass_kg=12000", "specimen.damping_ratio=0.035"},
        {3, 5, 7, 9, 11}},
-      {{"damping", "specimen.damping_ratio", "specimen damping ratio", "ζ_p", "", "M_p = 12000 kg, f_p = 5 Hz", 7,
-        8, {}},
+      {{"damping",
+        "specimen.damping_ratio",
+        "specimen damping ratio",
+        "ζ_p",
+        "",
+        "M_p = 12000 kg, f_p = 5 Hz",
+        7,
+        8,
+        {}},
        {"specimen.mass_kg=12000", "specimen.natural_frequency_hz=5"},
        {0.01, 0.035, 0.05, 0.1, 0.2}},
   };
@@ -244,7 +258,8 @@ ModelSummary compute_model_summary(const Config& config) {
   }
   s.bare_stable = loop.stable();
   s.bare_least_damping_ratio = 1.0;
-  for (const auto& z : loop.loop_poles) s.bare_least_damping_ratio = std::min(s.bare_least_damping_ratio, -z.real() / std::abs(z));
+  for (const auto& z : loop.loop_poles)
+    s.bare_least_damping_ratio = std::min(s.bare_least_damping_ratio, -z.real() / std::abs(z));
   s.has_section4_specimen = s.model.lumped.has_value();
   if (s.has_section4_specimen) s.section4_tvc = compute_curve(config, log_frequencies(0.1, 100.0, 1500), 0.0).features;
   return s;

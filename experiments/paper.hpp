@@ -43,7 +43,7 @@ struct ModelSummary {
   double bare_h11_min_db = 0.0, bare_h11_max_db = 0.0;  // |H11| of the bare table, 0.4-50 Hz
   bool bare_stable = false;
   double bare_least_damping_ratio = 0.0;
-  bool has_section4_specimen = false;   // a lumped specimen: its H11, H12 under TVC below
+  bool has_section4_specimen = false;  // a lumped specimen: its H11, H12 under TVC below
   CurveFeatures section4_tvc;
 };
 

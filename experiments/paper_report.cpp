@@ -16,7 +16,6 @@ std::string num(double v, const char* fmt = "%.2f") { return format_number(v, fm
 
 std::string cell(const FrfExtremum& e) { return e.found() ? num(e.db) + " dB at " + num(e.f_hz) + " Hz" : "none"; }
 
-
 std::string value_label(const Sweep& s, double v) {
   return s.symbol + " = " + num(v, "%g") + (s.unit.empty() ? "" : " " + s.unit);
 }
@@ -31,12 +30,13 @@ std::string trend(const std::vector<double>& y) {
   return up ? "increases" : down ? "decreases" : "is not monotonic";
 }
 
-void bode_pair(const StagedOutput& out, const std::string& csv, const std::vector<Curve>& curves, int fig11,
-               int fig12, const std::string& what, const std::string& file_stem) {
+void bode_pair(const StagedOutput& out, const std::string& csv, const std::vector<Curve>& curves, int fig11, int fig12,
+               const std::string& what, const std::string& file_stem) {
   for (const bool is11 : {true, false}) {
     const int fig = is11 ? fig11 : fig12;
-    BodeFigure b = paper_bode(out.file(csv), out.file("fig" + std::to_string(fig) + "_" + file_stem + (is11 ? "_H11.png" : "_H12.png")),
-                              "Figure " + std::to_string(fig) + ": " + what + (is11 ? ", H11" : ", H12"), is11, -100.0);
+    BodeFigure b = paper_bode(
+        out.file(csv), out.file("fig" + std::to_string(fig) + "_" + file_stem + (is11 ? "_H11.png" : "_H12.png")),
+        "Figure " + std::to_string(fig) + ": " + what + (is11 ? ", H11" : ", H12"), is11, -100.0);
     for (const Curve& c : curves)
       if (c.stable && (is11 || c.has_h12)) b.curves.push_back({c.id + (is11 ? "_H11" : "_H12"), c.label});
     draw_bode(b);
@@ -104,24 +104,26 @@ std::string write_model(const ModelSummary& s) {
     md += "| specimen | " + num(ls->mass_kg) + " kg, " + num(ls->natural_frequency_hz) + " Hz, zeta " +
           num(ls->damping_ratio) + " | Section 4 |\n";
     md += "| specimen spring k, damper c (each table) | " + num(ls->stiffness_n_per_m()) + " N/m, " +
-          num(ls->damping_n_s_per_m()) +
-          " N s/m | derived from f_p and zeta_p of the mode with the " + std::to_string(ls->tables.size()) +
+          num(ls->damping_n_s_per_m()) + " N s/m | derived from f_p and zeta_p of the mode with the " +
+          std::to_string(ls->tables.size()) +
           " attached table(s) held still: (2 pi f_p)^2 = n_a k/M_p, c = 2 zeta_p sqrt(k M_p/n_a) |\n";
   }
   md += "\n### Three-variable control\n\n";
-  md += "The paper gives no TVC gains. Ours come from `design_tvc()` (core/tvc.hpp): pole placement on the "
-        "bare table's characteristic polynomial including the servo-valve and sensor dynamics, with a real "
-        "pole at 2 Hz and a pair at 40 Hz, damping ratio 0.9; the reference gains invert the rigid table so "
-        "that the acceleration follows the reference at low frequency. README.md gives the argument.\n\n";
+  md +=
+      "The paper gives no TVC gains. Ours come from `design_tvc()` (core/tvc.hpp): pole placement on the "
+      "bare table's characteristic polynomial including the servo-valve and sensor dynamics, with a real "
+      "pole at 2 Hz and a pair at 40 Hz, damping ratio 0.9; the reference gains invert the rigid table so "
+      "that the acceleration follows the reference at low frequency. README.md gives the argument.\n\n";
   md += "| gain | reference (G_3) | feedback (G_4) |\n|---|---|---|\n";
-  md += "| acceleration [s^2/m] | " + num(p.tvc.ka_ref_s2_per_m, "%.5g") + " | " + num(p.tvc.ka_fb_s2_per_m, "%.5g") + " |\n";
+  md += "| acceleration [s^2/m] | " + num(p.tvc.ka_ref_s2_per_m, "%.5g") + " | " + num(p.tvc.ka_fb_s2_per_m, "%.5g") +
+        " |\n";
   md += "| velocity [s/m] | " + num(p.tvc.kv_ref_s_per_m, "%.5g") + " | " + num(p.tvc.kv_fb_s_per_m, "%.5g") + " |\n";
   md += "| displacement [1/m] | " + num(p.tvc.kd_ref_per_m, "%.5g") + " | " + num(p.tvc.kd_fb_per_m, "%.5g") + " |\n\n";
 
-  md += "Bare table under this TVC: |H11| stays within " + num(s.bare_h11_min_db, "%+.2f") + " to " + num(s.bare_h11_max_db, "%+.2f") +
-        " dB from 0.4 to 50 Hz (target: within +-3 dB); closed loop " +
-        std::string(s.bare_stable ? "stable" : "UNSTABLE") + ", least damped pole zeta = " + num(s.bare_least_damping_ratio, "%.3f") +
-        ".\n\n";
+  md += "Bare table under this TVC: |H11| stays within " + num(s.bare_h11_min_db, "%+.2f") + " to " +
+        num(s.bare_h11_max_db, "%+.2f") + " dB from 0.4 to 50 Hz (target: within +-3 dB); closed loop " +
+        std::string(s.bare_stable ? "stable" : "UNSTABLE") +
+        ", least damped pole zeta = " + num(s.bare_least_damping_ratio, "%.3f") + ".\n\n";
   {
     // The Section 4 specimen itself (the configuration as given) under TVC.
     if (s.has_section4_specimen) {
@@ -133,26 +135,29 @@ std::string write_model(const ModelSummary& s) {
       md += "| H11 peak / notch | peak-notch at the specimen frequency (Figure 11, no value given) | " +
             num(c.h11_peak.db, "%.2f") + " dB at " + num(c.h11_peak.f_hz, "%.2f") + " Hz / " +
             num(c.h11_notch.db, "%.2f") + " dB at " + num(c.h11_notch.f_hz, "%.2f") + " Hz |\n\n";
-      md += "Why ours differ: the paper does not give its TVC gains, and the size of the interaction depends on "
-            "how stiffly each table's loop holds its own motion against the specimen's force. Our gains come "
-            "from the design above; we did not tune them toward the paper's numbers.\n\n";
+      md +=
+          "Why ours differ: the paper does not give its TVC gains, and the size of the interaction depends on "
+          "how stiffly each table's loop holds its own motion against the specimen's force. Our gains come "
+          "from the design above; we did not tune them toward the paper's numbers.\n\n";
     }
   }
   return md;
 }
 
-
 std::string write_section2(const Section2& s2, const StagedOutput& out, bool plots) {
   std::string md;
   md += "## Section 2: the specimen's effect on H11 and H12 (Figures 3-8)\n\n";
-  md += "H11 is the acceleration of table 1 per reference acceleration of table 1 (the paper's command signal u_x1), H12 the acceleration of "
-        "table 2 per reference of table 1 (table 2 held at rest): 0 dB is perfect reproduction. "
-        "Magnitudes in dB, phases in degrees, frequency in Hz. Each figure also shows the bare table (no "
-        "specimen) for reference; the shaded band is the paper's 0.4-50 Hz.\n\n";
-  md += "Features: H11 peak and notch are the highest local maximum and deepest local minimum of |H11| "
-        "within [f_p/2, 2 f_p]; their difference is the size of the peak-notch distortion. The H12 peak is "
-        "the largest |H12| in 0.4-50 Hz. The paper gives no curve values for Figures 3-8 in its text, so "
-        "the values swept here are ours; the held values are the paper's.\n\n";
+  md +=
+      "H11 is the acceleration of table 1 per reference acceleration of table 1 (the paper's command signal u_x1), H12 "
+      "the acceleration of "
+      "table 2 per reference of table 1 (table 2 held at rest): 0 dB is perfect reproduction. "
+      "Magnitudes in dB, phases in degrees, frequency in Hz. Each figure also shows the bare table (no "
+      "specimen) for reference; the shaded band is the paper's 0.4-50 Hz.\n\n";
+  md +=
+      "Features: H11 peak and notch are the highest local maximum and deepest local minimum of |H11| "
+      "within [f_p/2, 2 f_p]; their difference is the size of the peak-notch distortion. The H12 peak is "
+      "the largest |H12| in 0.4-50 Hz. The paper gives no curve values for Figures 3-8 in its text, so "
+      "the values swept here are ours; the held values are the paper's.\n\n";
   std::string summary =
       "### The paper's Section 2 findings against ours\n\n"
       "| paper (Section 2) | ours | agrees |\n|---|---|---|\n";
@@ -165,12 +170,12 @@ std::string write_section2(const Section2& s2, const StagedOutput& out, bool plo
     const bool grows = s.id != "damping";
     const std::string want = grows ? "increases" : "decreases";
     const std::string t11 = trend(distortion), t12 = trend(h12);
-    summary += "| the interaction on H11 " + want + " with " + s.quantity + " (Figure " +
-               std::to_string(s.figure_h11) + ") | peak - notch " + t11 + ": " + num(distortion.front()) + " to " +
-               num(distortion.back()) + " dB | " + (t11 == want ? "yes" : "**no**") + " |\n";
-    summary += "| the interaction on H12 " + want + " with " + s.quantity + " (Figure " +
-               std::to_string(s.figure_h12) + ") | H12 peak " + t12 + ": " + num(h12.front()) + " to " +
-               num(h12.back()) + " dB | " + (t12 == want ? "yes" : "**no**") + " |\n";
+    summary += "| the interaction on H11 " + want + " with " + s.quantity + " (Figure " + std::to_string(s.figure_h11) +
+               ") | peak - notch " + t11 + ": " + num(distortion.front()) + " to " + num(distortion.back()) + " dB | " +
+               (t11 == want ? "yes" : "**no**") + " |\n";
+    summary += "| the interaction on H12 " + want + " with " + s.quantity + " (Figure " + std::to_string(s.figure_h12) +
+               ") | H12 peak " + t12 + ": " + num(h12.front()) + " to " + num(h12.back()) + " dB | " +
+               (t12 == want ? "yes" : "**no**") + " |\n";
   }
   md += summary + "\n";
   for (const Sweep& s : s2.sweeps) {
@@ -186,10 +191,10 @@ std::string write_section2(const Section2& s2, const StagedOutput& out, bool plo
       const int fig = is11 ? s.figure_h11 : s.figure_h12;
       const std::string png = "fig" + std::to_string(fig) + "_" + s.id + "_" + h + ".png";
       if (plots) {
-        BodeFigure b = paper_bode(out.file(csv), out.file(png),
-                                  "Figure " + std::to_string(fig) + ": effect of " + s.quantity + " on " + h + " (" +
-                                      s.fixed + ")",
-                                  is11, -80.0);
+        BodeFigure b = paper_bode(
+            out.file(csv), out.file(png),
+            "Figure " + std::to_string(fig) + ": effect of " + s.quantity + " on " + h + " (" + s.fixed + ")", is11,
+            -80.0);
         if (is11) b.curves.push_back({"bare_H11", "no specimen"});
         for (std::size_t k = 0; k < s.curves.size(); ++k)
           b.curves.push_back({"c" + std::to_string(k) + "_" + h, value_label(s, s.curves[k].value)});
@@ -203,14 +208,13 @@ std::string write_section2(const Section2& s2, const StagedOutput& out, bool plo
           " | H11 peak | H11 notch | H11 peak - notch [dB] | H12 peak |\n|---|---|---|---|---|\n";
     std::vector<double> distortion, h12;
     for (const SweepCurve& c : s.curves) {
-      md += "| " + num(c.value, "%g") + " | " + cell(c.features.h11_peak) + " | " +
-            cell(c.features.h11_notch) + " | " + num(c.features.h11_distortion_db()) + " | " +
-            cell(c.features.h12_peak) + " |\n";
+      md += "| " + num(c.value, "%g") + " | " + cell(c.features.h11_peak) + " | " + cell(c.features.h11_notch) + " | " +
+            num(c.features.h11_distortion_db()) + " | " + cell(c.features.h12_peak) + " |\n";
       distortion.push_back(c.features.h11_distortion_db());
       h12.push_back(c.features.h12_peak.db);
     }
-    md += "\nAs " + s.quantity + " grows, the H11 peak-notch distortion " + trend(distortion) +
-          " and the H12 peak " + trend(h12) + ".\n\n";
+    md += "\nAs " + s.quantity + " grows, the H11 peak-notch distortion " + trend(distortion) + " and the H12 peak " +
+          trend(h12) + ".\n\n";
   }
   return md;
 }
@@ -225,9 +229,9 @@ std::string write_time_section(const TimeSection& ts, const StagedOutput& out, b
   const auto b1 = b.channel("table1.acceleration_m_s2"), b2 = b.channel("table2.acceleration_m_s2");
   const auto s1 = s.channel("table1.acceleration_m_s2"), s2 = s.channel("table2.acceleration_m_s2");
   write_real_csv(out.file("section4_time_history.csv"),
-                {"t_s", "reference_acceleration_m_s2", "bare_table1_m_s2", "bare_table2_m_s2", "specimen_table1_m_s2",
-                 "specimen_table2_m_s2"},
-                {t, ref, b1, b2, s1, s2}, 4);
+                 {"t_s", "reference_acceleration_m_s2", "bare_table1_m_s2", "bare_table2_m_s2", "specimen_table1_m_s2",
+                  "specimen_table2_m_s2"},
+                 {t, ref, b1, b2, s1, s2}, 4);
   // Spectra at the full rate, 1/6-octave smoothed, written up to 60 Hz; and the ratio of
   // each achieved spectrum to the reference's (1 = the spectrum reproduced).
   std::vector<std::vector<double>> fas_cols;
@@ -246,11 +250,11 @@ std::string write_time_section(const TimeSection& ts, const StagedOutput& out, b
     fas_cols.push_back(std::move(ratio));
   }
   fas_cols.insert(fas_cols.begin(), f);
-  write_real_csv(out.file("section4_fas.csv"),
-                {"f_hz", "reference_m_s", "bare_table1_m_s", "bare_table2_m_s", "specimen_table1_m_s",
-                 "specimen_table2_m_s", "bare_table1_ratio", "bare_table2_ratio", "specimen_table1_ratio",
-                 "specimen_table2_ratio"},
-                fas_cols, 1);
+  write_real_csv(
+      out.file("section4_fas.csv"),
+      {"f_hz", "reference_m_s", "bare_table1_m_s", "bare_table2_m_s", "specimen_table1_m_s", "specimen_table2_m_s",
+       "bare_table1_ratio", "bare_table2_ratio", "specimen_table1_ratio", "specimen_table2_ratio"},
+      fas_cols, 1);
 
   if (plots) {
     LineFigure f10;
@@ -265,8 +269,10 @@ std::string write_time_section(const TimeSection& ts, const StagedOutput& out, b
     LineFigure f13 = f10;
     f13.png = out.file("fig13_tvc_time_history.png");
     f13.title = "Figure 13: table accelerations under TVC, without and with the specimen";
-    f13.series = {{0, "bare_table1_m_s2", "table 1, no specimen"}, {0, "specimen_table1_m_s2", "table 1, with specimen"},
-                  {1, "bare_table2_m_s2", "table 2, no specimen"}, {1, "specimen_table2_m_s2", "table 2, with specimen"}};
+    f13.series = {{0, "bare_table1_m_s2", "table 1, no specimen"},
+                  {0, "specimen_table1_m_s2", "table 1, with specimen"},
+                  {1, "bare_table2_m_s2", "table 2, no specimen"},
+                  {1, "specimen_table2_m_s2", "table 2, with specimen"}};
     f13.panel_labels = {"table 1 [m/s^2]", "table 2 [m/s^2]"};
     draw_lines(f13);
     LineFigure zoom = f13;
@@ -283,10 +289,14 @@ std::string write_time_section(const TimeSection& ts, const StagedOutput& out, b
     f15.x_column = "f_hz";
     f15.x_label = "frequency [Hz]";
     f15.title = "Figure 15: Fourier amplitude spectra of the table accelerations under TVC (1/6-octave smoothed)";
-    f15.series = {{0, "reference_m_s", "reference"}, {0, "bare_table1_m_s", "table 1, no specimen"},
-                  {0, "specimen_table1_m_s", "table 1, with specimen"}, {1, "reference_m_s", "reference"},
-                  {1, "bare_table2_m_s", "table 2, no specimen"}, {1, "specimen_table2_m_s", "table 2, with specimen"},
-                  {2, "bare_table1_ratio", "table 1, no specimen"}, {2, "specimen_table1_ratio", "table 1, with specimen"}};
+    f15.series = {{0, "reference_m_s", "reference"},
+                  {0, "bare_table1_m_s", "table 1, no specimen"},
+                  {0, "specimen_table1_m_s", "table 1, with specimen"},
+                  {1, "reference_m_s", "reference"},
+                  {1, "bare_table2_m_s", "table 2, no specimen"},
+                  {1, "specimen_table2_m_s", "table 2, with specimen"},
+                  {2, "bare_table1_ratio", "table 1, no specimen"},
+                  {2, "specimen_table1_ratio", "table 1, with specimen"}};
     f15.panel_labels = {"table 1 FAS [m/s]", "table 2 FAS [m/s]", "achieved / reference"};
     f15.log_x = true;
     f15.x_min = 0.2;
@@ -297,20 +307,25 @@ std::string write_time_section(const TimeSection& ts, const StagedOutput& out, b
   const SimulationRun& sr = ts.with_specimen;
   std::string md = "## Section 4: El Centro on the dual tables under TVC (Figures 10, 13, 15)\n\n";
   md += "Input: `" + sr.record.source + "` (El Centro 1940 NS, " + num(sr.record.dt_s) + " s step, " +
-        num(sr.record.duration_s(), "%.2f") + " s), scaled to a tenth of its amplitude, the paper's \"reduced 10 "
+        num(sr.record.duration_s(), "%.2f") +
+        " s), scaled to a tenth of its amplitude, the paper's \"reduced 10 "
         "times scale\" read as amplitude with the time axis unchanged. Tapered over 1 s at both ends, padded "
-        "with 1 s of rest, resampled to " + num(sr.log.fs_hz, "%g") +
+        "with 1 s of rest, resampled to " +
+        num(sr.log.fs_hz, "%g") +
         " Hz and baseline-corrected so the table returns to rest; both tables get the same reference. Peak "
-        "reference " + num(sr.reference.peak_acceleration_m_s2()) + " m/s^2, " +
-        num(sr.reference.peak_velocity_m_s()) + " m/s, " + num(1e3 * sr.reference.peak_displacement_m()) +
-        " mm. The loop runs at " + num(sr.log.fs_hz, "%g") +
+        "reference " +
+        num(sr.reference.peak_acceleration_m_s2()) + " m/s^2, " + num(sr.reference.peak_velocity_m_s()) + " m/s, " +
+        num(1e3 * sr.reference.peak_displacement_m()) + " mm. The loop runs at " + num(sr.log.fs_hz, "%g") +
         " Hz with the plant integrated exactly between samples (linear model).\n\n";
-  md += "![Figure 10](fig10_input.png)\n\n![Figure 13](fig13_tvc_time_history.png)\n\n"
-        "![Figure 13, zoom](fig13_tvc_time_history_zoom.png)\n\n![Figure 15](fig15_tvc_fas.png)\n\n";
-  md += "Tracking of the table acceleration (achieved against reference; definitions in core/metrics.hpp; "
-        "J1-J3 as in the real-time hybrid simulation benchmark of Silva, Dyke et al. 2020):\n\n";
-  md += "| case | table | NRMS error J2 [%] | peak error J3 [%] | delay J1 [ms] | FAS error 0.4-50 Hz [%] | peak "
-        "acceleration [m/s^2] |\n|---|---|---|---|---|---|---|\n";
+  md +=
+      "![Figure 10](fig10_input.png)\n\n![Figure 13](fig13_tvc_time_history.png)\n\n"
+      "![Figure 13, zoom](fig13_tvc_time_history_zoom.png)\n\n![Figure 15](fig15_tvc_fas.png)\n\n";
+  md +=
+      "Tracking of the table acceleration (achieved against reference; definitions in core/metrics.hpp; "
+      "J1-J3 as in the real-time hybrid simulation benchmark of Silva, Dyke et al. 2020):\n\n";
+  md +=
+      "| case | table | NRMS error J2 [%] | peak error J3 [%] | delay J1 [ms] | FAS error 0.4-50 Hz [%] | peak "
+      "acceleration [m/s^2] |\n|---|---|---|---|---|---|---|\n";
   for (const auto& [name, run] : {std::pair<const char*, const SimulationRun*>{"TVC, no specimen", &ts.bare},
                                   {"TVC, with specimen", &ts.with_specimen}}) {
     for (std::size_t i = 0; i < run->metrics.tables.size(); ++i) {
@@ -322,9 +337,10 @@ std::string write_time_section(const TimeSection& ts, const StagedOutput& out, b
             num(m.peak_acceleration_m_s2, "%.4f") + " |\n";
     }
   }
-  md += "\nWith identical references the two tables move alike, so the specimen acts mostly through its inertia "
-        "and the interaction shows around its natural frequency, where the spectrum with the specimen departs "
-        "from the bare table's. The paper shows these figures without numbers; ours are above.\n\n";
+  md +=
+      "\nWith identical references the two tables move alike, so the specimen acts mostly through its inertia "
+      "and the interaction shows around its natural frequency, where the spectrum with the specimen departs "
+      "from the bare table's. The paper shows these figures without numbers; ours are above.\n\n";
   return md;
 }
 
@@ -334,12 +350,14 @@ std::string write_compensation_section(const CompensationSection& cs, const Time
   const double fp = cs.fp_hz;
   const Headline& h = cs.headline;
   std::string md = "## Sections 3-5: force feedback compensation\n\n";
-  md += "FFC (compensators/ffc.hpp) estimates the interaction force on each table from its measured acceleration "
-        "and delta-P, F_T = (1 - alpha) M_T a_m - (1 - gamma) A_p p_m (eqs. 12, 15), and feeds -C(s) F_T back to "
-        "the drive (eq. 14). Both measurements pass through the Table 1 sensor model (150 Hz, 0.7). Two inverses "
-        "C(s): `free_table`, eq. (13) as printed, and `given_motion`, the valve opening that adds a force at the "
-        "measured table motion. The time view and the realized frequency view use C(s) L(s), L a third-order low "
-        "pass at " + num(cs.ffc_cutoff_hz, "%g") + " Hz; the ideal C(s) is evaluated in the analytic view.\n\n";
+  md +=
+      "FFC (compensators/ffc.hpp) estimates the interaction force on each table from its measured acceleration "
+      "and delta-P, F_T = (1 - alpha) M_T a_m - (1 - gamma) A_p p_m (eqs. 12, 15), and feeds -C(s) F_T back to "
+      "the drive (eq. 14). Both measurements pass through the Table 1 sensor model (150 Hz, 0.7). Two inverses "
+      "C(s): `free_table`, eq. (13) as printed, and `given_motion`, the valve opening that adds a force at the "
+      "measured table motion. The time view and the realized frequency view use C(s) L(s), L a third-order low "
+      "pass at " +
+      num(cs.ffc_cutoff_hz, "%g") + " Hz; the ideal C(s) is evaluated in the analytic view.\n\n";
 
   // Figures 11-12.
   write_curves(out, "section3_ffc.csv", f, cs.ffc.curves);
@@ -349,19 +367,25 @@ std::string write_compensation_section(const CompensationSection& cs, const Time
     bode_pair(out, "section3_ffc.csv", cs.ffc.pick({"tvc", "ffc", "ideal", "free", "freeideal"}), 111, 121,
               "the two inverses, ideal and realized", "inverses");
   }
-  md += "### Figures 11-12: TVC against TVC + FFC\n\n![Figure 11](fig11_ffc_H11.png)\n\n![Figure 12](fig12_ffc_H12.png)\n\n";
-  md += "The two inverses, ideal and realized (the free_table curves appear only where the loop is stable):\n\n"
-        "![inverses H11](fig111_inverses_H11.png)\n\n![inverses H12](fig121_inverses_H12.png)\n\n";
+  md +=
+      "### Figures 11-12: TVC against TVC + FFC\n\n![Figure 11](fig11_ffc_H11.png)\n\n![Figure "
+      "12](fig12_ffc_H12.png)\n\n";
+  md +=
+      "The two inverses, ideal and realized (the free_table curves appear only where the loop is stable):\n\n"
+      "![inverses H11](fig111_inverses_H11.png)\n\n![inverses H12](fig121_inverses_H12.png)\n\n";
   md += curve_table(cs.ffc.pick({"tvc", "ffc", "ideal", "free", "freeideal"}), f, fp);
 
   // Figures 17-20.
   write_curves(out, "section5_alpha.csv", f, cs.alpha.curves);
   write_curves(out, "section5_gamma.csv", f, cs.gamma.curves);
   if (plots) {
-    bode_pair(out, "section5_alpha.csv", cs.alpha.curves, 17, 18, "TVC + FFC with acceleration-sensor error alpha", "alpha");
-    bode_pair(out, "section5_gamma.csv", cs.gamma.curves, 19, 20, "TVC + FFC with force/delta-P sensor error gamma", "gamma");
+    bode_pair(out, "section5_alpha.csv", cs.alpha.curves, 17, 18, "TVC + FFC with acceleration-sensor error alpha",
+              "alpha");
+    bode_pair(out, "section5_gamma.csv", cs.gamma.curves, 19, 20, "TVC + FFC with force/delta-P sensor error gamma",
+              "gamma");
   }
-  md += "### Figures 17-20: sensor errors\n\n![Figure 17](fig17_alpha_H11.png)\n\n![Figure 18](fig18_alpha_H12.png)\n\n";
+  md +=
+      "### Figures 17-20: sensor errors\n\n![Figure 17](fig17_alpha_H11.png)\n\n![Figure 18](fig18_alpha_H12.png)\n\n";
   md += curve_table(cs.alpha.curves, f, fp);
   md += "![Figure 19](fig19_gamma_H11.png)\n\n![Figure 20](fig20_gamma_H12.png)\n\n";
   md += curve_table(cs.gamma.curves, f, fp);
@@ -377,9 +401,12 @@ std::string write_compensation_section(const CompensationSection& cs, const Time
     const auto w1 = tvc.with_specimen.log.channel("table1.acceleration_m_s2");
     const auto ref = b.channel("table1.reference_acceleration_m_s2");
     write_real_csv(out.file("section4_ffc_time_history.csv"),
-                   {"t_s", "reference_acceleration_m_s2", "tvc_bare_table1_m_s2", "tvc_specimen_table1_m_s2", "ffc_specimen_table1_m_s2"},
+                   {"t_s", "reference_acceleration_m_s2", "tvc_bare_table1_m_s2", "tvc_specimen_table1_m_s2",
+                    "ffc_specimen_table1_m_s2"},
                    {t, ref, b1, w1, s1}, 4);
-    const auto sm = [&](const std::vector<double>& x) { return smoothed_fourier_amplitude(x, 1.0 / b.fs_hz, 1.0 / 6.0); };
+    const auto sm = [&](const std::vector<double>& x) {
+      return smoothed_fourier_amplitude(x, 1.0 / b.fs_hz, 1.0 / 6.0);
+    };
     const FourierAmplitude C = sm(ref);
     const std::vector<double> sb = sm(b1).amplitude, sw = sm(w1).amplitude, ss = sm(s1).amplitude;
     std::vector<std::vector<double>> fas(4);
@@ -389,17 +416,19 @@ std::string write_compensation_section(const CompensationSection& cs, const Time
       fas[2].push_back(sw[k] / C.amplitude[k]);
       fas[3].push_back(ss[k] / C.amplitude[k]);
     }
-    write_real_csv(out.file("section4_ffc_fas.csv"), {"f_hz", "tvc_bare_ratio", "tvc_specimen_ratio", "ffc_specimen_ratio"},
-                   fas);
+    write_real_csv(out.file("section4_ffc_fas.csv"),
+                   {"f_hz", "tvc_bare_ratio", "tvc_specimen_ratio", "ffc_specimen_ratio"}, fas);
     if (plots) {
       f14.csv = out.file("section4_ffc_time_history.csv");
       f14.png = out.file("fig14_ffc_time_history.png");
       f14.x_column = "t_s";
       f14.x_label = "time [s]";
       f14.title = "Figure 14, 2-7 s: table 1 under TVC without the specimen and under TVC + FFC with it";
-      f14.series = {{0, "reference_acceleration_m_s2", "reference"}, {0, "tvc_bare_table1_m_s2", "TVC, no specimen"},
+      f14.series = {{0, "reference_acceleration_m_s2", "reference"},
+                    {0, "tvc_bare_table1_m_s2", "TVC, no specimen"},
                     {0, "ffc_specimen_table1_m_s2", "TVC + FFC, with specimen"},
-                    {1, "reference_acceleration_m_s2", "reference"}, {1, "tvc_specimen_table1_m_s2", "TVC, with specimen"},
+                    {1, "reference_acceleration_m_s2", "reference"},
+                    {1, "tvc_specimen_table1_m_s2", "TVC, with specimen"},
                     {1, "ffc_specimen_table1_m_s2", "TVC + FFC, with specimen"}};
       f14.panel_labels = {"table 1 [m/s^2]", "table 1 [m/s^2]"};
       f14.x_min = 2.0;
@@ -411,7 +440,8 @@ std::string write_compensation_section(const CompensationSection& cs, const Time
       f16.x_column = "f_hz";
       f16.x_label = "frequency [Hz]";
       f16.title = "Figure 16: achieved / referenceed Fourier amplitude of table 1 (1/6-octave smoothed)";
-      f16.series = {{0, "tvc_bare_ratio", "TVC, no specimen"}, {0, "tvc_specimen_ratio", "TVC, with specimen"},
+      f16.series = {{0, "tvc_bare_ratio", "TVC, no specimen"},
+                    {0, "tvc_specimen_ratio", "TVC, with specimen"},
                     {0, "ffc_specimen_ratio", "TVC + FFC, with specimen"}};
       f16.panel_labels = {"achieved / reference"};
       f16.log_x = true;
@@ -420,33 +450,40 @@ std::string write_compensation_section(const CompensationSection& cs, const Time
       draw_lines(f16);
     }
   }
-  md += "### Figures 14, 16: El Centro with FFC\n\n![Figure 14](fig14_ffc_time_history.png)\n\n![Figure 16](fig16_ffc_fas.png)\n\n";
+  md +=
+      "### Figures 14, 16: El Centro with FFC\n\n![Figure 14](fig14_ffc_time_history.png)\n\n![Figure "
+      "16](fig16_ffc_fas.png)\n\n";
 
   // Baselines.
   write_curves(out, "section5_baselines.csv", f, cs.baselines.curves);
-  if (plots) bode_pair(out, "section5_baselines.csv", cs.baselines.curves, 21, 22, "FFC and the three baselines", "baselines");
+  if (plots)
+    bode_pair(out, "section5_baselines.csv", cs.baselines.curves, 21, 22, "FFC and the three baselines", "baselines");
   const std::vector<std::pair<std::string, const SimulationRun*>> runs{
-      {"TVC, no specimen", &tvc.bare}, {"TVC, with specimen", &tvc.with_specimen}, {"TVC + FFC", &cs.run("ffc")},
-      {"TVC + RFC", &cs.run("rfc")},   {"TVC + DOB", &cs.run("dob")},              {"TVC + adaptive notch", &cs.run("notch")}};
+      {"TVC, no specimen", &tvc.bare}, {"TVC, with specimen", &tvc.with_specimen},
+      {"TVC + FFC", &cs.run("ffc")},   {"TVC + RFC", &cs.run("rfc")},
+      {"TVC + DOB", &cs.run("dob")},   {"TVC + adaptive notch", &cs.run("notch")}};
 
   // Headline numbers.
   md += "### The paper's headline numbers and ours\n\n";
   md += "In short (this table is also README.md's, and a test holds the two equal):\n\n" + headline_markdown(h) + "\n";
   md += "| quantity | paper | ours | why they differ |\n|---|---|---|---|\n";
   md += "| H12 at the specimen frequency under TVC | 7 dB | " + num(h.h12_tvc_at_fp_db) + " dB at " + num(fp, "%g") +
-        " Hz (peak " + cell(h.h12_tvc_peak) + ") | the paper gives no TVC gains, and the level of H12 under TVC "
+        " Hz (peak " + cell(h.h12_tvc_peak) +
+        ") | the paper gives no TVC gains, and the level of H12 under TVC "
         "depends on them (ours: the design above, not tuned toward this number) |\n";
   md += "| H12 at the specimen frequency under TVC + FFC | -40 dB | " + num(h.h12_ffc_at_fp_db) + " dB (realized), " +
         num(h.h12_ideal_at_fp_db) + " dB (ideal inverse); peak " + cell(h.h12_ffc_peak) +
-        " | FFC removes the coupling away from f_p (H12 falls by " + num(h.h12_drop_5hz_db, "%.0f") + " dB at 5 Hz and " +
-        num(h.h12_drop_0p1hz_db, "%.0f") + " dB at 0.1 Hz), but at f_p the specimen, "
+        " | FFC removes the coupling away from f_p (H12 falls by " + num(h.h12_drop_5hz_db, "%.0f") +
+        " dB at 5 Hz and " + num(h.h12_drop_0p1hz_db, "%.0f") +
+        " dB at 0.1 Hz), but at f_p the specimen, "
         "now barely loaded by the tables, resonates with its own damping, and the 150 Hz sensors and the causal "
         "realization leave a few per cent of its force uncompensated: see README, \"Which inverse\" |\n";
-  md += "| H12 peak at gamma = 15 % | -12 dB | " + cell(h.h12_gamma15_peak) + " | as above: the residual at f_p sets the level |\n";
-  md += "| H11 within 0.4 Hz to half its -3 dB edge, alpha up to 15 % | within 3 dB | within " + num(h.h11_worst_alpha_db) +
-        " dB | |\n";
-  md += "| H11 within 0.4 Hz to half its -3 dB edge, gamma up to 15 % | within 3 dB | within " + num(h.h11_worst_gamma_db) +
-        " dB | |\n";
+  md += "| H12 peak at gamma = 15 % | -12 dB | " + cell(h.h12_gamma15_peak) +
+        " | as above: the residual at f_p sets the level |\n";
+  md += "| H11 within 0.4 Hz to half its -3 dB edge, alpha up to 15 % | within 3 dB | within " +
+        num(h.h11_worst_alpha_db) + " dB | |\n";
+  md += "| H11 within 0.4 Hz to half its -3 dB edge, gamma up to 15 % | within 3 dB | within " +
+        num(h.h11_worst_gamma_db) + " dB | |\n";
   md += "| bandwidth lost per 5 % of gamma | about 3 Hz | " + num(h.bandwidth_lost_per_5pct_hz(), "%.2f") +
         " Hz (H11 -3 dB edge " + num(h.bandwidth_gamma0_hz, "%.1f") + " Hz at gamma = 0, " +
         num(h.bandwidth_gamma15_hz, "%.1f") + " Hz at 15 %) | |\n";
@@ -454,25 +491,31 @@ std::string write_compensation_section(const CompensationSection& cs, const Time
         std::string(h.free_table_stable ? "stable" : "unstable with the Table 1 loop: " + h.free_table_note) +
         " | with ideal sensors it adds C F_T beyond the specimen's term by 1/(M_T s): it over-compensates below the "
         "oil column |\n\n";
-  md += "### The baselines\n\n![baselines H11](fig21_baselines_H11.png)\n\n![baselines H12](fig22_baselines_H12.png)\n\n";
-  md += "Frequency view (the adaptive notch through an H1 estimate from a 200 s noise run; its peak and notch are "
-        "on the 0.125 Hz estimate grid):\n\n" + curve_table(cs.baselines.curves, f, fp);
-  md += "With 15 % error in what each relies on (the force sensor for FFC, the specimen model for RFC, the nominal "
-        "table for DOB; the adaptive notch has no model to be wrong about):\n\n" + curve_table(cs.robustness.curves, f, fp);
-  md += "Time view, El Centro x 0.1 with the specimen (table 1; definitions in core/metrics.hpp):\n\n"
-        "| case | NRMS error J2 [%] | peak error J3 [%] | delay J1 [ms] | FAS error 0.4-50 Hz [%] | status |\n"
-        "|---|---|---|---|---|---|\n";
+  md +=
+      "### The baselines\n\n![baselines H11](fig21_baselines_H11.png)\n\n![baselines H12](fig22_baselines_H12.png)\n\n";
+  md +=
+      "Frequency view (the adaptive notch through an H1 estimate from a 200 s noise run; its peak and notch are "
+      "on the 0.125 Hz estimate grid):\n\n" +
+      curve_table(cs.baselines.curves, f, fp);
+  md +=
+      "With 15 % error in what each relies on (the force sensor for FFC, the specimen model for RFC, the nominal "
+      "table for DOB; the adaptive notch has no model to be wrong about):\n\n" +
+      curve_table(cs.robustness.curves, f, fp);
+  md +=
+      "Time view, El Centro x 0.1 with the specimen (table 1; definitions in core/metrics.hpp):\n\n"
+      "| case | NRMS error J2 [%] | peak error J3 [%] | delay J1 [ms] | FAS error 0.4-50 Hz [%] | status |\n"
+      "|---|---|---|---|---|---|\n";
   for (const auto& [name, r] : runs) {
     const TableMetrics& m = r->metrics.tables[0];
     md += "| " + name + " | " + num(m.acceleration.nrms_error_percent) + " | " +
           num(m.acceleration.normalized_peak_error_percent) + " | " + num(1e3 * m.acceleration.time_delay_s) + " | " +
           num(m.fas_error_percent) + " | " + to_string(r->report.status) + " |\n";
   }
-  md += "\nThe baselines run with their default parameters (`shakearray compensators`); none was tuned toward "
-        "these numbers.\n\n";
+  md +=
+      "\nThe baselines run with their default parameters (`shakearray compensators`); none was tuned toward "
+      "these numbers.\n\n";
   return md;
 }
-
 
 std::string headline_markdown(const Headline& h) {
   std::string md = "| quantity | paper | ours |\n|---|---|---|\n";
@@ -494,12 +537,14 @@ std::string headline_markdown(const Headline& h) {
 
 void write_paper(const Paper& paper, const nlohmann::json& config_json, const StagedOutput& out, bool plots) {
   std::string md = "# ShakeArray: reproduction of the seed paper\n\n";
-  md += "Li et al., \"Effects of Interaction between Dual Shaking Tables and Specimen and Force Feedback "
-        "Compensation Control\". Generated by `shakearray paper`; every number below is computed from the "
-        "configuration in `config.json` (all parameters in SI units).\n\n";
-  md += "Contents: the model and its TVC; Section 2 (Figures 3-8); Section 4 under TVC (Figures 10, 13, 15); "
-        "Sections 3-5, force feedback compensation (Figures 11, 12, 14, 16-20), the headline numbers beside the "
-        "paper's, and the three baselines.\n\n";
+  md +=
+      "Li et al., \"Effects of Interaction between Dual Shaking Tables and Specimen and Force Feedback "
+      "Compensation Control\". Generated by `shakearray paper`; every number below is computed from the "
+      "configuration in `config.json` (all parameters in SI units).\n\n";
+  md +=
+      "Contents: the model and its TVC; Section 2 (Figures 3-8); Section 4 under TVC (Figures 10, 13, 15); "
+      "Sections 3-5, force feedback compensation (Figures 11, 12, 14, 16-20), the headline numbers beside the "
+      "paper's, and the three baselines.\n\n";
   md += write_model(paper.model);
   md += write_section2(paper.section2, out, plots);
   md += write_time_section(paper.section4, out, plots);

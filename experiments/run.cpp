@@ -89,8 +89,8 @@ MeasuredFrf measure_frf(const ModelParams& model, const SimulationOptions& optio
                               excited.acceleration_m_s2.end());
   for (int i = 0; i < N; ++i) {
     const std::vector<double> y = log.channel(channel_name(i, Channel::kAcceleration));
-    out.outputs.push_back(
-        h1_estimate(u, std::vector<double>(y.begin() + static_cast<std::ptrdiff_t>(skip), y.end()), fs, how.segment_length));
+    out.outputs.push_back(h1_estimate(u, std::vector<double>(y.begin() + static_cast<std::ptrdiff_t>(skip), y.end()),
+                                      fs, how.segment_length));
   }
   return out;
 }

@@ -53,11 +53,11 @@ struct SimulationRun {
 
 /// How measure_frf excites the loop.
 struct FrfMeasurementOptions {
-  int input_table = 0;             // 0-based: this table gets the noise, the others rest
+  int input_table = 0;  // 0-based: this table gets the noise, the others rest
   double duration_s = 200.0;
-  double discard_s = 20.0;         // start-up and adaptation, left out of the estimate
+  double discard_s = 20.0;                // start-up and adaptation, left out of the estimate
   double f_lo_hz = 0.1, f_hi_hz = 150.0;  // band of the noise
-  double rms_m_s2 = 0.3;           // acceleration RMS of the reference
+  double rms_m_s2 = 0.3;                  // acceleration RMS of the reference
   std::size_t segment_length = 32768;     // Welch segments (0.125 Hz at 4096 Hz)
   std::uint64_t seed = 20261213;
 };

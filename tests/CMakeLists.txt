@@ -19,3 +19,11 @@ target_compile_definitions(shakearray_tests PRIVATE SHAKEARRAY_BIN="$<TARGET_FIL
   SHAKEARRAY_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(shakearray_tests shakearray)
 gtest_discover_tests(shakearray_tests DISCOVERY_TIMEOUT 60)
+
+# The installed package: examples/ built against it (skipped in sanitizer builds, whose
+# libraries need the sanitizer runtime in every program that links them).
+if(NOT SHAKEARRAY_SANITIZE)
+  add_test(NAME install_package_and_build_examples
+    COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh" "${PROJECT_BINARY_DIR}" "${PROJECT_SOURCE_DIR}")
+  set_tests_properties(install_package_and_build_examples PROPERTIES TIMEOUT 600)
+endif()

@@ -2,9 +2,9 @@
 // line on stderr, a non-zero exit and no output folder.
 #include <gtest/gtest.h>
 
+#include <sys/wait.h>
 #include <algorithm>
 #include <cstdlib>
-#include <sys/wait.h>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -91,8 +91,8 @@ TEST_F(Cli, FreqOnTheDefaultWritesCsvConfigAndBodeFigures) {
 
 TEST_F(Cli, FreqCsvHoldsTheLoopResponse) {
   const fs::path out = dir_ / "freq";
-  const RunResult r = run({"freq", "--no-plots", "--set", "specimen.mass_kg=8000", "--set", "freq.points=11",
-                     "--out", out.string()});
+  const RunResult r =
+      run({"freq", "--no-plots", "--set", "specimen.mass_kg=8000", "--set", "freq.points=11", "--out", out.string()});
   ASSERT_EQ(r.rc, 0) << r.err;
   const ClosedLoop loop = build_closed_loop(testing::model_with({"specimen.mass_kg=8000"}));
   std::ifstream csv(out / "frequency_response.csv");
@@ -123,9 +123,11 @@ TEST_F(Cli, ExportedStateSpaceReproducesTheResponse) {
   StateSpace s;
   auto mat = [&](const char* k) {
     const auto& rows = j[k];
-    Eigen::MatrixXd m(static_cast<Eigen::Index>(rows.size()), rows.empty() ? 0 : static_cast<Eigen::Index>(rows[0].size()));
+    Eigen::MatrixXd m(static_cast<Eigen::Index>(rows.size()),
+                      rows.empty() ? 0 : static_cast<Eigen::Index>(rows[0].size()));
     for (Eigen::Index a = 0; a < m.rows(); ++a)
-      for (Eigen::Index b = 0; b < m.cols(); ++b) m(a, b) = rows[static_cast<std::size_t>(a)][static_cast<std::size_t>(b)];
+      for (Eigen::Index b = 0; b < m.cols(); ++b)
+        m(a, b) = rows[static_cast<std::size_t>(a)][static_cast<std::size_t>(b)];
     return m;
   };
   s.A = mat("A");
@@ -246,8 +248,8 @@ TEST_F(Cli, SimulateOnTheDefaultWritesHistoryMetricsAndFigures) {
 }
 
 TEST_F(Cli, SimulateRefusesARecordBeyondTheStrokeSayingByHowMuch) {
-  const RunResult r = run({"simulate", "--no-plots", "--out", (dir_ / "out").string(), "--set",
-                           "simulate.amplitude_scale=1.0"});
+  const RunResult r =
+      run({"simulate", "--no-plots", "--out", (dir_ / "out").string(), "--set", "simulate.amplitude_scale=1.0"});
   EXPECT_EQ(r.rc, 1);
   EXPECT_NE(r.err.find("beyond table.stroke_m = 0.25 m"), std::string::npos) << r.err;
   expect_no_output_left(dir_ / "out");
@@ -290,7 +292,7 @@ TEST_F(Cli, FreqWithFfcWritesTheCompensatedLoopAndItsParameters) {
   EXPECT_EQ(cfg["compensator"]["name"], "ffc");
   EXPECT_EQ(cfg["compensator"]["force_error"], 0.15);
   EXPECT_EQ(cfg["compensator"]["inverse"], "given_motion");  // the default, resolved
-  EXPECT_GT(cfg["closed_loop_poles"].size(), 20u);             // the compensator's states are in the loop
+  EXPECT_GT(cfg["closed_loop_poles"].size(), 20u);           // the compensator's states are in the loop
 }
 
 TEST_F(Cli, UsageErrorsExitWithTwo) {

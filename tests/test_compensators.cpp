@@ -6,12 +6,12 @@
 #include <numbers>
 
 #include "alloc_counter.hpp"
-#include "shakearray/experiments/run.hpp"
 #include "shakearray/compensators/ffc.hpp"
 #include "shakearray/compensators/notch.hpp"
 #include "shakearray/core/analytic.hpp"
 #include "shakearray/core/loop.hpp"
 #include "shakearray/core/signal.hpp"
+#include "shakearray/experiments/run.hpp"
 #include "test_support.hpp"
 
 namespace shakearray {
@@ -22,7 +22,7 @@ using cd = std::complex<double>;
 constexpr double kPi = std::numbers::pi;
 
 CompensatorContext context(const ModelParams& m, std::vector<std::string> measured = {"displacement", "velocity",
-                                                                                       "acceleration", "delta_p"}) {
+                                                                                      "acceleration", "delta_p"}) {
   return {&m, 4096.0, std::move(measured)};
 }
 
@@ -37,7 +37,8 @@ std::string error_of(const std::string& name, const ParamMap& params, const Comp
 
 TEST(Registry, ListsEveryBuiltInWithItsParameters) {
   const std::string text = describe_compensators(registry());
-  for (const char* name : {"ffc", "notch", "dob", "rfc"}) EXPECT_NE(text.find("\n" + std::string(name) + "\n"), std::string::npos) << name;
+  for (const char* name : {"ffc", "notch", "dob", "rfc"})
+    EXPECT_NE(text.find("\n" + std::string(name) + "\n"), std::string::npos) << name;
   EXPECT_NE(text.find("cutoff_hz           default 300 [Hz]"), std::string::npos) << text;
 }
 
@@ -54,7 +55,8 @@ TEST(Registry, UnknownParameterListsTheCompensatorsOwn) {
 
 TEST(Registry, OutOfRangeParameterNamesFieldValueAndLimit) {
   const ModelParams m = model_with();
-  EXPECT_EQ(error_of("ffc", {{"force_error", 1.5}}, context(m)), "compensator.force_error = 1.5 must be in [-0.99, 0.99)");
+  EXPECT_EQ(error_of("ffc", {{"force_error", 1.5}}, context(m)),
+            "compensator.force_error = 1.5 must be in [-0.99, 0.99)");
   EXPECT_EQ(error_of("ffc", {{"cutoff_hz", 3000.0}}, context(m)),
             "compensator.cutoff_hz = 3000 must be below the Nyquist frequency 2048 Hz");
   EXPECT_EQ(error_of("ffc", {{"inverse", std::string("exact")}}, context(m)),
@@ -80,7 +82,8 @@ TEST(Compensators, StepAllocatesNothing) {
     const ModelParams m = model_with({"array.tables=" + std::to_string(N)});
     for (const char* name : {"ffc", "notch", "dob", "rfc"}) {
       auto c = make(name, m);
-      std::vector<double> values(static_cast<std::size_t>(N * kLoopSignalsPerTable), 0.1), out(static_cast<std::size_t>(N));
+      std::vector<double> values(static_cast<std::size_t>(N * kLoopSignalsPerTable), 0.1),
+          out(static_cast<std::size_t>(N));
       const LoopSignals in{N, 0.0, 1.0 / 4096.0, values};
       c->step(in, out);  // first call outside the count
       const long n = testing::allocations_during([&] {
@@ -259,7 +262,8 @@ TEST(Compensators, AdaptiveNotchIdentifiesASineAndRunsStablyForOneTwoAndThreeTab
       const std::string tn = "table" + std::to_string(i + 1);
       e.inputs = {{tn + ".measured_acceleration", "m/s^2"}, {tn + ".reference_acceleration", "m/s^2"}};
       e.outputs = {{"e", "m/s^2"}};
-      StateSpace bp = series(series(e, second_order(0.0, 2.0 * z * w, 0.0, 2.0 * z * w, w * w)), gain(-p.gain_s2_per_m));
+      StateSpace bp =
+          series(series(e, second_order(0.0, 2.0 * z * w, 0.0, 2.0 * z * w, w * w)), gain(-p.gain_s2_per_m));
       bp.inputs = e.inputs;
       bp.outputs = {{tn + ".drive_correction", "1"}};
       parts.push_back(bp);

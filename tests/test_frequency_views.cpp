@@ -29,9 +29,7 @@ double worst_eq11_error(const ModelParams& p) {
   return worst;
 }
 
-TEST(FrequencyViews, PaperEq11MatchesStateSpaceForTheDefaultLoop) {
-  EXPECT_LT(worst_eq11_error(model_with()), kTol);
-}
+TEST(FrequencyViews, PaperEq11MatchesStateSpaceForTheDefaultLoop) { EXPECT_LT(worst_eq11_error(model_with()), kTol); }
 
 TEST(FrequencyViews, PaperEq11MatchesStateSpaceAcrossSpecimensAndHydraulics) {
   const std::vector<std::vector<std::string>> cases{
@@ -70,7 +68,7 @@ cd single_table_reference(const ModelParams& p, double f) {
     return w * w / (s * s + 2.0 * q.damping_ratio * w * s + w * w);
   };
   const double k = ls.mass_kg * std::pow(2.0 * std::numbers::pi * ls.natural_frequency_hz, 2);  // one table: k = M w^2
-  const double c = ls.damping_ratio * 2.0 * std::sqrt(k * ls.mass_kg);                            // c = 2 zeta sqrt(k M)
+  const double c = ls.damping_ratio * 2.0 * std::sqrt(k * ls.mass_kg);                          // c = 2 zeta sqrt(k M)
   const cd m_app = ls.mass_kg * (c * s + k) / (ls.mass_kg * s * s + c * s + k);
   const cd g2 = (t.oil_volume_m3 * s / (4.0 * t.bulk_modulus_pa) + t.flow_pressure_coefficient_m5_per_n_s +
                  t.leakage_coefficient_m5_per_n_s) /
@@ -127,13 +125,13 @@ TEST(FrequencyViews, MatrixSpecimenEqualsTheLumpedOne) {
   const double k = lumped.lumped->stiffness_n_per_m(), c = lumped.lumped->damping_n_s_per_m();
   auto mat = [](double x) {
     return "[[" + std::to_string(2 * x) + "," + std::to_string(-x) + "," + std::to_string(-x) + "],[" +
-           std::to_string(-x) + "," + std::to_string(x) + ",0],[" + std::to_string(-x) + ",0," + std::to_string(x) + "]]";
+           std::to_string(-x) + "," + std::to_string(x) + ",0],[" + std::to_string(-x) + ",0," + std::to_string(x) +
+           "]]";
   };
-  const ModelParams general = model_with({"specimen.model=matrices", R"(specimen.dofs=["deck"])",
-                                          R"(specimen.attachments=["table1","table2"])",
-                                          "specimen.mass_matrix_kg=[[12000]]",
-                                          "specimen.stiffness_matrix_n_per_m=" + mat(k),
-                                          "specimen.damping_matrix_n_s_per_m=" + mat(c)});
+  const ModelParams general =
+      model_with({"specimen.model=matrices", R"(specimen.dofs=["deck"])", R"(specimen.attachments=["table1","table2"])",
+                  "specimen.mass_matrix_kg=[[12000]]", "specimen.stiffness_matrix_n_per_m=" + mat(k),
+                  "specimen.damping_matrix_n_s_per_m=" + mat(c)});
   const ClosedLoop a = build_closed_loop(lumped), b = build_closed_loop(general);
   for (double f : {0.3, 9.0, 30.0}) {
     const Eigen::MatrixXcd Ha = a.acceleration_frf(f), Hb = b.acceleration_frf(f);

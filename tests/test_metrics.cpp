@@ -51,8 +51,8 @@ TEST(Metrics, SynchronizationErrorIsThatOfTheRelativeMotion) {
   for (std::size_t k = 0; k < n; ++k) {
     const auto K = static_cast<Eigen::Index>(k);
     for (int i = 0; i < 2; ++i) log.data(K, i * kChannelsPerTable + cmd) = r[k];
-    log.data(K, acc) = r[k];                                // table 1 perfect
-    log.data(K, kChannelsPerTable + acc) = 0.95 * r[k];     // table 2 at 95 %
+    log.data(K, acc) = r[k];                             // table 1 perfect
+    log.data(K, kChannelsPerTable + acc) = 0.95 * r[k];  // table 2 at 95 %
   }
   const RunMetrics m = compute_metrics(log);
   ASSERT_EQ(m.sync.size(), 1u);

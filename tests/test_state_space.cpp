@@ -31,8 +31,8 @@ TEST(StateSpace, FrequencyResponseOfFirstOrderLag) {
 }
 
 TEST(StateSpace, SeriesMultipliesTransferFunctions) {
-  const StateSpace a = first_order(-1.0, 1.0, 2.0, "a");   // 2/(s+1)
-  const StateSpace b = first_order(-5.0, 3.0, 1.0, "b");   // 3/(s+5)
+  const StateSpace a = first_order(-1.0, 1.0, 2.0, "a");  // 2/(s+1)
+  const StateSpace b = first_order(-5.0, 3.0, 1.0, "b");  // 3/(s+5)
   const StateSpace ab = series(a, b);
   EXPECT_EQ(ab.nx(), 2);
   EXPECT_EQ(ab.inputs[0].name, "a.u");

@@ -7,11 +7,11 @@
 #include <cstdlib>
 #include <new>
 
+#include "alloc_counter.hpp"
 #include "shakearray/core/analytic.hpp"
 #include "shakearray/core/loop.hpp"
 #include "shakearray/core/signal.hpp"
 #include "shakearray/core/simulator.hpp"
-#include "alloc_counter.hpp"
 #include "test_support.hpp"
 
 namespace shakearray {
@@ -47,7 +47,8 @@ TEST(TimeView, SineSteadyStateMatchesTheDigitalLoopFrequencyView) {
     Simulator sim(p, o);
     for (double f : {1.0, 5.0, 9.0, 20.0, 50.0}) {
       const auto n = static_cast<std::size_t>(o.sample_rate_hz * 20.0);
-      const Reference refs[2] = {testing::sine_reference(f, o.sample_rate_hz, n), testing::at_rest(o.sample_rate_hz, n)};
+      const Reference refs[2] = {testing::sine_reference(f, o.sample_rate_hz, n),
+                                 testing::at_rest(o.sample_rate_hz, n)};
       TimeHistory log;
       ASSERT_EQ(sim.run(refs, &log).status, RunStatus::kOk);
       const Eigen::MatrixXcd Hd = sim.digital_frf(f);

@@ -28,13 +28,14 @@ TEST(TvcDesign, DefaultConfigGainsAreTheDesignOutput) {
 // The design solves chi(lambda) = 0 from the transfer-function form; the state-space
 // assembly is independent of it. The placed poles must be eigenvalues of the loop.
 TEST(TvcDesign, PlacedPolesAreEigenvaluesOfTheAssembledBareLoop) {
-  for (const TvcDesignTargets t : {TvcDesignTargets{}, TvcDesignTargets{1.0, 30.0, 0.7},
-                                   TvcDesignTargets{5.0, 35.0, 0.8}}) {
+  for (const TvcDesignTargets t :
+       {TvcDesignTargets{}, TvcDesignTargets{1.0, 30.0, 0.7}, TvcDesignTargets{5.0, 35.0, 0.8}}) {
     ModelParams p = model_with({"specimen.model=none", "array.tables=1"});
     p.tvc = design_tvc(p.tables[0], t);
     const ClosedLoop loop = build_closed_loop(p);
     const double wc = 2.0 * std::numbers::pi * t.pair_frequency_hz;
-    const std::complex<double> pair(-t.pair_damping_ratio * wc, wc * std::sqrt(1.0 - std::pow(t.pair_damping_ratio, 2)));
+    const std::complex<double> pair(-t.pair_damping_ratio * wc,
+                                    wc * std::sqrt(1.0 - std::pow(t.pair_damping_ratio, 2)));
     const std::complex<double> real(-2.0 * std::numbers::pi * t.displacement_pole_hz, 0.0);
     for (const auto target : {pair, std::conj(pair), real}) {
       double nearest = 1e300;

@@ -2,10 +2,10 @@
 #include <iostream>
 
 #include "commands.hpp"
-#include "shakearray/experiments/run.hpp"
-#include "shakearray/experiments/output.hpp"
-#include "shakearray/experiments/figures.hpp"
 #include "shakearray/core/loop.hpp"
+#include "shakearray/experiments/figures.hpp"
+#include "shakearray/experiments/output.hpp"
+#include "shakearray/experiments/run.hpp"
 
 namespace shakearray::app {
 
@@ -74,7 +74,8 @@ int run_freq(const CommandLine& cl) {
   const Config config = load_config(cl);
   const ModelParams params = config.model();
   const FrequencyGrid grid = config.frequency_grid();
-  const std::unique_ptr<Compensator> comp = make_compensator(config, params, config.simulation_options().sample_rate_hz);
+  const std::unique_ptr<Compensator> comp =
+      make_compensator(config, params, config.simulation_options().sample_rate_hz);
   if (comp && !comp->realization())
     throw std::invalid_argument("compensator '" + std::string(comp->name()) +
                                 "' is adaptive and has no fixed realization: its frequency view is an H1 estimate from "
@@ -128,8 +129,8 @@ int run_freq(const CommandLine& cl) {
   if (cl.export_state_space) fs::rename(export_tmp, *cl.export_state_space);
 
   std::cout << "freq: " << N << " table(s), " << loop.loop_poles.size() << " closed-loop poles, all stable; "
-            << f.size() << " frequencies " << grid.f_min_hz << "-" << grid.f_max_hz << " Hz -> " << out.target().string()
-            << "\n";
+            << f.size() << " frequencies " << grid.f_min_hz << "-" << grid.f_max_hz << " Hz -> "
+            << out.target().string() << "\n";
   return 0;
 }
 

@@ -42,14 +42,22 @@ shakearray::app::CommandLine parse(int argc, char** argv) {
       if (i + 1 >= argc) throw UsageError(std::string(flag) + " needs a value");
       return argv[++i];
     };
-    if (a == "--config") cl.config_file = value(a);
-    else if (a == "--set") cl.sets.push_back(value(a));
-    else if (a == "--out") cl.out = value(a);
-    else if (a == "--export-state-space") cl.export_state_space = value(a);
-    else if (a == "--no-plots") cl.plots = false;
-    else if (a.starts_with("--")) throw UsageError("unknown option '" + std::string(a) + "'");
-    else if (cl.subcommand.empty()) cl.subcommand = a;
-    else throw UsageError("unexpected argument '" + std::string(a) + "'");
+    if (a == "--config")
+      cl.config_file = value(a);
+    else if (a == "--set")
+      cl.sets.push_back(value(a));
+    else if (a == "--out")
+      cl.out = value(a);
+    else if (a == "--export-state-space")
+      cl.export_state_space = value(a);
+    else if (a == "--no-plots")
+      cl.plots = false;
+    else if (a.starts_with("--"))
+      throw UsageError("unknown option '" + std::string(a) + "'");
+    else if (cl.subcommand.empty())
+      cl.subcommand = a;
+    else
+      throw UsageError("unexpected argument '" + std::string(a) + "'");
   }
   return cl;
 }
@@ -71,8 +79,7 @@ int main(int argc, char** argv) {
   try {
     shakearray::app::CommandLine cl = parse(argc, argv);
     if (cl.subcommand.empty()) throw UsageError("no subcommand given");
-    if (cl.export_state_space && cl.subcommand != "freq")
-      throw UsageError("--export-state-space belongs to 'freq'");
+    if (cl.export_state_space && cl.subcommand != "freq") throw UsageError("--export-state-space belongs to 'freq'");
     if (cl.subcommand == "freq") {
       if (cl.out.empty()) cl.out = "freq_out";
       return shakearray::app::run_freq(cl);

@@ -2,9 +2,9 @@
 #include <iostream>
 
 #include "commands.hpp"
-#include "shakearray/experiments/run.hpp"
-#include "shakearray/experiments/output.hpp"
 #include "shakearray/experiments/figures.hpp"
+#include "shakearray/experiments/output.hpp"
+#include "shakearray/experiments/run.hpp"
 
 namespace shakearray::app {
 
@@ -53,10 +53,11 @@ int run_simulate(const CommandLine& cl) {
     return 3;
   }
   const TableMetrics& m = run.metrics.tables[0];
-  std::printf("simulate: %s, %zu samples at %g Hz (%.2f s); table 1 acceleration NRMS error %.2f %%, delay %.2f ms -> %s\n",
-              to_string(run.report.status), run.report.samples, run.log.fs_hz,
-              static_cast<double>(run.report.samples) / run.log.fs_hz, m.acceleration.nrms_error_percent,
-              1e3 * m.acceleration.time_delay_s, out.target().string().c_str());
+  std::printf(
+      "simulate: %s, %zu samples at %g Hz (%.2f s); table 1 acceleration NRMS error %.2f %%, delay %.2f ms -> %s\n",
+      to_string(run.report.status), run.report.samples, run.log.fs_hz,
+      static_cast<double>(run.report.samples) / run.log.fs_hz, m.acceleration.nrms_error_percent,
+      1e3 * m.acceleration.time_delay_s, out.target().string().c_str());
   return 0;
 }
 
