@@ -59,6 +59,11 @@ target_compile_options(shakearray_warnings INTERFACE -Wall -Wextra -Wpedantic -W
   # GCC 12 reports false overlaps inside std::string concatenation (GCC bug 105329).
   $<$<CXX_COMPILER_ID:GNU>:-Wno-restrict>
   $<$<BOOL:${SHAKEARRAY_WERROR}>:-Werror>)
+if(SHAKEARRAY_SANITIZE AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  # Instrumented code makes GCC's flow analysis report uninitialized reads that are not
+  # there (in libstdc++'s <regex> at -O1 with ASan); the sanitizers check the real ones.
+  target_compile_options(shakearray_warnings INTERFACE -Wno-maybe-uninitialized)
+endif()
 
 # One library per layer; each links only the layers before it (../shared/DESIGN.md).
 function(shakearray_library name)

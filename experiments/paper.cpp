@@ -43,11 +43,16 @@ std::unique_ptr<Compensator> build(const Config& c) {
   return make_compensator(c, p, c.simulation_options().sample_rate_hz);
 }
 
-Curve state_space_curve(const std::string& id, const std::string& label, const Config& c,
-                        const std::vector<double>& f) {
+Curve labelled(const std::string& id, const std::string& label) {
   Curve k;
   k.id = id;
   k.label = label;
+  return k;
+}
+
+Curve state_space_curve(const std::string& id, const std::string& label, const Config& c,
+                        const std::vector<double>& f) {
+  Curve k = labelled(id, label);
   const std::unique_ptr<Compensator> comp = build(c);
   try {
     const SweepCurve s = compute_curve(c, f, 0.0, comp ? comp->realization() : nullptr);
@@ -63,20 +68,12 @@ Curve state_space_curve(const std::string& id, const std::string& label, const C
 
 // The ideal (improper) FFC inverse, analytic view: no state space can hold it.
 Curve ideal_ffc_curve(const std::string& id, const std::string& label, const Config& c, const std::vector<double>& f) {
-  Curve k;
-  k.id = id;
-  k.label = label;
+  Curve k = labelled(id, label);
   const ModelParams p = c.model();
-  const auto spec = c.compensator_spec();
-  const auto get = [&](const char* key, double d) {
-    return spec.params.contains(key) ? std::get<double>(spec.params.at(key)) : d;
-  };
-  const std::string inverse =
-      spec.params.contains("inverse") ? std::get<std::string>(spec.params.at("inverse")) : FfcParams{}.inverse;
+  const FfcParams fp = read_params(FfcParams::table(), c.compensator_spec().params, "compensator 'ffc'", "compensator");
   for (double fk : f) {
     const cd s(0.0, 2.0 * std::numbers::pi * fk);
-    const analytic::ForceFeedbackAt ffc{ffc_inverse(p.tables[0], inverse, s), get("acceleration_error", 0.0),
-                                        get("force_error", 0.0)};
+    const analytic::ForceFeedbackAt ffc{ffc_inverse(p.tables[0], fp.inverse, s), fp.acceleration_error, fp.force_error};
     const Eigen::MatrixXcd H = analytic::lumped_transfer_matrix(p, s, &ffc);
     k.h11.push_back(H(0, 0));
     k.h12.push_back(H(1, 0));
@@ -87,9 +84,7 @@ Curve ideal_ffc_curve(const std::string& id, const std::string& label, const Con
 
 // H1 estimate of H11 and H12 from a seeded noise run on table 1 (adaptive compensators).
 Curve measured_curve(const std::string& id, const std::string& label, const Config& c, const std::vector<double>& f) {
-  Curve k;
-  k.id = id;
-  k.label = label;
+  Curve k = labelled(id, label);
   const ModelParams p = c.model();
   const SimulationOptions o = c.simulation_options();
   const FrfMeasurementOptions how;  // 200 s, the first 20 s (adaptation, start-up) left out

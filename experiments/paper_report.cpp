@@ -77,6 +77,32 @@ std::string curve_table(const std::vector<Curve>& curves, const std::vector<doub
   return md + "\n";
 }
 
+// A stacked figure over time, from CSV `csv` (column t_s) to `png`.
+LineFigure time_figure(const StagedOutput& out, const std::string& csv, const std::string& png, std::string title) {
+  LineFigure f;
+  f.csv = out.file(csv);
+  f.png = out.file(png);
+  f.x_column = "t_s";
+  f.x_label = "time [s]";
+  f.title = std::move(title);
+  return f;
+}
+
+// A spectrum figure on a log frequency axis to 25 Hz (the El Centro record holds nothing
+// above its 25 Hz Nyquist), from CSV `csv` (column f_hz) to `png`.
+LineFigure spectrum_figure(const StagedOutput& out, const std::string& csv, const std::string& png, std::string title) {
+  LineFigure f;
+  f.csv = out.file(csv);
+  f.png = out.file(png);
+  f.x_column = "f_hz";
+  f.x_label = "frequency [Hz]";
+  f.title = std::move(title);
+  f.log_x = true;
+  f.x_min = 0.2;
+  f.x_max = 25.0;
+  return f;
+}
+
 }  // namespace
 
 std::string write_model(const ModelSummary& s) {
@@ -257,12 +283,9 @@ std::string write_time_section(const TimeSection& ts, const StagedOutput& out, b
       fas_cols, 1);
 
   if (plots) {
-    LineFigure f10;
-    f10.csv = out.file("section4_time_history.csv");
-    f10.png = out.file("fig10_input.png");
-    f10.x_column = "t_s";
-    f10.x_label = "time [s]";
-    f10.title = "Figure 10: earthquake motion input (El Centro 1940 NS x 0.1, tapered, baseline-corrected)";
+    LineFigure f10 =
+        time_figure(out, "section4_time_history.csv", "fig10_input.png",
+                    "Figure 10: earthquake motion input (El Centro 1940 NS x 0.1, tapered, baseline-corrected)");
     f10.series = {{0, "reference_acceleration_m_s2", "reference acceleration"}};
     f10.panel_labels = {"acceleration [m/s^2]"};
     draw_lines(f10);
@@ -283,12 +306,9 @@ std::string write_time_section(const TimeSection& ts, const StagedOutput& out, b
     zoom.x_min = 2.0;
     zoom.x_max = 7.0;
     draw_lines(zoom);
-    LineFigure f15;
-    f15.csv = out.file("section4_fas.csv");
-    f15.png = out.file("fig15_tvc_fas.png");
-    f15.x_column = "f_hz";
-    f15.x_label = "frequency [Hz]";
-    f15.title = "Figure 15: Fourier amplitude spectra of the table accelerations under TVC (1/6-octave smoothed)";
+    LineFigure f15 = spectrum_figure(
+        out, "section4_fas.csv", "fig15_tvc_fas.png",
+        "Figure 15: Fourier amplitude spectra of the table accelerations under TVC (1/6-octave smoothed)");
     f15.series = {{0, "reference_m_s", "reference"},
                   {0, "bare_table1_m_s", "table 1, no specimen"},
                   {0, "specimen_table1_m_s", "table 1, with specimen"},
@@ -298,9 +318,6 @@ std::string write_time_section(const TimeSection& ts, const StagedOutput& out, b
                   {2, "bare_table1_ratio", "table 1, no specimen"},
                   {2, "specimen_table1_ratio", "table 1, with specimen"}};
     f15.panel_labels = {"table 1 FAS [m/s]", "table 2 FAS [m/s]", "achieved / reference"};
-    f15.log_x = true;
-    f15.x_min = 0.2;
-    f15.x_max = 25.0;  // the record holds nothing above its 25 Hz Nyquist
     draw_lines(f15);
   }
 
@@ -419,11 +436,8 @@ std::string write_compensation_section(const CompensationSection& cs, const Time
     write_real_csv(out.file("section4_ffc_fas.csv"),
                    {"f_hz", "tvc_bare_ratio", "tvc_specimen_ratio", "ffc_specimen_ratio"}, fas);
     if (plots) {
-      f14.csv = out.file("section4_ffc_time_history.csv");
-      f14.png = out.file("fig14_ffc_time_history.png");
-      f14.x_column = "t_s";
-      f14.x_label = "time [s]";
-      f14.title = "Figure 14, 2-7 s: table 1 under TVC without the specimen and under TVC + FFC with it";
+      f14 = time_figure(out, "section4_ffc_time_history.csv", "fig14_ffc_time_history.png",
+                        "Figure 14, 2-7 s: table 1 under TVC without the specimen and under TVC + FFC with it");
       f14.series = {{0, "reference_acceleration_m_s2", "reference"},
                     {0, "tvc_bare_table1_m_s2", "TVC, no specimen"},
                     {0, "ffc_specimen_table1_m_s2", "TVC + FFC, with specimen"},
@@ -434,19 +448,13 @@ std::string write_compensation_section(const CompensationSection& cs, const Time
       f14.x_min = 2.0;
       f14.x_max = 7.0;
       draw_lines(f14);
-      LineFigure f16;
-      f16.csv = out.file("section4_ffc_fas.csv");
-      f16.png = out.file("fig16_ffc_fas.png");
-      f16.x_column = "f_hz";
-      f16.x_label = "frequency [Hz]";
-      f16.title = "Figure 16: achieved / referenceed Fourier amplitude of table 1 (1/6-octave smoothed)";
+      LineFigure f16 =
+          spectrum_figure(out, "section4_ffc_fas.csv", "fig16_ffc_fas.png",
+                          "Figure 16: achieved / reference Fourier amplitude of table 1 (1/6-octave smoothed)");
       f16.series = {{0, "tvc_bare_ratio", "TVC, no specimen"},
                     {0, "tvc_specimen_ratio", "TVC, with specimen"},
                     {0, "ffc_specimen_ratio", "TVC + FFC, with specimen"}};
       f16.panel_labels = {"achieved / reference"};
-      f16.log_x = true;
-      f16.x_min = 0.2;
-      f16.x_max = 25.0;
       draw_lines(f16);
     }
   }

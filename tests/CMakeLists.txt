@@ -7,6 +7,7 @@ add_executable(shakearray_tests
   test_conformance.cpp
   test_state_space.cpp
   test_frequency_views.cpp
+  test_headline.cpp
   test_tvc.cpp
   test_config.cpp
   test_cli.cpp

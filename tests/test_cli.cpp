@@ -1,4 +1,4 @@
-// The command-line contract (DESIGN.md): outputs of `freq`, and bad input ending in one
+// The command-line contract (../shared/DESIGN.md): outputs of `freq`, and bad input ending in one
 // line on stderr, a non-zero exit and no output folder.
 #include <gtest/gtest.h>
 
