@@ -39,7 +39,7 @@ std::string describe_compensators(const CompensatorRegistry& r) {
       name.resize(w, ' ');
       const std::string limits = p.limits_text();
       out += "  " + name + "  default " + to_string(p.default_value) + (p.unit.empty() ? "" : " [" + p.unit + "]") +
-             (limits.empty() ? "" : ", " + limits) + ": " + p.help + "\n";
+             (limits.empty() ? "" : " (" + limits + ")") + ": " + p.help + "\n";
     }
   }
   return out;

@@ -28,3 +28,6 @@ if(NOT SHAKEARRAY_SANITIZE)
     COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh" "${PROJECT_BINARY_DIR}" "${PROJECT_SOURCE_DIR}")
   set_tests_properties(install_package_and_build_examples PROPERTIES TIMEOUT 600)
 endif()
+
+# No include points upward through the layers.
+add_test(NAME layers_point_one_way COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/layers_test.sh" "${PROJECT_SOURCE_DIR}")

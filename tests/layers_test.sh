@@ -1,0 +1,24 @@
+#!/usr/bin/env bash
+# Layers point one way (README, "Layout"): core <- compensators <- experiments <- apps.
+# Fails naming every include that points upward. Usage: layers_test.sh SOURCE_DIR
+set -uo pipefail
+src=$1
+fail=0
+check() {
+  local layer=$1
+  shift
+  for f in "$src/$layer"/*.hpp "$src/$layer"/*.cpp "$src/$layer"/*.in; do
+    [ -e "$f" ] || continue
+    for up in "$@"; do
+      if grep -n "#include \"shakearray/$up/" "$f"; then
+        echo "layers_test: ${f#"$src"/} includes shakearray/$up/, a layer above $layer"
+        fail=1
+      fi
+    done
+  done
+}
+check core compensators experiments apps
+check compensators experiments apps
+check experiments apps
+[ $fail -eq 0 ] && echo "layers_test: ok"
+exit $fail
