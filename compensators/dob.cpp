@@ -17,9 +17,7 @@ const ParamTable<DobParams>& DobParams::table() {
 
 void DobParams::validate(double fs) const {
   check_params(table(), *this, "compensator");
-  if (cutoff_hz >= 0.5 * fs)
-    check::fail("compensator", "cutoff_hz", cutoff_hz,
-                "must be below the Nyquist frequency " + check::format_value(0.5 * fs) + " Hz");
+  check::below_nyquist("compensator", "cutoff_hz", cutoff_hz, fs);
 }
 
 StateSpace dob_realization(const ModelParams& model, const DobParams& p) {

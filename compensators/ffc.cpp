@@ -30,9 +30,7 @@ const ParamTable<FfcParams>& FfcParams::table() {
 
 void FfcParams::validate(double fs) const {
   check_params(table(), *this, "compensator");
-  if (cutoff_hz >= 0.5 * fs)
-    check::fail("compensator", "cutoff_hz", cutoff_hz,
-                "must be below the Nyquist frequency " + check::format_value(0.5 * fs) + " Hz");
+  check::below_nyquist("compensator", "cutoff_hz", cutoff_hz, fs);
 }
 
 cd ffc_inverse(const TableParams& t, const std::string& inverse, cd s) {

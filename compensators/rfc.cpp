@@ -21,9 +21,7 @@ const ParamTable<RfcParams>& RfcParams::table() {
 
 void RfcParams::validate(double fs) const {
   check_params(table(), *this, "compensator");
-  if (cutoff_hz >= 0.5 * fs)
-    check::fail("compensator", "cutoff_hz", cutoff_hz,
-                "must be below the Nyquist frequency " + check::format_value(0.5 * fs) + " Hz");
+  check::below_nyquist("compensator", "cutoff_hz", cutoff_hz, fs);
 }
 
 StateSpace rfc_realization(const ModelParams& model, const RfcParams& p) {

@@ -42,4 +42,10 @@ inline void half_open(const std::string& where, const std::string& field, double
   if (v < lo || v >= hi) fail(where, field, v, "must be in [" + format_value(lo) + ", " + format_value(hi) + ")");
 }
 
+/// f < fs / 2: "compensator.cutoff_hz = 3000 must be below the Nyquist frequency 2048 Hz".
+inline void below_nyquist(const std::string& where, const std::string& field, double f_hz, double sample_rate_hz) {
+  if (f_hz >= 0.5 * sample_rate_hz)
+    fail(where, field, f_hz, "must be below the Nyquist frequency " + format_value(0.5 * sample_rate_hz) + " Hz");
+}
+
 }  // namespace shakearray::check
