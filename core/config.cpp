@@ -2,7 +2,9 @@
 
 #include <toml++/toml.h>
 #include <algorithm>
+#include <cerrno>
 #include <charconv>
+#include <cstdlib>
 #include <map>
 #include <set>
 #include <vector>
@@ -186,12 +188,17 @@ struct Config::Impl {
       }
       if (!defaults.contains(key) && !optional_keys().contains(key)) unknown_key(key, v);
       const Value::Kind want = expected_kind(key);
-      const bool ok = v.kind == want || (want == Value::Kind::kFloat && v.kind == Value::Kind::kInt) ||
-                      (key == "specimen.attached_to" && v.kind == Value::Kind::kArray);
+      Value given = v;
+      // An integral number where an integer is wanted (array.tables = 2.0) is that integer.
+      if (want == Value::Kind::kInt && v.kind == Value::Kind::kFloat && std::isfinite(v.number) &&
+          v.number == std::floor(v.number) && std::abs(v.number) < 9.0e15)
+        given.kind = Value::Kind::kInt;
+      const bool ok = given.kind == want || (want == Value::Kind::kFloat && given.kind == Value::Kind::kInt) ||
+                      (key == "specimen.attached_to" && given.kind == Value::Kind::kArray);
       if (!ok)
         throw ConfigError("config key '" + key + "' = " + show(v) + " (" + v.origin + ") must be " + kind_name(want) +
                           ", not " + kind_name(v.kind));
-      values[key] = v;
+      values[key] = given;
     }
   }
 
@@ -295,6 +302,13 @@ void Config::set(std::string_view assignment) {
     const toml::table t = toml::parse(std::string_view(doc), std::string_view("--set"));
     one[key] = from_node(*t.get("v"), key, "--set");
   } catch (const toml::parse_error&) {
+    // A number too large for a double (1e309) is not a word.
+    errno = 0;
+    char* end = nullptr;
+    (void)std::strtod(value.c_str(), &end);
+    if (!value.empty() && end == value.c_str() + value.size() && errno == ERANGE)
+      throw ConfigError("config key '" + key + "' = " + value +
+                        " (--set) is beyond the range of a number (|x| up to about 1.8e308)");
     Value v;  // a bare word, e.g. specimen.model=none
     v.kind = Value::Kind::kString;
     v.text = value;
@@ -385,6 +399,8 @@ ModelParams Config::model() const {
 
 void FrequencyGrid::validate() const {
   check::positive("freq", "f_min_hz", f_min_hz);
+  check::finite("freq", "f_max_hz", f_max_hz);
+  if (f_min_hz < 1e-6) check::fail("freq", "f_min_hz", f_min_hz, "must be >= 1e-06");
   if (!(f_max_hz > f_min_hz)) check::fail("freq", "f_max_hz", f_max_hz, "must be > freq.f_min_hz");
   if (points < 2 || points > 1000000) check::fail("freq", "points", points, "must be in [2, 1000000]");
 }
@@ -394,7 +410,8 @@ FrequencyGrid Config::frequency_grid() const {
   g.f_min_hz = impl_->number("freq.f_min_hz");
   g.f_max_hz = impl_->number("freq.f_max_hz");
   const long pts = impl_->integer("freq.points");
-  g.points = static_cast<int>(std::clamp(pts, -1L, 2000000L));
+  if (pts < 2 || pts > 1000000) throw ConfigError("freq.points = " + std::to_string(pts) + " must be in [2, 1000000]");
+  g.points = static_cast<int>(pts);
   rethrow_as_config_error([&] {
     g.validate();
     return 0;
@@ -420,7 +437,8 @@ RecordSpec Config::record_spec() const {
   r.unit = c.text("simulate.record_unit");
   r.column = c.text("simulate.record_column");
   r.dt_s = c.number("simulate.record_dt_s");
-  if (r.dt_s < 0.0) throw ConfigError("simulate.record_dt_s = " + check::format_value(r.dt_s) + " must be >= 0");
+  if (!(r.dt_s >= 0.0) || !std::isfinite(r.dt_s))
+    throw ConfigError("simulate.record_dt_s = " + check::format_value(r.dt_s) + " must be a finite number >= 0");
   if (!r.unit.empty()) rethrow_as_config_error([&] { return parse_acceleration_unit(r.unit); });
   return r;
 }
@@ -522,7 +540,9 @@ Config::OutputOptions Config::simulation_output() const {
   OutputOptions o;
   o.band_lo_hz = c.number("simulate.metrics_band_lo_hz");
   o.band_hi_hz = c.number("simulate.metrics_band_hi_hz");
-  if (!(o.band_lo_hz >= 0.0) || !(o.band_hi_hz > o.band_lo_hz))
+  if (!(o.band_lo_hz >= 0.0) || !std::isfinite(o.band_lo_hz))
+    throw ConfigError("simulate.metrics_band_lo_hz = " + check::format_value(o.band_lo_hz) + " must be >= 0");
+  if (!(o.band_hi_hz > o.band_lo_hz) || !std::isfinite(o.band_hi_hz))
     throw ConfigError("simulate.metrics_band_hi_hz = " + check::format_value(o.band_hi_hz) +
                       " must be > simulate.metrics_band_lo_hz = " + check::format_value(o.band_lo_hz));
   const long d = c.integer("simulate.log_decimation");

@@ -68,6 +68,8 @@ ClosedLoop build_closed_loop(const ModelParams& params, const StateSpace* compen
   loop.n_tables = N;
   loop.feedback_loop = close_loop(plant, controller_with(layout, plant, compensator), layout.measured_outputs);
   loop.system = series(reference_generator(N), loop.feedback_loop);
+  if (!loop.feedback_loop.A.allFinite())
+    throw UnstableLoopError("the closed loop's matrices are not finite: a parameter is far outside any physical range");
   loop.loop_poles = poles(loop.feedback_loop);
   loop.system_response = FrequencyEvaluator(loop.system);
   return loop;
@@ -76,7 +78,7 @@ ClosedLoop build_closed_loop(const ModelParams& params, const StateSpace* compen
 std::vector<std::complex<double>> ClosedLoop::unstable_poles() const {
   std::vector<std::complex<double>> bad;
   for (const auto& p : loop_poles)
-    if (p.real() >= -1e-9 * std::abs(p)) bad.push_back(p);
+    if (!(p.real() < -1e-9 * std::abs(p))) bad.push_back(p);  // a NaN pole is never stable
   return bad;
 }
 
@@ -100,13 +102,26 @@ std::string describe_pole(std::complex<double> p) {
 void require_stable(const ClosedLoop& loop) {
   const auto bad = loop.unstable_poles();
   if (bad.empty()) return;
-  std::string msg = "unstable closed loop: " + std::to_string(bad.size()) + " pole(s) in the right half-plane: ";
-  bool first = true;
+  std::string rhp, axis;
+  int n_rhp = 0, n_axis = 0, n_nan = 0;
   for (const auto& p : bad) {
+    if (!std::isfinite(p.real()) || !std::isfinite(p.imag())) {
+      ++n_nan;
+      continue;
+    }
+    const bool on_axis = std::abs(p.real()) <= 1e-9 * std::abs(p);
+    (on_axis ? n_axis : n_rhp)++;
     if (p.imag() < 0.0) continue;  // a conjugate pair is named once
-    msg += (first ? "" : ", ") + describe_pole(p);
-    first = false;
+    std::string& list = on_axis ? axis : rhp;
+    list += (list.empty() ? "" : ", ") + describe_pole(on_axis ? std::complex<double>(0.0, p.imag()) : p);
   }
+  if (n_nan > 0)
+    throw UnstableLoopError("the closed loop's poles are not finite (" + std::to_string(n_nan) +
+                            " of them): a parameter is far outside any physical range");
+  std::string msg = "unstable closed loop: ";
+  if (n_rhp > 0) msg += std::to_string(n_rhp) + " pole(s) in the right half-plane: " + rhp;
+  if (n_axis > 0)
+    msg += std::string(n_rhp > 0 ? "; " : "") + std::to_string(n_axis) + " pole(s) on the imaginary axis: " + axis;
   throw UnstableLoopError(msg);
 }
 

@@ -116,14 +116,14 @@ void check_table_limits(const Reference& ref, double stroke_m, double max_veloci
   const double d = ref.peak_displacement_m(), v = ref.peak_velocity_m_s();
   if (d > stroke_m) {
     std::snprintf(buf, sizeof buf,
-                  "the record needs %.4g m of stroke: %.4g m (%.0f %%) beyond table.stroke_m = %.4g m; reduce "
+                  "the record needs %.4g m of stroke: %.4g m (%.3g %%) beyond table.stroke_m = %.4g m; reduce "
                   "simulate.amplitude_scale to at most %.3g",
                   d, d - stroke_m, 100.0 * (d - stroke_m) / stroke_m, stroke_m, stroke_m / d);
     throw LimitError(buf);
   }
   if (v > max_velocity_m_s) {
     std::snprintf(buf, sizeof buf,
-                  "the record needs %.4g m/s of table velocity: %.4g m/s (%.0f %%) beyond the valve's %.4g m/s "
+                  "the record needs %.4g m/s of table velocity: %.4g m/s (%.3g %%) beyond the valve's %.4g m/s "
                   "(k_q / A_p)",
                   v, v - max_velocity_m_s, 100.0 * (v - max_velocity_m_s) / max_velocity_m_s, max_velocity_m_s);
     throw LimitError(buf);

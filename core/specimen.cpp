@@ -66,8 +66,8 @@ double LumpedSpecimen::damping_n_s_per_m() const noexcept {
 }
 
 void LumpedSpecimen::validate(int n_tables) const {
-  check::positive("specimen", "mass_kg", mass_kg);
-  check::positive("specimen", "natural_frequency_hz", natural_frequency_hz);
+  check::in_range("specimen", "mass_kg", mass_kg, 0.0, 1e12);  // plausibility bounds, as for the tables
+  check::in_range("specimen", "natural_frequency_hz", natural_frequency_hz, 0.0, 1e5);
   check::half_open("specimen", "damping_ratio", damping_ratio, 0.0, 1.0);
   if (tables.empty()) throw std::invalid_argument("specimen.attached_to must list at least one table");
   for (std::size_t i = 0; i < tables.size(); ++i) {

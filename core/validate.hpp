@@ -42,6 +42,20 @@ inline void half_open(const std::string& where, const std::string& field, double
   if (v < lo || v >= hi) fail(where, field, v, "must be in [" + format_value(lo) + ", " + format_value(hi) + ")");
 }
 
+/// lo < v <= hi, hi a plausibility bound: "table.mass_kg = 0 must be > 0",
+/// "table.mass_kg = 1e+300 must be <= 1e+09 (a bound far beyond any shaking table)".
+inline void in_range(const std::string& where, const std::string& field, double v, double lo, double hi) {
+  finite(where, field, v);
+  if (!(v > lo)) fail(where, field, v, "must be > " + format_value(lo));
+  if (v > hi) fail(where, field, v, "must be <= " + format_value(hi) + " (a bound far beyond any shaking table)");
+}
+/// lo <= v <= hi, hi a plausibility bound.
+inline void in_closed(const std::string& where, const std::string& field, double v, double lo, double hi) {
+  finite(where, field, v);
+  if (v < lo) fail(where, field, v, "must be >= " + format_value(lo));
+  if (v > hi) fail(where, field, v, "must be <= " + format_value(hi) + " (a bound far beyond any shaking table)");
+}
+
 /// f < fs / 2: "compensator.cutoff_hz = 3000 must be below the Nyquist frequency 2048 Hz".
 inline void below_nyquist(const std::string& where, const std::string& field, double f_hz, double sample_rate_hz) {
   if (f_hz >= 0.5 * sample_rate_hz)

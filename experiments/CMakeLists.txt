@@ -7,5 +7,6 @@ add_library(shakearray_experiments STATIC
   paper_report.cpp
   run.cpp)
 shakearray_library(shakearray_experiments experiments)
-target_link_libraries(shakearray_experiments PUBLIC shakearray_compensators)
+find_package(Threads REQUIRED)
+target_link_libraries(shakearray_experiments PUBLIC shakearray_compensators Threads::Threads)
 target_compile_definitions(shakearray_experiments PRIVATE SHAKEARRAY_DEFAULT_PYTHON="${SHAKEARRAY_PYTHON}")

@@ -3,37 +3,129 @@
 #include <cmath>
 #include <cstdio>
 
+#include <pthread.h>
+#include <signal.h>
 #include <unistd.h>
+
+#include <cerrno>
+#include <cstdlib>
 #include <fstream>
+#include <mutex>
+#include <set>
 #include <stdexcept>
+#include <thread>
+
+#include "shakearray/version.hpp"
 
 namespace shakearray {
 
 namespace fs = std::filesystem;
 
+namespace {
+
+// The staging folders of this process, removed by the interrupt handler thread.
+std::mutex g_staging_mutex;
+std::set<fs::path> g_staging;
+
+bool has_marker(const fs::path& dir) {
+  std::error_code ec;
+  return fs::is_regular_file(dir / kOutputMarker, ec);
+}
+
+bool process_alive(long pid) { return pid > 0 && (::kill(static_cast<pid_t>(pid), 0) == 0 || errno != ESRCH); }
+
+// Owner write permission on everything below `dir` (and itself), so that an earlier
+// result made read-only can be removed.
+void make_writable(const fs::path& dir) {
+  std::error_code ec;
+  fs::permissions(dir, fs::perms::owner_all, fs::perm_options::add, ec);
+  for (auto it = fs::recursive_directory_iterator(dir, ec); !ec && it != fs::recursive_directory_iterator();
+       it.increment(ec))
+    fs::permissions(it->path(),
+                    fs::perms::owner_read | fs::perms::owner_write |
+                        (it->is_directory(ec) ? fs::perms::owner_exec : fs::perms::none),
+                    fs::perm_options::add, ec);
+}
+
+// Removes a folder ShakeArray wrote (it holds the marker); anything else is left alone.
+bool remove_own(const fs::path& dir) {
+  if (!has_marker(dir)) return false;
+  std::error_code ec;
+  fs::remove_all(dir, ec);
+  if (ec) {
+    make_writable(dir);
+    ec.clear();
+    fs::remove_all(dir, ec);
+  }
+  return !ec;
+}
+
+// TARGET.partial-PID and TARGET.old-PID left by runs that died (killed, or a power cut):
+// removed if their process is gone and they hold the marker.
+void remove_leftovers(const fs::path& target) {
+  std::error_code ec;
+  const fs::path parent = fs::absolute(target).parent_path();
+  const std::string stem = target.filename().string();
+  for (const auto& e : fs::directory_iterator(parent, ec)) {
+    const std::string name = e.path().filename().string();
+    for (const char* kind : {".partial-", ".old-"}) {
+      const std::string prefix = stem + kind;
+      if (name.size() <= prefix.size() || name.compare(0, prefix.size(), prefix) != 0) continue;
+      const std::string digits = name.substr(prefix.size());
+      if (digits.find_first_not_of("0123456789") != std::string::npos || digits.size() > 10) continue;
+      if (!process_alive(std::stol(digits))) remove_own(e.path());
+    }
+  }
+}
+
+}  // namespace
+
+void check_output_target(const fs::path& target) {
+  if (target.empty()) throw std::runtime_error("--out needs a folder name, not an empty one");
+  std::error_code ec;
+  const fs::file_status st = fs::symlink_status(target, ec);
+  if (!fs::exists(st)) return;
+  if (!fs::is_directory(fs::status(target, ec)))
+    throw std::runtime_error("--out '" + target.string() + "' exists and is not a folder");
+  if (!has_marker(target))
+    throw std::runtime_error("--out '" + target.string() + "' is a folder ShakeArray did not write (it has no " +
+                             std::string(kOutputMarker) +
+                             " file); ShakeArray replaces only its own results: "
+                             "choose another folder, or empty this one yourself");
+}
+
 StagedOutput::StagedOutput(fs::path target) : target_(std::move(target)) {
-  if (target_.empty()) throw std::runtime_error("--out DIR is required");
-  if (target_.filename().empty()) target_ = target_.parent_path();
+  if (!target_.empty() && target_.filename().empty()) target_ = target_.parent_path();
+  check_output_target(target_);
   const fs::path parent = fs::absolute(target_).parent_path();
   std::error_code ec;
   fs::create_directories(parent, ec);
   if (ec) throw std::runtime_error("cannot create the folder '" + parent.string() + "': " + ec.message());
-  if (fs::exists(target_) && !fs::is_directory(target_))
-    throw std::runtime_error("--out '" + target_.string() + "' exists and is not a folder");
+  remove_leftovers(target_);
   staging_ = target_;
   staging_ += ".partial-" + std::to_string(::getpid());
-  fs::remove_all(staging_, ec);
-  fs::create_directory(staging_, ec);
+  if (fs::exists(staging_, ec) && !remove_own(staging_))
+    throw std::runtime_error("'" + staging_.string() + "' is in the way and is not ShakeArray's");
+  {
+    const std::lock_guard<std::mutex> lock(g_staging_mutex);
+    fs::create_directory(staging_, ec);
+    if (!ec) g_staging.insert(staging_);
+  }
   if (ec) throw std::runtime_error("cannot create the folder '" + staging_.string() + "': " + ec.message());
+  write_text(staging_ / kOutputMarker, std::string("written by shakearray ") + version() +
+                                           "; ShakeArray replaces a folder only if it holds this file\n");
 }
 
 StagedOutput::~StagedOutput() {
+  const std::lock_guard<std::mutex> lock(g_staging_mutex);
+  g_staging.erase(staging_);
   if (committed_) return;
   std::error_code ec;
   fs::remove_all(staging_, ec);
 }
 
 void StagedOutput::commit() {
+  check_output_target(target_);  // still ours, or still absent
   std::error_code ec;
   fs::path old;
   if (fs::exists(target_)) {
@@ -42,13 +134,56 @@ void StagedOutput::commit() {
     fs::rename(target_, old, ec);
     if (ec) throw std::runtime_error("cannot move the earlier '" + target_.string() + "' aside: " + ec.message());
   }
-  fs::rename(staging_, target_, ec);
+  {
+    const std::lock_guard<std::mutex> lock(g_staging_mutex);
+    fs::rename(staging_, target_, ec);
+    if (!ec) g_staging.erase(staging_);
+  }
   if (ec) {
-    if (!old.empty()) fs::rename(old, target_);
+    if (!old.empty()) fs::rename(old, target_, ec);
     throw std::runtime_error("cannot move the result into '" + target_.string() + "': " + ec.message());
   }
   committed_ = true;
-  if (!old.empty()) fs::remove_all(old, ec);
+  if (!old.empty()) remove_own(old);
+}
+
+void install_interrupt_cleanup() {
+  sigset_t set;
+  sigemptyset(&set);
+  for (int sig : {SIGINT, SIGTERM, SIGHUP}) sigaddset(&set, sig);
+  if (pthread_sigmask(SIG_BLOCK, &set, nullptr) != 0) return;
+  std::thread([set] {
+    int sig = 0;
+    if (sigwait(&set, &sig) != 0) return;
+    {
+      const std::lock_guard<std::mutex> lock(g_staging_mutex);
+      for (const fs::path& p : g_staging) {
+        std::error_code ec;
+        for (int attempt = 0; attempt < 3 && fs::exists(p, ec); ++attempt) fs::remove_all(p, ec);
+      }
+    }
+    const char msg[] = "shakearray: interrupted; the unfinished output was removed\n";
+    [[maybe_unused]] const auto n = ::write(2, msg, sizeof msg - 1);
+    std::_Exit(128 + sig);
+  }).detach();
+}
+
+void write_file_outside(const fs::path& path, const std::string& text) {
+  std::error_code ec;
+  const fs::file_status st = fs::status(path, ec);
+  if (fs::is_directory(st)) throw std::runtime_error("'" + path.string() + "' is a folder, not a file");
+  if (fs::exists(st) && !fs::is_regular_file(st)) {  // a device, a FIFO: write through it
+    write_text(path, text);
+    return;
+  }
+  fs::path tmp = path;
+  tmp += ".partial-" + std::to_string(::getpid());
+  write_text(tmp, text);
+  fs::rename(tmp, path, ec);
+  if (ec) {
+    fs::remove(tmp, ec);
+    throw std::runtime_error("cannot write '" + path.string() + "'");
+  }
 }
 
 void write_text(const fs::path& path, const std::string& text) {

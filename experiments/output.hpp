@@ -3,9 +3,16 @@
 // writers every run uses. Computing happens elsewhere (run.hpp, paper.hpp); these only
 // write.
 //
-// StagedOutput: everything is written into a staging folder beside the target;
-// commit() swaps it into place. If the run fails (the object is destroyed uncommitted)
-// the staging folder is removed and any earlier result at the target is left untouched.
+// StagedOutput: everything is written into a staging folder beside the target,
+// TARGET.partial-PID; commit() swaps it into place. If the run fails (the object is
+// destroyed uncommitted) the staging folder is removed and any earlier result at the
+// target is left untouched. Nothing of a user's is destroyed:
+//   - every output folder holds the marker file kOutputMarker, and only a folder holding
+//     it is ever replaced or removed: an existing folder without it is refused;
+//   - TARGET.partial-PID and TARGET.old-PID folders of processes that no longer run (and
+//     that hold the marker) are removed by the next run to the same target;
+//   - after install_interrupt_cleanup(), SIGINT, SIGTERM or SIGHUP removes the staging
+//     folders and ends the process with exit code 128 + the signal number.
 
 #include <cmath>
 #include <complex>
@@ -17,6 +24,25 @@
 #include "shakearray/experiments/run.hpp"
 
 namespace shakearray {
+
+/// The file that marks a folder as ShakeArray's output.
+inline constexpr const char* kOutputMarker = ".shakearray-output";
+
+/// Throws std::runtime_error if a run could not write `target`: an empty path, something
+/// that is not a folder, or a folder that ShakeArray did not write. Call it before a long
+/// computation; StagedOutput checks again.
+void check_output_target(const std::filesystem::path& target);
+
+/// Blocks SIGINT, SIGTERM and SIGHUP in the calling thread (and the threads it starts
+/// later) and starts a thread that waits for them, removes every live staging folder and
+/// exits with 128 + the signal. Call once, first thing in main().
+void install_interrupt_cleanup();
+
+/// Writes a file that lives outside any output folder (e.g. --export-state-space): a
+/// regular file (or none) is written beside it and renamed over it, so a failure leaves
+/// the old one; anything else that is not a folder (a device, a FIFO) is written through,
+/// never replaced; a folder is refused.
+void write_file_outside(const std::filesystem::path& path, const std::string& text);
 
 class StagedOutput {
  public:

@@ -1,5 +1,7 @@
 #include "shakearray/experiments/run.hpp"
 
+#include "shakearray/core/loop.hpp"
+
 #include <algorithm>
 
 namespace shakearray {
@@ -50,12 +52,16 @@ SimulationRun run_simulation(const Config& config) {
   const SimulationOptions options = config.simulation_options();
   const MotionProcessing processing = config.motion_processing();
   const Config::OutputOptions output = config.simulation_output();
+  std::unique_ptr<Compensator> compensator = make_compensator(config, params, options.sample_rate_hz);
+  // An unstable loop is refused before it runs, as `freq` refuses it: the continuous loop
+  // with an LTI compensator, or TVC alone under an adaptive one.
+  require_stable(build_closed_loop(params, compensator ? compensator->realization() : nullptr));
   SimulationRun run;
   run.record = load_record(config.record_spec());
   run.reference = prepare_reference(run.record, processing, options.sample_rate_hz);
   const TableParams& t = params.tables[0];
   check_table_limits(run.reference, t.stroke_m, t.max_velocity_m_s());
-  Simulator sim(params, options, make_compensator(config, params, options.sample_rate_hz));
+  Simulator sim(params, options, std::move(compensator));
   run.report = sim.run(std::span<const Reference>(&run.reference, 1), &run.log);
   run.metrics = compute_metrics(run.log, output.band_lo_hz, output.band_hi_hz);
   return run;

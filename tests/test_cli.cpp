@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <sys/wait.h>
+#include <unistd.h>
 #include <algorithm>
 #include <cstdlib>
 #include <filesystem>
@@ -163,6 +164,9 @@ TEST_F(Cli, BadInputGivesOneLineNamingItAndLeavesNoOutput) {
       {{"--set", "specimen.damping_ratio=1.2"}, "specimen.damping_ratio = 1.2 must be in [0, 1)"},
       {{"--set", "array.tables=0"}, "array.tables = 0 must be in [1, 64]"},
       {{"--set", "tvc.ka_fb_s2_per_m=0.05"}, "unstable closed loop"},
+      {{"--set", "table.piston_area_m2=1e300"}, "table.piston_area_m2 = 1e+300 must be <= 1000"},
+      {{"--set", "tvc.kv_fb_s_per_m=1e308"}, "a parameter is far outside any physical range"},
+      {{"--set", "tvc.kv_fb_s_per_m=1e300"}, "unstable closed loop"},
       {{"--set", "nonsense"}, "must have the form key=value"},
   };
   const std::vector<std::pair<std::vector<std::string>, std::string>> compensator_cases{
@@ -186,7 +190,7 @@ TEST_F(Cli, BadInputGivesOneLineNamingItAndLeavesNoOutput) {
       EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
       expect_no_output_left(out);
     }
-  for (const char* sub : {"freq", "paper"}) {
+  for (const char* sub : {"freq", "paper", "simulate"}) {
     for (const auto& [args, expected] : cases) {
       const fs::path out = dir_ / "out";
       std::vector<std::string> a{sub, "--no-plots", "--out", out.string()};
@@ -199,6 +203,109 @@ TEST_F(Cli, BadInputGivesOneLineNamingItAndLeavesNoOutput) {
       EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
       expect_no_output_left(out);
     }
+  }
+}
+
+TEST_F(Cli, NonFiniteFrequencyGridIsRefused) {
+  for (const auto& [set, expected] : std::vector<std::pair<std::string, std::string>>{
+           {"freq.f_max_hz=inf", "freq.f_max_hz = inf must be a finite number"},
+           {"freq.f_min_hz=1e-300", "freq.f_min_hz = 1e-300 must be >= 1e-06"}}) {
+    const RunResult r = run({"freq", "--no-plots", "--out", (dir_ / "out").string(), "--set", set});
+    EXPECT_EQ(r.rc, 1) << set;
+    EXPECT_NE(r.err.find(expected), std::string::npos) << r.err;
+    expect_no_output_left(dir_ / "out");
+  }
+}
+
+TEST_F(Cli, OutRefusesAFolderOfTheUsersOwnAndLeavesItAlone) {
+  const fs::path mine = dir_ / "mine";
+  fs::create_directories(mine);
+  std::ofstream(mine / "thesis.tex") << "years of work\n";
+  for (const char* sub : {"freq", "simulate", "paper"}) {
+    const RunResult r = run({sub, "--no-plots", "--out", mine.string()});
+    EXPECT_EQ(r.rc, 1) << sub;
+    EXPECT_NE(r.err.find("is a folder ShakeArray did not write"), std::string::npos) << r.err;
+    EXPECT_EQ(slurp(mine / "thesis.tex"), "years of work\n") << sub;
+  }
+  // Its own earlier result it replaces.
+  const fs::path out = dir_ / "out";
+  ASSERT_EQ(run({"freq", "--no-plots", "--out", out.string()}).rc, 0);
+  EXPECT_TRUE(fs::exists(out / ".shakearray-output"));
+  EXPECT_EQ(run({"freq", "--no-plots", "--out", out.string(), "--set", "specimen.mass_kg=8000"}).rc, 0);
+}
+
+TEST_F(Cli, EmptyOutIsAUsageError) {
+  const RunResult r = run({"freq", "--no-plots", "--out", ""});
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_NE(r.err.find("--out needs a folder name, not an empty one"), std::string::npos) << r.err;
+}
+
+TEST_F(Cli, LeftoversOfDeadRunsAreRemovedAndOthersKept) {
+  const fs::path out = dir_ / "out";
+  // 2147483646 is beyond any Linux PID: that process is gone.
+  const fs::path dead_partial = dir_ / "out.partial-2147483646", dead_old = dir_ / "out.old-2147483646";
+  const fs::path not_ours = dir_ / "out.partial-2147483645";
+  for (const fs::path& d : {dead_partial, dead_old, not_ours}) fs::create_directories(d);
+  std::ofstream(dead_partial / ".shakearray-output") << "x\n";
+  std::ofstream(dead_old / ".shakearray-output") << "x\n";
+  std::ofstream(not_ours / "data.csv") << "1,2\n";
+  ASSERT_EQ(run({"freq", "--no-plots", "--out", out.string()}).rc, 0);
+  EXPECT_FALSE(fs::exists(dead_partial));
+  EXPECT_FALSE(fs::exists(dead_old));
+  EXPECT_TRUE(fs::exists(not_ours / "data.csv"));
+}
+
+TEST_F(Cli, ExportStateSpaceOntoAFolderIsRefusedBeforeAnythingIsWritten) {
+  const fs::path folder = dir_ / "a_folder";
+  fs::create_directories(folder);
+  const RunResult r =
+      run({"freq", "--no-plots", "--out", (dir_ / "out").string(), "--export-state-space", folder.string()});
+  EXPECT_EQ(r.rc, 1);
+  EXPECT_NE(r.err.find("is a folder, not a file"), std::string::npos) << r.err;
+  expect_no_output_left(dir_ / "out");
+  EXPECT_TRUE(fs::is_empty(folder));
+}
+
+TEST_F(Cli, ExportStateSpaceWritesThroughAFifoWithoutReplacingIt) {
+  const fs::path fifo = dir_ / "pipe", got = dir_ / "got.json";
+  ASSERT_EQ(std::system(("mkfifo " + quote(fifo.string())).c_str()), 0);
+  const std::string reader = "cat " + quote(fifo.string()) + " > " + quote(got.string()) + " &";
+  ASSERT_EQ(std::system(reader.c_str()), 0);
+  const RunResult r =
+      run({"freq", "--no-plots", "--out", (dir_ / "out").string(), "--export-state-space", fifo.string()});
+  ASSERT_EQ(r.rc, 0) << r.err;
+  for (int i = 0; i < 100 && (!fs::exists(got) || fs::file_size(got) == 0); ++i) ::usleep(20000);
+  EXPECT_TRUE(fs::is_fifo(fifo));
+  EXPECT_NE(slurp(got).find("\"states\""), std::string::npos);
+}
+
+TEST_F(Cli, InterruptedRunLeavesNoPartialOutput) {
+  const fs::path out = dir_ / "out";
+  for (const char* sig : {"TERM", "INT"}) {
+    const std::string cmd = quote(SHAKEARRAY_BIN) + " paper --no-plots --out " + quote(out.string()) + " 2> " +
+                            quote((dir_ / "stderr").string()) + " & pid=$!; sleep 2; kill -" + sig +
+                            " $pid; wait $pid; exit $?";
+    const int status = std::system(("bash -c " + quote(cmd)).c_str());
+    ASSERT_TRUE(WIFEXITED(status));
+    EXPECT_EQ(WEXITSTATUS(status), std::string(sig) == "TERM" ? 128 + 15 : 128 + 2) << sig;
+    expect_no_output_left(out);
+  }
+}
+
+TEST_F(Cli, SimulateRefusesAnUnstableLoopBeforeRunningAndKeepsTheEarlierResult) {
+  const fs::path out = dir_ / "out";
+  ASSERT_EQ(run({"simulate", "--no-plots", "--out", out.string(), "--set", "simulate.pad_s=0.5"}).rc, 0);
+  const std::string before = slurp(out / "metrics.json");
+  for (const std::vector<std::string>& sets :
+       std::vector<std::vector<std::string>>{{"tvc.ka_fb_s2_per_m=-1"},
+                                             {"compensator.name=ffc", "compensator.inverse=free_table"},
+                                             {"compensator.name=rfc", "compensator.stiffness_error=0.15"}}) {
+    std::vector<std::string> a{"simulate", "--no-plots", "--out", out.string()};
+    for (const auto& s : sets) a.insert(a.end(), {"--set", s});
+    const RunResult r = run(a);
+    EXPECT_EQ(r.rc, 1) << sets.back();
+    EXPECT_EQ(r.err.rfind("shakearray: error: unstable closed loop: ", 0), 0u) << r.err;
+    EXPECT_EQ(slurp(out / "metrics.json"), before);
   }
 }
 

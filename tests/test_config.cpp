@@ -105,6 +105,47 @@ TEST(Config, NonPositivePhysicalParametersAreRefusedWithKeyAndValue) {
   for (const auto& [set, expected] : cases) EXPECT_EQ(error_of({set}), expected) << set;
 }
 
+TEST(Config, ValuesBeyondAnyShakingTableAreRefusedNamingTheKeyBeforeTheArithmeticOverflows) {
+  const std::vector<std::pair<std::string, std::string>> cases{
+      {"table.mass_kg=1e300", "table.mass_kg = 1e+300 must be <= 1000000000 (a bound far beyond any shaking table)"},
+      {"valve.natural_frequency_hz=1e300",
+       "valve.natural_frequency_hz = 1e+300 must be <= 1000000000 (a bound far beyond any shaking table)"},
+      {"table.flow_gain_m3_per_s=1e300",
+       "table.flow_gain_m3_per_s = 1e+300 must be <= 1000 (a bound far beyond any shaking table)"},
+      {"table.flow_pressure_coefficient_m5_per_n_s=1e300",
+       "table.flow_pressure_coefficient_m5_per_n_s = 1e+300 must be <= 0.001 (a bound far beyond any shaking table)"},
+      {"specimen.mass_kg=1e308", "specimen.mass_kg = 1e+308 must be <= 1e+12 (a bound far beyond any shaking table)"},
+  };
+  for (const auto& [set, expected] : cases) EXPECT_EQ(error_of({set}), expected) << set;
+}
+
+TEST(Config, MessagesNameWhatTheUserWrote) {
+  EXPECT_EQ(error_of({"table.mass_kg=1e309"}),
+            "config key 'table.mass_kg' = 1e309 (--set) is beyond the range of a number (|x| up to about 1.8e308)");
+  auto error_in = [](const std::string& set, auto read) -> std::string {
+    Config c;
+    try {
+      c.set(set);
+      read(c);
+    } catch (const ConfigError& e) {
+      return e.what();
+    }
+    return "";
+  };
+  const auto grid = [](const Config& c) { (void)c.frequency_grid(); };
+  const auto output = [](const Config& c) { (void)c.simulation_output(); };
+  const auto record = [](const Config& c) { (void)c.record_spec(); };
+  EXPECT_EQ(error_in("freq.points=1000000000", grid), "freq.points = 1000000000 must be in [2, 1000000]");
+  EXPECT_EQ(error_in("simulate.metrics_band_lo_hz=-1", output), "simulate.metrics_band_lo_hz = -1 must be >= 0");
+  EXPECT_EQ(error_in("simulate.record_dt_s=inf", record), "simulate.record_dt_s = inf must be a finite number >= 0");
+}
+
+TEST(Config, AnIntegralNumberIsAnInteger) {
+  EXPECT_EQ(model_with({"array.tables=3.0"}).n_tables(), 3);
+  EXPECT_NE(error_of({"array.tables=2.5"}).find("must be an integer"), std::string::npos)
+      << error_of({"array.tables=2.5"});
+}
+
 TEST(Config, AttachmentToAMissingTableIsNamed) {
   const std::string msg = error_of({"array.tables=1", R"(specimen.attached_to=["table1","table2"])"});
   EXPECT_NE(msg.find("table2 does not exist (array.tables = 1)"), std::string::npos) << msg;

@@ -89,5 +89,36 @@ TEST(Stability, TooMuchAccelerationFeedbackIsRefusedNamingThePoles) {
   }
 }
 
+std::string stability_error(const ClosedLoop& loop) {
+  try {
+    require_stable(loop);
+  } catch (const UnstableLoopError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(Stability, ANonFinitePoleNeverCountsAsStable) {
+  ClosedLoop loop;
+  loop.loop_poles = Eigen::VectorXcd::Constant(2, std::complex<double>(-1.0, 0.0));
+  EXPECT_TRUE(loop.stable());
+  loop.loop_poles(1) = std::complex<double>(std::nan(""), 0.0);
+  EXPECT_FALSE(loop.stable());
+  EXPECT_EQ(stability_error(loop),
+            "the closed loop's poles are not finite (1 of them): a parameter is far outside any physical range");
+}
+
+TEST(Stability, APoleAtTheOriginIsOnTheImaginaryAxisNotInTheRightHalfPlane) {
+  ClosedLoop loop;
+  loop.loop_poles = Eigen::VectorXcd::Constant(2, std::complex<double>(-1.0, 0.0));
+  loop.loop_poles(0) = std::complex<double>(0.0, 0.0);
+  EXPECT_EQ(stability_error(loop), "unstable closed loop: 1 pole(s) on the imaginary axis: +0 rad/s (0 Hz)");
+}
+
+TEST(Stability, HugeGainsAreRefusedAsNonFiniteInsteadOfPassingAsStable) {
+  // A TVC gain of 1e308 overflows the loop matrix: refused as such, never "all stable".
+  EXPECT_THROW((void)build_closed_loop(model_with({"tvc.kv_fb_s_per_m=1e308"})), UnstableLoopError);
+}
+
 }  // namespace
 }  // namespace shakearray

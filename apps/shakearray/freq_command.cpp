@@ -72,6 +72,10 @@ json state_space_json(const ClosedLoop& loop) {
 
 int run_freq(const CommandLine& cl) {
   const Config config = load_config(cl);
+  check_output_target(cl.out);
+  if (cl.export_state_space && std::filesystem::is_directory(*cl.export_state_space))
+    throw std::invalid_argument("--export-state-space '" + cl.export_state_space->string() +
+                                "' is a folder, not a file");
   const ModelParams params = config.model();
   const FrequencyGrid grid = config.frequency_grid();
   const std::unique_ptr<Compensator> comp =
@@ -90,6 +94,9 @@ int run_freq(const CommandLine& cl) {
     for (int j = 0; j < N; ++j) cols.push_back({"H" + std::to_string(i + 1) + std::to_string(j + 1), {}});
   for (double fk : f) {
     const Eigen::MatrixXcd H = loop.acceleration_frf(fk);
+    if (!H.allFinite())
+      throw std::runtime_error("freq: the response at f = " + format_number(fk, "%.6g") +
+                               " Hz is not finite (freq.f_min_hz, freq.f_max_hz or a parameter out of range)");
     for (int i = 0; i < N; ++i)
       for (int j = 0; j < N; ++j) cols[static_cast<std::size_t>(i * N + j)].values.push_back(H(i, j));
   }
@@ -117,16 +124,10 @@ int run_freq(const CommandLine& cl) {
       draw_bode(fig);
     }
   }
-  // The state-space export sits outside DIR; it is written beside its target and
-  // renamed only once DIR is complete.
-  fs::path export_tmp;
-  if (cl.export_state_space) {
-    export_tmp = *cl.export_state_space;
-    export_tmp += ".partial";
-    write_text(export_tmp, state_space_json(loop).dump(1) + "\n");
-  }
   out.commit();
-  if (cl.export_state_space) fs::rename(export_tmp, *cl.export_state_space);
+  // The state-space export sits outside DIR, written once DIR is complete (a device or a
+  // FIFO is written through, a regular file replaced only when the new one is whole).
+  if (cl.export_state_space) write_file_outside(*cl.export_state_space, state_space_json(loop).dump(1) + "\n");
 
   std::cout << "freq: " << N << " table(s), " << loop.loop_poles.size() << " closed-loop poles, all stable; "
             << f.size() << " frequencies " << grid.f_min_hz << "-" << grid.f_max_hz << " Hz -> "

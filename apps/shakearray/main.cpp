@@ -7,6 +7,7 @@
 #include <string_view>
 
 #include "commands.hpp"
+#include "shakearray/experiments/output.hpp"
 #include "shakearray/experiments/run.hpp"
 
 namespace {
@@ -46,8 +47,10 @@ shakearray::app::CommandLine parse(int argc, char** argv) {
       cl.config_file = value(a);
     else if (a == "--set")
       cl.sets.push_back(value(a));
-    else if (a == "--out")
+    else if (a == "--out") {
       cl.out = value(a);
+      if (cl.out.empty()) throw UsageError("--out needs a folder name, not an empty one");
+    }
     else if (a == "--export-state-space")
       cl.export_state_space = value(a);
     else if (a == "--no-plots")
@@ -65,6 +68,7 @@ shakearray::app::CommandLine parse(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  shakearray::install_interrupt_cleanup();  // before any thread: SIGINT/SIGTERM leave no partial output
   for (int i = 1; i < argc; ++i) {
     const std::string_view a = argv[i];
     if (a == "--help" || a == "-h" || a == "help") {

@@ -8,6 +8,7 @@ namespace shakearray::app {
 
 int run_paper(const CommandLine& cl) {
   const Config config = load_config(cl);
+  check_output_target(cl.out);                               // before minutes of computing
   const paper::Paper result = paper::compute_paper(config);  // bad input fails before any output exists
   StagedOutput out(cl.out);
   paper::write_paper(result, resolved_config_json(config), out, cl.plots);

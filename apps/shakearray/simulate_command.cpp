@@ -39,6 +39,7 @@ void draw_run_figures(const StagedOutput& out, const std::string& csv, int n_tab
 int run_simulate(const CommandLine& cl) {
   const Config config = load_config(cl);
   const Config::OutputOptions output = config.simulation_output();
+  check_output_target(cl.out);
   const SimulationRun run = run_simulation(config);
   StagedOutput out(cl.out);
   write_time_history_csv(out.file("time_history.csv"), run.log, output.log_decimation);
