@@ -11,10 +11,31 @@
 namespace shakearray {
 
 void MotionProcessing::validate() const {
-  check::positive("simulate", "amplitude_scale", amplitude_scale);
-  check::positive("simulate", "time_scale", time_scale);
-  check::non_negative("simulate", "taper_s", taper_s);
-  check::non_negative("simulate", "pad_s", pad_s);
+  check::in_range("simulate", "amplitude_scale", amplitude_scale, 0.0, 1e6);
+  check::in_closed("simulate", "time_scale", time_scale, 1e-3, 1e3);
+  check::in_closed("simulate", "taper_s", taper_s, 0.0, 1e4);
+  check::in_closed("simulate", "pad_s", pad_s, 0.0, 1e4);
+}
+
+void check_record_step(const GroundMotion& g, const MotionProcessing& p) {
+  const double dt = g.dt_s * p.time_scale;
+  if (!(dt >= kMinRecordStepS && dt <= kMaxRecordStepS))
+    throw std::invalid_argument(
+        "record '" + g.source + "': its time step " + check::format_value(g.dt_s) + " s" +
+        (p.time_scale != 1.0 ? " times simulate.time_scale = " + check::format_value(p.time_scale) : std::string()) +
+        " is outside [" + check::format_value(kMinRecordStepS) + ", " + check::format_value(kMaxRecordStepS) +
+        "] s (simulate.record_dt_s, or the file's own)");
+  const double dur = dt * static_cast<double>(g.acceleration_m_s2.size() - 1);
+  if (2.0 * p.taper_s > dur)
+    check::fail("simulate", "taper_s", p.taper_s,
+                "must be at most half the record's " + check::format_value(dur) + " s, or its two ramps overlap");
+}
+
+std::size_t reference_samples(const GroundMotion& g, const MotionProcessing& p, double fs) {
+  const double dt = g.dt_s * p.time_scale;
+  const double n_rec = static_cast<double>(g.acceleration_m_s2.size());
+  const double span = dt * std::max(0.0, n_rec - 1.0) + 2.0 * p.pad_s;
+  return static_cast<std::size_t>(std::floor(span * fs)) + 1;
 }
 
 namespace {
@@ -72,6 +93,7 @@ Reference integrate_reference(std::vector<double> a, double fs) {
 
 Reference prepare_reference(const GroundMotion& g, const MotionProcessing& p, double fs) {
   p.validate();
+  check_record_step(g, p);
   const double dt = g.dt_s * p.time_scale;
   const double fs_rec = 1.0 / dt;
   // 1-3: scale, taper at the record rate, pad.
@@ -89,6 +111,10 @@ Reference prepare_reference(const GroundMotion& g, const MotionProcessing& p, do
     a.push_back(p.amplitude_scale * w * g.acceleration_m_s2[k]);
   }
   a.resize(a.size() + pad_n, 0.0);
+  for (double v : a)
+    if (!std::isfinite(v))
+      throw std::invalid_argument("record '" + g.source + "' times simulate.amplitude_scale = " +
+                                  check::format_value(p.amplitude_scale) + " is not finite");
   // 4: to the controller rate.
   std::vector<double> af = resample(a, fs_rec, fs);
   // 5: baseline correction against the taper window.
@@ -114,14 +140,14 @@ Reference prepare_reference(const GroundMotion& g, const MotionProcessing& p, do
 void check_table_limits(const Reference& ref, double stroke_m, double max_velocity_m_s) {
   char buf[256];
   const double d = ref.peak_displacement_m(), v = ref.peak_velocity_m_s();
-  if (d > stroke_m) {
+  if (!(d <= stroke_m)) {  // NaN-safe
     std::snprintf(buf, sizeof buf,
-                  "the record needs %.4g m of stroke: %.4g m (%.3g %%) beyond table.stroke_m = %.4g m; reduce "
-                  "simulate.amplitude_scale to at most %.3g",
-                  d, d - stroke_m, 100.0 * (d - stroke_m) / stroke_m, stroke_m, stroke_m / d);
+                  "the record needs %.4g m of stroke: %.4g m (%.3g %%) beyond table.stroke_m = %.4g m; scale "
+                  "simulate.amplitude_scale down by a factor of %.3g or more",
+                  d, d - stroke_m, 100.0 * (d - stroke_m) / stroke_m, stroke_m, d / stroke_m);
     throw LimitError(buf);
   }
-  if (v > max_velocity_m_s) {
+  if (!(v <= max_velocity_m_s)) {
     std::snprintf(buf, sizeof buf,
                   "the record needs %.4g m/s of table velocity: %.4g m/s (%.3g %%) beyond the valve's %.4g m/s "
                   "(k_q / A_p)",

@@ -43,7 +43,19 @@ struct Reference {
   [[nodiscard]] double peak_acceleration_m_s2() const noexcept;
 };
 
+/// Throws std::invalid_argument (naming the record or the key) for a record step, after
+/// time_scale, outside [kMinRecordStepS, kMaxRecordStepS], a taper longer than half the
+/// record, or a scaled record that is not finite.
 [[nodiscard]] Reference prepare_reference(const GroundMotion& record, const MotionProcessing& processing, double fs_hz);
+
+/// Record time steps accepted [s] (10 kHz to 0.1 Hz sampling).
+inline constexpr double kMinRecordStepS = 1e-4, kMaxRecordStepS = 10.0;
+/// The step and taper checks of prepare_reference, alone.
+void check_record_step(const GroundMotion& record, const MotionProcessing& processing);
+/// How many samples prepare_reference will return, computed without allocating (for
+/// budgets before a run).
+[[nodiscard]] std::size_t reference_samples(const GroundMotion& record, const MotionProcessing& processing,
+                                            double fs_hz);
 
 /// Consistent references from an acceleration already at fs: step 6 only.
 [[nodiscard]] Reference integrate_reference(std::vector<double> acceleration_m_s2, double fs_hz);

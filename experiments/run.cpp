@@ -2,6 +2,8 @@
 
 #include "shakearray/core/loop.hpp"
 
+#include <cstdio>
+
 #include <algorithm>
 
 namespace shakearray {
@@ -47,6 +49,22 @@ std::string describe_compensators(const CompensatorRegistry& r) {
   return out;
 }
 
+void check_run_budget(std::size_t samples, int n_tables, double sample_rate_hz) {
+  // The references (3 doubles a sample), the log (kChannelsPerTable per table) and the
+  // resampling's spectra (about 12 doubles an output sample at 4x oversampling).
+  const double bytes =
+      static_cast<double>(samples) * 8.0 * (3.0 + kChannelsPerTable * static_cast<double>(n_tables) + 12.0);
+  if (bytes > kRunMemoryBudgetBytes) {
+    char buf[256];
+    std::snprintf(buf, sizeof buf,
+                  "simulate: the run would need about %.3g GiB (%.4g samples at %g Hz, %.4g s, %d tables), more than "
+                  "the budget of %.3g GiB; shorten the record, its padding or simulate.time_scale",
+                  bytes / 1073741824.0, static_cast<double>(samples), sample_rate_hz,
+                  static_cast<double>(samples) / sample_rate_hz, n_tables, kRunMemoryBudgetBytes / 1073741824.0);
+    throw std::invalid_argument(buf);
+  }
+}
+
 SimulationRun run_simulation(const Config& config) {
   const ModelParams params = config.model();
   const SimulationOptions options = config.simulation_options();
@@ -58,6 +76,9 @@ SimulationRun run_simulation(const Config& config) {
   require_stable(build_closed_loop(params, compensator ? compensator->realization() : nullptr));
   SimulationRun run;
   run.record = load_record(config.record_spec());
+  check_record_step(run.record, processing);
+  check_run_budget(reference_samples(run.record, processing, options.sample_rate_hz), params.n_tables(),
+                   options.sample_rate_hz);
   run.reference = prepare_reference(run.record, processing, options.sample_rate_hz);
   const TableParams& t = params.tables[0];
   check_table_limits(run.reference, t.stroke_m, t.max_velocity_m_s());

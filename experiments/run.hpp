@@ -46,9 +46,17 @@ struct SimulationRun {
   }
 };
 
+/// Memory a time-view run may take before it is refused at once [bytes] (8 GiB: the
+/// machine this runs on in CI has 24 GiB).
+inline constexpr double kRunMemoryBudgetBytes = 8.0 * 1073741824.0;
+/// Throws std::invalid_argument, saying how much it would need, if a run of `samples`
+/// ticks on `n_tables` tables would take more memory than kRunMemoryBudgetBytes.
+void check_run_budget(std::size_t samples, int n_tables, double sample_rate_hz);
+
 /// Loads and prepares the record, checks it against the table's stroke and velocity
-/// (LimitError), runs the loop with the configured compensator and computes the metrics.
-/// Throws for bad input only; a run that diverges returns with report.status saying so.
+/// (LimitError), refuses a run beyond the memory budget before allocating it, runs the loop with the configured
+/// compensator and computes the metrics. Throws for bad input only; a run that diverges returns with report.status
+/// saying so.
 [[nodiscard]] SimulationRun run_simulation(const Config& config);
 
 /// How measure_frf excites the loop.

@@ -309,6 +309,27 @@ TEST_F(Cli, SimulateRefusesAnUnstableLoopBeforeRunningAndKeepsTheEarlierResult) 
   }
 }
 
+// The inputs that used to crash (an FFT of infinities), hang or end in a bare bad_alloc:
+// each is refused at once, before any allocation, naming the key, the value and the limit.
+TEST_F(Cli, SimulateRefusesRunsThatCannotBeDoneBeforeStartingThem) {
+  const std::vector<std::pair<std::string, std::string>> cases{
+      {"simulate.amplitude_scale=1e305", "simulate.amplitude_scale = 1e+305 must be <= 1000000"},
+      {"simulate.time_scale=1e-9", "simulate.time_scale = 1e-09 must be >= 0.001"},
+      {"simulate.pad_s=1e9", "simulate.pad_s = 1000000000 must be <= 10000"},
+      {"simulate.record_dt_s=1e-12", "its time step 1e-12 s is outside [0.0001, 10] s"},
+      {"simulate.record_dt_s=1000", "its time step 1000 s is outside [0.0001, 10] s"},
+      {"simulate.taper_s=100", "simulate.taper_s = 100 must be at most half the record's 53.74 s"},
+      {"simulate.pad_s=9000", "simulate: the run would need about 18.2 GiB (7.395e+07 samples at 4096 Hz"},
+  };
+  for (const auto& [set, expected] : cases) {
+    const RunResult r = run({"simulate", "--no-plots", "--out", (dir_ / "out").string(), "--set", set});
+    EXPECT_EQ(r.rc, 1) << set;
+    EXPECT_NE(r.err.find(expected), std::string::npos) << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    expect_no_output_left(dir_ / "out");
+  }
+}
+
 TEST_F(Cli, PaperNeedsTwoTables) {
   const RunResult r = run({"paper", "--no-plots", "--out", (dir_ / "out").string(), "--set", "array.tables=1"});
   EXPECT_EQ(r.rc, 1);
