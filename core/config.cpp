@@ -273,6 +273,23 @@ Config& Config::operator=(const Config& o) {
   return *this;
 }
 
+Config Config::without_specimen() const {
+  Config c(*this);
+  for (auto it = c.impl_->values.begin(); it != c.impl_->values.end();) {
+    if (it->first.rfind("specimen.", 0) == 0) {
+      const auto d = c.impl_->defaults.find(it->first);
+      if (d == c.impl_->defaults.end()) {
+        it = c.impl_->values.erase(it);
+        continue;
+      }
+      it->second = d->second;
+    }
+    ++it;
+  }
+  c.set("specimen.model=none");
+  return c;
+}
+
 void Config::merge_text(std::string_view toml, const std::string& source) { impl_->merge(parse_toml(toml, source)); }
 
 void Config::merge_file(const std::filesystem::path& path) {
@@ -346,6 +363,19 @@ ModelParams Config::model() const {
   p.tvc.kd_fb_per_m = c.number("tvc.kd_fb_per_m");
 
   const std::string model = c.text("specimen.model");
+  // Keys of one specimen model set for another would be ignored: refused, naming them.
+  const auto refuse_foreign = [&](std::initializer_list<const char*> keys) {
+    for (const char* k : keys)
+      if (const Value* v = c.find(k); v && v->origin.rfind("built-in default", 0) != 0)
+        throw ConfigError("config key '" + std::string(k) + "' (" + v->origin + ") is set but specimen.model = \"" +
+                          model + "\", which does not use it");
+  };
+  if (model != "lumped")
+    refuse_foreign(
+        {"specimen.mass_kg", "specimen.natural_frequency_hz", "specimen.damping_ratio", "specimen.attached_to"});
+  if (model != "matrices")
+    refuse_foreign({"specimen.dofs", "specimen.attachments", "specimen.attachment_names", "specimen.mass_matrix_kg",
+                    "specimen.stiffness_matrix_n_per_m", "specimen.damping_matrix_n_s_per_m"});
   if (model == "lumped") {
     LumpedSpecimen ls;
     ls.mass_kg = c.number("specimen.mass_kg");
@@ -435,6 +465,7 @@ RecordSpec Config::record_spec() const {
   }
   r.format = c.text("simulate.record_format");
   r.unit = c.text("simulate.record_unit");
+  r.unit_from_user = c.get("simulate.record_unit").origin.rfind("built-in default", 0) != 0;
   r.column = c.text("simulate.record_column");
   r.dt_s = c.number("simulate.record_dt_s");
   if (!(r.dt_s >= 0.0) || !std::isfinite(r.dt_s))

@@ -49,7 +49,12 @@ class Config {
   /// Applies "key=value"; the value is TOML (3, 2.5e-3, "text", [1, 2]) or a bare word.
   void set(std::string_view assignment);
 
-  /// The model; throws ConfigError naming the key on a wrong or out-of-range value.
+  /// This configuration with bare tables: specimen.model = "none", every specimen key
+  /// back to its default (so that none is refused as set for a model that ignores it).
+  [[nodiscard]] Config without_specimen() const;
+
+  /// The model; throws ConfigError naming the key on a wrong or out-of-range value, or a
+  /// specimen key the user set for a specimen model that does not use it.
   [[nodiscard]] ModelParams model() const;
   [[nodiscard]] FrequencyGrid frequency_grid() const;
 

@@ -1,6 +1,7 @@
 #include "shakearray/core/record.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <charconv>
 #include <cmath>
 #include <fstream>
@@ -55,6 +56,20 @@ bool is_comment_or_blank(const std::string& s) {
   return i == std::string::npos || s[i] == '#' || s[i] == '%' || s[i] == '!';
 }
 
+// A decimal comma ("5.96 1,5") would read as two values: refused where a line separates
+// its values by blanks and a comma sits between two digits.
+std::string decimal_comma(const std::string& s) {
+  if (s.find_first_of(" \t") == std::string::npos) return "";
+  std::string word;
+  std::istringstream in(s);
+  while (in >> word)
+    for (std::size_t i = 1; i + 1 < word.size(); ++i)
+      if (word[i] == ',' && std::isdigit(static_cast<unsigned char>(word[i - 1])) &&
+          std::isdigit(static_cast<unsigned char>(word[i + 1])))
+        return word;
+  return "";
+}
+
 std::vector<std::string> split(const std::string& s) {
   std::vector<std::string> out;
   std::string cur;
@@ -88,12 +103,21 @@ double number_at(const std::filesystem::path& p, const Line& l, const std::strin
   return v;
 }
 
+void refuse_decimal_comma(const std::filesystem::path& p, const Line& l) {
+  const std::string w = decimal_comma(l.text);
+  if (!w.empty())
+    fail(p, l.number,
+         "'" + w +
+             "' looks like a decimal comma; values here are separated by blanks, and a comma "
+             "would split it in two: write a decimal point");
+}
+
 const std::regex& npts_card() {
   static const std::regex r(R"(NPTS\s*=\s*(\d+)\s*,\s*DT\s*=\s*([0-9.Ee+-]+))", std::regex::icase);
   return r;
 }
 
-GroundMotion read_at2(const RecordSpec& spec, const std::vector<Line>& lines, double* unit_from_file) {
+GroundMotion read_at2(const RecordSpec& spec, const std::vector<Line>& lines, double* unit_from_file, int* unit_line) {
   GroundMotion g;
   g.format = "at2";
   std::size_t card = lines.size();
@@ -105,17 +129,34 @@ GroundMotion read_at2(const RecordSpec& spec, const std::vector<Line>& lines, do
     }
     std::string upper = lines[i].text;
     std::transform(upper.begin(), upper.end(), upper.begin(), ::toupper);
-    if (upper.find("UNITS OF G") != std::string::npos || upper.find("UNITS ARE (G)") != std::string::npos)
-      *unit_from_file = kStandardGravity;
+    static const std::regex units(R"(UNITS\s+(?:OF|ARE|IN)\s*\(?\s*([A-Z0-9/^*\-]+))");
+    std::smatch u;
+    if (std::regex_search(upper, u, units)) {
+      const std::string w = u[1].str();
+      if (w == "G")
+        *unit_from_file = kStandardGravity;
+      else if (w == "GAL" || w == "GALS" || w == "CM/S2" || w == "CM/S^2" || w == "CM/SEC2" || w == "CM/S/S" ||
+               w == "CM/SEC/SEC" || w == "CM/SEC^2")
+        *unit_from_file = 0.01;
+      else if (w == "M/S2" || w == "M/S^2" || w == "M/SEC2" || w == "M/S/S" || w == "M/SEC/SEC" || w == "M/SEC^2")
+        *unit_from_file = 1.0;
+      else
+        fail(spec.path, lines[i].number,
+             "the header states the unit '" + u[1].str() +
+                 "', which ShakeArray does not read (g, gal or cm/s2, m/s2): give simulate.record_unit");
+      *unit_line = lines[i].number;
+    }
   }
   if (card == lines.size()) fail(spec.path, 0, "no 'NPTS= n, DT= dt' card in the first 10 lines of an AT2 file");
   const long npts = std::stol(m[1].str());
   g.dt_s = std::stod(m[2].str());
   if (!(g.dt_s > 0.0)) fail(spec.path, lines[card].number, "DT must be > 0");
   if (card >= 1) g.source = spec.path.string() + " (" + lines[1].text + ")";
-  for (std::size_t i = card + 1; i < lines.size(); ++i)
+  for (std::size_t i = card + 1; i < lines.size(); ++i) {
+    refuse_decimal_comma(spec.path, lines[i]);
     for (const std::string& tok : split(lines[i].text))
       g.acceleration_m_s2.push_back(number_at(spec.path, lines[i], tok));
+  }
   if (static_cast<long>(g.acceleration_m_s2.size()) != npts)
     fail(spec.path, 0,
          "truncated or overlong AT2: NPTS = " + std::to_string(npts) + " but " +
@@ -198,8 +239,9 @@ GroundMotion load_record(const RecordSpec& spec) {
   if (!spec.unit.empty()) unit_factor = to_metre_per_second2(parse_acceleration_unit(spec.unit));
   GroundMotion g;
   double file_unit = 0.0;
+  int file_unit_line = 0;
   if (format == "at2") {
-    g = read_at2(spec, lines, &file_unit);
+    g = read_at2(spec, lines, &file_unit, &file_unit_line);
   } else if (format == "time_value" || format == "columns" || format == "csv") {
     g.format = format;
     std::size_t first_data = 0;
@@ -222,6 +264,7 @@ GroundMotion load_record(const RecordSpec& spec) {
     std::vector<double> t;
     std::vector<int> line_no;
     for (std::size_t i = first_data; i < data.size(); ++i) {
+      refuse_decimal_comma(spec.path, *data[i]);
       const auto tok = split(data[i]->text);
       const int need = std::max(col, tcol) + 1;
       if (static_cast<int>(tok.size()) < need)
@@ -243,7 +286,13 @@ GroundMotion load_record(const RecordSpec& spec) {
   } else {
     throw std::runtime_error("record format '" + format + "' is not one of auto, at2, time_value, csv, columns");
   }
-  if (unit_factor == 0.0) unit_factor = file_unit;
+  if (file_unit != 0.0) {
+    if (unit_factor != 0.0 && unit_factor != file_unit && spec.unit_from_user)
+      fail(spec.path, file_unit_line,
+           "the header's unit disagrees with simulate.record_unit = \"" + spec.unit +
+               "\": remove simulate.record_unit, or correct it");
+    unit_factor = file_unit;  // what the file says of itself
+  }
   if (unit_factor == 0.0)
     fail(spec.path, 0, "the file does not state its unit: give simulate.record_unit (g, m/s2 or cm/s2)");
   if (g.acceleration_m_s2.size() < 2) fail(spec.path, 0, "fewer than two samples");

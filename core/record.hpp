@@ -36,8 +36,11 @@ struct RecordSpec {
   std::filesystem::path path;
   std::string format = "auto";  // auto | at2 | time_value | csv | columns
   std::string unit;             // "" = from the file (at2) or required
-  std::string column;           // csv: name or 1-based index; columns: 1-based index ("" = 1)
-  double dt_s = 0.0;            // 0 = from the file
+  /// The unit was given by the user (not a default): a file stating another is refused.
+  /// Otherwise a unit the file states wins over `unit`.
+  bool unit_from_user = true;
+  std::string column;  // csv: name or 1-based index; columns: 1-based index ("" = 1)
+  double dt_s = 0.0;   // 0 = from the file
 };
 
 struct GroundMotion {

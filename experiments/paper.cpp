@@ -184,8 +184,7 @@ Section2 compute_section2(const Config& base) {
   Section2 s2;
   s2.f_hz = log_frequencies(0.1, 100.0, 1500);
   {
-    Config bare = base;
-    bare.set("specimen.model=none");
+    const Config bare = base.without_specimen();
     const ClosedLoop loop = build_closed_loop(bare.model());
     require_stable(loop);
     for (double f : s2.f_hz) s2.bare_h11.push_back(loop.acceleration_frf(f)(0, 0));
@@ -225,7 +224,7 @@ Section2 compute_section2(const Config& base) {
        {0.01, 0.035, 0.05, 0.1, 0.2}},
   };
   for (Spec& spec : specs) {
-    Config held = base;
+    Config held = base.without_specimen();  // the paper's specimen, its values set below
     held.set("specimen.model=lumped");
     for (const auto& h : spec.held) held.set(h);
     for (double v : spec.values) {
@@ -241,8 +240,7 @@ Section2 compute_section2(const Config& base) {
 ModelSummary compute_model_summary(const Config& config) {
   ModelSummary s;
   s.model = config.model();
-  Config bare = config;
-  bare.set("specimen.model=none");
+  const Config bare = config.without_specimen();
   const ClosedLoop loop = build_closed_loop(bare.model());
   s.bare_h11_min_db = 1e9;
   s.bare_h11_max_db = -1e9;
@@ -262,8 +260,7 @@ ModelSummary compute_model_summary(const Config& config) {
 
 TimeSection compute_time_section(const Config& base) {
   TimeSection ts;
-  Config bare = base;
-  bare.set("specimen.model=none");
+  const Config bare = base.without_specimen();
   ts.bare = run_simulation(bare);
   ts.with_specimen = run_simulation(base);
   return ts;
@@ -282,7 +279,7 @@ CompensationSection compute_compensation_section(const Config& base, const TimeS
 
   // Figures 11-12.
   cs.ffc.curves = {
-      state_space_curve("bare", "TVC, no specimen", with(base, {"specimen.model=none"}), f),
+      state_space_curve("bare", "TVC, no specimen", base.without_specimen(), f),
       state_space_curve("tvc", "TVC, with specimen", base, f),
       state_space_curve("ffc", "TVC + FFC given_motion (realized)", ffc, f),
       ideal_ffc_curve("ideal", "TVC + FFC given_motion (ideal inverse)", ffc, f),
@@ -363,6 +360,10 @@ Paper compute_paper(const Config& config) {
   if (const ModelParams p = config.model(); p.n_tables() < 2)
     throw std::invalid_argument("paper reproduces a dual-table study: array.tables = " + std::to_string(p.n_tables()) +
                                 " must be >= 2");
+  if (config.model().specimen.empty())
+    throw std::invalid_argument(
+        "paper studies a specimen between the tables: specimen.model = \"none\" leaves "
+        "nothing to compare with the bare tables");
   if (const auto comp = config.compensator_spec(); comp.name != "none")
     throw std::invalid_argument("paper sets its own compensators case by case: compensator.name = \"" + comp.name +
                                 "\" must be \"none\" here (use simulate or freq for one of your choice)");

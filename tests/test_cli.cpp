@@ -330,6 +330,13 @@ TEST_F(Cli, SimulateRefusesRunsThatCannotBeDoneBeforeStartingThem) {
   }
 }
 
+TEST_F(Cli, PaperNeedsASpecimen) {
+  const RunResult r = run({"paper", "--no-plots", "--out", (dir_ / "out").string(), "--set", "specimen.model=none"});
+  EXPECT_EQ(r.rc, 1);
+  EXPECT_NE(r.err.find("paper studies a specimen between the tables"), std::string::npos) << r.err;
+  expect_no_output_left(dir_ / "out");
+}
+
 TEST_F(Cli, PaperNeedsTwoTables) {
   const RunResult r = run({"paper", "--no-plots", "--out", (dir_ / "out").string(), "--set", "array.tables=1"});
   EXPECT_EQ(r.rc, 1);

@@ -146,6 +146,18 @@ TEST(Config, AnIntegralNumberIsAnInteger) {
       << error_of({"array.tables=2.5"});
 }
 
+TEST(Config, SpecimenKeysForAnotherModelAreRefusedNamingThem) {
+  EXPECT_EQ(error_of({"specimen.mass_kg=-5", "specimen.model=none"}),
+            "config key 'specimen.mass_kg' (--set) is set but specimen.model = \"none\", which does not use it");
+  EXPECT_EQ(error_of({"specimen.dofs=[\"deck\"]"}),
+            "config key 'specimen.dofs' (--set) is set but specimen.model = \"lumped\", which does not use it");
+  // Programs that want the bare tables of a configuration get them without tripping it.
+  Config c;
+  c.set("specimen.mass_kg=8000");
+  EXPECT_TRUE(c.without_specimen().model().specimen.empty());
+  EXPECT_EQ(c.model().lumped->mass_kg, 8000.0);
+}
+
 TEST(Config, AttachmentToAMissingTableIsNamed) {
   const std::string msg = error_of({"array.tables=1", R"(specimen.attached_to=["table1","table2"])"});
   EXPECT_NE(msg.find("table2 does not exist (array.tables = 1)"), std::string::npos) << msg;

@@ -93,6 +93,41 @@ TEST_F(BadRecord, NonUniformTimeStepNamesTheLine) {
   EXPECT_NE(error_of(p).find("jitter.dat:3: non-uniform time step"), std::string::npos) << error_of(p);
 }
 
+TEST_F(BadRecord, At2HeaderUnitsAreReadAndWinOverTheDefault) {
+  for (const auto& [header, factor] :
+       std::vector<std::pair<std::string, double>>{{"ACCELERATION TIME SERIES IN UNITS OF GAL", 0.01},
+                                                   {"ACCELERATION IN UNITS OF CM/S2", 0.01},
+                                                   {"ACCELERATION IN UNITS OF M/S2", 1.0},
+                                                   {"ACCELERATION TIME SERIES IN UNITS OF G", kStandardGravity}}) {
+    const auto p = write("units.at2", "PEER\nEvent\n" + header + "\nNPTS=   3, DT=   .0100 SEC,\n 1.0 2.0 3.0\n");
+    RecordSpec s;
+    s.path = p;
+    s.unit = "g";  // the built-in default's, not the user's
+    s.unit_from_user = false;
+    const GroundMotion g = load_record(s);
+    EXPECT_DOUBLE_EQ(g.acceleration_m_s2[1], 2.0 * factor) << header;
+  }
+}
+
+TEST_F(BadRecord, At2HeaderUnitThatDisagreesWithTheUsersIsRefusedNamingTheLine) {
+  const auto p = write("gal.at2", "PEER\nEvent\nACCELERATION IN UNITS OF GAL\nNPTS=   3, DT=   .0100 SEC,\n 1 2 3\n");
+  EXPECT_NE(error_of(p, "g").find("gal.at2:3: the header's unit disagrees with simulate.record_unit = \"g\""),
+            std::string::npos)
+      << error_of(p, "g");
+  EXPECT_EQ(error_of(p, "cm/s2"), "");
+  const auto q = write("ft.at2", "PEER\nEvent\nACCELERATION IN UNITS OF FT/S2\nNPTS=   3, DT=   .0100 SEC,\n 1 2 3\n");
+  EXPECT_NE(error_of(q, "").find("ft.at2:3: the header states the unit 'FT/S2', which ShakeArray does not read"),
+            std::string::npos)
+      << error_of(q, "");
+}
+
+TEST_F(BadRecord, DecimalCommaIsRefusedNotReadAsTwoValues) {
+  const auto p = write("comma.dat", "0.00 0.1\n0.02 1,5\n0.04 0.3\n");
+  EXPECT_NE(error_of(p).find("comma.dat:2: '1,5' looks like a decimal comma"), std::string::npos) << error_of(p);
+  const auto q = write("csv.dat", "t,a\n0.00,0.1\n0.02,1.5\n0.04,0.3\n");  // commas as separators stay fine
+  EXPECT_EQ(error_of(q), "");
+}
+
 TEST_F(BadRecord, MissingUnitIsAskedFor) {
   const auto p = write("nounit.dat", "0.00 0.1\n0.02 0.2\n0.04 0.3\n");
   EXPECT_NE(error_of(p, "").find("does not state its unit"), std::string::npos) << error_of(p, "");
