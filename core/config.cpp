@@ -681,7 +681,7 @@ nlohmann::json Config::resolved_json() const {
   j["sensors"] = {{"measured", measured_signals()}};
   const CompensatorSpec comp = compensator_spec();
   nlohmann::json cj = {{"name", comp.name}};
-  for (const auto& [k, v] : comp.params) std::visit([&](const auto& x) { cj[k] = x; }, v);
+  for (const auto& kv : comp.params) std::visit([&](const auto& x) { cj[kv.first] = x; }, kv.second);
   j["compensator"] = cj;
   nlohmann::json origins = nlohmann::json::object();
   for (const auto& [k, v] : impl_->values)

@@ -37,9 +37,8 @@ struct Line {
   std::string text;
 };
 
-std::vector<Line> read_lines(const std::filesystem::path& p) {
-  std::ifstream f(p, std::ios::binary);
-  if (!f) throw std::runtime_error("record '" + p.string() + "' cannot be opened");
+std::vector<Line> split_lines(std::string_view text) {
+  std::istringstream f{std::string(text)};
   std::vector<Line> lines;
   std::string s;
   int n = 0;
@@ -201,7 +200,19 @@ GroundMotion load_record(const RecordSpec& spec) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(spec.path, ec))
     throw std::runtime_error("record '" + spec.path.string() + "' does not exist or is not a file");
-  const std::vector<Line> lines = read_lines(spec.path);
+  const auto size = std::filesystem::file_size(spec.path, ec);
+  if (ec || size > kMaxRecordBytes)
+    throw std::runtime_error("record '" + spec.path.string() + "' is larger than " +
+                             std::to_string(kMaxRecordBytes >> 20) + " MiB");
+  std::ifstream f(spec.path, std::ios::binary);
+  if (!f) throw std::runtime_error("record '" + spec.path.string() + "' cannot be opened");
+  std::ostringstream text;
+  text << f.rdbuf();
+  return parse_record(spec, text.str());
+}
+
+GroundMotion parse_record(const RecordSpec& spec, std::string_view text) {
+  const std::vector<Line> lines = split_lines(text);
 
   std::string format = spec.format;
   std::vector<const Line*> data;

@@ -19,8 +19,10 @@
 // semicolons. Errors (std::runtime_error) name the file and line: a non-numeric or
 // non-finite value, a short row, a truncated AT2, a non-uniform time step.
 
+#include <cstdint>
 #include <filesystem>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace shakearray {
@@ -55,5 +57,12 @@ struct GroundMotion {
 
 /// Loads a record; throws std::runtime_error naming the file (and line) on any problem.
 [[nodiscard]] GroundMotion load_record(const RecordSpec& spec);
+
+/// The same from the file's text (spec.path names it in messages); what load_record and
+/// the fuzz target (fuzz/) call.
+[[nodiscard]] GroundMotion parse_record(const RecordSpec& spec, std::string_view text);
+
+/// Largest record file read [bytes].
+inline constexpr std::uintmax_t kMaxRecordBytes = std::uintmax_t{512} << 20;
 
 }  // namespace shakearray

@@ -28,7 +28,7 @@ nlohmann::json resolved_config_json(const Config& config) {
   const Config::CompensatorSpec spec = config.compensator_spec();
   if (spec.name == "none") return j;
   const ParamMap all = registry().entry(spec.name).resolve(spec.params, config.simulation_options().sample_rate_hz);
-  for (const auto& [name, v] : all) std::visit([&](const auto& x) { j["compensator"][name] = x; }, v);
+  for (const auto& kv : all) std::visit([&](const auto& x) { j["compensator"][kv.first] = x; }, kv.second);
   return j;
 }
 

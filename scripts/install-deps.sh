@@ -13,6 +13,7 @@ packages=(
   nlohmann-json3-dev       # JSON output (config.json, state-space export)
   liblapacke-dev           # LAPACK balancing and eigenvalues (dgebal, dgeev)
   python3 python3-matplotlib python3-numpy   # figures (tools/*.py)
+  clang libclang-rt-14-dev                   # libFuzzer targets (fuzz/, scripts/fuzz.sh)
 )
 missing=()
 for p in "${packages[@]}"; do

@@ -7,6 +7,7 @@ add_executable(shakearray_tests
   test_conformance.cpp
   test_state_space.cpp
   test_frequency_views.cpp
+  test_fuzz_replay.cpp
   test_headline.cpp
   test_tvc.cpp
   test_config.cpp
@@ -15,7 +16,7 @@ add_executable(shakearray_tests
   test_time_view.cpp
   test_records.cpp
   test_metrics.cpp)
-target_link_libraries(shakearray_tests PRIVATE shakearray_experiments GTest::gtest_main shakearray_warnings)
+target_link_libraries(shakearray_tests PRIVATE shakearray_experiments shakearray_fuzz_entries GTest::gtest_main shakearray_warnings)
 target_compile_definitions(shakearray_tests PRIVATE SHAKEARRAY_BIN="$<TARGET_FILE:shakearray>"
   SHAKEARRAY_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(shakearray_tests shakearray)

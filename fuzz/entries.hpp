@@ -1,0 +1,20 @@
+#pragma once
+// What each fuzz target does with one input, shared by the libFuzzer programs (fuzz_*.cpp,
+// built with -DSHAKEARRAY_FUZZ=ON and clang) and by the test suite, which replays every
+// file of fuzz/corpus/ and fuzz/regressions/ through them (tests/test_fuzz_replay.cpp).
+// An input may be refused with the parsers' own errors (std::invalid_argument,
+// std::runtime_error and their kin); anything else escaping, a crash, a hang or a
+// sanitizer report is a bug.
+
+#include <cstddef>
+#include <cstdint>
+
+namespace shakearray::fuzz {
+
+/// The bytes as a ground-motion record, in every format and with and without a unit.
+void record(const std::uint8_t* data, std::size_t size);
+
+/// The bytes as a TOML configuration overlaid on the default, then every section read.
+void config(const std::uint8_t* data, std::size_t size);
+
+}  // namespace shakearray::fuzz

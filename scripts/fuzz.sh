@@ -1,0 +1,22 @@
+#!/usr/bin/env bash
+# Fuzzes each parser for a bounded time with libFuzzer (clang), starting from fuzz/corpus/.
+#   bash scripts/fuzz.sh [SECONDS_PER_TARGET]      (default 60)
+# Builds build-fuzz/ (clang, -DSHAKEARRAY_FUZZ=ON) if needed. New inputs libFuzzer finds go
+# to build-fuzz/corpus/<target>/ (fuzz/corpus/ is only read); a crasher is written to
+# build-fuzz/crash-* and the script fails: keep it in fuzz/regressions/<target>/.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+seconds=${1:-60}
+cmake -S . -B build-fuzz -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSHAKEARRAY_FUZZ=ON \
+  -DSHAKEARRAY_BUILD_TESTS=OFF >/dev/null
+cmake --build build-fuzz -j2 --target fuzz_record fuzz_config
+for target in record config; do
+  mkdir -p "build-fuzz/corpus/$target"
+  echo "fuzz: $target for $seconds s"
+  rc=0
+  (cd build-fuzz && ./fuzz/fuzz_$target -max_total_time="$seconds" -max_len=65536 -timeout=10 -rss_limit_mb=4096 \
+     -print_final_stats=1 "corpus/$target" "../fuzz/corpus/$target" > "fuzz_$target.log" 2>&1) || rc=$?
+  tail -8 "build-fuzz/fuzz_$target.log"
+  [ "$rc" -eq 0 ] || { echo "fuzz: $target failed (exit $rc): see build-fuzz/fuzz_$target.log and build-fuzz/crash-*"; exit 1; }
+done
+echo "fuzz: ok"
