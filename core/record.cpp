@@ -222,6 +222,15 @@ GroundMotion parse_record(const RecordSpec& spec, std::string_view text) {
     bool card = false;
     for (std::size_t i = 0; i < std::min<std::size_t>(lines.size(), 10) && !card; ++i)
       card = std::regex_search(lines[i].text, npts_card());
+    if (!card)  // an AT2 header whose NPTS card does not read (missing, negative, garbled)
+      for (std::size_t i = 0; i < std::min<std::size_t>(lines.size(), 10); ++i) {
+        std::string upper = lines[i].text;
+        std::transform(upper.begin(), upper.end(), upper.begin(), ::toupper);
+        if (upper.find("NPTS") != std::string::npos)
+          fail(spec.path, lines[i].number,
+               "an AT2 header, but its card does not read as 'NPTS= n, DT= dt' with n and dt > 0: '" + lines[i].text +
+                   "'");
+      }
     if (card) {
       format = "at2";
     } else if (data.empty()) {
@@ -236,10 +245,18 @@ GroundMotion parse_record(const RecordSpec& spec, std::string_view text) {
       } else if (first.size() == 2 && data.size() >= 2) {
         double t0 = 0.0, t1 = 0.0;
         const auto second = split(data[1]->text);
-        format = (second.size() == 2 && parse_double(first[0], &t0) && parse_double(second[0], &t1) && t1 > t0 &&
-                  spec.dt_s == 0.0 && dt_from_comments(lines) == 0.0)
-                     ? "time_value"
-                     : "columns";
+        const bool no_step = spec.dt_s == 0.0 && dt_from_comments(lines) == 0.0;
+        format =
+            (second.size() == 2 && parse_double(first[0], &t0) && parse_double(second[0], &t1) && t1 > t0 && no_step)
+                ? "time_value"
+                : "columns";
+        // Two columns, no step given: the first can only be time, so one that does not
+        // rise is named where it stops rising.
+        if (format == "columns" && no_step && second.size() == 2 && parse_double(second[0], &t1))
+          fail(spec.path, data[1]->number,
+               "the first column does not rise from line " + std::to_string(data[0]->number) +
+                   " as a time column must, and the file gives no dt: fix the time column, or give "
+                   "simulate.record_dt_s (and simulate.record_format = \"columns\")");
       } else {
         format = "columns";
       }

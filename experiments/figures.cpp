@@ -1,5 +1,6 @@
 #include "shakearray/experiments/figures.hpp"
 
+#include <signal.h>
 #include <spawn.h>
 #include <sys/wait.h>
 #include <cstdlib>
@@ -22,7 +23,17 @@ void run_tool(const std::string& script, const std::vector<std::string>& args) {
   for (auto& a : argv_s) argv.push_back(a.data());
   argv.push_back(nullptr);
   pid_t pid = 0;
-  if (posix_spawnp(&pid, python.c_str(), nullptr, nullptr, argv.data(), environ) != 0)
+  // The script gets the default signal mask, not the one install_interrupt_cleanup() set
+  // here, so that an interrupt stops it too.
+  posix_spawnattr_t attr;
+  posix_spawnattr_init(&attr);
+  sigset_t none;
+  sigemptyset(&none);
+  posix_spawnattr_setsigmask(&attr, &none);
+  posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETSIGMASK);
+  const int spawned = posix_spawnp(&pid, python.c_str(), nullptr, &attr, argv.data(), environ);
+  posix_spawnattr_destroy(&attr);
+  if (spawned != 0)
     throw std::runtime_error("cannot start '" + python + "' for tools/" + script +
                              " (set SHAKEARRAY_PYTHON to a python3 with matplotlib)");
   int status = 0;

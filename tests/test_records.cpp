@@ -128,6 +128,21 @@ TEST_F(BadRecord, DecimalCommaIsRefusedNotReadAsTwoValues) {
   EXPECT_EQ(error_of(q), "");
 }
 
+TEST_F(BadRecord, TimeColumnThatDoesNotRiseIsNamedWhereItStops) {
+  const auto p = write("dup.dat", "0.00 0.1\n0.00 0.2\n0.02 0.3\n");
+  EXPECT_NE(error_of(p).find("dup.dat:2: the first column does not rise from line 1"), std::string::npos)
+      << error_of(p);
+}
+
+TEST_F(BadRecord, At2CardWithoutAValidNptsIsNamed) {
+  for (const char* card : {"NPTS= -5, DT= .01 SEC", "NPTS= , DT= .01 SEC"}) {
+    const auto p = write("npts.at2", std::string("PEER\nImperial Valley\nUNITS OF G\n") + card + "\n0.1 0.2\n");
+    EXPECT_NE(error_of(p, "").find("npts.at2:4: an AT2 header, but its card does not read as 'NPTS= n, DT= dt'"),
+              std::string::npos)
+        << error_of(p, "");
+  }
+}
+
 TEST_F(BadRecord, MissingUnitIsAskedFor) {
   const auto p = write("nounit.dat", "0.00 0.1\n0.02 0.2\n0.04 0.3\n");
   EXPECT_NE(error_of(p, "").find("does not state its unit"), std::string::npos) << error_of(p, "");
