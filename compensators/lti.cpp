@@ -1,6 +1,5 @@
 #include "shakearray/compensators/lti.hpp"
 
-#include <charconv>
 #include <stdexcept>
 
 namespace shakearray {

@@ -88,15 +88,12 @@ LineFigure time_figure(const StagedOutput& out, const std::string& csv, const st
   return f;
 }
 
-// A spectrum figure on a log frequency axis to 25 Hz (the El Centro record holds nothing
-// above its 25 Hz Nyquist), from CSV `csv` (column f_hz) to `png`.
+// The same over frequency, on a log axis to 25 Hz (the El Centro record holds nothing
+// above its 25 Hz Nyquist), from CSV `csv` (column f_hz).
 LineFigure spectrum_figure(const StagedOutput& out, const std::string& csv, const std::string& png, std::string title) {
-  LineFigure f;
-  f.csv = out.file(csv);
-  f.png = out.file(png);
+  LineFigure f = time_figure(out, csv, png, std::move(title));
   f.x_column = "f_hz";
   f.x_label = "frequency [Hz]";
-  f.title = std::move(title);
   f.log_x = true;
   f.x_min = 0.2;
   f.x_max = 25.0;
