@@ -71,7 +71,9 @@ ClosedLoop build_closed_loop(const ModelParams& params, const StateSpace* compen
   if (!loop.feedback_loop.A.allFinite())
     throw UnstableLoopError("the closed loop's matrices are not finite: a parameter is far outside any physical range");
   loop.loop_poles = poles(loop.feedback_loop);
-  loop.system_response = FrequencyEvaluator(loop.system);
+  std::vector<Eigen::Index> acc;
+  for (int i = 0; i < N; ++i) acc.push_back(plant_output(i, PlantOutput::kAcceleration));
+  loop.acceleration_response = FrequencyEvaluator(select_outputs(loop.feedback_loop, acc));
   return loop;
 }
 
@@ -83,10 +85,7 @@ std::vector<std::complex<double>> ClosedLoop::unstable_poles() const {
 }
 
 Eigen::MatrixXcd ClosedLoop::acceleration_frf(double f_hz) const {
-  const Eigen::MatrixXcd all = system_response(f_hz);
-  Eigen::MatrixXcd H(n_tables, n_tables);
-  for (int i = 0; i < n_tables; ++i) H.row(i) = all.row(plant_output(i, PlantOutput::kAcceleration));
-  return H;
+  return acceleration_response.weighted(f_hz, reference_generator_response(n_tables, f_hz));
 }
 
 std::string describe_pole(std::complex<double> p) {

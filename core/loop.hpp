@@ -25,8 +25,11 @@ namespace shakearray {
 struct ClosedLoop {
   StateSpace feedback_loop;
   StateSpace system;
-  Eigen::VectorXcd loop_poles;         // [rad/s]
-  FrequencyEvaluator system_response;  // of `system`, balanced once
+  Eigen::VectorXcd loop_poles;  // [rad/s]
+  // The table accelerations of `feedback_loop`, balanced and Hessenberg-reduced once;
+  // acceleration_frf weights its inputs by reference_generator_response (the same
+  // transfer as `system`, without the generator's integrators in the solve).
+  FrequencyEvaluator acceleration_response;
   int n_tables = 0;
 
   /// Unstable poles: real part >= -1e-9 |lambda| (marginal poles count as unstable).

@@ -1,7 +1,10 @@
 #include "shakearray/core/state_space.hpp"
 
 #include <lapacke.h>
+
+#include <Eigen/SparseLU>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <stdexcept>
 #include <unsupported/Eigen/MatrixFunctions>
@@ -94,19 +97,42 @@ DiscreteSystem discretize_zoh(const StateSpace& sys, double T) {
 FrequencyEvaluator::FrequencyEvaluator(const StateSpace& sys) {
   sys.check_dimensions();
   const Eigen::VectorXd scale = balancing_scale(sys.A);
+  // Balanced: inv(T) A T with T = diag(scale); B and C follow.
   const Eigen::MatrixXd A = scale.cwiseInverse().asDiagonal() * sys.A * scale.asDiagonal();
-  // A is now inv(T) A T with T = diag(scale); B and C follow.
-  A_ = A.cast<std::complex<double>>();
-  B_ = (scale.cwiseInverse().asDiagonal() * sys.B).cast<std::complex<double>>();
-  C_ = (sys.C * scale.asDiagonal()).cast<std::complex<double>>();
-  D_ = sys.D.cast<std::complex<double>>();
+  const auto sparse = [](const Eigen::MatrixXd& m) -> Eigen::SparseMatrix<std::complex<double>> {
+    return m.cast<std::complex<double>>().sparseView(0.0, 0.0);
+  };
+  B_ = sparse(scale.cwiseInverse().asDiagonal() * sys.B);
+  C_ = sparse(sys.C * scale.asDiagonal());
+  D_ = sparse(sys.D);
+  n_ = A.rows();
+  for (Eigen::Index j = 0; j < n_; ++j)
+    for (Eigen::Index i = 0; i < n_; ++i)
+      if (A(i, j) != 0.0 || i == j) minus_a_.emplace_back(i, j, -A(i, j));
 }
 
 Eigen::MatrixXcd FrequencyEvaluator::operator()(double f_hz) const {
-  const std::complex<double> s(0.0, 2.0 * std::numbers::pi * f_hz);
-  Eigen::MatrixXcd M = -A_;
-  M.diagonal().array() += s;
-  return C_ * M.partialPivLu().solve(B_) + D_;
+  return weighted(f_hz, Eigen::MatrixXcd::Identity(nu(), nu()));
+}
+
+Eigen::MatrixXcd FrequencyEvaluator::weighted(double f_hz, const Eigen::MatrixXcd& W) const {
+  using cd = std::complex<double>;
+  if (W.rows() != nu()) throw std::logic_error("FrequencyEvaluator: input weighting of the wrong size");
+  if (n_ == 0) return D_ * W;
+  const cd s(0.0, 2.0 * std::numbers::pi * f_hz);
+  std::vector<Eigen::Triplet<cd>> t;
+  t.reserve(minus_a_.size());
+  for (const auto& e : minus_a_) t.emplace_back(e.row(), e.col(), e.row() == e.col() ? s + e.value() : cd(e.value()));
+  Eigen::SparseMatrix<cd> M(n_, n_);
+  M.setFromTriplets(t.begin(), t.end());
+  Eigen::SparseLU<Eigen::SparseMatrix<cd>, Eigen::COLAMDOrdering<int>> lu;
+  lu.compute(M);
+  if (lu.info() != Eigen::Success) {
+    // sI - A singular: s is an eigenvalue (a pole on the imaginary axis at f).
+    return Eigen::MatrixXcd::Constant(ny(), W.cols(), cd(std::numeric_limits<double>::quiet_NaN(), 0.0));
+  }
+  const Eigen::MatrixXcd X = lu.solve(Eigen::MatrixXcd(B_ * W));
+  return C_ * X + D_ * W;
 }
 
 Eigen::MatrixXcd frequency_response(const StateSpace& sys, double f_hz) { return FrequencyEvaluator(sys)(f_hz); }

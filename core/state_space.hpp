@@ -6,6 +6,7 @@
 // (20 log10 |H|) and phases in degrees, unwrapped.
 
 #include <Eigen/Dense>
+#include <Eigen/SparseCore>
 #include <complex>
 #include <span>
 #include <string>
@@ -51,18 +52,35 @@ struct StateSpace {
 /// The same system keeping only the listed outputs (in that order).
 [[nodiscard]] StateSpace select_outputs(const StateSpace& sys, std::span<const Eigen::Index> rows);
 
-/// Evaluates H(j 2 pi f) = C (j 2 pi f I - A)^-1 B + D. In SI units the loop's A has
-/// entries from 1e-6 to 1e10, so the system is first balanced by a diagonal similarity
-/// (LAPACK dgebal, scaling only); the response is unchanged by it, the rounding is not.
+/// Evaluates H(j 2 pi f) = C (j 2 pi f I - A)^-1 B + D at many frequencies. In SI units
+/// the loop's A has entries from 1e-6 to 1e10, so the system is first balanced by a
+/// diagonal similarity (LAPACK dgebal, scaling only); the response is unchanged by it, the
+/// rounding is not. Each frequency then solves (sI - A) X = B by a sparse LU with partial
+/// pivoting (Eigen::SparseLU, COLAMD column order): an N-table loop is N per-table blocks
+/// tied through the specimen, so the work per frequency grows with the nonzeros and their
+/// fill, not with n^3, and the pivoting is that of a dense LU.
+///
+/// Why not one Hessenberg reduction, O(n^2) per frequency (Laub, IEEE Trans. Automatic
+/// Control 26(2), 1981): its orthogonal similarity mixes the loop's graded rows. Measured
+/// against a dense LU on the balanced system, the Table 1 loop at 0.1 Hz lost three digits
+/// (3e-8 relative), and with 1e7 Hz sensors every digit, where the sparse LU agrees with
+/// the dense one to 1e-12 and 1e-3. Calls are const and thread-safe.
 class FrequencyEvaluator {
  public:
   FrequencyEvaluator() = default;
   explicit FrequencyEvaluator(const StateSpace& sys);
   /// An ny x nu complex matrix.
   [[nodiscard]] Eigen::MatrixXcd operator()(double f_hz) const;
+  /// H(j 2 pi f) W for an nu x k input weighting W (that may depend on f): the response to
+  /// the k combined inputs u = W v, at the cost of k input columns.
+  [[nodiscard]] Eigen::MatrixXcd weighted(double f_hz, const Eigen::MatrixXcd& W) const;
+  [[nodiscard]] Eigen::Index nu() const noexcept { return D_.cols(); }
+  [[nodiscard]] Eigen::Index ny() const noexcept { return D_.rows(); }
 
  private:
-  Eigen::MatrixXcd A_, B_, C_, D_;
+  Eigen::Index n_ = 0;
+  std::vector<Eigen::Triplet<double>> minus_a_;          // -A (balanced), nonzeros and the whole diagonal
+  Eigen::SparseMatrix<std::complex<double>> B_, C_, D_;  // inv(T) B, C T, D
 };
 
 /// Diagonal similarity T = diag(scale) that balances A (LAPACK dgebal, job 'S'):

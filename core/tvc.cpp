@@ -37,6 +37,17 @@ StateSpace reference_generator(int n_tables) {
   return s;
 }
 
+Eigen::MatrixXcd reference_generator_response(int n_tables, double f_hz) {
+  const std::complex<double> s(0.0, 2.0 * std::numbers::pi * f_hz);
+  Eigen::MatrixXcd R = Eigen::MatrixXcd::Zero(3 * n_tables, n_tables);
+  for (Eigen::Index j = 0; j < n_tables; ++j) {
+    R(3 * j, j) = 1.0;
+    R(3 * j + 1, j) = 1.0 / s;
+    R(3 * j + 2, j) = 1.0 / (s * s);
+  }
+  return R;
+}
+
 StateSpace tvc_feedback(int n_tables, const TvcGains& g) {
   const Eigen::Index N = n_tables;
   StateSpace s;

@@ -35,7 +35,12 @@
 
 namespace shakearray {
 
+/// The references TVC is fed, from the reference accelerations a_j: per table
+/// [a_r, v_r, d_r] with v_r' = a_r and d_r' = v_r (two integrators, feed-forward only).
 [[nodiscard]] StateSpace reference_generator(int n_tables);
+/// Its transfer matrix at f > 0 [Hz], exactly: 3N x N, column j holding 1, 1/s and 1/s^2
+/// (s = j 2 pi f) in the rows of table j's a_r, v_r and d_r.
+[[nodiscard]] Eigen::MatrixXcd reference_generator_response(int n_tables, double f_hz);
 [[nodiscard]] StateSpace tvc_feedback(int n_tables, const TvcGains& gains);
 
 /// Target closed-loop poles of the bare table (see the header comment).

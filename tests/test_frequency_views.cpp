@@ -108,6 +108,23 @@ TEST(FrequencyViews, ThreeTablesMatchTheNTableAnalyticForm) {
   }
 }
 
+// Scale (issue 8): 64 tables on one specimen, 578 loop states, against the analytic N-table
+// form.
+TEST(FrequencyViews, SixtyFourTablesMatchTheNTableAnalyticForm) {
+  const ModelParams p = model_with({"array.tables=64"});
+  const ClosedLoop loop = build_closed_loop(p);
+  ASSERT_TRUE(loop.stable());
+  EXPECT_EQ(loop.loop_poles.size(), 64 * kStatesPerTable + 2);
+  for (double f : {0.1, 2.0, 8.5, 40.0, 200.0}) {
+    const Eigen::MatrixXcd H = loop.acceleration_frf(f);
+    const Eigen::MatrixXcd A = analytic::lumped_transfer_matrix(p, jw(f));
+    double worst = 0.0;
+    for (int i = 0; i < 64; ++i)
+      for (int j = 0; j < 64; ++j) worst = std::max(worst, rel_err(H(i, j), A(i, j)));
+    EXPECT_LT(worst, kTol) << "f=" << f;
+  }
+}
+
 TEST(FrequencyViews, ThreeTablesWithSpecimenOnTwoLeaveTheThirdUncoupled) {
   const ModelParams p = model_with({"array.tables=3", R"(specimen.attached_to=["table1","table3"])"});
   const ClosedLoop loop = build_closed_loop(p);

@@ -3,7 +3,10 @@
 
 #include <numbers>
 
+#include <random>
+
 #include "shakearray/core/state_space.hpp"
+#include "shakearray/core/tvc.hpp"
 
 namespace shakearray {
 namespace {
@@ -27,6 +30,46 @@ TEST(StateSpace, FrequencyResponseOfFirstOrderLag) {
     const std::complex<double> jw(0.0, 2.0 * std::numbers::pi * f);
     const std::complex<double> expected = 10.0 / (jw + 10.0);
     EXPECT_NEAR(std::abs(frequency_response(s, f)(0, 0) - expected), 0.0, 1e-14);
+  }
+}
+
+// The sparse-LU evaluator against a dense solve of the same system, on a random stable
+// system with a sparse A (seeded), and its input weighting against a product.
+TEST(StateSpace, FrequencyEvaluatorMatchesADenseSolve) {
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> g(0.0, 1.0);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  const int n = 40, m = 3, p = 4;
+  StateSpace s;
+  s.A = Eigen::MatrixXd::Zero(n, n);
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j)
+      if (i == j || u(rng) < 0.1) s.A(i, j) = g(rng);
+  s.A.diagonal().array() -= 8.0;  // stable
+  s.B = Eigen::MatrixXd::NullaryExpr(n, m, [&] { return g(rng); });
+  s.C = Eigen::MatrixXd::NullaryExpr(p, n, [&] { return g(rng); });
+  s.D = Eigen::MatrixXd::NullaryExpr(p, m, [&] { return g(rng); });
+  for (int i = 0; i < n; ++i) s.states.push_back({"x" + std::to_string(i), "1"});
+  for (int i = 0; i < m; ++i) s.inputs.push_back({"u" + std::to_string(i), "1"});
+  for (int i = 0; i < p; ++i) s.outputs.push_back({"y" + std::to_string(i), "1"});
+  const FrequencyEvaluator eval(s);
+  Eigen::MatrixXcd W(m, 2);
+  W << 1.0, std::complex<double>(0.0, 2.0), -0.5, 0.0, 0.25, 1.0;
+  for (double f : {0.0, 0.01, 1.3, 100.0}) {
+    const std::complex<double> jw(0.0, 2.0 * std::numbers::pi * f);
+    Eigen::MatrixXcd M = -s.A.cast<std::complex<double>>();
+    M.diagonal().array() += jw;
+    const Eigen::MatrixXcd dense = s.C * M.fullPivLu().solve(s.B.cast<std::complex<double>>()) + s.D;
+    EXPECT_LT((eval(f) - dense).norm(), 1e-12 * dense.norm()) << f;
+    EXPECT_LT((eval.weighted(f, W) - dense * W).norm(), 1e-12 * dense.norm()) << f;
+  }
+}
+
+TEST(StateSpace, ReferenceGeneratorResponseIsItsStateSpace) {
+  for (double f : {0.05, 3.0, 250.0}) {
+    const Eigen::MatrixXcd R = reference_generator_response(3, f);
+    const Eigen::MatrixXcd S = frequency_response(reference_generator(3), f);
+    EXPECT_LT((R - S).norm(), 1e-13 * R.norm()) << f;
   }
 }
 

@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <cmath>
 #include <iostream>
 
@@ -20,6 +21,9 @@ Config load_config(const CommandLine& cl) {
 }
 
 namespace {
+
+// Bode figures are drawn for at most this many tables (README).
+constexpr int kMaxBodeTables = 8;
 
 json poles_json(const Eigen::VectorXcd& p) {
   json out = json::array();
@@ -107,22 +111,35 @@ int run_freq(const CommandLine& cl) {
   cfg["closed_loop_poles"] = poles_json(loop.loop_poles);
   write_text(out.file("config.json"), cfg.dump(2) + "\n");
   if (cl.plots) {
-    for (int j = 0; j < N; ++j) {
+    // A Bode figure per reference, a curve per table: for a large array, tables 1 to
+    // kMaxBodeTables only, from a CSV of just those columns (removed once drawn).
+    const int shown = std::min(N, kMaxBodeTables);
+    std::filesystem::path csv = out.file("frequency_response.csv");
+    if (shown < N) {
+      std::vector<ComplexColumn> few;
+      for (int i = 0; i < shown; ++i)
+        for (int j = 0; j < shown; ++j) few.push_back(cols[static_cast<std::size_t>(i * N + j)]);
+      csv = out.file("bode_data.csv");
+      write_complex_csv(csv, f, few);
+    }
+    for (int j = 0; j < shown; ++j) {
       BodeFigure fig;
-      fig.csv = out.file("frequency_response.csv");
+      fig.csv = csv;
       fig.png = out.file("bode_reference" + std::to_string(j + 1) + ".png");
       fig.title = std::string(comp ? "TVC + " + std::string(comp->name()) : std::string("TVC")) +
-                  " loop: acceleration of each table per reference acceleration of table " + std::to_string(j + 1);
+                  " loop: acceleration of each table per reference acceleration of table " + std::to_string(j + 1) +
+                  (shown < N ? " (tables 1-" + std::to_string(shown) + " of " + std::to_string(N) + ")" : "");
       fig.f_min_hz = grid.f_min_hz;
       fig.f_max_hz = grid.f_max_hz;
       fig.band_lo_hz = 0.4;
       fig.band_hi_hz = 50.0;
-      for (int i = 0; i < N; ++i) {
+      for (int i = 0; i < shown; ++i) {
         const std::string h = "H" + std::to_string(i + 1) + std::to_string(j + 1);
         fig.curves.push_back({h, h + " (table " + std::to_string(i + 1) + ")"});
       }
       draw_bode(fig);
     }
+    if (shown < N) std::filesystem::remove(csv);
   }
   out.commit();
   // The state-space export sits outside DIR, written once DIR is complete (a device or a
