@@ -26,6 +26,7 @@ add_library(shakearray_core STATIC
   state_space.cpp
   time_history.cpp
   tvc.cpp
+  zoh_step.cpp
   "${CMAKE_CURRENT_BINARY_DIR}/default_config.cpp")
 shakearray_library(shakearray_core core)
 target_link_libraries(shakearray_core

@@ -10,6 +10,15 @@ constexpr double kTwoPi = 2.0 * std::numbers::pi;
 std::string table_name(int i) { return "table" + std::to_string(i + 1); }
 }  // namespace
 
+std::vector<StateBlock> plant_state_blocks(const ModelParams& params) {
+  std::vector<StateBlock> blocks;
+  const int N = params.n_tables();
+  for (int i = 0; i < N; ++i) blocks.push_back({plant_state(i, PlantState::kDisplacement), kStatesPerTable});
+  const Eigen::Index specimen = 2 * params.specimen.interior_dofs();
+  if (specimen > 0) blocks.push_back({static_cast<Eigen::Index>(N) * kStatesPerTable, specimen});
+  return blocks;
+}
+
 StateSpace plant_state_space(const ModelParams& params) {
   const int N = params.n_tables();
   const Specimen& sp = params.specimen;

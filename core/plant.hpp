@@ -27,6 +27,7 @@
 
 #include "shakearray/core/model.hpp"
 #include "shakearray/core/state_space.hpp"
+#include "shakearray/core/zoh_step.hpp"
 
 namespace shakearray {
 
@@ -65,6 +66,9 @@ inline constexpr int kOutputsPerTable = static_cast<int>(PlantOutput::kCount);
 [[nodiscard]] constexpr Eigen::Index plant_output(int table, PlantOutput o) noexcept {
   return static_cast<Eigen::Index>(table) * kOutputsPerTable + static_cast<int>(o);
 }
+
+/// The plant's states in blocks, for zoh_step.hpp: one per table, then the specimen's.
+[[nodiscard]] std::vector<StateBlock> plant_state_blocks(const ModelParams& params);
 
 /// Assembles the plant above. `params` must be valid (ModelParams::validate()).
 [[nodiscard]] StateSpace plant_state_space(const ModelParams& params);

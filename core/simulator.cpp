@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <stdexcept>
 
+#include "shakearray/core/loop.hpp"
 #include "shakearray/core/plant.hpp"
 #include "shakearray/core/validate.hpp"
 
@@ -34,9 +35,9 @@ Simulator::Simulator(const ModelParams& params, const SimulationOptions& options
   const StateSpace plant = plant_state_space(params_);
   A_ = plant.A;
   B_ = plant.B;
-  const DiscreteSystem d = discretize_zoh(plant, T_);
-  Phi_ = d.Phi;
-  Gamma_ = d.Gamma;
+  std::vector<int> input_block;
+  for (int i = 0; i < N; ++i) input_block.push_back(i);  // table i's valve drive
+  step_ = ZohStep(plant, T_, plant_state_blocks(params_), input_block);
   balance_ = balancing_scale(A_);
   const Eigen::Index nx = plant.nx();
   const LoopSignalLayout layout = loop_signal_layout(N, params_.tvc);
@@ -54,6 +55,15 @@ Simulator::Simulator(const ModelParams& params, const SimulationOptions& options
     area_.push_back(t.piston_area_m2);
     flow_coeff_.push_back(4.0 * t.bulk_modulus_pa / t.oil_volume_m3 * t.flow_gain_m3_per_s);
   }
+  const auto sparse = [](const Eigen::MatrixXd& m) -> Sparse { return m.sparseView(0.0, 0.0); };
+  A_sparse_ = sparse(A_);
+  B_sparse_ = sparse(B_);
+  C_meas_sparse_ = sparse(C_meas_);
+  C_log_sparse_ = sparse(C_log_);
+  K_ref_sparse_ = sparse(K_ref_);
+  K_fb_sparse_ = sparse(K_fb_);
+  S_ref_sparse_ = sparse(S_ref_);
+  S_meas_sparse_ = sparse(S_meas_);
   for (auto* v : {&x_, &xt_, &k1_, &k2_, &k3_, &k4_}) v->setZero(nx);
   y_.setZero(kMeasurementsPerTable * N);
   r_.setZero(kReferencesPerTable * N);
@@ -84,8 +94,8 @@ double Simulator::quantize(double v, double range) const noexcept {
 }
 
 void Simulator::derivatives(const Eigen::VectorXd& x, const Eigen::VectorXd& u, Eigen::VectorXd* xdot) const noexcept {
-  xdot->noalias() = A_ * x;
-  xdot->noalias() += B_ * u;
+  xdot->noalias() = A_sparse_ * x;
+  xdot->noalias() += B_sparse_ * u;
   for (int i = 0; i < n_tables_; ++i) {
     const double xv = x(plant_state(i, PlantState::kSpool)), p = x(plant_state(i, PlantState::kDeltaP));
     const double q = 1.0 - (xv >= 0.0 ? p : -p) / opt_.supply_pressure_pa;
@@ -99,7 +109,7 @@ Simulator::TickResult Simulator::tick(std::span<const Reference> refs, std::size
   TickResult res;
   // 1. sensors: m = C_m x (+ noise) (-> ADC); the delta-P sensor (and the load cell, which
   //    sees A_p times the same measured pressure) only when a compensator reads them
-  y_.noalias() = C_meas_ * x_;
+  y_.noalias() = C_meas_sparse_ * x_;
   for (int i = 0; i < N; ++i) {
     const auto x = measurement_index(i, LoopSignal::kMeasuredDisplacement),
                v = measurement_index(i, LoopSignal::kMeasuredVelocity),
@@ -125,12 +135,12 @@ Simulator::TickResult Simulator::tick(std::span<const Reference> refs, std::size
     r_(reference_index(i, 2)) = r.displacement_m[k];
   }
   // 2. controller
-  u_.noalias() = K_ref_ * r_;
-  u_.noalias() -= K_fb_ * y_;
+  u_.noalias() = K_ref_sparse_ * r_;
+  u_.noalias() -= K_fb_sparse_ * y_;
   // 3. compensator, on the loop signals of this tick (loop_signals.hpp)
   if (compensator_) {
-    signals_.noalias() = S_ref_ * r_;
-    signals_.noalias() += S_meas_ * y_;
+    signals_.noalias() = S_ref_sparse_ * r_;
+    signals_.noalias() += S_meas_sparse_ * y_;
     const LoopSignals in{N, static_cast<double>(k) * T_, T_, std::span<const double>(signals_.data(), signals_.size())};
     compensator_->step(in, correction_);
     for (int i = 0; i < N; ++i) u_(i) += correction_[static_cast<std::size_t>(i)];
@@ -150,7 +160,7 @@ Simulator::TickResult Simulator::tick(std::span<const Reference> refs, std::size
     u_applied_ = delay_line_.col(static_cast<Eigen::Index>(delay_head_));  // the oldest
   }
   // 5. log
-  logv_.noalias() = C_log_ * x_;
+  logv_.noalias() = C_log_sparse_ * x_;
   for (int i = 0; i < N; ++i) {
     double* c = row + static_cast<std::ptrdiff_t>(i) * kChannelsPerTable;
     c[static_cast<int>(Channel::kReferenceAcceleration)] = r_(reference_index(i, 0));
@@ -165,8 +175,7 @@ Simulator::TickResult Simulator::tick(std::span<const Reference> refs, std::size
   }
   // 6. plant over one period, drive held
   if (!opt_.valve_flow_nonlinearity) {
-    xt_.noalias() = Phi_ * x_;
-    xt_.noalias() += Gamma_ * u_applied_;
+    step_.apply(x_, u_applied_, &xt_);
     x_.swap(xt_);
   } else {
     const double h = T_ / opt_.rk4_substeps;
@@ -192,8 +201,8 @@ Eigen::MatrixXcd Simulator::digital_frf(double f_hz) const {
   const cd zd = std::pow(z, -opt_.delay_samples);
   // Solved on the balanced system (the same similarity as the continuous view).
   const Eigen::VectorXd& sc = balance_;
-  const Eigen::MatrixXd Phi = sc.cwiseInverse().asDiagonal() * Phi_ * sc.asDiagonal();
-  const Eigen::MatrixXd Gam = sc.cwiseInverse().asDiagonal() * Gamma_;
+  const Eigen::MatrixXd Phi = sc.cwiseInverse().asDiagonal() * step_.phi() * sc.asDiagonal();
+  const Eigen::MatrixXd Gam = sc.cwiseInverse().asDiagonal() * step_.gamma();
   const Eigen::MatrixXd Cm = C_meas_ * sc.asDiagonal(), Ca = C_log_ * sc.asDiagonal();
   // The compensator's discrete transfer matrix Kc(z) from its inputs (loop signals, a
   // linear function Sx x + Sr r of the state and the references) to the drive.
@@ -230,6 +239,78 @@ Eigen::MatrixXcd Simulator::digital_frf(double f_hz) const {
   Eigen::MatrixXcd H(N, N);
   for (int i = 0; i < N; ++i) H.row(i) = Ca.row(3 * i).cast<cd>() * X;
   return H;
+}
+
+Eigen::VectorXcd Simulator::digital_loop_poles() const {
+  const int N = n_tables_;
+  const Eigen::Index n = step_.phi().rows();
+  const Eigen::Index d = opt_.delay_samples;
+  const Eigen::MatrixXd& Phi = step_.phi();
+  const Eigen::MatrixXd& Gam = step_.gamma();
+  // The drive of this tick from the state: u = Fx x + Fc xc (references at zero).
+  Eigen::MatrixXd Fx = -K_fb_ * C_meas_;
+  Eigen::MatrixXd Fc(N, 0), Ac(0, 0), Bcx(0, n);
+  if (const DiscreteRealization dr = compensator_ ? compensator_->discrete_realization() : DiscreteRealization{};
+      dr.Ad != nullptr) {
+    Eigen::MatrixXd P = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(dr.input_indices.size()), S_meas_.rows());
+    for (std::size_t k = 0; k < dr.input_indices.size(); ++k)
+      P(static_cast<Eigen::Index>(k), static_cast<Eigen::Index>(dr.input_indices[k])) = 1.0;
+    Eigen::MatrixXd G = Eigen::MatrixXd::Zero(N, static_cast<Eigen::Index>(dr.output_tables.size()));
+    for (std::size_t j = 0; j < dr.output_tables.size(); ++j)
+      G(static_cast<Eigen::Index>(dr.output_tables[j]), static_cast<Eigen::Index>(j)) = 1.0;
+    const Eigen::MatrixXd Sx = P * S_meas_ * C_meas_;  // compensator inputs from the state
+    Fx += G * (*dr.Dd) * Sx;
+    Fc = G * (*dr.Cd);
+    Ac = *dr.Ad;
+    Bcx = (*dr.Bd) * Sx;
+  }
+  const Eigen::Index nc = Ac.rows(), nz = n + nc + d * N;
+  Eigen::MatrixXd M = Eigen::MatrixXd::Zero(nz, nz);
+  // x' = Phi x + Gamma u_applied; xc' = Ac xc + Bc x; the delay line shifts by one.
+  M.topLeftCorner(n, n) = Phi;
+  M.block(n, 0, nc, n) = Bcx;
+  M.block(n, n, nc, nc) = Ac;
+  if (d == 0) {
+    M.topLeftCorner(n, n) += Gam * Fx;
+    M.block(0, n, n, nc) = Gam * Fc;
+  } else {
+    const Eigen::Index s0 = n + nc;  // slot k holds the drive of k + 1 ticks ago
+    M.block(0, s0 + (d - 1) * N, n, N) = Gam;
+    M.block(s0, 0, N, n) = Fx;
+    M.block(s0, n, N, nc) = Fc;
+    for (Eigen::Index k = 1; k < d; ++k) M.block(s0 + k * N, s0 + (k - 1) * N, N, N).setIdentity();
+  }
+  StateSpace sys;
+  sys.A = M;
+  sys.B.resize(nz, 0);
+  sys.C.resize(0, nz);
+  sys.D.resize(0, 0);
+  sys.states.resize(static_cast<std::size_t>(nz));
+  return poles(sys);
+}
+
+void Simulator::require_digital_stable() const {
+  const Eigen::VectorXcd z = digital_loop_poles();
+  std::string list;
+  int bad = 0;
+  for (const auto& p : z) {
+    if (std::abs(p) < 1.0 - 1e-9) continue;
+    ++bad;
+    if (p.imag() < 0.0 || bad > 6) continue;  // a conjugate pair once; the first few
+    char buf[96];
+    if (!std::isfinite(std::abs(p)))
+      std::snprintf(buf, sizeof buf, "a non-finite pole");
+    else
+      std::snprintf(buf, sizeof buf, "|z| = %.5g at %.4g Hz", std::abs(p),
+                    std::abs(std::arg(p)) * opt_.sample_rate_hz / (2.0 * 3.14159265358979323846));
+    list += (list.empty() ? "" : ", ") + std::string(buf);
+  }
+  if (bad == 0) return;
+  char head[160];
+  std::snprintf(head, sizeof head,
+                "unstable digital loop at %g Hz with a %d-sample delay: %d pole(s) on or outside the unit circle: ",
+                opt_.sample_rate_hz, opt_.delay_samples, bad);
+  throw UnstableLoopError(head + list);
 }
 
 RunReport Simulator::run(std::span<const Reference> refs, TimeHistory* log) {

@@ -22,6 +22,7 @@
 // linearization at p_L = 0 is the linear model (the null leakage K_c p_L is kept as is).
 
 #include <Eigen/Dense>
+#include <Eigen/SparseCore>
 #include <cstdint>
 #include <random>
 #include <span>
@@ -34,6 +35,7 @@
 #include "shakearray/core/motion.hpp"
 #include "shakearray/core/simulation_options.hpp"
 #include "shakearray/core/time_history.hpp"
+#include "shakearray/core/zoh_step.hpp"
 
 namespace shakearray {
 
@@ -69,6 +71,15 @@ class Simulator {
   /// an H1 estimate from a run).
   [[nodiscard]] Eigen::MatrixXcd digital_frf(double f_hz) const;
 
+  /// Poles of this digital loop (z-plane), the same linear model as digital_frf: the
+  /// state [x; compensator state; the drives of the last `delay_samples` ticks], its
+  /// one-tick transition matrix's eigenvalues (LAPACK dgeev). An adaptive compensator is
+  /// left out (TVC alone is checked). Stable when every |z| < 1.
+  [[nodiscard]] Eigen::VectorXcd digital_loop_poles() const;
+  /// Throws UnstableLoopError (loop.hpp) naming the poles with |z| >= 1 - 1e-9, each as
+  /// |z| and the frequency arg(z) fs / (2 pi); a non-finite pole counts as unstable.
+  void require_digital_stable() const;
+
   [[nodiscard]] int n_tables() const noexcept { return n_tables_; }
   [[nodiscard]] const SimulationOptions& options() const noexcept { return opt_; }
 
@@ -85,12 +96,17 @@ class Simulator {
   SimulationOptions opt_;
   int n_tables_ = 0;
   double T_ = 0.0;
-  Eigen::MatrixXd A_, B_, Phi_, Gamma_;
+  using Sparse = Eigen::SparseMatrix<double, Eigen::RowMajor>;
+  Eigen::MatrixXd A_, B_;
+  ZohStep step_;                    // x <- Phi x + Gamma u (zoh_step.hpp)
+  Sparse A_sparse_, B_sparse_;      // for the nonlinear derivatives
   Eigen::VectorXd balance_;         // balancing_scale(A_), for digital_frf
   Eigen::MatrixXd C_meas_;          // 5N x nx: m of loop_signals.hpp (x_m, v_m, a_m, p_m, F_m per table)
   Eigen::MatrixXd C_log_;           // 3N x nx: a, A_p p_L, p_L per table
   Eigen::MatrixXd K_ref_, K_fb_;    // N x 3N, N x 5N: the TVC law on r and m
   Eigen::MatrixXd S_ref_, S_meas_;  // loop signals from r and m (loop_signals.hpp)
+  // The same, sparse, for the tick: each row reads a few states of one table.
+  Sparse C_meas_sparse_, C_log_sparse_, K_ref_sparse_, K_fb_sparse_, S_ref_sparse_, S_meas_sparse_;
   std::vector<double> flow_coeff_;  // c_h k_q per table (nonlinear flow)
   // Run state, sized in the constructor.
   Eigen::VectorXd x_, y_, r_, u_, u_applied_, k1_, k2_, k3_, k4_, xt_, logv_;

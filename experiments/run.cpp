@@ -83,6 +83,8 @@ SimulationRun run_simulation(const Config& config) {
   const TableParams& t = params.tables[0];
   check_table_limits(run.reference, t.stroke_m, t.max_velocity_m_s());
   Simulator sim(params, options, std::move(compensator));
+  // And the digital loop, sampled, held and delayed as it will run.
+  sim.require_digital_stable();
   run.report = sim.run(std::span<const Reference>(&run.reference, 1), &run.log);
   run.metrics = compute_metrics(run.log, output.band_lo_hz, output.band_hi_hz);
   return run;

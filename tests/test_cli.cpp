@@ -400,15 +400,31 @@ TEST_F(Cli, SimulateRefusesAMalformedRecordNamingTheLine) {
   expect_no_output_left(dir_ / "out");
 }
 
-TEST_F(Cli, DivergingSimulationKeepsItsSamplesAndSaysWhen) {
+TEST_F(Cli, DivergingSimulationKeepsItsSamplesBesideAnEarlierResult) {
+  // An adaptive compensator is not in the check before the run; with this gain the
+  // adaptive notch drives the loop unstable within a fraction of a second.
+  const fs::path out = dir_ / "out", failed = dir_ / "out.failed";
+  ASSERT_EQ(run({"simulate", "--no-plots", "--out", out.string()}).rc, 0);
+  const std::string good = slurp(out / "metrics.json");
+  const RunResult r = run({"simulate", "--no-plots", "--out", out.string(), "--set", "compensator.name=notch", "--set",
+                           "compensator.gain_s2_per_m=1"});
+  ASSERT_EQ(r.rc, 3) << r.err;
+  EXPECT_NE(r.err.find("simulation diverged at t = "), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find(failed.string()), std::string::npos) << r.err;
+  EXPECT_EQ(slurp(out / "metrics.json"), good);  // the earlier result, untouched
+  const auto m = nlohmann::json::parse(slurp(failed / "metrics.json"));
+  EXPECT_EQ(m["status"], "diverged");
+  EXPECT_GT(m["stopped_at_s"].get<double>(), 0.0);
+}
+
+TEST_F(Cli, SimulateRefusesAnUnstableDigitalLoopBeforeRunning) {
   // Stable in the continuous view, unstable with 40 samples (9.8 ms) of computational delay.
   const fs::path out = dir_ / "out";
   const RunResult r = run({"simulate", "--no-plots", "--out", out.string(), "--set", "simulate.delay_samples=40"});
-  ASSERT_EQ(r.rc, 3) << r.err;
-  EXPECT_NE(r.err.find("simulation diverged at t = "), std::string::npos) << r.err;
-  const auto m = nlohmann::json::parse(slurp(out / "metrics.json"));
-  EXPECT_EQ(m["status"], "diverged");
-  EXPECT_GT(m["stopped_at_s"].get<double>(), 0.0);
+  EXPECT_EQ(r.rc, 1);
+  EXPECT_NE(r.err.find("unstable digital loop at 4096 Hz with a 40-sample delay"), std::string::npos) << r.err;
+  expect_no_output_left(out);
+  EXPECT_FALSE(fs::exists(dir_ / "out.failed"));
 }
 
 TEST_F(Cli, CompensatorsListsEveryOneWithParametersUnitsAndDefaults) {

@@ -161,6 +161,62 @@ TEST(TimeView, DivergingRunStopsWithStatusAndTimeAndKeepsItsSamples) {
   EXPECT_TRUE(std::isfinite(log.data(static_cast<Eigen::Index>(rep.samples) - 2, 2)));
 }
 
+// The check before a run against the run itself: the digital loop's poles say unstable
+// exactly when the run diverges (a long computational delay, too much acceleration
+// feedback), stable when it does not. The continuous loop is stable in the delay cases.
+TEST(TimeView, DigitalStabilityCheckAgreesWithTheRun) {
+  struct Case {
+    std::string set;
+    int delay;
+  };
+  for (const Case& c : {Case{"tvc.kd_fb_per_m=8.9167", 2}, Case{"tvc.kd_fb_per_m=8.9167", 40},
+                        Case{"tvc.ka_fb_s2_per_m=0.05", 1}, Case{"specimen.model=none", 25}}) {
+    const ModelParams p = model_with({c.set});
+    SimulationOptions o;
+    o.delay_samples = c.delay;
+    Simulator sim(p, o);
+    bool refused = false;
+    try {
+      sim.require_digital_stable();
+    } catch (const UnstableLoopError& e) {
+      refused = true;
+      EXPECT_NE(std::string(e.what()).find("unstable digital loop at 4096 Hz with a " + std::to_string(c.delay) +
+                                           "-sample delay"),
+                std::string::npos)
+          << e.what();
+    }
+    const Reference r = testing::sine_reference(2.0, 4096.0, 4096 * 30);
+    TimeHistory log;
+    const RunReport rep = sim.run(std::span<const Reference>(&r, 1), &log);
+    EXPECT_EQ(refused, rep.status == RunStatus::kDiverged) << c.set << ", delay " << c.delay << ": " << rep.message;
+  }
+}
+
+// As the sample period shrinks, the digital loop's poles z map to the continuous loop's,
+// ln(z) fs -> lambda, the error halving with the period (the hold's half-period lag).
+TEST(TimeView, DigitalLoopPolesApproachTheContinuousOnes) {
+  const ModelParams p = model_with();
+  const Eigen::VectorXcd cont = build_closed_loop(p).loop_poles;
+  auto worst_error = [&](double fs) {
+    SimulationOptions o;
+    o.sample_rate_hz = fs;
+    o.delay_samples = 0;
+    const Eigen::VectorXcd z = Simulator(p, o).digital_loop_poles();
+    EXPECT_EQ(z.size(), cont.size());
+    double worst = 0.0;
+    for (const auto& lambda : cont) {
+      double best = 1e300;
+      for (const auto& zk : z) best = std::min(best, std::abs(std::log(zk) * fs - lambda));
+      worst = std::max(worst, best / std::abs(lambda));
+    }
+    return worst;
+  };
+  const double e2 = worst_error(2048.0), e4 = worst_error(4096.0), e8 = worst_error(8192.0);
+  std::printf("worst relative pole error: %.3g at 2048 Hz, %.3g at 4096 Hz, %.3g at 8192 Hz\n", e2, e4, e8);
+  EXPECT_NEAR(e4 / e2, 0.5, 0.1);
+  EXPECT_NEAR(e8 / e4, 0.5, 0.1);
+}
+
 TEST(TimeView, StrokeInterlockTripsAndSaysWhere) {
   SimulationOptions o;
   o.stroke_limit = true;

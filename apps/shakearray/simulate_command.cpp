@@ -39,15 +39,19 @@ void draw_run_figures(const StagedOutput& out, const std::string& csv, int n_tab
 int run_simulate(const CommandLine& cl) {
   const Config config = load_config(cl);
   const Config::OutputOptions output = config.simulation_output();
+  // A run that diverges or trips the interlock writes DIR.failed, never over DIR (an
+  // earlier good result stays).
+  const std::filesystem::path failed = cl.out.string() + ".failed";
   check_output_target(cl.out);
+  check_output_target(failed);
   const SimulationRun run = run_simulation(config);
-  StagedOutput out(cl.out);
+  const bool stopped = run.report.status == RunStatus::kDiverged || run.report.status == RunStatus::kInterlock;
+  StagedOutput out(stopped ? failed : cl.out);
   write_time_history_csv(out.file("time_history.csv"), run.log, output.log_decimation);
   write_text(out.file("metrics.json"), metrics_json(run).dump(2) + "\n");
   write_text(out.file("config.json"), resolved_config_json(config).dump(2) + "\n");
   if (cl.plots) draw_run_figures(out, "time_history.csv", run.log.n_tables, "simulate");
   out.commit();
-  const bool stopped = run.report.status == RunStatus::kDiverged || run.report.status == RunStatus::kInterlock;
   if (stopped) {
     std::fprintf(stderr, "shakearray: error: simulation %s; the %zu samples up to then are in %s\n",
                  run.report.message.c_str(), run.report.samples, out.target().string().c_str());
