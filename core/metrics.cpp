@@ -2,43 +2,52 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
+#include <stdexcept>
 #include <unsupported/Eigen/FFT>
 
 #include "shakearray/core/signal.hpp"
 
 namespace shakearray {
 
-namespace {
-double rms(const std::vector<double>& x) {
-  double s = 0.0;
-  for (double v : x) s += v * v;
-  return x.empty() ? 0.0 : std::sqrt(s / static_cast<double>(x.size()));
+LagCorrelator::LagCorrelator(std::size_t max_lag) : L_(max_lag), F_(8192) {
+  while (F_ < 4 * L_ + 4) F_ *= 2;
+  B_ = F_ - 2 * L_;
+  x_.assign(L_, 0.0);  // x before the record starts
+  c_.assign(2 * L_ + 1, 0.0);
 }
-double peak(const std::vector<double>& x) {
-  double m = 0.0;
-  for (double v : x) m = std::max(m, std::abs(v));
-  return m;
-}
-}  // namespace
 
-double cross_correlation_delay(const std::vector<double>& x, const std::vector<double>& r, double fs,
-                               double max_lag_s) {
-  const std::size_t n = std::min(x.size(), r.size());
-  if (n < 3) return 0.0;
-  const std::size_t L = fft_friendly_length(2 * n);
-  std::vector<double> xs(x.begin(), x.begin() + static_cast<std::ptrdiff_t>(n)),
-      rs(r.begin(), r.begin() + static_cast<std::ptrdiff_t>(n));
-  xs.resize(L, 0.0);
-  rs.resize(L, 0.0);
+void LagCorrelator::push(double x, double r) {
+  x_.push_back(x);
+  r_.push_back(r);
+  ++n_;
+  if (r_.size() >= B_ + L_) flush_block(B_);  // x known to L past the block's end
+}
+
+void LagCorrelator::flush_block(std::size_t rows) {
+  // r over [t0, t0 + rows) against x over [t0 - L, t0 + B + L), zeros past what has come.
+  std::vector<double> xs(F_, 0.0), rs(F_, 0.0);
+  std::copy(x_.begin(), x_.begin() + static_cast<std::ptrdiff_t>(std::min(x_.size(), F_)), xs.begin());
+  std::copy(r_.begin(), r_.begin() + static_cast<std::ptrdiff_t>(rows), rs.begin());
   Eigen::FFT<double> fft;
   std::vector<std::complex<double>> X, R;
   fft.fwd(X, xs);
   fft.fwd(R, rs);
-  for (std::size_t k = 0; k < L; ++k) X[k] *= std::conj(R[k]);
-  std::vector<double> c;
-  fft.inv(c, X);  // c[m] = sum_t r(t) x(t + m), negative lags at the end
-  const auto max_lag = static_cast<long>(std::min<double>(max_lag_s * fs, static_cast<double>(n - 2)));
-  auto at = [&](long m) { return c[static_cast<std::size_t>(m >= 0 ? m : static_cast<long>(L) + m)]; };
+  for (std::size_t k = 0; k < F_; ++k) X[k] *= std::conj(R[k]);
+  std::vector<double> out;
+  fft.inv(out, X);  // out[k] = sum_u r(t0 + u) x(t0 + u + k - L), no wrap for k <= 2L
+  for (std::size_t k = 0; k <= 2 * L_; ++k) c_[k] += out[k];
+  const auto drop = static_cast<std::ptrdiff_t>(std::min(rows, r_.size()));
+  r_.erase(r_.begin(), r_.begin() + drop);
+  x_.erase(x_.begin(), x_.begin() + std::min<std::ptrdiff_t>(drop, static_cast<std::ptrdiff_t>(x_.size())));
+}
+
+double LagCorrelator::delay_s(double fs) {
+  while (!r_.empty()) flush_block(std::min(B_, r_.size()));
+  if (n_ < 3) return 0.0;
+  const auto max_lag = static_cast<long>(std::min(L_, n_ - 2));
+  const auto L = static_cast<long>(L_);
+  auto at = [&](long m) { return c_[static_cast<std::size_t>(m + L)]; };
   long best = 0;
   for (long m = -max_lag; m <= max_lag; ++m)
     if (at(m) > at(best)) best = m;
@@ -51,27 +60,79 @@ double cross_correlation_delay(const std::vector<double>& x, const std::vector<d
   return (static_cast<double>(best) + frac) / fs;
 }
 
-SignalTracking tracking(const std::vector<double>& x, const std::vector<double>& r, double fs) {
-  SignalTracking t;
-  const std::size_t n = std::min(x.size(), r.size());
-  double se = 0.0, sr = 0.0, pe = 0.0, pr = 0.0;
-  for (std::size_t k = 0; k < n; ++k) {
-    const double e = x[k] - r[k];
-    se += e * e;
-    sr += r[k] * r[k];
-    pe = std::max(pe, std::abs(e));
-    pr = std::max(pr, std::abs(r[k]));
+namespace {
+// Modified Bessel function of the first kind, order 0 (power series).
+double bessel_i0(double x) {
+  double sum = 1.0, term = 1.0;
+  for (int k = 1; k < 200 && term > 1e-17 * sum; ++k) {
+    term *= (x / (2.0 * k)) * (x / (2.0 * k));
+    sum += term;
   }
-  t.rms_error = n ? std::sqrt(se / static_cast<double>(n)) : 0.0;
-  t.nrms_error_percent = sr > 0.0 ? 100.0 * std::sqrt(se / sr) : 0.0;
-  t.peak_error = pe;
-  t.normalized_peak_error_percent = pr > 0.0 ? 100.0 * pe / pr : 0.0;
-  t.time_delay_s = cross_correlation_delay(x, r, fs, 0.1);
-  return t;
+  return sum;
+}
+}  // namespace
+
+FasDecimator::FasDecimator(double fs, double hi) : D_(1), dt_(1.0 / fs) {
+  while (fs / static_cast<double>(2 * D_) >= 4.0 * hi) D_ *= 2;
+  dt_ = static_cast<double>(D_) / fs;
+  if (D_ == 1) return;
+  // Kaiser-window low-pass: cutoff at fs/(2D), transition from hi to fs/D - hi, 140 dB.
+  const double A = 140.0, beta = 0.1102 * (A - 8.7);
+  const double dw = 2.0 * std::numbers::pi * (fs / static_cast<double>(D_) - 2.0 * hi) / fs;
+  const auto c = static_cast<std::size_t>(std::ceil((A - 8.0) / (2.285 * dw) / 2.0));
+  const double wc = std::numbers::pi / static_cast<double>(D_);
+  h_.resize(2 * c + 1);
+  double sum = 0.0;
+  for (std::size_t q = 0; q <= 2 * c; ++q) {
+    const double j = static_cast<double>(q) - static_cast<double>(c);
+    const double u = j / static_cast<double>(c);
+    const double sinc = j == 0.0 ? wc / std::numbers::pi : std::sin(wc * j) / (std::numbers::pi * j);
+    h_[q] = sinc * bessel_i0(beta * std::sqrt(std::max(0.0, 1.0 - u * u))) / bessel_i0(beta);
+    sum += h_[q];
+  }
+  for (double& v : h_) v /= sum;  // unit gain at DC
+  hist_.assign(2 * h_.size(), 0.0);
 }
 
-double fas_error_percent(const std::vector<double>& x, const std::vector<double>& r, double fs, double lo, double hi) {
-  const FourierAmplitude X = fourier_amplitude_spectrum(x, 1.0 / fs), R = fourier_amplitude_spectrum(r, 1.0 / fs);
+void FasDecimator::emit() {
+  // The newest input is x[m D + c]; y[m] = sum_q h[q] x[m D + c - q] (h is symmetric, so
+  // the oldest-first window of the doubled ring can be read in order).
+  const std::size_t M = h_.size();
+  const double* w = hist_.data() + head_ + 1;  // x[m D + c - 2c] .. x[m D + c]
+  double y = 0.0;
+  for (std::size_t q = 0; q < M; ++q) y += h_[q] * w[q];
+  out_.push_back(y);
+}
+
+void FasDecimator::push(double x) {
+  if (D_ == 1) {
+    out_.push_back(x);
+    ++n_;
+    return;
+  }
+  // A ring of the last M inputs stored twice (hist_ has 2M slots), so that the window
+  // ending at the newest input is contiguous: it is hist_[head_ + 1, head_ + M].
+  const std::size_t M = h_.size(), c = M / 2;
+  head_ = (head_ + 1) % M;
+  hist_[head_] = x;
+  hist_[head_ + M] = x;
+  ++n_;
+  // Input index n_ - 1 completes output m when m D + c == n_ - 1.
+  if (n_ - 1 >= c && (n_ - 1 - c) % D_ == 0) emit();
+}
+
+std::vector<double> FasDecimator::finish() {
+  if (D_ > 1) {
+    const std::size_t outputs = (n_ + D_ - 1) / D_;  // y[0] .. y[ceil(n/D) - 1]
+    while (out_.size() < outputs) push(0.0);
+    out_.resize(outputs);
+  }
+  return std::move(out_);
+}
+
+namespace {
+double fas_error_of(const std::vector<double>& x, const std::vector<double>& r, double dt, double lo, double hi) {
+  const FourierAmplitude X = fourier_amplitude_spectrum(x, dt), R = fourier_amplitude_spectrum(r, dt);
   double se = 0.0, sr = 0.0;
   for (std::size_t k = 0; k < X.f_hz.size(); ++k) {
     if (X.f_hz[k] < lo || X.f_hz[k] > hi) continue;
@@ -81,45 +142,157 @@ double fas_error_percent(const std::vector<double>& x, const std::vector<double>
   return sr > 0.0 ? 100.0 * std::sqrt(se / sr) : 0.0;
 }
 
-RunMetrics compute_metrics(const TimeHistory& log, double lo, double hi) {
-  RunMetrics m;
-  m.band_lo_hz = lo;
-  m.band_hi_hz = hi;
-  const double fs = log.fs_hz;
-  std::vector<std::vector<double>> a(static_cast<std::size_t>(log.n_tables)), ra(a.size()), d(a.size()), rd(a.size());
-  for (int i = 0; i < log.n_tables; ++i) {
-    const auto u = static_cast<std::size_t>(i);
-    a[u] = log.channel(channel_name(i, Channel::kAcceleration));
-    ra[u] = log.channel(channel_name(i, Channel::kReferenceAcceleration));
-    d[u] = log.channel(channel_name(i, Channel::kDisplacement));
-    rd[u] = log.channel(channel_name(i, Channel::kReferenceDisplacement));
-    TableMetrics t;
-    t.acceleration = tracking(a[u], ra[u], fs);
-    t.displacement = tracking(d[u], rd[u], fs);
-    t.fas_error_percent = fas_error_percent(a[u], ra[u], fs, lo, hi);
-    t.peak_acceleration_m_s2 = peak(a[u]);
-    t.peak_displacement_m = peak(d[u]);
-    t.peak_drive = peak(log.channel(channel_name(i, Channel::kDrive)));
-    m.tables.push_back(t);
+std::size_t lag_samples(double max_lag_s, double fs) {
+  return static_cast<std::size_t>(std::max(0.0, std::floor(max_lag_s * fs)));
+}
+}  // namespace
+
+double cross_correlation_delay(const std::vector<double>& x, const std::vector<double>& r, double fs,
+                               double max_lag_s) {
+  LagCorrelator c(lag_samples(max_lag_s, fs));
+  const std::size_t n = std::min(x.size(), r.size());
+  for (std::size_t k = 0; k < n; ++k) c.push(x[k], r[k]);
+  return c.delay_s(fs);
+}
+
+void MetricsAccumulator::Sums::add(double x, double r) {
+  const double e = x - r;
+  se += e * e;
+  sr += r * r;
+  pe = std::max(pe, std::abs(e));
+  pr = std::max(pr, std::abs(r));
+  px = std::max(px, std::abs(x));
+}
+
+namespace {
+SignalTracking tracking_from(double se, double sr, double pe, double pr, std::size_t n, double delay) {
+  SignalTracking t;
+  t.rms_error = n ? std::sqrt(se / static_cast<double>(n)) : 0.0;
+  t.nrms_error_percent = sr > 0.0 ? 100.0 * std::sqrt(se / sr) : 0.0;
+  t.peak_error = pe;
+  t.normalized_peak_error_percent = pr > 0.0 ? 100.0 * pe / pr : 0.0;
+  t.time_delay_s = delay;
+  return t;
+}
+}  // namespace
+
+SignalTracking tracking(const std::vector<double>& x, const std::vector<double>& r, double fs) {
+  const std::size_t n = std::min(x.size(), r.size());
+  double se = 0.0, sr = 0.0, pe = 0.0, pr = 0.0;
+  for (std::size_t k = 0; k < n; ++k) {
+    const double e = x[k] - r[k];
+    se += e * e;
+    sr += r[k] * r[k];
+    pe = std::max(pe, std::abs(e));
+    pr = std::max(pr, std::abs(r[k]));
   }
-  for (std::size_t i = 0; i < a.size(); ++i)
-    for (std::size_t j = i + 1; j < a.size(); ++j) {
-      SyncMetrics s;
-      s.table_a = static_cast<int>(i);
-      s.table_b = static_cast<int>(j);
-      std::vector<double> ea(a[i].size()), ed(a[i].size());
-      for (std::size_t k = 0; k < ea.size(); ++k) {
-        ea[k] = (a[i][k] - a[j][k]) - (ra[i][k] - ra[j][k]);
-        ed[k] = (d[i][k] - d[j][k]) - (rd[i][k] - rd[j][k]);
+  return tracking_from(se, sr, pe, pr, n, cross_correlation_delay(x, r, fs, 0.1));
+}
+
+double fas_error_percent(const std::vector<double>& x, const std::vector<double>& r, double fs, double lo, double hi) {
+  FasDecimator dx(fs, hi), dr(fs, hi);
+  const std::size_t n = std::min(x.size(), r.size());
+  for (std::size_t k = 0; k < n; ++k) {
+    dx.push(x[k]);
+    dr.push(r[k]);
+  }
+  const double dt = dx.dt_s();
+  return fas_error_of(dx.finish(), dr.finish(), dt, lo, hi);
+}
+
+void MetricsAccumulator::begin(const std::vector<std::string>& channels, double fs_hz, int n_tables, std::size_t) {
+  fs_ = fs_hz;
+  N_ = n_tables;
+  width_ = channels.size();
+  rows_ = 0;
+  if (width_ != static_cast<std::size_t>(n_tables) * kChannelsPerTable)
+    throw std::logic_error("MetricsAccumulator: rows of " + std::to_string(width_) + " values for " +
+                           std::to_string(n_tables) + " tables");
+  tables_.clear();
+  for (int i = 0; i < N_; ++i)
+    tables_.push_back(Table{{},
+                            {},
+                            0.0,
+                            LagCorrelator(lag_samples(0.1, fs_)),
+                            LagCorrelator(lag_samples(0.1, fs_)),
+                            FasDecimator(fs_, hi_),
+                            FasDecimator(fs_, hi_)});
+  const auto pairs = static_cast<std::size_t>(N_) * static_cast<std::size_t>(N_ - 1) / 2;
+  sync_a_.assign(pairs, 0.0);
+  sync_d_.assign(pairs, 0.0);
+}
+
+void MetricsAccumulator::write(const double* rows, std::size_t n_rows) {
+  constexpr int kA = static_cast<int>(Channel::kAcceleration), kRa = static_cast<int>(Channel::kReferenceAcceleration),
+                kD = static_cast<int>(Channel::kDisplacement), kRd = static_cast<int>(Channel::kReferenceDisplacement),
+                kU = static_cast<int>(Channel::kDrive);
+  for (std::size_t k = 0; k < n_rows; ++k) {
+    const double* row = rows + k * width_;
+    for (int i = 0; i < N_; ++i) {
+      const double* c = row + static_cast<std::ptrdiff_t>(i) * kChannelsPerTable;
+      Table& t = tables_[static_cast<std::size_t>(i)];
+      t.acc.add(c[kA], c[kRa]);
+      t.disp.add(c[kD], c[kRd]);
+      t.peak_drive = std::max(t.peak_drive, std::abs(c[kU]));
+      t.acc_lag.push(c[kA], c[kRa]);
+      t.disp_lag.push(c[kD], c[kRd]);
+      t.fas_x.push(c[kA]);
+      t.fas_r.push(c[kRa]);
+    }
+    std::size_t p = 0;
+    for (int i = 0; i < N_; ++i) {
+      const double* ci = row + static_cast<std::ptrdiff_t>(i) * kChannelsPerTable;
+      const double eai = ci[kA] - ci[kRa], edi = ci[kD] - ci[kRd];
+      for (int j = i + 1; j < N_; ++j, ++p) {
+        const double* cj = row + static_cast<std::ptrdiff_t>(j) * kChannelsPerTable;
+        const double ea = eai - (cj[kA] - cj[kRa]), ed = edi - (cj[kD] - cj[kRd]);
+        sync_a_[p] += ea * ea;
+        sync_d_[p] += ed * ed;
       }
-      s.acceleration_rms_m_s2 = rms(ea);
-      s.displacement_rms_m = rms(ed);
-      const double na = rms(ra[i]), nd = rms(rd[i]);
+    }
+  }
+  rows_ += n_rows;
+}
+
+void MetricsAccumulator::end() {
+  RunMetrics m;
+  m.band_lo_hz = lo_;
+  m.band_hi_hz = hi_;
+  for (Table& t : tables_) {
+    TableMetrics tm;
+    tm.acceleration = tracking_from(t.acc.se, t.acc.sr, t.acc.pe, t.acc.pr, rows_, t.acc_lag.delay_s(fs_));
+    tm.displacement = tracking_from(t.disp.se, t.disp.sr, t.disp.pe, t.disp.pr, rows_, t.disp_lag.delay_s(fs_));
+    const double dt = t.fas_x.dt_s();
+    tm.fas_error_percent = fas_error_of(t.fas_x.finish(), t.fas_r.finish(), dt, lo_, hi_);
+    tm.peak_acceleration_m_s2 = t.acc.px;
+    tm.peak_displacement_m = t.disp.px;
+    tm.peak_drive = t.peak_drive;
+    m.tables.push_back(tm);
+  }
+  const double n = static_cast<double>(rows_);
+  std::size_t p = 0;
+  for (int i = 0; i < N_; ++i)
+    for (int j = i + 1; j < N_; ++j, ++p) {
+      SyncMetrics s;
+      s.table_a = i;
+      s.table_b = j;
+      s.acceleration_rms_m_s2 = rows_ ? std::sqrt(sync_a_[p] / n) : 0.0;
+      s.displacement_rms_m = rows_ ? std::sqrt(sync_d_[p] / n) : 0.0;
+      const Table& ti = tables_[static_cast<std::size_t>(i)];
+      const double na = rows_ ? std::sqrt(ti.acc.sr / n) : 0.0, nd = rows_ ? std::sqrt(ti.disp.sr / n) : 0.0;
       s.acceleration_percent = na > 0.0 ? 100.0 * s.acceleration_rms_m_s2 / na : 0.0;
       s.displacement_percent = nd > 0.0 ? 100.0 * s.displacement_rms_m / nd : 0.0;
       m.sync.push_back(s);
     }
-  return m;
+  result_ = std::move(m);
+}
+
+RunMetrics compute_metrics(const TimeHistory& log, double lo, double hi) {
+  MetricsAccumulator acc(lo, hi);
+  acc.begin(log.channels, log.fs_hz, log.n_tables, log.samples);
+  acc.write(log.data.data(), log.samples);
+  acc.end();
+  return acc.metrics();
 }
 
 }  // namespace shakearray

@@ -12,6 +12,15 @@
 //   FAS error            e_fas  = 100 % * sqrt( sum (|X(f)| - |R(f)|)^2 / sum |R(f)|^2 ) over
 //                                 the band [f_lo, f_hi], X and R the Fourier amplitude spectra
 // each for acceleration and for displacement (the FAS error for acceleration only).
+//
+// All of them are computed as the rows arrive (MetricsAccumulator), in memory that does not
+// grow with the run but for the FAS: the sums and peaks as they go; the cross-correlation
+// only at lags within +-0.1 s, block by block (an FFT of 8192 points per block), which is
+// the same sum as one FFT of the whole record; the spectra from the record decimated by D,
+// the largest power of two that keeps the rate at or above 4 f_hi (D = 16 at 4096 Hz for
+// the 50 Hz band), through a Kaiser-window FIR low-pass (140 dB stopband from fs/D - f_hi,
+// so nothing aliases into the band; passband ripple 1e-7), zero-padded to a fast length.
+// The FAS keeps 2 numbers per table every D ticks.
 // J1-J3 follow the evaluation criteria of the real-time hybrid simulation benchmark
 // (Silva, Dyke et al., "Benchmark control problem for real-time hybrid simulation",
 // Mechanical Systems and Signal Processing 135, 2020): time delay by cross-correlation,
@@ -21,6 +30,7 @@
 // relative motion, e_sync = sqrt( (1/n) sum ((x_i - x_j) - (r_i - r_j))^2 ), and its
 // normalized form 100 % * e_sync / rms(r_i), for acceleration and displacement.
 
+#include <cstddef>
 #include <string>
 #include <vector>
 
@@ -59,5 +69,72 @@ struct RunMetrics {
 [[nodiscard]] double fas_error_percent(const std::vector<double>& x, const std::vector<double>& r, double fs_hz,
                                        double f_lo_hz, double f_hi_hz);
 [[nodiscard]] RunMetrics compute_metrics(const TimeHistory& log, double band_lo_hz = 0.4, double band_hi_hz = 50.0);
+
+/// Sums r(t) x(t + m) over the rows as they arrive, for lags |m| <= max_lag, x and r zero
+/// outside the record; block by block with FFTs.
+class LagCorrelator {
+ public:
+  explicit LagCorrelator(std::size_t max_lag);
+  void push(double x, double r);
+  /// The delay of x behind r [s]: the lag of the largest sum (within min(max_lag, n - 2)),
+  /// refined by a parabola. Call once, after the last push.
+  [[nodiscard]] double delay_s(double fs_hz);
+
+ private:
+  void flush_block(std::size_t rows);
+  std::size_t L_, B_, F_;
+  std::vector<double> x_, r_;  // x from t0 - L, r from t0
+  std::size_t filled_ = 0, n_ = 0;
+  std::vector<double> c_;  // 2L + 1 sums, lag -L first
+};
+
+/// Decimation by D for the FAS (above): zero-phase FIR, outputs y[m] at input index m D.
+class FasDecimator {
+ public:
+  FasDecimator(double fs_hz, double band_hi_hz);
+  void push(double x);
+  /// The decimated record (call once, after the last push) and its sample period.
+  [[nodiscard]] std::vector<double> finish();
+  [[nodiscard]] double dt_s() const noexcept { return dt_; }
+  [[nodiscard]] std::size_t factor() const noexcept { return D_; }
+
+ private:
+  std::size_t D_;
+  double dt_;
+  std::vector<double> h_;     // taps, length 2c + 1
+  std::vector<double> hist_;  // ring of the last 2c + 1 inputs, each stored twice
+  std::size_t n_ = 0, head_ = 0;
+  std::vector<double> out_;
+  void emit();  // the next output, once the ring holds the inputs up to its index D + c
+};
+
+/// Every metric of this header from the rows of a run (a RunSink).
+class MetricsAccumulator final : public RunSink {
+ public:
+  MetricsAccumulator(double band_lo_hz = 0.4, double band_hi_hz = 50.0) : lo_(band_lo_hz), hi_(band_hi_hz) {}
+  void begin(const std::vector<std::string>& channels, double fs_hz, int n_tables, std::size_t max_rows) override;
+  void write(const double* rows, std::size_t n_rows) override;
+  void end() override;
+  /// After end().
+  [[nodiscard]] const RunMetrics& metrics() const noexcept { return result_; }
+
+ private:
+  struct Sums {
+    double se = 0.0, sr = 0.0, pe = 0.0, pr = 0.0, px = 0.0;
+    void add(double x, double r);
+  };
+  struct Table {
+    Sums acc, disp;
+    double peak_drive = 0.0;
+    LagCorrelator acc_lag, disp_lag;
+    FasDecimator fas_x, fas_r;
+  };
+  double lo_, hi_, fs_ = 0.0;
+  int N_ = 0;
+  std::size_t width_ = 0, rows_ = 0;
+  std::vector<Table> tables_;
+  std::vector<double> sync_a_, sync_d_;  // per pair i < j, sum of squared errors
+  RunMetrics result_;
+};
 
 }  // namespace shakearray

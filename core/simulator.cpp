@@ -72,6 +72,9 @@ Simulator::Simulator(const ModelParams& params, const SimulationOptions& options
   u_applied_.setZero(N);
   delay_line_ = Eigen::MatrixXd::Zero(N, opt_.delay_samples + 1);
   signals_.setZero(N * kLoopSignalsPerTable);
+  for (int i = 0; i < N; ++i)
+    for (int c = 0; c < kChannelsPerTable; ++c) channels_.push_back(channel_name(i, static_cast<Channel>(c)));
+  block_.assign(kBlockRows * channels_.size(), 0.0);
   correction_.assign(static_cast<std::size_t>(N), 0.0);
 }
 
@@ -314,6 +317,11 @@ void Simulator::require_digital_stable() const {
 }
 
 RunReport Simulator::run(std::span<const Reference> refs, TimeHistory* log) {
+  TimeHistorySink sink(log);
+  return run(refs, sink);
+}
+
+RunReport Simulator::run(std::span<const Reference> refs, RunSink& sink) {
   const int N = n_tables_;
   if (refs.size() != 1 && refs.size() != static_cast<std::size_t>(N))
     throw std::invalid_argument("simulate: " + std::to_string(refs.size()) + " references for " + std::to_string(N) +
@@ -326,20 +334,20 @@ RunReport Simulator::run(std::span<const Reference> refs, TimeHistory* log) {
     if (r.size() != K || r.velocity_m_s.size() != K || r.displacement_m.size() != K)
       throw std::invalid_argument("simulate: references differ in length");
   }
-  log->fs_hz = opt_.sample_rate_hz;
-  log->n_tables = N;
-  log->channels.clear();
-  for (int i = 0; i < N; ++i)
-    for (int c = 0; c < kChannelsPerTable; ++c) log->channels.push_back(channel_name(i, static_cast<Channel>(c)));
-  log->data.resize(static_cast<Eigen::Index>(K), N * kChannelsPerTable);
-  log->samples = 0;
+  sink.begin(channels_, opt_.sample_rate_hz, N, K);
 
   reset();
   RunReport rep;
   const double max_disp = opt_.stroke_limit ? opt_.stroke_m : 100.0;
+  const std::size_t width = channels_.size();
+  std::size_t in_block = 0;
   for (std::size_t k = 0; k < K; ++k) {
-    const TickResult t = tick(refs, k, log->data.row(static_cast<Eigen::Index>(k)).data());
-    log->samples = k + 1;
+    const TickResult t = tick(refs, k, block_.data() + in_block * width);
+    rep.samples = k + 1;
+    if (++in_block == kBlockRows) {
+      sink.write(block_.data(), in_block);
+      in_block = 0;
+    }
     if (t.saturated) ++rep.saturated_samples;
     // 7. checks on the state at t_{k+1}
     const bool finite = x_.allFinite();
@@ -361,7 +369,8 @@ RunReport Simulator::run(std::span<const Reference> refs, TimeHistory* log) {
     rep.message = buf;
     break;
   }
-  rep.samples = log->samples;
+  if (in_block > 0) sink.write(block_.data(), in_block);
+  sink.end();
   if (rep.status == RunStatus::kOk && rep.saturated_samples > 0) rep.status = RunStatus::kSaturated;
   return rep;
 }

@@ -61,6 +61,10 @@ class Simulator {
   /// loop; the loop itself allocates nothing. Never throws for what happens mid-run: the
   /// report says it. Throws std::invalid_argument for references of the wrong rate or count.
   RunReport run(std::span<const Reference> refs, TimeHistory* log);
+  /// The same run, its rows handed to `sink` in blocks of kBlockRows as they are produced
+  /// (the loop allocates nothing; the sink may).
+  RunReport run(std::span<const Reference> refs, RunSink& sink);
+  static constexpr std::size_t kBlockRows = 512;
 
   /// Frequency view of this digital loop, hold and delay included exactly: the N x N
   /// steady-state response of the sampled table accelerations to sampled sine references
@@ -111,7 +115,9 @@ class Simulator {
   // Run state, sized in the constructor.
   Eigen::VectorXd x_, y_, r_, u_, u_applied_, k1_, k2_, k3_, k4_, xt_, logv_;
   Eigen::MatrixXd delay_line_;  // N x (delay + 1), ring buffer
-  std::vector<double> area_;    // A_p per table
+  std::vector<double> block_;   // kBlockRows rows for the sink
+  std::vector<std::string> channels_;
+  std::vector<double> area_;  // A_p per table
   std::unique_ptr<Compensator> compensator_;
   Eigen::VectorXd signals_;
   std::vector<double> correction_;

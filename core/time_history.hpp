@@ -20,6 +20,49 @@ struct TimeHistory {
   [[nodiscard]] std::vector<double> channel(const std::string& name) const;
 };
 
+/// Receives a run's rows as the run produces them, in blocks, so that a long run need not
+/// be held in memory: a CSV writer, the metrics (metrics.hpp), a TimeHistory.
+class RunSink {
+ public:
+  virtual ~RunSink() = default;
+  /// Before the first row: the channel names, the rate and the table count, and how many
+  /// rows the run will produce at most (it may stop early).
+  virtual void begin(const std::vector<std::string>& channels, double fs_hz, int n_tables, std::size_t max_rows) = 0;
+  /// `n_rows` consecutive rows, row-major, channels.size() values each.
+  virtual void write(const double* rows, std::size_t n_rows) = 0;
+  /// After the last row.
+  virtual void end() {}
+};
+
+/// Keeps every row: the TimeHistory is sized to max_rows at begin.
+class TimeHistorySink final : public RunSink {
+ public:
+  explicit TimeHistorySink(TimeHistory* log) : log_(log) {}
+  void begin(const std::vector<std::string>& channels, double fs_hz, int n_tables, std::size_t max_rows) override;
+  void write(const double* rows, std::size_t n_rows) override;
+
+ private:
+  TimeHistory* log_;
+};
+
+/// Passes every call on to each of several sinks, in order.
+class TeeSink final : public RunSink {
+ public:
+  explicit TeeSink(std::vector<RunSink*> sinks) : sinks_(std::move(sinks)) {}
+  void begin(const std::vector<std::string>& channels, double fs_hz, int n_tables, std::size_t max_rows) override {
+    for (RunSink* s : sinks_) s->begin(channels, fs_hz, n_tables, max_rows);
+  }
+  void write(const double* rows, std::size_t n_rows) override {
+    for (RunSink* s : sinks_) s->write(rows, n_rows);
+  }
+  void end() override {
+    for (RunSink* s : sinks_) s->end();
+  }
+
+ private:
+  std::vector<RunSink*> sinks_;
+};
+
 /// Per table, in this order. The reference is what the table is asked to follow (the
 /// consistent a_r, d_r fed to TVC; the paper's "command signal").
 enum class Channel : int {

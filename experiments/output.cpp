@@ -7,8 +7,11 @@
 #include <signal.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
+#include <charconv>
 #include <cstdlib>
+#include <cstring>
 #include <fstream>
 #include <mutex>
 #include <set>
@@ -124,6 +127,11 @@ StagedOutput::~StagedOutput() {
   fs::remove_all(staging_, ec);
 }
 
+void StagedOutput::retarget(fs::path target) {
+  check_output_target(target);
+  target_ = std::move(target);
+}
+
 void StagedOutput::commit() {
   check_output_target(target_);  // still ours, or still absent
   std::error_code ec;
@@ -236,21 +244,122 @@ std::string format_number(double v, const char* fmt) {
   return buf;
 }
 
-void write_time_history_csv(const std::filesystem::path& path, const TimeHistory& log, int decimation) {
-  std::string text = "t_s";
-  for (const auto& c : log.channels) text += "," + c;
-  text += "\n";
-  char buf[32];
-  for (std::size_t k = 0; k < log.samples; k += static_cast<std::size_t>(decimation)) {
-    std::snprintf(buf, sizeof buf, "%.9g", static_cast<double>(k) / log.fs_hz);
-    text += buf;
-    for (Eigen::Index c = 0; c < log.data.cols(); ++c) {
-      std::snprintf(buf, sizeof buf, ",%.7e", log.data(static_cast<Eigen::Index>(k), c));
-      text += buf;
+namespace {
+// "%.7e" and "%.9g", by std::to_chars (several times faster than printf).
+void append_sci(std::string& out, double v) {
+  char buf[40];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::scientific, 7);
+  out.append(buf, r.ptr);
+}
+void append_time(std::string& out, double v) {
+  char buf[40];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::general, 9);
+  out.append(buf, r.ptr);
+}
+}  // namespace
+
+CsvHistorySink::CsvHistorySink(fs::path path, int decimation)
+    : path_(std::move(path)), decimation_(static_cast<std::size_t>(std::max(1, decimation))) {}
+
+CsvHistorySink::~CsvHistorySink() {
+  if (file_) std::fclose(file_);
+}
+
+void CsvHistorySink::begin(const std::vector<std::string>& channels, double fs_hz, int, std::size_t) {
+  file_ = std::fopen(path_.c_str(), "wb");
+  if (!file_) throw std::runtime_error("cannot write '" + path_.string() + "': " + std::strerror(errno));
+  width_ = channels.size();
+  fs_ = fs_hz;
+  row_ = 0;
+  buffer_ = "t_s";
+  for (const auto& c : channels) buffer_ += "," + c;
+  buffer_ += "\n";
+}
+
+void CsvHistorySink::write(const double* rows, std::size_t n_rows) {
+  for (std::size_t k = 0; k < n_rows; ++k, ++row_) {
+    if (row_ % decimation_ != 0) continue;
+    append_time(buffer_, static_cast<double>(row_) / fs_);
+    const double* r = rows + k * width_;
+    for (std::size_t c = 0; c < width_; ++c) {
+      buffer_ += ',';
+      append_sci(buffer_, r[c]);
     }
-    text += "\n";
+    buffer_ += '\n';
   }
-  write_text(path, text);
+  if (buffer_.size() > (1u << 20)) flush();
+}
+
+void CsvHistorySink::flush() {
+  if (!buffer_.empty() && std::fwrite(buffer_.data(), 1, buffer_.size(), file_) != buffer_.size())
+    throw std::runtime_error("cannot write '" + path_.string() + "': " + std::strerror(errno));
+  buffer_.clear();
+}
+
+void CsvHistorySink::end() {
+  flush();
+  const int rc = std::fclose(file_);
+  file_ = nullptr;
+  if (rc != 0) throw std::runtime_error("cannot write '" + path_.string() + "': " + std::strerror(errno));
+}
+
+void write_time_history_csv(const std::filesystem::path& path, const TimeHistory& log, int decimation) {
+  CsvHistorySink sink(path, decimation);
+  sink.begin(log.channels, log.fs_hz, log.n_tables, log.samples);
+  sink.write(log.data.data(), log.samples);
+  sink.end();
+}
+
+FigureDataSink::FigureDataSink(fs::path path, std::vector<std::string> columns, std::size_t max_rows)
+    : path_(std::move(path)), names_(std::move(columns)), max_rows_(std::max<std::size_t>(max_rows, 2)) {}
+
+void FigureDataSink::begin(const std::vector<std::string>& channels, double fs_hz, int, std::size_t max_rows) {
+  width_ = channels.size();
+  fs_ = fs_hz;
+  row_ = in_bucket_ = 0;
+  index_.clear();
+  for (const auto& n : names_) {
+    const auto it = std::find(channels.begin(), channels.end(), n);
+    if (it == channels.end()) throw std::logic_error("FigureDataSink: no channel '" + n + "'");
+    index_.push_back(static_cast<std::size_t>(it - channels.begin()));
+  }
+  step_ = max_rows <= max_rows_ ? 1 : (max_rows + max_rows_ / 2 - 1) / (max_rows_ / 2);
+  lo_.assign(index_.size(), 0.0);
+  hi_.assign(index_.size(), 0.0);
+  text_ = "t_s";
+  for (const auto& n : names_) text_ += "," + n;
+  text_ += "\n";
+}
+
+void FigureDataSink::emit_bucket() {
+  const std::size_t first = row_ - in_bucket_;
+  for (int pass = 0; pass < (step_ == 1 ? 1 : 2); ++pass) {
+    append_time(text_, static_cast<double>(pass == 0 ? first : row_ - 1) / fs_);
+    for (std::size_t c = 0; c < index_.size(); ++c) {
+      text_ += ',';
+      append_sci(text_, pass == 0 ? lo_[c] : hi_[c]);
+    }
+    text_ += '\n';
+  }
+  in_bucket_ = 0;
+}
+
+void FigureDataSink::write(const double* rows, std::size_t n_rows) {
+  for (std::size_t k = 0; k < n_rows; ++k) {
+    const double* r = rows + k * width_;
+    for (std::size_t c = 0; c < index_.size(); ++c) {
+      const double v = r[index_[c]];
+      lo_[c] = in_bucket_ == 0 ? v : std::min(lo_[c], v);
+      hi_[c] = in_bucket_ == 0 ? v : std::max(hi_[c], v);
+    }
+    ++row_;
+    if (++in_bucket_ == step_) emit_bucket();
+  }
+}
+
+void FigureDataSink::end() {
+  if (in_bucket_ > 0) emit_bucket();
+  write_text(path_, text_);
 }
 
 nlohmann::json metrics_json(const SimulationRun& run) {

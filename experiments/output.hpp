@@ -16,6 +16,7 @@
 
 #include <cmath>
 #include <complex>
+#include <cstdio>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -55,6 +56,8 @@ class StagedOutput {
   [[nodiscard]] std::filesystem::path file(const std::string& name) const { return staging_ / name; }
   [[nodiscard]] const std::filesystem::path& staging() const noexcept { return staging_; }
   [[nodiscard]] const std::filesystem::path& target() const noexcept { return target_; }
+  /// Commit to another folder than the one given at construction (checked as that one was).
+  void retarget(std::filesystem::path target);
   void commit();
 
  private:
@@ -88,6 +91,52 @@ void write_complex_csv(const std::filesystem::path& path, const std::vector<doub
 
 /// t_s then every channel of the log, every `decimation`-th sample.
 void write_time_history_csv(const std::filesystem::path& path, const TimeHistory& log, int decimation);
+
+/// The same CSV, written as the run goes (time_history.hpp): a block at a time, so that a
+/// long run is never held in memory. Throws std::runtime_error naming the file if a write
+/// fails (a full disk).
+class CsvHistorySink final : public RunSink {
+ public:
+  CsvHistorySink(std::filesystem::path path, int decimation);
+  ~CsvHistorySink() override;
+  CsvHistorySink(const CsvHistorySink&) = delete;
+  CsvHistorySink& operator=(const CsvHistorySink&) = delete;
+  void begin(const std::vector<std::string>& channels, double fs_hz, int n_tables, std::size_t max_rows) override;
+  void write(const double* rows, std::size_t n_rows) override;
+  void end() override;
+
+ private:
+  void flush();
+  std::filesystem::path path_;
+  std::size_t decimation_;
+  std::FILE* file_ = nullptr;
+  std::string buffer_;
+  std::size_t width_ = 0, row_ = 0;
+  double fs_ = 0.0;
+};
+
+/// A few columns of a run for its figures, at most about `max_rows` rows whatever the
+/// run's length: every row while the run is short; else, per bucket of consecutive rows,
+/// two rows holding each column's minimum and maximum over the bucket (its envelope, so
+/// that nothing of a long run disappears from the figure), at the bucket's first and last
+/// time.
+class FigureDataSink final : public RunSink {
+ public:
+  FigureDataSink(std::filesystem::path path, std::vector<std::string> columns, std::size_t max_rows = 20000);
+  void begin(const std::vector<std::string>& channels, double fs_hz, int n_tables, std::size_t max_rows) override;
+  void write(const double* rows, std::size_t n_rows) override;
+  void end() override;
+
+ private:
+  void emit_bucket();
+  std::filesystem::path path_;
+  std::vector<std::string> names_;
+  std::size_t max_rows_, step_ = 1, width_ = 0, row_ = 0, in_bucket_ = 0;
+  double fs_ = 0.0;
+  std::vector<std::size_t> index_;
+  std::vector<double> lo_, hi_;
+  std::string text_;
+};
 
 /// metrics.json of a run: status, record, reference, per-table tracking, synchronization.
 [[nodiscard]] nlohmann::json metrics_json(const SimulationRun& run);

@@ -49,11 +49,12 @@ std::string describe_compensators(const CompensatorRegistry& r) {
   return out;
 }
 
-void check_run_budget(std::size_t samples, int n_tables, double sample_rate_hz) {
-  // The references (3 doubles a sample), the log (kChannelsPerTable per table) and the
-  // resampling's spectra (about 12 doubles an output sample at 4x oversampling).
-  const double bytes =
-      static_cast<double>(samples) * 8.0 * (3.0 + kChannelsPerTable * static_cast<double>(n_tables) + 12.0);
+void check_run_budget(std::size_t samples, int n_tables, double sample_rate_hz, bool log_in_memory) {
+  // The references (3 doubles a sample), the log (kChannelsPerTable per table) if kept,
+  // the resampling's spectra (about 12 doubles an output sample at 4x oversampling) and
+  // the metrics' decimated spectra (2 per table, every 2nd sample at most).
+  const double per_table = (log_in_memory ? kChannelsPerTable : 0.0) + 1.0;
+  const double bytes = static_cast<double>(samples) * 8.0 * (3.0 + per_table * static_cast<double>(n_tables) + 12.0);
   if (bytes > kRunMemoryBudgetBytes) {
     char buf[256];
     std::snprintf(buf, sizeof buf,
@@ -65,7 +66,7 @@ void check_run_budget(std::size_t samples, int n_tables, double sample_rate_hz) 
   }
 }
 
-SimulationRun run_simulation(const Config& config) {
+SimulationRun run_simulation(const Config& config, RunSink* sink) {
   const ModelParams params = config.model();
   const SimulationOptions options = config.simulation_options();
   const MotionProcessing processing = config.motion_processing();
@@ -78,15 +79,18 @@ SimulationRun run_simulation(const Config& config) {
   run.record = load_record(config.record_spec());
   check_record_step(run.record, processing);
   check_run_budget(reference_samples(run.record, processing, options.sample_rate_hz), params.n_tables(),
-                   options.sample_rate_hz);
+                   options.sample_rate_hz, sink == nullptr);
   run.reference = prepare_reference(run.record, processing, options.sample_rate_hz);
   const TableParams& t = params.tables[0];
   check_table_limits(run.reference, t.stroke_m, t.max_velocity_m_s());
   Simulator sim(params, options, std::move(compensator));
   // And the digital loop, sampled, held and delayed as it will run.
   sim.require_digital_stable();
-  run.report = sim.run(std::span<const Reference>(&run.reference, 1), &run.log);
-  run.metrics = compute_metrics(run.log, output.band_lo_hz, output.band_hi_hz);
+  MetricsAccumulator metrics(output.band_lo_hz, output.band_hi_hz);
+  TimeHistorySink keep(&run.log);
+  TeeSink all({&metrics, sink ? sink : &keep});
+  run.report = sim.run(std::span<const Reference>(&run.reference, 1), all);
+  run.metrics = metrics.metrics();
   return run;
 }
 

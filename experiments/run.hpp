@@ -50,14 +50,18 @@ struct SimulationRun {
 /// machine this runs on in CI has 24 GiB).
 inline constexpr double kRunMemoryBudgetBytes = 8.0 * 1073741824.0;
 /// Throws std::invalid_argument, saying how much it would need, if a run of `samples`
-/// ticks on `n_tables` tables would take more memory than kRunMemoryBudgetBytes.
-void check_run_budget(std::size_t samples, int n_tables, double sample_rate_hz);
+/// ticks on `n_tables` tables would take more memory than kRunMemoryBudgetBytes; the log
+/// counts only if it is kept in memory.
+void check_run_budget(std::size_t samples, int n_tables, double sample_rate_hz, bool log_in_memory = true);
 
 /// Loads and prepares the record, checks it against the table's stroke and velocity
-/// (LimitError), refuses a run beyond the memory budget before allocating it, runs the loop with the configured
-/// compensator and computes the metrics. Throws for bad input only; a run that diverges returns with report.status
+/// (LimitError), refuses a run beyond the memory budget before allocating it, refuses an
+/// unstable loop (continuous, then digital), runs the loop with the configured compensator
+/// and computes the metrics as the rows come (MetricsAccumulator). The rows go to `sink`
+/// if one is given (run.log then stays empty: nothing of the run is held in memory), else
+/// into run.log. Throws for bad input only; a run that diverges returns with report.status
 /// saying so.
-[[nodiscard]] SimulationRun run_simulation(const Config& config);
+[[nodiscard]] SimulationRun run_simulation(const Config& config, RunSink* sink = nullptr);
 
 /// How measure_frf excites the loop.
 struct FrfMeasurementOptions {

@@ -15,6 +15,7 @@ add_executable(shakearray_tests
   test_paper_section2.cpp
   test_time_view.cpp
   test_zoh_step.cpp
+  test_output_sinks.cpp
   test_records.cpp
   test_metrics.cpp)
 target_link_libraries(shakearray_tests PRIVATE shakearray_experiments shakearray_fuzz_entries GTest::gtest_main shakearray_warnings)

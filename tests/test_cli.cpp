@@ -319,7 +319,7 @@ TEST_F(Cli, SimulateRefusesRunsThatCannotBeDoneBeforeStartingThem) {
       {"simulate.record_dt_s=1e-12", "its time step 1e-12 s is outside [0.0001, 10] s"},
       {"simulate.record_dt_s=1000", "its time step 1000 s is outside [0.0001, 10] s"},
       {"simulate.taper_s=100", "simulate.taper_s = 100 must be at most half the record's 53.74 s"},
-      {"simulate.pad_s=9000", "simulate: the run would need about 18.2 GiB (7.395e+07 samples at 4096 Hz"},
+      {"simulate.pad_s=9000", "simulate: the run would need about 9.37 GiB (7.395e+07 samples at 4096 Hz"},
   };
   for (const auto& [set, expected] : cases) {
     const RunResult r = run({"simulate", "--no-plots", "--out", (dir_ / "out").string(), "--set", set});

@@ -2,9 +2,12 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <complex>
 #include <numbers>
+#include <random>
 
 #include "shakearray/core/metrics.hpp"
+#include "shakearray/core/signal.hpp"
 
 namespace shakearray {
 namespace {
@@ -59,6 +62,90 @@ TEST(Metrics, SynchronizationErrorIsThatOfTheRelativeMotion) {
   EXPECT_NEAR(m.sync[0].acceleration_percent, 5.0, 1e-9);
   EXPECT_NEAR(m.tables[0].acceleration.nrms_error_percent, 0.0, 1e-12);
   EXPECT_NEAR(m.tables[1].acceleration.nrms_error_percent, 5.0, 1e-9);
+}
+
+}  // namespace
+}  // namespace shakearray
+
+namespace shakearray {
+namespace {
+
+// The block-by-block cross-correlation against the sum itself, at lengths around its
+// block size (7372 at this lag) and below the lag.
+TEST(Metrics, LagCorrelatorEqualsTheDirectSum) {
+  std::mt19937_64 rng(3);
+  std::normal_distribution<double> g(0.0, 1.0);
+  for (std::size_t n : {std::size_t{5}, std::size_t{300}, std::size_t{7372}, std::size_t{7800}, std::size_t{20000}}) {
+    std::vector<double> x(n), r(n);
+    for (std::size_t k = 0; k < n; ++k) {
+      r[k] = g(rng);
+      x[k] = (k >= 7 ? 0.8 * r[k - 7] : 0.0) + 0.3 * g(rng);  // x lags r by 7 samples
+    }
+    const long L = 409;
+    // The direct sums and the parabola through the peak, as the header defines them.
+    const long max_lag = std::min<long>(L, static_cast<long>(n) - 2);
+    auto c = [&](long m) {
+      double s = 0.0;
+      for (long t = 0; t < static_cast<long>(n); ++t)
+        if (t + m >= 0 && t + m < static_cast<long>(n))
+          s += r[static_cast<std::size_t>(t)] * x[static_cast<std::size_t>(t + m)];
+      return s;
+    };
+    long best = 0;
+    for (long m = -max_lag; m <= max_lag; ++m)
+      if (c(m) > c(best)) best = m;
+    double frac = 0.0;
+    if (best > -max_lag && best < max_lag) {
+      const double a = c(best - 1), b = c(best), d = c(best + 1);
+      if (a - 2.0 * b + d < 0.0) frac = 0.5 * (a - d) / (a - 2.0 * b + d);
+    }
+    const double expected = (static_cast<double>(best) + frac) / 4096.0;
+    EXPECT_NEAR(cross_correlation_delay(x, r, 4096.0, 0.1), expected, 1e-12) << n;
+    if (n > 100) EXPECT_EQ(best, 7) << n;
+  }
+}
+
+// The decimation of the FAS keeps the band and removes what would alias into it: an
+// in-band tone passes to 1e-6, one in the stopband is gone by 130 dB.
+TEST(Metrics, FasDecimatorKeepsTheBandAndStopsAliases) {
+  const double fs = 4096.0;
+  auto amplitude_after = [&](double f) {
+    FasDecimator d(fs, 50.0);
+    EXPECT_EQ(d.factor(), 16u);
+    const std::size_t n = 4096 * 8;
+    for (std::size_t k = 0; k < n; ++k) d.push(std::sin(2.0 * std::numbers::pi * f * static_cast<double>(k) / fs));
+    const std::vector<double> y = d.finish();
+    EXPECT_EQ(y.size(), n / 16);
+    // Phasor at f over the middle (away from the ends' transients); y[m] is at t = 16 m / fs.
+    std::complex<double> p(0.0, 0.0);
+    std::size_t count = 0;
+    for (std::size_t m = y.size() / 4; m < 3 * y.size() / 4; ++m, ++count)
+      p += y[m] * std::exp(std::complex<double>(0.0, -2.0 * std::numbers::pi * f * 16.0 * static_cast<double>(m) / fs));
+    return 2.0 * std::abs(p) / static_cast<double>(count);
+  };
+  for (double f : {1.0, 20.0, 49.0}) EXPECT_NEAR(amplitude_after(f), 1.0, 1e-6) << f;
+  for (double f : {210.0, 300.0, 1000.0}) EXPECT_LT(amplitude_after(f), 3e-7) << f;
+}
+
+// The FAS error from the decimated record against the one from the full-rate spectra (the
+// same definition, without the decimation).
+TEST(Metrics, FasErrorOfTheDecimatedRecordIsTheFullRateOne) {
+  const double fs = 4096.0;
+  const std::size_t n = 4096 * 30;
+  std::vector<double> r(n), x(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    const double t = static_cast<double>(k) / fs;
+    r[k] = std::sin(2.0 * std::numbers::pi * (1.0 + 0.5 * t) * t) * std::exp(-0.02 * (t - 15.0) * (t - 15.0));
+    x[k] = 0.9 * r[k] + 0.05 * std::sin(2.0 * std::numbers::pi * 7.0 * t);
+  }
+  const FourierAmplitude X = fourier_amplitude_spectrum(x, 1.0 / fs), R = fourier_amplitude_spectrum(r, 1.0 / fs);
+  double se = 0.0, sr = 0.0;
+  for (std::size_t k = 0; k < X.f_hz.size(); ++k)
+    if (X.f_hz[k] >= 0.4 && X.f_hz[k] <= 50.0) {
+      se += std::pow(X.amplitude[k] - R.amplitude[k], 2);
+      sr += std::pow(R.amplitude[k], 2);
+    }
+  EXPECT_NEAR(fas_error_percent(x, r, fs, 0.4, 50.0), 100.0 * std::sqrt(se / sr), 1e-3);
 }
 
 }  // namespace

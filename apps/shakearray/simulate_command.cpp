@@ -1,5 +1,7 @@
+#include <algorithm>
 #include <cstdio>
 #include <iostream>
+#include <vector>
 
 #include "commands.hpp"
 #include "shakearray/experiments/figures.hpp"
@@ -36,6 +38,11 @@ void draw_run_figures(const StagedOutput& out, const std::string& csv, int n_tab
   draw_lines(disp);
 }
 
+namespace {
+// The run's figures show at most this many tables, a panel each (README).
+constexpr int kMaxFigureTables = 8;
+}  // namespace
+
 int run_simulate(const CommandLine& cl) {
   const Config config = load_config(cl);
   const Config::OutputOptions output = config.simulation_output();
@@ -44,13 +51,31 @@ int run_simulate(const CommandLine& cl) {
   const std::filesystem::path failed = cl.out.string() + ".failed";
   check_output_target(cl.out);
   check_output_target(failed);
-  const SimulationRun run = run_simulation(config);
+  // The rows go to the CSV and to the figures' data as the run goes: nothing of the run
+  // is held in memory, however long.
+  StagedOutput out(cl.out);
+  CsvHistorySink csv(out.file("time_history.csv"), output.log_decimation);
+  std::vector<std::string> plotted;
+  const int N = config.model().n_tables(), shown = std::min(N, kMaxFigureTables);
+  for (int i = 0; i < shown; ++i)
+    for (Channel c : {Channel::kReferenceAcceleration, Channel::kAcceleration, Channel::kReferenceDisplacement,
+                      Channel::kDisplacement})
+      plotted.push_back(channel_name(i, c));
+  FigureDataSink figure_data(out.file("figure_data.csv"), plotted);
+  std::vector<RunSink*> sinks{&csv};
+  if (cl.plots) sinks.push_back(&figure_data);
+  TeeSink sink(sinks);
+  const SimulationRun run = run_simulation(config, &sink);
   const bool stopped = run.report.status == RunStatus::kDiverged || run.report.status == RunStatus::kInterlock;
-  StagedOutput out(stopped ? failed : cl.out);
-  write_time_history_csv(out.file("time_history.csv"), run.log, output.log_decimation);
   write_text(out.file("metrics.json"), metrics_json(run).dump(2) + "\n");
   write_text(out.file("config.json"), resolved_config_json(config).dump(2) + "\n");
-  if (cl.plots) draw_run_figures(out, "time_history.csv", run.log.n_tables, "simulate");
+  if (cl.plots) {
+    draw_run_figures(out, "figure_data.csv", shown,
+                     shown < N ? "simulate (tables 1-" + std::to_string(shown) + " of " + std::to_string(N) + ")"
+                               : std::string("simulate"));
+    std::filesystem::remove(out.file("figure_data.csv"));
+  }
+  if (stopped) out.retarget(failed);
   out.commit();
   if (stopped) {
     std::fprintf(stderr, "shakearray: error: simulation %s; the %zu samples up to then are in %s\n",
@@ -60,8 +85,8 @@ int run_simulate(const CommandLine& cl) {
   const TableMetrics& m = run.metrics.tables[0];
   std::printf(
       "simulate: %s, %zu samples at %g Hz (%.2f s); table 1 acceleration NRMS error %.2f %%, delay %.2f ms -> %s\n",
-      to_string(run.report.status), run.report.samples, run.log.fs_hz,
-      static_cast<double>(run.report.samples) / run.log.fs_hz, m.acceleration.nrms_error_percent,
+      to_string(run.report.status), run.report.samples, run.reference.fs_hz,
+      static_cast<double>(run.report.samples) / run.reference.fs_hz, m.acceleration.nrms_error_percent,
       1e3 * m.acceleration.time_delay_s, out.target().string().c_str());
   return 0;
 }
