@@ -16,9 +16,12 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <memory>
 #include <numeric>
 
 #include "shakearray/core/config.hpp"
+#include "shakearray/core/loop.hpp"
+#include "shakearray/core/metrics.hpp"
 #include "shakearray/core/simulator.hpp"
 
 namespace {
@@ -87,4 +90,38 @@ TEST_CASE("dual tables under TVC, El Centro 53.7 s at 4096 Hz", "[speed]") {
   TimeHistory log;
   BENCHMARK("linear model, one run") { return sim_run_samples(lin, s, log); };
   BENCHMARK("nonlinear valve flow, one run") { return sim_run_samples(nl, s, log); };
+}
+
+// Scale (issue 8 target: N = 64 tables in seconds). The 64-table loop on the same record,
+// the rows into the metrics as they come (no log held), and the frequency view over the
+// default 1001 frequencies; one timing each (the set-up, discretization included, timed
+// apart).
+TEST_CASE("64 tables on one specimen", "[speed][scale]") {
+  const Setup& s = setup();
+  Config c;
+  c.set("array.tables=64");
+  const ModelParams p = c.model();
+  auto seconds = [](auto&& f) {
+    const auto t0 = std::chrono::steady_clock::now();
+    f();
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  };
+  std::unique_ptr<Simulator> sim;
+  const double t_setup = seconds([&] { sim = std::make_unique<Simulator>(p, SimulationOptions{}); });
+  MetricsAccumulator metrics;
+  RunReport r;
+  const double t_run = seconds([&] { r = sim->run(std::span<const Reference>(&s.reference, 1), metrics); });
+  REQUIRE(r.status == RunStatus::kOk);
+  ClosedLoop loop;
+  const double t_loop = seconds([&] { loop = build_closed_loop(p); });
+  const std::vector<double> f = log_frequencies(0.1, 200.0, 1001);
+  double sink = 0.0;
+  const double t_freq = seconds([&] {
+    for (double fk : f) sink += std::abs(loop.acceleration_frf(fk)(0, 0));
+  });
+  REQUIRE(std::isfinite(sink));
+  std::printf(
+      "64 tables, %zu ticks: simulator set-up %.2f s, run with streamed metrics %.2f s (real-time factor %.1f); "
+      "loop build and poles %.2f s, 1001 frequencies %.2f s\n",
+      s.reference.size(), t_setup, t_run, s.reference.duration_s() / t_run, t_loop, t_freq);
 }
