@@ -406,12 +406,14 @@ TEST_F(Cli, DivergingSimulationKeepsItsSamplesBesideAnEarlierResult) {
   const fs::path out = dir_ / "out", failed = dir_ / "out.failed";
   ASSERT_EQ(run({"simulate", "--no-plots", "--out", out.string()}).rc, 0);
   const std::string good = slurp(out / "metrics.json");
-  const RunResult r = run({"simulate", "--no-plots", "--out", out.string(), "--set", "compensator.name=notch", "--set",
-                           "compensator.gain_s2_per_m=1"});
+  // (With a trailing slash: the failed run still goes beside DIR, not into it.)
+  const RunResult r = run({"simulate", "--no-plots", "--out", out.string() + "/", "--set", "compensator.name=notch",
+                           "--set", "compensator.gain_s2_per_m=1"});
   ASSERT_EQ(r.rc, 3) << r.err;
   EXPECT_NE(r.err.find("simulation diverged at t = "), std::string::npos) << r.err;
   EXPECT_NE(r.err.find(failed.string()), std::string::npos) << r.err;
   EXPECT_EQ(slurp(out / "metrics.json"), good);  // the earlier result, untouched
+  EXPECT_FALSE(fs::exists(out / ".failed"));
   const auto m = nlohmann::json::parse(slurp(failed / "metrics.json"));
   EXPECT_EQ(m["status"], "diverged");
   EXPECT_GT(m["stopped_at_s"].get<double>(), 0.0);
