@@ -45,58 +45,12 @@ double peak(const std::vector<double>& x) {
   return m;
 }
 
-// Final velocity and displacement of the exact piecewise-linear integration.
-std::pair<double, double> final_state(const std::vector<double>& a, double T) {
-  double v = 0.0, d = 0.0;
-  for (std::size_t k = 0; k + 1 < a.size(); ++k) {
-    d += T * v + T * T * (2.0 * a[k] + a[k + 1]) / 6.0;
-    v += T * (a[k] + a[k + 1]) / 2.0;
-  }
-  return {v, d};
-}
-
-std::vector<double> taper_window(std::size_t n, double fs, double pad_s, double taper_s) {
-  std::vector<double> w(n, 0.0);
-  const double t_end = static_cast<double>(n - 1) / fs;
-  for (std::size_t k = 0; k < n; ++k) {
-    const double t = static_cast<double>(k) / fs;
-    const double from_start = t - pad_s, to_end = (t_end - pad_s) - t;
-    if (from_start < 0.0 || to_end < 0.0) continue;
-    double x = 1.0;
-    if (taper_s > 0.0) {
-      const double r = std::min({from_start / taper_s, to_end / taper_s, 1.0});
-      x = 0.5 * (1.0 - std::cos(std::numbers::pi * r));
-    }
-    w[k] = x;
-  }
-  return w;
-}
-}  // namespace
-
-double Reference::peak_displacement_m() const noexcept { return peak(displacement_m); }
-double Reference::peak_velocity_m_s() const noexcept { return peak(velocity_m_s); }
-double Reference::peak_acceleration_m_s2() const noexcept { return peak(acceleration_m_s2); }
-
-Reference integrate_reference(std::vector<double> a, double fs) {
-  Reference r;
-  r.fs_hz = fs;
-  const double T = 1.0 / fs;
-  r.velocity_m_s.assign(a.size(), 0.0);
-  r.displacement_m.assign(a.size(), 0.0);
-  for (std::size_t k = 0; k + 1 < a.size(); ++k) {
-    r.displacement_m[k + 1] = r.displacement_m[k] + T * r.velocity_m_s[k] + T * T * (2.0 * a[k] + a[k + 1]) / 6.0;
-    r.velocity_m_s[k + 1] = r.velocity_m_s[k] + T * (a[k] + a[k + 1]) / 2.0;
-  }
-  r.acceleration_m_s2 = std::move(a);
-  return r;
-}
-
-Reference prepare_reference(const GroundMotion& g, const MotionProcessing& p, double fs) {
+// Steps 1-3: scale, taper at the record rate, pad.
+std::vector<double> scaled_record(const GroundMotion& g, const MotionProcessing& p) {
   p.validate();
   check_record_step(g, p);
   const double dt = g.dt_s * p.time_scale;
   const double fs_rec = 1.0 / dt;
-  // 1-3: scale, taper at the record rate, pad.
   const auto pad_n = static_cast<std::size_t>(std::llround(p.pad_s * fs_rec));
   std::vector<double> a(pad_n, 0.0);
   const std::size_t n = g.acceleration_m_s2.size();
@@ -115,31 +69,174 @@ Reference prepare_reference(const GroundMotion& g, const MotionProcessing& p, do
     if (!std::isfinite(v))
       throw std::invalid_argument("record '" + g.source + "' times simulate.amplitude_scale = " +
                                   check::format_value(p.amplitude_scale) + " is not finite");
-  // 4: to the controller rate.
-  std::vector<double> af = resample(a, fs_rec, fs);
-  // 5: baseline correction against the taper window.
-  if (p.baseline_correction && af.size() > 2) {
-    const double T = 1.0 / fs;
-    const std::vector<double> w = taper_window(af.size(), fs, static_cast<double>(pad_n) / fs_rec, p.taper_s);
-    const double t_total = static_cast<double>(af.size() - 1) * T;
-    std::vector<double> w1(af.size());
-    for (std::size_t k = 0; k < af.size(); ++k) w1[k] = w[k] * static_cast<double>(k) * T / t_total;
-    const auto [va, da] = final_state(af, T);
-    const auto [v0, d0] = final_state(w, T);
-    const auto [v1, d1] = final_state(w1, T);
-    const double det = v0 * d1 - v1 * d0;
-    if (std::abs(det) > 0.0) {
-      const double c0 = (va * d1 - v1 * da) / det, c1 = (v0 * da - va * d0) / det;
-      for (std::size_t k = 0; k < af.size(); ++k) af[k] -= c0 * w[k] + c1 * w1[k];
-    }
-  }
-  // 6: consistent velocity and displacement.
-  return integrate_reference(std::move(af), fs);
+  return a;
 }
 
-void check_table_limits(const Reference& ref, double stroke_m, double max_velocity_m_s) {
+// Final velocity and displacement of the exact piecewise-linear integration, as the
+// samples come (step 6's scheme).
+struct FinalState {
+  double v = 0.0, d = 0.0, prev = 0.0;
+  bool started = false;
+  void push(double a, double T) {
+    if (started) {
+      d += T * v + T * T * (2.0 * prev + a) / 6.0;
+      v += T * (prev + a) / 2.0;
+    }
+    prev = a;
+    started = true;
+  }
+};
+
+constexpr std::size_t kStreamBlock = 8192;
+}  // namespace
+
+double Reference::peak_displacement_m() const noexcept { return peak(displacement_m); }
+double Reference::peak_velocity_m_s() const noexcept { return peak(velocity_m_s); }
+double Reference::peak_acceleration_m_s2() const noexcept { return peak(acceleration_m_s2); }
+
+ReferenceSummary summarize(const Reference& r) {
+  return {r.fs_hz, r.size(), r.peak_acceleration_m_s2(), r.peak_velocity_m_s(), r.peak_displacement_m()};
+}
+
+void ReferenceView::read(std::size_t n, double* a, double* v, double* d) {
+  n = std::min(n, r_->size() - at_);
+  std::copy_n(r_->acceleration_m_s2.begin() + static_cast<std::ptrdiff_t>(at_), n, a);
+  std::copy_n(r_->velocity_m_s.begin() + static_cast<std::ptrdiff_t>(at_), n, v);
+  std::copy_n(r_->displacement_m.begin() + static_cast<std::ptrdiff_t>(at_), n, d);
+  at_ += n;
+}
+
+Reference integrate_reference(std::vector<double> a, double fs) {
+  Reference r;
+  r.fs_hz = fs;
+  const double T = 1.0 / fs;
+  r.velocity_m_s.assign(a.size(), 0.0);
+  r.displacement_m.assign(a.size(), 0.0);
+  for (std::size_t k = 0; k + 1 < a.size(); ++k) {
+    r.displacement_m[k + 1] = r.displacement_m[k] + T * r.velocity_m_s[k] + T * T * (2.0 * a[k] + a[k + 1]) / 6.0;
+    r.velocity_m_s[k + 1] = r.velocity_m_s[k] + T * (a[k] + a[k + 1]) / 2.0;
+  }
+  r.acceleration_m_s2 = std::move(a);
+  return r;
+}
+
+ReferenceStream::ReferenceStream(const GroundMotion& g, const MotionProcessing& p, double fs)
+    : scaled_(scaled_record(g, p)),
+      resampler_(scaled_, 1.0 / (g.dt_s * p.time_scale), fs),
+      fs_(fs),
+      pad_s_(static_cast<double>(std::llround(p.pad_s * (1.0 / (g.dt_s * p.time_scale)))) /
+             (1.0 / (g.dt_s * p.time_scale))),  // pad_n / fs_rec, as scaled_record pads
+      taper_s_(p.taper_s),
+      t_total_(static_cast<double>(resampler_.size() - 1) / fs) {
+  // Step 5: a <- a - w (c0 + c1 t / t_total), c0 and c1 such that the final velocity and
+  // displacement are zero; the final state is linear in a, so one pass gives it.
+  const std::size_t n = resampler_.size();
+  if (p.baseline_correction && n > 2) {
+    const double T = 1.0 / fs;
+    FinalState sa, s0, s1;
+    std::vector<double> a(kStreamBlock);
+    for (std::size_t j0 = 0; j0 < n; j0 += kStreamBlock) {
+      const std::size_t m = std::min(kStreamBlock, n - j0);
+      resampler_.read(j0, m, a.data());
+      for (std::size_t i = 0; i < m; ++i) {
+        const std::size_t k = j0 + i;
+        const double w = window(k);
+        sa.push(a[i], T);
+        s0.push(w, T);
+        s1.push(w * static_cast<double>(k) * T / t_total_, T);
+      }
+    }
+    const double det = s0.v * s1.d - s1.v * s0.d;
+    if (std::abs(det) > 0.0) {
+      c0_ = (sa.v * s1.d - s1.v * sa.d) / det;
+      c1_ = (s0.v * sa.d - sa.v * s0.d) / det;
+    }
+  }
+  rewind();
+}
+
+double ReferenceStream::window(std::size_t k) const noexcept {
+  const double t = static_cast<double>(k) / fs_;
+  const double from_start = t - pad_s_, to_end = (t_total_ - pad_s_) - t;
+  if (from_start < 0.0 || to_end < 0.0) return 0.0;
+  if (taper_s_ <= 0.0) return 1.0;
+  const double r = std::min({from_start / taper_s_, to_end / taper_s_, 1.0});
+  return 0.5 * (1.0 - std::cos(std::numbers::pi * r));
+}
+
+void ReferenceStream::fill(std::size_t j0, std::size_t n, double* a) const {
+  resampler_.read(j0, n, a);
+  if (c0_ == 0.0 && c1_ == 0.0) return;
+  const double T = 1.0 / fs_;
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::size_t k = j0 + i;
+    const double w = window(k);
+    a[i] -= c0_ * w + c1_ * (w * static_cast<double>(k) * T / t_total_);
+  }
+}
+
+void ReferenceStream::rewind() {
+  at_ = 0;
+  v_ = d_ = 0.0;
+  a_ = 0.0;
+  if (size() > 0) fill(0, 1, &a_);
+}
+
+void ReferenceStream::read(std::size_t n, double* a, double* v, double* d) {
+  n = std::min(n, size() - at_);
+  if (n == 0) return;
+  // Samples at_ + 1 .. at_ + n (the last may not exist): the next accelerations.
+  const std::size_t ahead = std::min(n, size() - at_ - 1);
+  if (block_.size() < n) block_.resize(n);
+  fill(at_ + 1, ahead, block_.data());
+  const double T = 1.0 / fs_;
+  for (std::size_t i = 0; i < n; ++i) {
+    a[i] = a_;
+    v[i] = v_;
+    d[i] = d_;
+    if (i < ahead) {
+      const double next = block_[i];
+      d_ = d_ + T * v_ + T * T * (2.0 * a_ + next) / 6.0;
+      v_ = v_ + T * (a_ + next) / 2.0;
+      a_ = next;
+    }
+  }
+  at_ += n;
+}
+
+ReferenceSummary ReferenceStream::summary() {
+  ReferenceSummary s{fs_, size(), 0.0, 0.0, 0.0};
+  rewind();
+  std::vector<double> a(kStreamBlock), v(kStreamBlock), d(kStreamBlock);
+  for (std::size_t left = size(); left > 0;) {
+    const std::size_t m = std::min(kStreamBlock, left);
+    read(m, a.data(), v.data(), d.data());
+    for (std::size_t i = 0; i < m; ++i) {
+      s.peak_acceleration_m_s2 = std::max(s.peak_acceleration_m_s2, std::abs(a[i]));
+      s.peak_velocity_m_s = std::max(s.peak_velocity_m_s, std::abs(v[i]));
+      s.peak_displacement_m = std::max(s.peak_displacement_m, std::abs(d[i]));
+    }
+    left -= m;
+  }
+  rewind();
+  return s;
+}
+
+Reference prepare_reference(const GroundMotion& g, const MotionProcessing& p, double fs) {
+  ReferenceStream stream(g, p, fs);
+  Reference r;
+  r.fs_hz = fs;
+  const std::size_t n = stream.size();
+  r.acceleration_m_s2.resize(n);
+  r.velocity_m_s.resize(n);
+  r.displacement_m.resize(n);
+  stream.read(n, r.acceleration_m_s2.data(), r.velocity_m_s.data(), r.displacement_m.data());
+  return r;
+}
+
+void check_table_limits(const ReferenceSummary& ref, double stroke_m, double max_velocity_m_s) {
   char buf[256];
-  const double d = ref.peak_displacement_m(), v = ref.peak_velocity_m_s();
+  const double d = ref.peak_displacement_m, v = ref.peak_velocity_m_s;
   if (!(d <= stroke_m)) {  // NaN-safe
     std::snprintf(buf, sizeof buf,
                   "the record needs %.4g m of stroke: %.4g m (%.3g %%) beyond table.stroke_m = %.4g m; scale "

@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "shakearray/core/record.hpp"
+#include "shakearray/core/signal.hpp"
 
 namespace shakearray {
 
@@ -43,9 +44,74 @@ struct Reference {
   [[nodiscard]] double peak_acceleration_m_s2() const noexcept;
 };
 
+/// References read block by block, in order: from memory (ReferenceView) or computed as
+/// they are read (ReferenceStream).
+class ReferenceSource {
+ public:
+  virtual ~ReferenceSource() = default;
+  [[nodiscard]] virtual double fs_hz() const noexcept = 0;
+  [[nodiscard]] virtual std::size_t size() const noexcept = 0;
+  /// Back to sample 0.
+  virtual void rewind() = 0;
+  /// The next n samples (at most what is left) into a, v, d.
+  virtual void read(std::size_t n, double* a, double* v, double* d) = 0;
+};
+
+/// A Reference in memory, read as a source (it must outlive the view).
+class ReferenceView final : public ReferenceSource {
+ public:
+  explicit ReferenceView(const Reference& r) : r_(&r) {}
+  [[nodiscard]] double fs_hz() const noexcept override { return r_->fs_hz; }
+  [[nodiscard]] std::size_t size() const noexcept override { return r_->size(); }
+  void rewind() override { at_ = 0; }
+  void read(std::size_t n, double* a, double* v, double* d) override;
+
+ private:
+  const Reference* r_;
+  std::size_t at_ = 0;
+};
+
+/// Peaks and length of a reference, for reports and the table-limit checks.
+struct ReferenceSummary {
+  double fs_hz = 0.0;
+  std::size_t samples = 0;
+  double peak_acceleration_m_s2 = 0.0, peak_velocity_m_s = 0.0, peak_displacement_m = 0.0;
+  [[nodiscard]] double duration_s() const noexcept { return samples ? static_cast<double>(samples - 1) / fs_hz : 0.0; }
+};
+[[nodiscard]] ReferenceSummary summarize(const Reference& r);
+
+/// Steps 1-6 above as the samples are read, in memory that does not grow with the record:
+/// steps 1-3 at the record's rate (the record's own size), step 4 by Resampler (signal.hpp)
+/// for each block, step 5's two coefficients from one pass over the resampled record at
+/// construction, step 6 as it goes. Throws as prepare_reference does.
+class ReferenceStream final : public ReferenceSource {
+ public:
+  ReferenceStream(const GroundMotion& record, const MotionProcessing& processing, double fs_hz);
+  ReferenceStream(const ReferenceStream&) = delete;  // the resampler reads scaled_ in place
+  ReferenceStream& operator=(const ReferenceStream&) = delete;
+  [[nodiscard]] double fs_hz() const noexcept override { return fs_; }
+  [[nodiscard]] std::size_t size() const noexcept override { return resampler_.size(); }
+  void rewind() override;
+  void read(std::size_t n, double* a, double* v, double* d) override;
+  /// One pass over the whole reference (then rewound).
+  [[nodiscard]] ReferenceSummary summary();
+
+ private:
+  [[nodiscard]] double window(std::size_t k) const noexcept;  // the taper window w at output k
+  void fill(std::size_t j0, std::size_t n, double* a) const;  // steps 4-5 for outputs j0..j0+n-1
+  std::vector<double> scaled_;                                // steps 1-3, at the record's rate
+  Resampler resampler_;
+  double fs_, pad_s_, taper_s_, t_total_;
+  double c0_ = 0.0, c1_ = 0.0;  // step 5
+  // Step 6 as it goes: the sample at_ and its a, v, d.
+  std::size_t at_ = 0;
+  double a_ = 0.0, v_ = 0.0, d_ = 0.0;
+  std::vector<double> block_;
+};
+
 /// Throws std::invalid_argument (naming the record or the key) for a record step, after
 /// time_scale, outside [kMinRecordStepS, kMaxRecordStepS], a taper longer than half the
-/// record, or a scaled record that is not finite.
+/// record, or a scaled record that is not finite. ReferenceStream read whole.
 [[nodiscard]] Reference prepare_reference(const GroundMotion& record, const MotionProcessing& processing, double fs_hz);
 
 /// Record time steps accepted [s] (10 kHz to 0.1 Hz sampling).
@@ -67,6 +133,9 @@ class LimitError : public std::runtime_error {
 
 /// Throws LimitError when the reference needs more stroke or velocity than the table
 /// has, saying by how much.
-void check_table_limits(const Reference& ref, double stroke_m, double max_velocity_m_s);
+void check_table_limits(const ReferenceSummary& ref, double stroke_m, double max_velocity_m_s);
+inline void check_table_limits(const Reference& ref, double stroke_m, double max_velocity_m_s) {
+  check_table_limits(summarize(ref), stroke_m, max_velocity_m_s);
+}
 
 }  // namespace shakearray

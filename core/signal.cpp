@@ -1,5 +1,6 @@
 #include "shakearray/core/signal.hpp"
 
+#include <Eigen/Core>
 #include <cmath>
 #include <numbers>
 #include <random>
@@ -22,45 +23,109 @@ std::size_t fft_friendly_length(std::size_t min_n) {
   }
 }
 
+namespace {
+double bessel_i0(double x) {
+  double sum = 1.0, term = 1.0;
+  for (int k = 1; k < 500 && term > 1e-17 * sum; ++k) {
+    term *= (x / (2.0 * k)) * (x / (2.0 * k));
+    sum += term;
+  }
+  return sum;
+}
+constexpr double kResampleAttenuationDb = 120.0;
+constexpr std::size_t kWindowTable = 65536;
+}  // namespace
+
+Resampler::Resampler(std::span<const double> x, double fs_in, double fs_out) : x_(x), ratio_(fs_in / fs_out) {
+  if (!(fs_in > 0.0) || !(fs_out > 0.0) || !std::isfinite(ratio_) || !(ratio_ > 0.0))
+    throw std::invalid_argument("resample: sample rates must be finite and > 0");
+  if (x.empty()) return;
+  n_out_ = static_cast<std::size_t>(std::floor(static_cast<double>(x.size() - 1) / ratio_)) + 1;
+  // Passband to 0.49, stopband from 0.5 of the lower rate, in cycles per input sample.
+  const double m = std::min(1.0, 1.0 / ratio_);
+  const double transition = 0.01 * m;
+  fc_ = 0.495 * m;
+  const double A = kResampleAttenuationDb, beta = 0.1102 * (A - 8.7);
+  half_width_ = (A - 8.0) / (2.285 * 2.0 * std::numbers::pi * transition) / 2.0;
+  window_.resize(kWindowTable + 1);
+  for (std::size_t i = 0; i <= kWindowTable; ++i) {
+    const double sq = static_cast<double>(i) / static_cast<double>(kWindowTable);  // (x / K)^2
+    window_[i] = bessel_i0(beta * std::sqrt(std::max(0.0, 1.0 - sq))) / bessel_i0(beta);
+  }
+  const auto K = static_cast<std::int64_t>(std::ceil(half_width_));
+  taps_ = static_cast<std::size_t>(2 * K);
+  // ratio_ = p / q exactly (to 1e-12) with a small q: tabulate the q phases.
+  for (std::int64_t q = 1; q <= 4096; ++q) {
+    const double pq = ratio_ * static_cast<double>(q);
+    if (std::abs(pq - std::round(pq)) <= 1e-12 * pq && std::round(pq) >= 1.0) {
+      q_ = q;
+      p_ = static_cast<std::int64_t>(std::round(pq));
+      break;
+    }
+  }
+  if (q_ > 0) {
+    phases_.resize(static_cast<std::size_t>(q_) * taps_);
+    for (std::int64_t ph = 0; ph < q_; ++ph) {
+      const double frac = static_cast<double>(ph) / static_cast<double>(q_);
+      for (std::size_t i = 0; i < taps_; ++i) {
+        const double n_rel = static_cast<double>(static_cast<std::int64_t>(i) - K + 1);  // n - floor(u)
+        phases_[static_cast<std::size_t>(ph) * taps_ + i] = kernel(frac - n_rel);
+      }
+    }
+  }
+}
+
+double Resampler::kernel(double x) const noexcept {
+  const double u = x / half_width_;
+  const double sq = u * u;
+  if (sq >= 1.0) return 0.0;
+  const double pos = sq * static_cast<double>(kWindowTable);
+  const auto i = static_cast<std::size_t>(pos);
+  const double f = pos - static_cast<double>(i);
+  const double w = i >= kWindowTable ? window_[kWindowTable] : window_[i] + f * (window_[i + 1] - window_[i]);
+  const double a = 2.0 * std::numbers::pi * fc_ * x;
+  const double sinc = std::abs(a) < 1e-12 ? 1.0 : std::sin(a) / a;
+  return 2.0 * fc_ * sinc * w;
+}
+
+void Resampler::read(std::size_t j0, std::size_t n, double* out) const {
+  if (j0 + n > n_out_) throw std::logic_error("Resampler::read beyond the end");
+  const auto K = static_cast<std::int64_t>(taps_ / 2);
+  const auto n_in = static_cast<std::int64_t>(x_.size());
+  for (std::size_t k = 0; k < n; ++k) {
+    const auto j = static_cast<std::int64_t>(j0 + k);
+    std::int64_t base = 0;
+    const double* h = nullptr;
+    double frac = 0.0;
+    if (q_ > 0) {
+      base = (j * p_) / q_;
+      h = phases_.data() + static_cast<std::size_t>((j * p_) % q_) * taps_;
+    } else {
+      const double u = static_cast<double>(j) * ratio_;
+      base = static_cast<std::int64_t>(std::floor(u));
+      frac = u - static_cast<double>(base);
+    }
+    // Taps n = base - K + 1 + i, i in [0, taps), clipped to the record.
+    const std::int64_t first = base - K + 1;
+    const std::int64_t lo = std::max<std::int64_t>(0, -first);
+    const std::int64_t hi = std::min<std::int64_t>(static_cast<std::int64_t>(taps_), n_in - first);
+    double y = 0.0;
+    if (hi > lo && h) {  // a dot product (Eigen's, vectorized)
+      y = Eigen::Map<const Eigen::VectorXd>(h + lo, hi - lo)
+              .dot(Eigen::Map<const Eigen::VectorXd>(x_.data() + first + lo, hi - lo));
+    } else {
+      for (std::int64_t i = lo; i < hi; ++i)
+        y += kernel(frac - static_cast<double>(i - K + 1)) * x_[static_cast<std::size_t>(first + i)];
+    }
+    out[k] = y;
+  }
+}
+
 std::vector<double> resample(std::span<const double> x, double fs_in, double fs_out) {
-  if (x.empty()) return {};
-  if (!(fs_in > 0.0) || !(fs_out > 0.0)) throw std::invalid_argument("resample: sample rates must be > 0");
-  // 1. Band-limit to what both rates hold and upsample by 2^k in the frequency domain,
-  //    to a rate of at least 4 fs_out (FFT lengths stay 2-3-5 smooth).
-  const std::size_t n_in = fft_friendly_length(x.size() + 4);
-  std::size_t up = 1;
-  while (fs_in * static_cast<double>(up) < 4.0 * fs_out) up *= 2;
-  const std::size_t n_up = n_in * up;
-  const double fs_up = fs_in * static_cast<double>(up);
-  const double band = 0.5 * std::min(fs_in, fs_out);
-  std::vector<double> padded(x.begin(), x.end());
-  padded.resize(n_in, 0.0);
-  Eigen::FFT<double> fft;
-  std::vector<cd> X;
-  fft.fwd(X, padded);
-  std::vector<cd> Y(n_up, cd(0.0));
-  for (std::size_t k = 0; k <= n_in / 2; ++k) {
-    const double f = static_cast<double>(k) * fs_in / static_cast<double>(n_in);
-    if (f >= band) break;
-    Y[k] = X[k];
-    if (k > 0) Y[n_up - k] = X[n_in - k];
-  }
-  std::vector<double> y;
-  fft.inv(y, Y);
-  for (double& v : y) v *= static_cast<double>(up);
-  // 2. Four-point cubic (Catmull-Rom) interpolation onto the output grid; at >= 4x
-  //    oversampling of a band-limited signal its error is small (see signal.hpp).
-  const auto n_out = static_cast<std::size_t>(std::floor(static_cast<double>(x.size() - 1) * fs_out / fs_in)) + 1;
-  std::vector<double> out(n_out);
-  auto at = [&](long i) { return (i < 0 || i >= static_cast<long>(y.size())) ? 0.0 : y[static_cast<std::size_t>(i)]; };
-  for (std::size_t j = 0; j < n_out; ++j) {
-    const double pos = static_cast<double>(j) * fs_up / fs_out;
-    const auto i = static_cast<long>(std::floor(pos));
-    const double t = pos - static_cast<double>(i);
-    const double p0 = at(i - 1), p1 = at(i), p2 = at(i + 1), p3 = at(i + 2);
-    out[j] = p1 + 0.5 * t * (p2 - p0 + t * (2.0 * p0 - 5.0 * p1 + 4.0 * p2 - p3 + t * (3.0 * (p1 - p2) + p3 - p0)));
-  }
-  return out;
+  const Resampler r(x, fs_in, fs_out);
+  std::vector<double> y(r.size());
+  r.read(0, y.size(), y.data());
+  return y;
 }
 
 FourierAmplitude fourier_amplitude_spectrum(std::span<const double> x, double dt) {

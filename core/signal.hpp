@@ -18,11 +18,36 @@ namespace shakearray {
 /// Smallest n >= min_n whose only prime factors are 2, 3 and 5 (fast FFT lengths).
 [[nodiscard]] std::size_t fft_friendly_length(std::size_t min_n);
 
-/// Band-limited resampling of x from rate fs_in to rate fs_out [Hz]: the spectrum is cut
-/// at min(fs_in, fs_out)/2 and upsampled by 2^k in the frequency domain to at least
-/// 4 fs_out, then a four-point cubic interpolation gives the output grid (for content at
-/// f, its relative error is of order (pi f / rate)^4: below 1e-5 at f = fs_out/16). The
-/// signal is taken as zero outside its span (pad it first if its ends are not at rest).
+/// Band-limited resampling of x from rate fs_in to rate fs_out [Hz], computed for any
+/// range of output samples on demand (so a long record is resampled in bounded memory):
+///   y(t_j) = sum_n x[n] h(u_j - n),  u_j = j fs_in / fs_out (t_j = j / fs_out),
+/// h a Kaiser-window low-pass (the windowed ideal filter): flat within 1e-6 up to 0.45
+/// min(fs_in, fs_out), at least 120 dB down from 0.5 min(fs_in, fs_out), 156 input samples
+/// wide when upsampling (more when downsampling, in proportion). x is zero outside its span
+/// (pad it first if its ends are not at rest). When fs_in / fs_out is p / q with q <= 4096
+/// (records at 50, 100, 200 Hz... onto 4096 Hz), the q phases of h are tabulated once;
+/// otherwise h is evaluated per tap (the same h, from a finely tabulated window).
+class Resampler {
+ public:
+  Resampler(std::span<const double> x, double fs_in_hz, double fs_out_hz);
+  /// Output samples: floor((x.size() - 1) fs_out / fs_in) + 1.
+  [[nodiscard]] std::size_t size() const noexcept { return n_out_; }
+  /// y[j0], ..., y[j0 + n - 1] into out (j0 + n <= size()).
+  void read(std::size_t j0, std::size_t n, double* out) const;
+
+ private:
+  [[nodiscard]] double kernel(double x) const noexcept;  // h at x input samples
+  std::span<const double> x_;
+  double ratio_;                      // fs_in / fs_out
+  double fc_ = 0.0, half_width_ = 0;  // cutoff [cycles per input sample], K [input samples]
+  std::vector<double> window_;        // Kaiser window against s = (x / K)^2 on [0, 1]
+  std::size_t n_out_ = 0;
+  std::int64_t p_ = 0, q_ = 0;  // ratio_ = p / q when tabulated
+  std::size_t taps_ = 0;        // per phase
+  std::vector<double> phases_;  // q x taps: h(frac - n0 - i)
+};
+
+/// All of y at once: Resampler(x, fs_in, fs_out) read whole.
 [[nodiscard]] std::vector<double> resample(std::span<const double> x, double fs_in_hz, double fs_out_hz);
 
 struct FourierAmplitude {

@@ -1,5 +1,6 @@
 #include "shakearray/core/simulator.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
@@ -75,6 +76,7 @@ Simulator::Simulator(const ModelParams& params, const SimulationOptions& options
   for (int i = 0; i < N; ++i)
     for (int c = 0; c < kChannelsPerTable; ++c) channels_.push_back(channel_name(i, static_cast<Channel>(c)));
   block_.assign(kBlockRows * channels_.size(), 0.0);
+  for (auto* b : {&ref_a_, &ref_v_, &ref_d_}) b->assign(kBlockRows * static_cast<std::size_t>(N), 0.0);
   correction_.assign(static_cast<std::size_t>(N), 0.0);
 }
 
@@ -107,7 +109,7 @@ void Simulator::derivatives(const Eigen::VectorXd& x, const Eigen::VectorXd& u, 
   }
 }
 
-Simulator::TickResult Simulator::tick(std::span<const Reference> refs, std::size_t k, double* row) noexcept {
+Simulator::TickResult Simulator::tick(std::size_t k, std::size_t slot, bool shared, double* row) noexcept {
   const int N = n_tables_;
   TickResult res;
   // 1. sensors: m = C_m x (+ noise) (-> ADC); the delta-P sensor (and the load cell, which
@@ -132,10 +134,10 @@ Simulator::TickResult Simulator::tick(std::span<const Reference> refs, std::size
       y_(p) = quantize(y_(p), opt_.adc_range_delta_p_pa);
       y_(f) = area_[static_cast<std::size_t>(i)] * y_(p);
     }
-    const Reference& r = refs.size() == 1 ? refs[0] : refs[static_cast<std::size_t>(i)];
-    r_(reference_index(i, 0)) = r.acceleration_m_s2[k];
-    r_(reference_index(i, 1)) = r.velocity_m_s[k];
-    r_(reference_index(i, 2)) = r.displacement_m[k];
+    const std::size_t at = (shared ? 0 : static_cast<std::size_t>(i)) * kBlockRows + slot;
+    r_(reference_index(i, 0)) = ref_a_[at];
+    r_(reference_index(i, 1)) = ref_v_[at];
+    r_(reference_index(i, 2)) = ref_d_[at];
   }
   // 2. controller
   u_.noalias() = K_ref_sparse_ * r_;
@@ -322,18 +324,29 @@ RunReport Simulator::run(std::span<const Reference> refs, TimeHistory* log) {
 }
 
 RunReport Simulator::run(std::span<const Reference> refs, RunSink& sink) {
+  for (const Reference& r : refs)
+    if (r.velocity_m_s.size() != r.size() || r.displacement_m.size() != r.size())
+      throw std::invalid_argument("simulate: a reference's acceleration, velocity and displacement differ in length");
+  std::vector<ReferenceView> views(refs.begin(), refs.end());
+  std::vector<ReferenceSource*> sources;
+  for (ReferenceView& v : views) sources.push_back(&v);
+  return run(std::span<ReferenceSource* const>(sources), sink);
+}
+
+RunReport Simulator::run(std::span<ReferenceSource* const> refs, RunSink& sink) {
   const int N = n_tables_;
   if (refs.size() != 1 && refs.size() != static_cast<std::size_t>(N))
     throw std::invalid_argument("simulate: " + std::to_string(refs.size()) + " references for " + std::to_string(N) +
                                 " tables");
-  const std::size_t K = refs[0].size();
-  for (const Reference& r : refs) {
-    if (std::abs(r.fs_hz - opt_.sample_rate_hz) > 1e-9 * opt_.sample_rate_hz)
-      throw std::invalid_argument("simulate: reference at " + std::to_string(r.fs_hz) + " Hz for a loop at " +
+  const std::size_t K = refs[0]->size();
+  for (ReferenceSource* r : refs) {
+    if (std::abs(r->fs_hz() - opt_.sample_rate_hz) > 1e-9 * opt_.sample_rate_hz)
+      throw std::invalid_argument("simulate: reference at " + std::to_string(r->fs_hz()) + " Hz for a loop at " +
                                   std::to_string(opt_.sample_rate_hz) + " Hz");
-    if (r.size() != K || r.velocity_m_s.size() != K || r.displacement_m.size() != K)
-      throw std::invalid_argument("simulate: references differ in length");
+    if (r->size() != K) throw std::invalid_argument("simulate: references differ in length");
+    r->rewind();
   }
+  const bool shared = refs.size() == 1;
   sink.begin(channels_, opt_.sample_rate_hz, N, K);
 
   reset();
@@ -342,7 +355,13 @@ RunReport Simulator::run(std::span<const Reference> refs, RunSink& sink) {
   const std::size_t width = channels_.size();
   std::size_t in_block = 0;
   for (std::size_t k = 0; k < K; ++k) {
-    const TickResult t = tick(refs, k, block_.data() + in_block * width);
+    if (in_block == 0) {
+      const std::size_t m = std::min(kBlockRows, K - k);
+      for (std::size_t s = 0; s < refs.size(); ++s)
+        refs[s]->read(m, ref_a_.data() + s * kBlockRows, ref_v_.data() + s * kBlockRows,
+                      ref_d_.data() + s * kBlockRows);
+    }
+    const TickResult t = tick(k, in_block, shared, block_.data() + in_block * width);
     rep.samples = k + 1;
     if (++in_block == kBlockRows) {
       sink.write(block_.data(), in_block);

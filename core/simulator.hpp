@@ -64,6 +64,10 @@ class Simulator {
   /// The same run, its rows handed to `sink` in blocks of kBlockRows as they are produced
   /// (the loop allocates nothing; the sink may).
   RunReport run(std::span<const Reference> refs, RunSink& sink);
+  /// The same, the references read from sources block by block as the run goes (one per
+  /// table, or one for all; they are rewound first): with a ReferenceStream and a sink that
+  /// keeps nothing, a run of any length in memory that does not grow with it.
+  RunReport run(std::span<ReferenceSource* const> sources, RunSink& sink);
   static constexpr std::size_t kBlockRows = 512;
 
   /// Frequency view of this digital loop, hold and delay included exactly: the N x N
@@ -92,7 +96,9 @@ class Simulator {
     bool saturated = false;
   };
   void reset() noexcept;
-  TickResult tick(std::span<const Reference> refs, std::size_t k, double* row) noexcept;
+  // Tick k; its references are slot `slot` of the block buffers (of source 0 for every
+  // table when `shared`).
+  TickResult tick(std::size_t k, std::size_t slot, bool shared, double* row) noexcept;
   void derivatives(const Eigen::VectorXd& x, const Eigen::VectorXd& u, Eigen::VectorXd* xdot) const noexcept;
   [[nodiscard]] double quantize(double v, double range) const noexcept;
 
@@ -114,8 +120,9 @@ class Simulator {
   std::vector<double> flow_coeff_;  // c_h k_q per table (nonlinear flow)
   // Run state, sized in the constructor.
   Eigen::VectorXd x_, y_, r_, u_, u_applied_, k1_, k2_, k3_, k4_, xt_, logv_;
-  Eigen::MatrixXd delay_line_;  // N x (delay + 1), ring buffer
-  std::vector<double> block_;   // kBlockRows rows for the sink
+  Eigen::MatrixXd delay_line_;                 // N x (delay + 1), ring buffer
+  std::vector<double> block_;                  // kBlockRows rows for the sink
+  std::vector<double> ref_a_, ref_v_, ref_d_;  // per source, kBlockRows references
   std::vector<std::string> channels_;
   std::vector<double> area_;  // A_p per table
   std::unique_ptr<Compensator> compensator_;

@@ -16,13 +16,10 @@ ZohStep::ZohStep(const StateSpace& sys, double T_s, std::span<const StateBlock> 
   gamma_ = d.Gamma;
   if (static_cast<Eigen::Index>(input_block.size()) != m)
     throw std::logic_error("ZohStep: one block per input expected");
-  std::vector<int> block_of(static_cast<std::size_t>(n), -1);
   Eigen::Index next = 0;
-  for (std::size_t b = 0; b < blocks.size(); ++b) {
-    if (blocks[b].offset != next) throw std::logic_error("ZohStep: the blocks must partition the states in order");
-    for (Eigen::Index i = 0; i < blocks[b].size; ++i)
-      block_of[static_cast<std::size_t>(next + i)] = static_cast<int>(b);
-    next += blocks[b].size;
+  for (const StateBlock& b : blocks) {
+    if (b.offset != next) throw std::logic_error("ZohStep: the blocks must partition the states in order");
+    next += b.size;
   }
   if (next != n) throw std::logic_error("ZohStep: the blocks must partition the states in order");
   for (int b : input_block)

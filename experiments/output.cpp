@@ -391,7 +391,7 @@ nlohmann::json metrics_json(const SimulationRun& run) {
                     {"acceleration_percent", s.acceleration_percent},
                     {"displacement_rms_m", s.displacement_rms_m},
                     {"displacement_percent", s.displacement_percent}});
-  const Reference& r = run.reference;
+  const ReferenceSummary& r = run.reference_summary;
   return {
       {"status", to_string(run.report.status)},
       {"message", run.report.message},
@@ -407,11 +407,11 @@ nlohmann::json metrics_json(const SimulationRun& run) {
         {"pga_m_s2", pga}}},
       {"reference",
        {{"fs_hz", r.fs_hz},
-        {"samples", r.size()},
+        {"samples", r.samples},
         {"duration_s", r.duration_s()},
-        {"peak_acceleration_m_s2", r.peak_acceleration_m_s2()},
-        {"peak_velocity_m_s", r.peak_velocity_m_s()},
-        {"peak_displacement_m", r.peak_displacement_m()}}},
+        {"peak_acceleration_m_s2", r.peak_acceleration_m_s2},
+        {"peak_velocity_m_s", r.peak_velocity_m_s},
+        {"peak_displacement_m", r.peak_displacement_m}}},
       {"fas_band_hz", {run.metrics.band_lo_hz, run.metrics.band_hi_hz}},
       {"tables", tables},
       {"synchronization", sync},

@@ -5,6 +5,7 @@
 #include <cstdio>
 
 #include <algorithm>
+#include <cmath>
 
 namespace shakearray {
 
@@ -78,20 +79,57 @@ SimulationRun run_simulation(const Config& config, RunSink* sink) {
   SimulationRun run;
   run.record = load_record(config.record_spec());
   check_record_step(run.record, processing);
-  check_run_budget(reference_samples(run.record, processing, options.sample_rate_hz), params.n_tables(),
-                   options.sample_rate_hz, sink == nullptr);
-  run.reference = prepare_reference(run.record, processing, options.sample_rate_hz);
+  const std::size_t samples = reference_samples(run.record, processing, options.sample_rate_hz);
+  // Budgets before anything is allocated or built.
+  if (sink)
+    check_stream_budget(samples, params.n_tables(), options.sample_rate_hz, output.log_decimation);
+  else
+    check_run_budget(samples, params.n_tables(), options.sample_rate_hz, true);
   const TableParams& t = params.tables[0];
-  check_table_limits(run.reference, t.stroke_m, t.max_velocity_m_s());
   Simulator sim(params, options, std::move(compensator));
   // And the digital loop, sampled, held and delayed as it will run.
   sim.require_digital_stable();
   MetricsAccumulator metrics(output.band_lo_hz, output.band_hi_hz);
-  TimeHistorySink keep(&run.log);
-  TeeSink all({&metrics, sink ? sink : &keep});
-  run.report = sim.run(std::span<const Reference>(&run.reference, 1), all);
+  if (sink) {
+    ReferenceStream stream(run.record, processing, options.sample_rate_hz);
+    run.reference_summary = stream.summary();
+    check_table_limits(run.reference_summary, t.stroke_m, t.max_velocity_m_s());
+    TeeSink all({&metrics, sink});
+    ReferenceSource* source = &stream;
+    run.report = sim.run(std::span<ReferenceSource* const>(&source, 1), all);
+  } else {
+    run.reference = prepare_reference(run.record, processing, options.sample_rate_hz);
+    run.reference_summary = summarize(run.reference);
+    check_table_limits(run.reference_summary, t.stroke_m, t.max_velocity_m_s());
+    TimeHistorySink keep(&run.log);
+    TeeSink all({&metrics, &keep});
+    run.report = sim.run(std::span<const Reference>(&run.reference, 1), all);
+  }
   run.metrics = metrics.metrics();
   return run;
+}
+
+void check_stream_budget(std::size_t samples, int n_tables, double sample_rate_hz, int log_decimation) {
+  const double work = static_cast<double>(samples) * static_cast<double>(n_tables);
+  const double rows = std::ceil(static_cast<double>(samples) / static_cast<double>(std::max(1, log_decimation)));
+  const double csv = rows * 15.0 * (1.0 + kChannelsPerTable * static_cast<double>(n_tables));
+  char buf[320];
+  if (work > kRunWorkBudget) {
+    std::snprintf(buf, sizeof buf,
+                  "simulate: the run would take %.4g ticks on %d tables (%.4g s at %g Hz), more than the budget of "
+                  "%.3g table-ticks (about 20 minutes); shorten the record, its padding or simulate.time_scale",
+                  static_cast<double>(samples), n_tables, static_cast<double>(samples) / sample_rate_hz, sample_rate_hz,
+                  kRunWorkBudget);
+    throw std::invalid_argument(buf);
+  }
+  if (csv > kCsvBudgetBytes) {
+    std::snprintf(buf, sizeof buf,
+                  "simulate: time_history.csv would take about %.3g GiB (%.4g rows of %d values), more than the budget "
+                  "of %.3g GiB; raise simulate.log_decimation (now %d) or shorten the record",
+                  csv / 1073741824.0, rows, 1 + kChannelsPerTable * n_tables, kCsvBudgetBytes / 1073741824.0,
+                  log_decimation);
+    throw std::invalid_argument(buf);
+  }
 }
 
 MeasuredFrf measure_frf(const ModelParams& model, const SimulationOptions& options,

@@ -36,7 +36,8 @@ namespace shakearray {
 /// One time-view run: the record, its references, the run's report, log and metrics.
 struct SimulationRun {
   GroundMotion record;
-  Reference reference;
+  Reference reference;  // empty when the run streamed its rows to a sink
+  ReferenceSummary reference_summary;
   RunReport report;
   TimeHistory log;
   RunMetrics metrics;
@@ -54,13 +55,21 @@ inline constexpr double kRunMemoryBudgetBytes = 8.0 * 1073741824.0;
 /// counts only if it is kept in memory.
 void check_run_budget(std::size_t samples, int n_tables, double sample_rate_hz, bool log_in_memory = true);
 
+/// What a streamed run (run_simulation with a sink) may take: the work, ticks times
+/// tables, at most kRunWorkBudget (about 20 minutes on this project's machine), and the
+/// time-history CSV at most kCsvBudgetBytes (at about 15 bytes a value). Throws
+/// std::invalid_argument saying how much it would take.
+inline constexpr double kRunWorkBudget = 5e9, kCsvBudgetBytes = 16.0 * 1073741824.0;
+void check_stream_budget(std::size_t samples, int n_tables, double sample_rate_hz, int log_decimation);
+
 /// Loads and prepares the record, checks it against the table's stroke and velocity
 /// (LimitError), refuses a run beyond the memory budget before allocating it, refuses an
 /// unstable loop (continuous, then digital), runs the loop with the configured compensator
 /// and computes the metrics as the rows come (MetricsAccumulator). The rows go to `sink`
-/// if one is given (run.log then stays empty: nothing of the run is held in memory), else
-/// into run.log. Throws for bad input only; a run that diverges returns with report.status
-/// saying so.
+/// if one is given: then the reference is computed as the run reads it (ReferenceStream)
+/// and run.log and run.reference stay empty, so nothing of the run is held in memory.
+/// Else the reference and the rows are kept, in run.reference and run.log. Throws for bad input only; a run that
+/// diverges returns with report.status saying so.
 [[nodiscard]] SimulationRun run_simulation(const Config& config, RunSink* sink = nullptr);
 
 /// How measure_frf excites the loop.

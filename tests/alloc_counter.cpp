@@ -1,5 +1,7 @@
 #include "alloc_counter.hpp"
 
+#include <malloc.h>
+
 #include <atomic>
 #include <cstdlib>
 #include <new>
@@ -7,15 +9,26 @@
 namespace {
 std::atomic<long> g_allocations{0};
 std::atomic<bool> g_counting{false};
+std::atomic<long long> g_live{0}, g_peak{0};
 }  // namespace
 
 void* operator new(std::size_t n) {
   if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(n ? n : 1)) return p;
+  if (void* p = std::malloc(n ? n : 1)) {
+    const long long live = g_live.fetch_add(static_cast<long long>(malloc_usable_size(p)), std::memory_order_relaxed) +
+                           static_cast<long long>(malloc_usable_size(p));
+    long long peak = g_peak.load(std::memory_order_relaxed);
+    while (live > peak && !g_peak.compare_exchange_weak(peak, live, std::memory_order_relaxed)) {
+    }
+    return p;
+  }
   throw std::bad_alloc();
 }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete(void* p) noexcept {
+  if (p) g_live.fetch_sub(static_cast<long long>(malloc_usable_size(p)), std::memory_order_relaxed);
+  std::free(p);
+}
+void operator delete(void* p, std::size_t) noexcept { operator delete(p); }
 
 namespace shakearray::testing {
 long allocations_during(const std::function<void()>& f) {
@@ -24,5 +37,12 @@ long allocations_during(const std::function<void()>& f) {
   f();
   g_counting = false;
   return g_allocations.load();
+}
+
+long long peak_heap_growth_during(const std::function<void()>& f) {
+  const long long start = g_live.load();
+  g_peak = start;
+  f();
+  return g_peak.load() - start;
 }
 }  // namespace shakearray::testing

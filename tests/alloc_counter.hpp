@@ -1,8 +1,10 @@
 #pragma once
 // A counting global operator new for the whole test binary (alloc_counter.cpp): the
-// number of allocations made while `f` runs.
+// number of allocations made while `f` runs, and how far the live heap grew above where
+// it stood when `f` started (bytes, malloc_usable_size of each block).
 #include <functional>
 
 namespace shakearray::testing {
 long allocations_during(const std::function<void()>& f);
+long long peak_heap_growth_during(const std::function<void()>& f);
 }  // namespace shakearray::testing

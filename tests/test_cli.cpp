@@ -2,13 +2,17 @@
 // line on stderr, a non-zero exit and no output folder.
 #include <gtest/gtest.h>
 
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 #include <algorithm>
+#include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <numbers>
 #include <sstream>
 
 #include "shakearray/core/loop.hpp"
@@ -312,18 +316,25 @@ TEST_F(Cli, SimulateRefusesAnUnstableLoopBeforeRunningAndKeepsTheEarlierResult) 
 // The inputs that used to crash (an FFT of infinities), hang or end in a bare bad_alloc:
 // each is refused at once, before any allocation, naming the key, the value and the limit.
 TEST_F(Cli, SimulateRefusesRunsThatCannotBeDoneBeforeStartingThem) {
-  const std::vector<std::pair<std::string, std::string>> cases{
-      {"simulate.amplitude_scale=1e305", "simulate.amplitude_scale = 1e+305 must be <= 1000000"},
-      {"simulate.time_scale=1e-9", "simulate.time_scale = 1e-09 must be >= 0.001"},
-      {"simulate.pad_s=1e9", "simulate.pad_s = 1000000000 must be <= 10000"},
-      {"simulate.record_dt_s=1e-12", "its time step 1e-12 s is outside [0.0001, 10] s"},
-      {"simulate.record_dt_s=1000", "its time step 1000 s is outside [0.0001, 10] s"},
-      {"simulate.taper_s=100", "simulate.taper_s = 100 must be at most half the record's 53.74 s"},
-      {"simulate.pad_s=9000", "simulate: the run would need about 9.37 GiB (7.395e+07 samples at 4096 Hz"},
+  const std::vector<std::pair<std::vector<std::string>, std::string>> cases{
+      {{"simulate.amplitude_scale=1e305"}, "simulate.amplitude_scale = 1e+305 must be <= 1000000"},
+      {{"simulate.time_scale=1e-9"}, "simulate.time_scale = 1e-09 must be >= 0.001"},
+      {{"simulate.pad_s=1e9"}, "simulate.pad_s = 1000000000 must be <= 10000"},
+      {{"simulate.record_dt_s=1e-12"}, "its time step 1e-12 s is outside [0.0001, 10] s"},
+      {{"simulate.record_dt_s=1000"}, "its time step 1000 s is outside [0.0001, 10] s"},
+      {{"simulate.taper_s=100"}, "simulate.taper_s = 100 must be at most half the record's 53.74 s"},
+      // Streamed, a long run takes no memory, but disk and time: 5 hours of padding
+      // logged at every tick, and 64 tables on a record stretched 400 times.
+      {{"simulate.pad_s=9000", "simulate.log_decimation=1"},
+       "simulate: time_history.csv would take about 19.6 GiB (7.395e+07 rows of 19 values)"},
+      {{"simulate.time_scale=400", "array.tables=64"},
+       "simulate: the run would take 8.806e+07 ticks on 64 tables (2.15e+04 s at 4096 Hz)"},
   };
-  for (const auto& [set, expected] : cases) {
-    const RunResult r = run({"simulate", "--no-plots", "--out", (dir_ / "out").string(), "--set", set});
-    EXPECT_EQ(r.rc, 1) << set;
+  for (const auto& [sets, expected] : cases) {
+    std::vector<std::string> args{"simulate", "--no-plots", "--out", (dir_ / "out").string()};
+    for (const std::string& s : sets) args.insert(args.end(), {"--set", s});
+    const RunResult r = run(args);
+    EXPECT_EQ(r.rc, 1) << sets.front();
     EXPECT_NE(r.err.find(expected), std::string::npos) << r.err;
     EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
     expect_no_output_left(dir_ / "out");
@@ -358,6 +369,46 @@ TEST_F(Cli, AFailedRunLeavesAnEarlierResultUntouched) {
   const RunResult bad = run({"freq", "--no-plots", "--out", out.string(), "--set", "table.mass_kg=0"});
   EXPECT_NE(bad.rc, 0);
   EXPECT_EQ(slurp(out / "frequency_response.csv"), before);
+}
+
+// Scale (issue 8): a long record runs in memory that barely grows with it. Peak resident
+// memory of `simulate` on a 1-minute and a 10-minute record at 4096 Hz: the 9 minutes more
+// (2.2 million ticks) may add the Fourier-amplitude metric's decimated record and its FFT
+// (about 8 bytes a tick for two tables, 17 MB measured), less than 24 MB, where holding the
+// references and the log would add 96 bytes a tick, 212 MB. (Skipped under
+// AddressSanitizer, whose quarantine keeps freed memory resident.)
+TEST_F(Cli, LongRecordRunsInFlatMemory) {
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "peak RSS is not meaningful under AddressSanitizer";
+#else
+  auto write_record = [&](const std::string& name, double minutes) {
+    const fs::path p = dir_ / name;
+    std::ofstream f(p);
+    const int n = static_cast<int>(minutes * 60.0 * 100.0);
+    for (int k = 0; k < n; ++k) {
+      const double t = 0.01 * k;
+      f << t << " " << 0.03 * std::sin(2.0 * std::numbers::pi * 1.3 * t) * std::sin(std::numbers::pi * t / (n * 0.01))
+        << "\n";
+    }
+    return p;
+  };
+  auto peak_kb = [&](const fs::path& record, const std::string& out) {
+    const RunResult r = run({"simulate", "--no-plots", "--out", (dir_ / out).string(), "--set",
+                             "simulate.record=\"" + record.string() + "\"", "--set", "simulate.record_unit=g", "--set",
+                             "simulate.amplitude_scale=1", "--set", "simulate.log_decimation=256"});
+    EXPECT_EQ(r.rc, 0) << r.err;
+    struct rusage u {};
+    getrusage(RUSAGE_CHILDREN, &u);  // the largest of the children so far
+    return static_cast<long>(u.ru_maxrss);
+  };
+  const long one = peak_kb(write_record("one.txt", 1.0), "one");
+  const long ten = peak_kb(write_record("ten.txt", 10.0), "ten");
+  std::printf("peak RSS: %ld kB for 1 minute, %ld kB for 10 minutes\n", one, ten);
+  EXPECT_LT(ten - one, 24 * 1024);
+  const auto m = nlohmann::json::parse(slurp(dir_ / "ten" / "metrics.json"));
+  EXPECT_EQ(m["samples"].get<std::size_t>(), m["reference"]["samples"].get<std::size_t>());
+  EXPECT_GT(m["samples"].get<std::size_t>(), 600u * 4096u);
+#endif
 }
 
 TEST_F(Cli, SimulateOnTheDefaultWritesHistoryMetricsAndFigures) {

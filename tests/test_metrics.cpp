@@ -101,7 +101,9 @@ TEST(Metrics, LagCorrelatorEqualsTheDirectSum) {
     }
     const double expected = (static_cast<double>(best) + frac) / 4096.0;
     EXPECT_NEAR(cross_correlation_delay(x, r, 4096.0, 0.1), expected, 1e-12) << n;
-    if (n > 100) EXPECT_EQ(best, 7) << n;
+    if (n > 100) {
+      EXPECT_EQ(best, 7) << n;
+    }
   }
 }
 

@@ -235,3 +235,65 @@ TEST(Motion, StrokeRefusalSaysByHowMuch) {
 
 }  // namespace
 }  // namespace shakearray
+
+namespace shakearray {
+namespace {
+
+// The interpolating filter on tones: below 0.49 of the lower rate they pass to 1e-5 (on
+// both of its paths: the tabulated phases at 50 Hz, the per-tap kernel at 49.99 Hz), and a
+// tone above the output's Nyquist is stopped when downsampling.
+TEST(Motion, ResamplerPassesTheBandAndStopsWhatWouldAlias) {
+  auto worst_error = [](double fs_in, double fs_out, const std::vector<double>& tones, double gain) {
+    std::vector<double> x(static_cast<std::size_t>(fs_in * 60.0));  // the kernel spans 15.6 s at 50 Hz
+    for (std::size_t k = 0; k < x.size(); ++k)
+      for (double f : tones) x[k] += std::sin(2.0 * std::numbers::pi * f * static_cast<double>(k) / fs_in);
+    const Resampler r(x, fs_in, fs_out);
+    EXPECT_EQ(r.size(), static_cast<std::size_t>(std::floor(static_cast<double>(x.size() - 1) * fs_out / fs_in)) + 1);
+    // Away from the ends, where the record starts and stops abruptly: 25-35 s, read alone.
+    const auto j0 = static_cast<std::size_t>(25.0 * fs_out), n = static_cast<std::size_t>(10.0 * fs_out);
+    std::vector<double> y(n);
+    r.read(j0, n, y.data());
+    double worst = 0.0;
+    for (std::size_t i = 0; i < n; ++i) {
+      double expected = 0.0;
+      for (double f : tones)
+        expected += gain * std::sin(2.0 * std::numbers::pi * f * static_cast<double>(j0 + i) / fs_out);
+      worst = std::max(worst, std::abs(y[i] - expected));
+    }
+    return worst;
+  };
+  EXPECT_LT(worst_error(50.0, 4096.0, {3.0, 11.0, 19.0, 24.0}, 1.0), 1e-5);
+  EXPECT_LT(worst_error(49.99, 4096.0, {3.0, 11.0, 19.0, 24.0}, 1.0), 1e-5);
+  EXPECT_LT(worst_error(4096.0, 512.0, {40.0, 200.0}, 1.0), 1e-5);
+  EXPECT_LT(worst_error(4096.0, 512.0, {300.0, 1000.0}, 0.0), 1e-5);  // stopped
+}
+
+// Read in blocks of any size, the stream gives exactly what it gives read whole.
+TEST(Motion, ReferenceStreamReadInBlocksIsTheWholeReference) {
+  RecordSpec spec;
+  spec.path = kData / "elcentro_1940_ns.dat";
+  spec.unit = "g";
+  const GroundMotion g = load_record(spec);
+  const Reference whole = prepare_reference(g, MotionProcessing{}, 4096.0);
+  for (std::size_t block : {std::size_t{1}, std::size_t{7}, std::size_t{512}, std::size_t{100000}}) {
+    ReferenceStream s(g, MotionProcessing{}, 4096.0);
+    ASSERT_EQ(s.size(), whole.size());
+    std::vector<double> a(block), v(block), d(block);
+    std::size_t at = 0, mismatches = 0;
+    for (int pass = 0; pass < 2; ++pass, at = 0) {  // and again after a rewind
+      s.rewind();
+      while (at < s.size()) {
+        const std::size_t m = std::min(block, s.size() - at);
+        s.read(m, a.data(), v.data(), d.data());
+        for (std::size_t i = 0; i < m; ++i)
+          mismatches += a[i] != whole.acceleration_m_s2[at + i] || v[i] != whole.velocity_m_s[at + i] ||
+                        d[i] != whole.displacement_m[at + i];
+        at += m;
+      }
+    }
+    EXPECT_EQ(mismatches, 0u) << "block " << block;
+  }
+}
+
+}  // namespace
+}  // namespace shakearray

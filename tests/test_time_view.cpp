@@ -126,23 +126,26 @@ TEST(TimeView, H1EstimateFromANoiseRunMatchesTheAnalyticH11AndH12) {
 }
 
 TEST(TimeView, InnerLoopAllocatesNothingPerTick) {
-  const ModelParams p = model_with();
-  for (bool nonlinear : {false, true}) {
-    SimulationOptions o;
-    o.valve_flow_nonlinearity = nonlinear;
-    o.sensor_noise = true;
-    o.adc_bits = 16;
-    o.delay_samples = 1;
-    Simulator sim(p, o);
-    auto count = [&](std::size_t n) {
-      const Reference r = testing::sine_reference(5.0, o.sample_rate_hz, n);
-      TimeHistory log;
-      (void)sim.run(std::span<const Reference>(&r, 1), &log);  // warm: sizes the log once
-      return testing::allocations_during([&] { (void)sim.run(std::span<const Reference>(&r, 1), &log); });
-    };
-    const long few = count(100), many = count(20000);
-    EXPECT_EQ(few, many) << "allocations grow with the number of ticks (nonlinear = " << nonlinear << ")";
-  }
+  // Two tables (the dense step) and sixteen (the structured step of zoh_step.hpp).
+  for (const char* tables : {"array.tables=2", "array.tables=16"})
+    for (bool nonlinear : {false, true}) {
+      const ModelParams p = model_with({tables});
+      SimulationOptions o;
+      o.valve_flow_nonlinearity = nonlinear;
+      o.sensor_noise = true;
+      o.adc_bits = 16;
+      o.delay_samples = 1;
+      Simulator sim(p, o);
+      auto count = [&](std::size_t n) {
+        const Reference r = testing::sine_reference(5.0, o.sample_rate_hz, n);
+        TimeHistory log;
+        (void)sim.run(std::span<const Reference>(&r, 1), &log);  // warm: sizes the log once
+        return testing::allocations_during([&] { (void)sim.run(std::span<const Reference>(&r, 1), &log); });
+      };
+      const long few = count(100), many = count(20000);
+      EXPECT_EQ(few, many) << "allocations grow with the number of ticks (" << tables << ", nonlinear = " << nonlinear
+                           << ")";
+    }
 }
 
 TEST(TimeView, DivergingRunStopsWithStatusAndTimeAndKeepsItsSamples) {

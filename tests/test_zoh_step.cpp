@@ -22,8 +22,11 @@ ZohStep step_for(const ModelParams& p, double T, ZohStep::Form form) {
   return ZohStep(plant_state_space(p), T, plant_state_blocks(p), input_block, form);
 }
 
-TEST(ZohStep, TheTwoTableLoopKeepsTheDenseProduct) {
+TEST(ZohStep, TwoTablesKeepTheDenseProductSixteenTakeTheStructuredOne) {
   EXPECT_FALSE(step_for(model_with(), 1.0 / 4096, ZohStep::Form::kAuto).structured());
+  const ZohStep sixteen = step_for(model_with({"array.tables=16"}), 1.0 / 4096, ZohStep::Form::kAuto);
+  EXPECT_TRUE(sixteen.structured());
+  EXPECT_EQ(sixteen.tie_rank(), 4);
 }
 
 // 5000 steps of the open plant under a random drive: the structured form
