@@ -60,18 +60,6 @@ double LagCorrelator::delay_s(double fs) {
   return (static_cast<double>(best) + frac) / fs;
 }
 
-namespace {
-// Modified Bessel function of the first kind, order 0 (power series).
-double bessel_i0(double x) {
-  double sum = 1.0, term = 1.0;
-  for (int k = 1; k < 200 && term > 1e-17 * sum; ++k) {
-    term *= (x / (2.0 * k)) * (x / (2.0 * k));
-    sum += term;
-  }
-  return sum;
-}
-}  // namespace
-
 FasDecimator::FasDecimator(double fs, double hi) : D_(1), dt_(1.0 / fs) {
   while (fs / static_cast<double>(2 * D_) >= 4.0 * hi) D_ *= 2;
   dt_ = static_cast<double>(D_) / fs;
@@ -87,7 +75,7 @@ FasDecimator::FasDecimator(double fs, double hi) : D_(1), dt_(1.0 / fs) {
     const double j = static_cast<double>(q) - static_cast<double>(c);
     const double u = j / static_cast<double>(c);
     const double sinc = j == 0.0 ? wc / std::numbers::pi : std::sin(wc * j) / (std::numbers::pi * j);
-    h_[q] = sinc * bessel_i0(beta * std::sqrt(std::max(0.0, 1.0 - u * u))) / bessel_i0(beta);
+    h_[q] = sinc * kaiser_window(beta, u);
     sum += h_[q];
   }
   for (double& v : h_) v /= sum;  // unit gain at DC

@@ -6,7 +6,7 @@
 //   1. scale:    a(t) <- amplitude_scale * a(t / time_scale)   (time_scale < 1 compresses)
 //   2. taper:    cosine ramps of taper_s at both ends, w(t) = (1 - cos(pi t / taper_s)) / 2
 //   3. pad:      pad_s of rest before and after
-//   4. resample: band-limited (FFT) to fs
+//   4. resample: band-limited to fs (Resampler, signal.hpp: a Kaiser-window interpolating filter)
 //   5. baseline: a <- a - w(t) (c0 + c1 t / T), c0 and c1 solved so that the final
 //                velocity and displacement are exactly zero (w: the taper window, so the
 //                padding stays at rest)

@@ -32,6 +32,14 @@ double bessel_i0(double x) {
   }
   return sum;
 }
+}  // namespace
+
+double kaiser_window(double beta, double u) noexcept {
+  if (!(std::abs(u) <= 1.0)) return 0.0;
+  return bessel_i0(beta * std::sqrt(std::max(0.0, 1.0 - u * u))) / bessel_i0(beta);
+}
+
+namespace {
 constexpr double kResampleAttenuationDb = 120.0;
 constexpr std::size_t kWindowTable = 65536;
 }  // namespace
@@ -50,7 +58,7 @@ Resampler::Resampler(std::span<const double> x, double fs_in, double fs_out) : x
   window_.resize(kWindowTable + 1);
   for (std::size_t i = 0; i <= kWindowTable; ++i) {
     const double sq = static_cast<double>(i) / static_cast<double>(kWindowTable);  // (x / K)^2
-    window_[i] = bessel_i0(beta * std::sqrt(std::max(0.0, 1.0 - sq))) / bessel_i0(beta);
+    window_[i] = kaiser_window(beta, std::sqrt(sq));
   }
   const auto K = static_cast<std::int64_t>(std::ceil(half_width_));
   taps_ = static_cast<std::size_t>(2 * K);

@@ -47,6 +47,10 @@ class Resampler {
   std::vector<double> phases_;  // q x taps: h(frac - n0 - i)
 };
 
+/// The Kaiser window at u in [-1, 1]: I0(beta sqrt(1 - u^2)) / I0(beta) (I0 the modified
+/// Bessel function of order 0, by its power series); 0 outside.
+[[nodiscard]] double kaiser_window(double beta, double u) noexcept;
+
 /// All of y at once: Resampler(x, fs_in, fs_out) read whole.
 [[nodiscard]] std::vector<double> resample(std::span<const double> x, double fs_in_hz, double fs_out_hz);
 
