@@ -127,7 +127,7 @@ ReferenceStream::ReferenceStream(const GroundMotion& g, const MotionProcessing& 
       pad_s_(static_cast<double>(std::llround(p.pad_s * (1.0 / (g.dt_s * p.time_scale)))) /
              (1.0 / (g.dt_s * p.time_scale))),  // pad_n / fs_rec, as scaled_record pads
       taper_s_(p.taper_s),
-      t_total_(static_cast<double>(resampler_.size() - 1) / fs) {
+      t_total_(resampler_.size() > 1 ? static_cast<double>(resampler_.size() - 1) / fs : 0.0) {
   // Step 5: a <- a - w (c0 + c1 t / t_total), c0 and c1 such that the final velocity and
   // displacement are zero; the final state is linear in a, so one pass gives it.
   const std::size_t n = resampler_.size();
