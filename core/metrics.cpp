@@ -4,7 +4,6 @@
 #include <cmath>
 #include <numbers>
 #include <stdexcept>
-#include <unsupported/Eigen/FFT>
 
 #include "shakearray/core/signal.hpp"
 
@@ -26,17 +25,15 @@ void LagCorrelator::push(double x, double r) {
 
 void LagCorrelator::flush_block(std::size_t rows) {
   // r over [t0, t0 + rows) against x over [t0 - L, t0 + B + L), zeros past what has come.
-  std::vector<double> xs(F_, 0.0), rs(F_, 0.0);
-  std::copy(x_.begin(), x_.begin() + static_cast<std::ptrdiff_t>(std::min(x_.size(), F_)), xs.begin());
-  std::copy(r_.begin(), r_.begin() + static_cast<std::ptrdiff_t>(rows), rs.begin());
-  Eigen::FFT<double> fft;
-  std::vector<std::complex<double>> X, R;
-  fft.fwd(X, xs);
-  fft.fwd(R, rs);
-  for (std::size_t k = 0; k < F_; ++k) X[k] *= std::conj(R[k]);
-  std::vector<double> out;
-  fft.inv(out, X);  // out[k] = sum_u r(t0 + u) x(t0 + u + k - L), no wrap for k <= 2L
-  for (std::size_t k = 0; k <= 2 * L_; ++k) c_[k] += out[k];
+  xs_.assign(F_, 0.0);
+  rs_.assign(F_, 0.0);
+  std::copy(x_.begin(), x_.begin() + static_cast<std::ptrdiff_t>(std::min(x_.size(), F_)), xs_.begin());
+  std::copy(r_.begin(), r_.begin() + static_cast<std::ptrdiff_t>(rows), rs_.begin());
+  fft_.fwd(X_, xs_);
+  fft_.fwd(R_, rs_);
+  for (std::size_t k = 0; k < F_; ++k) X_[k] *= std::conj(R_[k]);
+  fft_.inv(out_, X_);  // out[k] = sum_u r(t0 + u) x(t0 + u + k - L), no wrap for k <= 2L
+  for (std::size_t k = 0; k <= 2 * L_; ++k) c_[k] += out_[k];
   const auto drop = static_cast<std::ptrdiff_t>(std::min(rows, r_.size()));
   r_.erase(r_.begin(), r_.begin() + drop);
   x_.erase(x_.begin(), x_.begin() + std::min<std::ptrdiff_t>(drop, static_cast<std::ptrdiff_t>(x_.size())));
@@ -143,17 +140,17 @@ double cross_correlation_delay(const std::vector<double>& x, const std::vector<d
   return c.delay_s(fs);
 }
 
-void MetricsAccumulator::Sums::add(double x, double r) {
+void TrackingSums::add(double x, double r) noexcept {
   const double e = x - r;
   se += e * e;
   sr += r * r;
   pe = std::max(pe, std::abs(e));
   pr = std::max(pr, std::abs(r));
   px = std::max(px, std::abs(x));
+  ++n;
 }
 
-namespace {
-SignalTracking tracking_from(double se, double sr, double pe, double pr, std::size_t n, double delay) {
+SignalTracking TrackingSums::result(double delay) const noexcept {
   SignalTracking t;
   t.rms_error = n ? std::sqrt(se / static_cast<double>(n)) : 0.0;
   t.nrms_error_percent = sr > 0.0 ? 100.0 * std::sqrt(se / sr) : 0.0;
@@ -162,19 +159,11 @@ SignalTracking tracking_from(double se, double sr, double pe, double pr, std::si
   t.time_delay_s = delay;
   return t;
 }
-}  // namespace
 
 SignalTracking tracking(const std::vector<double>& x, const std::vector<double>& r, double fs) {
-  const std::size_t n = std::min(x.size(), r.size());
-  double se = 0.0, sr = 0.0, pe = 0.0, pr = 0.0;
-  for (std::size_t k = 0; k < n; ++k) {
-    const double e = x[k] - r[k];
-    se += e * e;
-    sr += r[k] * r[k];
-    pe = std::max(pe, std::abs(e));
-    pr = std::max(pr, std::abs(r[k]));
-  }
-  return tracking_from(se, sr, pe, pr, n, cross_correlation_delay(x, r, fs, 0.1));
+  TrackingSums s;
+  for (std::size_t k = 0; k < std::min(x.size(), r.size()); ++k) s.add(x[k], r[k]);
+  return s.result(cross_correlation_delay(x, r, fs, 0.1));
 }
 
 double fas_error_percent(const std::vector<double>& x, const std::vector<double>& r, double fs, double lo, double hi) {
@@ -248,8 +237,8 @@ void MetricsAccumulator::end() {
   m.band_hi_hz = hi_;
   for (Table& t : tables_) {
     TableMetrics tm;
-    tm.acceleration = tracking_from(t.acc.se, t.acc.sr, t.acc.pe, t.acc.pr, rows_, t.acc_lag.delay_s(fs_));
-    tm.displacement = tracking_from(t.disp.se, t.disp.sr, t.disp.pe, t.disp.pr, rows_, t.disp_lag.delay_s(fs_));
+    tm.acceleration = t.acc.result(t.acc_lag.delay_s(fs_));
+    tm.displacement = t.disp.result(t.disp_lag.delay_s(fs_));
     const double dt = t.fas_x.dt_s();
     tm.fas_error_percent = fas_error_of(t.fas_x.finish(), t.fas_r.finish(), dt, lo_, hi_);
     tm.peak_acceleration_m_s2 = t.acc.px;

@@ -30,8 +30,10 @@
 // relative motion, e_sync = sqrt( (1/n) sum ((x_i - x_j) - (r_i - r_j))^2 ), and its
 // normalized form 100 % * e_sync / rms(r_i), for acceleration and displacement.
 
+#include <complex>
 #include <cstddef>
 #include <string>
+#include <unsupported/Eigen/FFT>
 #include <vector>
 
 #include "shakearray/core/time_history.hpp"
@@ -70,6 +72,15 @@ struct RunMetrics {
                                        double f_lo_hz, double f_hi_hz);
 [[nodiscard]] RunMetrics compute_metrics(const TimeHistory& log, double band_lo_hz = 0.4, double band_hi_hz = 50.0);
 
+/// The sums and peaks of the RMS, normalized RMS and peak errors above, as samples come.
+struct TrackingSums {
+  double se = 0.0, sr = 0.0, pe = 0.0, pr = 0.0, px = 0.0;  // px: peak |x|
+  std::size_t n = 0;
+  void add(double x, double r) noexcept;
+  /// The errors of the samples so far, with the delay found apart.
+  [[nodiscard]] SignalTracking result(double time_delay_s) const noexcept;
+};
+
 /// Sums r(t) x(t + m) over the rows as they arrive, for lags |m| <= max_lag, x and r zero
 /// outside the record; block by block with FFTs.
 class LagCorrelator {
@@ -84,8 +95,12 @@ class LagCorrelator {
   void flush_block(std::size_t rows);
   std::size_t L_, B_, F_;
   std::vector<double> x_, r_;  // x from t0 - L, r from t0
-  std::size_t filled_ = 0, n_ = 0;
+  std::size_t n_ = 0;
   std::vector<double> c_;  // 2L + 1 sums, lag -L first
+  // Kept from block to block: the FFT (its plan) and its buffers.
+  Eigen::FFT<double> fft_;
+  std::vector<double> xs_, rs_, out_;
+  std::vector<std::complex<double>> X_, R_;
 };
 
 /// Decimation by D for the FAS (above): zero-phase FIR, outputs y[m] at input index m D.
@@ -119,12 +134,8 @@ class MetricsAccumulator final : public RunSink {
   [[nodiscard]] const RunMetrics& metrics() const noexcept { return result_; }
 
  private:
-  struct Sums {
-    double se = 0.0, sr = 0.0, pe = 0.0, pr = 0.0, px = 0.0;
-    void add(double x, double r);
-  };
   struct Table {
-    Sums acc, disp;
+    TrackingSums acc, disp;
     double peak_drive = 0.0;
     LagCorrelator acc_lag, disp_lag;
     FasDecimator fas_x, fas_r;

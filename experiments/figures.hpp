@@ -15,6 +15,10 @@ struct BodeCurve {
   std::string label;
 };
 
+/// Figures of a run or a frequency response show at most this many tables (a panel or a
+/// curve each); the CSVs hold them all.
+inline constexpr int kMaxFigureTables = 8;
+
 struct BodeFigure {
   std::filesystem::path csv;  // columns f_hz, PREFIX_re, PREFIX_im, ...
   std::filesystem::path png;

@@ -16,6 +16,13 @@ namespace {
 namespace fs = std::filesystem;
 const fs::path kData = fs::path(SHAKEARRAY_SOURCE_DIR) / "datasets";
 
+GroundMotion elcentro() {
+  RecordSpec spec;
+  spec.path = kData / "elcentro_1940_ns.dat";
+  spec.unit = "g";
+  return load_record(spec);
+}
+
 struct Expected {
   const char* file;
   const char* unit;
@@ -171,10 +178,7 @@ TEST_F(BadRecord, CsvWithHeaderCrlfSemicolonsAndCommentsLoads) {
 }
 
 TEST(Motion, ReferencesAreConsistentAndEndAtRest) {
-  RecordSpec spec;
-  spec.path = kData / "elcentro_1940_ns.dat";
-  spec.unit = "g";
-  const GroundMotion g = load_record(spec);
+  const GroundMotion g = elcentro();
   const Reference r = prepare_reference(g, MotionProcessing{}, 4096.0);
   // Amplitude a tenth, duration the record's plus the padding.
   EXPECT_NEAR(r.duration_s(), g.duration_s() + 2.0, 0.01);
@@ -193,10 +197,7 @@ TEST(Motion, ReferencesAreConsistentAndEndAtRest) {
 }
 
 TEST(Motion, TimeScaleCompressesTheDuration) {
-  RecordSpec spec;
-  spec.path = kData / "elcentro_1940_ns.dat";
-  spec.unit = "g";
-  const GroundMotion g = load_record(spec);
+  const GroundMotion g = elcentro();
   MotionProcessing p;
   p.time_scale = 0.5;
   p.pad_s = 0.0;
@@ -270,10 +271,7 @@ TEST(Motion, ResamplerPassesTheBandAndStopsWhatWouldAlias) {
 
 // Read in blocks of any size, the stream gives exactly what it gives read whole.
 TEST(Motion, ReferenceStreamReadInBlocksIsTheWholeReference) {
-  RecordSpec spec;
-  spec.path = kData / "elcentro_1940_ns.dat";
-  spec.unit = "g";
-  const GroundMotion g = load_record(spec);
+  const GroundMotion g = elcentro();
   const Reference whole = prepare_reference(g, MotionProcessing{}, 4096.0);
   for (std::size_t block : {std::size_t{1}, std::size_t{7}, std::size_t{512}, std::size_t{100000}}) {
     ReferenceStream s(g, MotionProcessing{}, 4096.0);

@@ -22,9 +22,6 @@ Config load_config(const CommandLine& cl) {
 
 namespace {
 
-// Bode figures are drawn for at most this many tables (README).
-constexpr int kMaxBodeTables = 8;
-
 json poles_json(const Eigen::VectorXcd& p) {
   json out = json::array();
   for (const auto& z : p) {
@@ -112,8 +109,8 @@ int run_freq(const CommandLine& cl) {
   write_text(out.file("config.json"), cfg.dump(2) + "\n");
   if (cl.plots) {
     // A Bode figure per reference, a curve per table: for a large array, tables 1 to
-    // kMaxBodeTables only, from a CSV of just those columns (removed once drawn).
-    const int shown = std::min(N, kMaxBodeTables);
+    // kMaxFigureTables only, from a CSV of just those columns (removed once drawn).
+    const int shown = std::min(N, kMaxFigureTables);
     std::filesystem::path csv = out.file("frequency_response.csv");
     if (shown < N) {
       std::vector<ComplexColumn> few;

@@ -50,8 +50,7 @@ shakearray::app::CommandLine parse(int argc, char** argv) {
     else if (a == "--out") {
       cl.out = value(a);
       if (cl.out.empty()) throw UsageError("--out needs a folder name, not an empty one");
-    }
-    else if (a == "--export-state-space")
+    } else if (a == "--export-state-space")
       cl.export_state_space = value(a);
     else if (a == "--no-plots")
       cl.plots = false;

@@ -38,11 +38,6 @@ void draw_run_figures(const StagedOutput& out, const std::string& csv, int n_tab
   draw_lines(disp);
 }
 
-namespace {
-// The run's figures show at most this many tables, a panel each (README).
-constexpr int kMaxFigureTables = 8;
-}  // namespace
-
 int run_simulate(const CommandLine& cl) {
   const Config config = load_config(cl);
   const Config::OutputOptions output = config.simulation_output();
