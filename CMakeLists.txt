@@ -87,6 +87,7 @@ endfunction()
 
 add_subdirectory(core)
 add_subdirectory(compensators)
+add_subdirectory(identify)
 add_subdirectory(experiments)
 add_subdirectory(apps)
 add_subdirectory(fuzz)

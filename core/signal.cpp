@@ -203,7 +203,11 @@ FrfEstimate h1_estimate(std::span<const double> x, std::span<const double> y, do
   }
   FrfEstimate e;
   e.segments = m;
+  double w2 = 0.0;
+  for (double wi : w) w2 += wi * wi;
   for (std::size_t k = 0; k < nb; ++k) {
+    const double one_sided = k == 0 || 2 * k == L ? 1.0 : 2.0;
+    e.input_psd.push_back(one_sided * sxx[k] / (static_cast<double>(m) * w2 * fs));
     e.f_hz.push_back(static_cast<double>(k) * fs / static_cast<double>(L));
     e.h.push_back(sxx[k] > 0.0 ? sxy[k] / sxx[k] : cd(0.0));
     e.coherence.push_back(sxx[k] > 0.0 && syy[k] > 0.0 ? std::norm(sxy[k]) / (sxx[k] * syy[k]) : 0.0);

@@ -72,6 +72,7 @@ struct FrfEstimate {
   std::vector<double> f_hz;
   std::vector<std::complex<double>> h;  // H1 = S_xy / S_xx
   std::vector<double> coherence;        // |S_xy|^2 / (S_xx S_yy)
+  std::vector<double> input_psd;        // S_xx, one-sided [unit of x^2 / Hz]
   int segments = 0;
 };
 

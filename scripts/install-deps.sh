@@ -6,6 +6,7 @@ packages=(
   build-essential cmake ccache
   libeigen3-dev            # Eigen 3.4: linear algebra, state space
   libceres-dev             # Ceres 2.1: identification (identify/)
+  libmatio-dev pkg-config  # MATLAB .mat records (identify/lab_data)
   libnlopt-cxx-dev         # NLopt 2.7 C++ API: gain tuning
   libgtest-dev             # GoogleTest: tests/
   catch2                   # Catch2 v2: speed benchmarks (bench/)

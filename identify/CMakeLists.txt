@@ -1,0 +1,12 @@
+# Identification: lab-data readers (CSV, MTS text, .mat through libmatio) and the Ceres
+# fits of hydraulic, specimen and transfer models. Links core only.
+find_package(Ceres 2 REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
+add_library(shakearray_identify STATIC
+  fit.cpp
+  hydraulic.cpp
+  lab_data.cpp
+  support.cpp)
+shakearray_library(shakearray_identify identify)
+target_link_libraries(shakearray_identify PUBLIC shakearray_core Ceres::ceres PRIVATE PkgConfig::MATIO)

@@ -1,0 +1,141 @@
+#include "shakearray/identify/fit.hpp"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <numeric>
+#include <sstream>
+
+namespace shakearray::identify {
+
+double to_theta(const ParameterSpec& s, double value) {
+  return s.log_scale ? std::log(value / s.start) : (value - s.start) / s.scale;
+}
+
+double fit_percent(const std::vector<double>& y, const std::vector<double>& yhat) {
+  const double mean = std::accumulate(y.begin(), y.end(), 0.0) / static_cast<double>(std::max<std::size_t>(1, y.size()));
+  double e = 0.0, d = 0.0;
+  for (std::size_t k = 0; k < y.size(); ++k) {
+    e += (y[k] - yhat[k]) * (y[k] - yhat[k]);
+    d += (y[k] - mean) * (y[k] - mean);
+  }
+  return d > 0.0 ? 100.0 * (1.0 - std::sqrt(e / d)) : -std::numeric_limits<double>::infinity();
+}
+
+Whiteness whiteness(const std::vector<double>& r, int lags) {
+  Whiteness w;
+  w.lags = lags;
+  const std::size_t N = r.size();
+  w.band = 2.576 / std::sqrt(static_cast<double>(std::max<std::size_t>(1, N)));
+  const double mean = std::accumulate(r.begin(), r.end(), 0.0) / static_cast<double>(std::max<std::size_t>(1, N));
+  double r0 = 0.0;
+  for (double v : r) r0 += (v - mean) * (v - mean);
+  if (!(r0 > 0.0)) return w;
+  for (int l = 1; l <= lags && static_cast<std::size_t>(l) < N; ++l) {
+    double s = 0.0;
+    for (std::size_t k = static_cast<std::size_t>(l); k < N; ++k) s += (r[k] - mean) * (r[k - static_cast<std::size_t>(l)] - mean);
+    const double rho = std::abs(s / r0);
+    w.worst = std::max(w.worst, rho);
+    if (rho > w.band) ++w.outside;
+  }
+  w.white = w.outside <= 1;
+  return w;
+}
+
+namespace detail {
+
+namespace {
+std::string percent(double v) {
+  std::ostringstream o;
+  o.precision(3);
+  o << 100.0 * v << " %";
+  return o.str();
+}
+}  // namespace
+
+void analyse(ceres::Problem& problem, double* theta, const std::vector<ParameterSpec>& specs,
+             const ceres::Solver::Summary& summary, SolveOutcome* out) {
+  const auto n = static_cast<Eigen::Index>(specs.size());
+  out->converged = summary.termination_type == ceres::CONVERGENCE;
+  out->termination = summary.message;
+  out->cost = summary.final_cost;
+  out->residuals = static_cast<std::size_t>(summary.num_residuals);
+  const double dof = static_cast<double>(summary.num_residuals) - static_cast<double>(n);
+  out->residual_variance = dof > 0.0 ? 2.0 * summary.final_cost / dof : 0.0;
+
+  // The Jacobian's singular values name the directions the data cannot see.
+  ceres::CRSMatrix crs;
+  double cost = 0.0;
+  problem.Evaluate(ceres::Problem::EvaluateOptions(), &cost, nullptr, nullptr, &crs);
+  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(n, n);  // J^T J
+  for (int row = 0; row < crs.num_rows; ++row)
+    for (int a = crs.rows[static_cast<std::size_t>(row)]; a < crs.rows[static_cast<std::size_t>(row) + 1]; ++a)
+      for (int b = crs.rows[static_cast<std::size_t>(row)]; b < crs.rows[static_cast<std::size_t>(row) + 1]; ++b)
+        J(crs.cols[static_cast<std::size_t>(a)], crs.cols[static_cast<std::size_t>(b)]) +=
+            crs.values[static_cast<std::size_t>(a)] * crs.values[static_cast<std::size_t>(b)];
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(J);
+  const Eigen::VectorXd lambda = eig.eigenvalues().cwiseMax(0.0);
+  const double lmax = lambda.maxCoeff();
+  // The reciprocal condition number of J^T J, as ceres::Covariance judges it.
+  std::vector<std::string> null_note(specs.size());
+  for (Eigen::Index k = 0; k < n; ++k) {
+    if (lmax > 0.0 && lambda(k) / lmax >= 1e-14) continue;
+    out->rank_deficient = true;
+    const Eigen::VectorXd v = eig.eigenvectors().col(k);
+    std::vector<std::string> partners;
+    for (Eigen::Index i = 0; i < n; ++i)
+      if (v(i) * v(i) >= 0.1) partners.push_back(specs[static_cast<std::size_t>(i)].name);
+    for (Eigen::Index i = 0; i < n; ++i) {
+      if (v(i) * v(i) < 0.1) continue;
+      std::string others;
+      for (const std::string& p : partners)
+        if (p != specs[static_cast<std::size_t>(i)].name) others += (others.empty() ? "" : ", ") + p;
+      null_note[static_cast<std::size_t>(i)] =
+          others.empty() ? "the data do not determine it (the Jacobian has no component along it)"
+                         : "the data cannot separate it from " + others + " (rank-deficient Jacobian)";
+    }
+  }
+
+  ceres::Covariance::Options co;
+  co.algorithm_type = ceres::DENSE_SVD;
+  co.null_space_rank = out->rank_deficient ? -1 : 0;
+  co.min_reciprocal_condition_number = 1e-14;
+  ceres::Covariance covariance(co);
+  std::vector<double> cov(static_cast<std::size_t>(n * n), std::numeric_limits<double>::quiet_NaN());
+  std::vector<std::pair<const double*, const double*>> blocks{{theta, theta}};
+  if (covariance.Compute(blocks, &problem)) covariance.GetCovarianceBlock(theta, theta, cov.data());
+
+  out->values.clear();
+  out->parameters.clear();
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const ParameterSpec& s = specs[static_cast<std::size_t>(i)];
+    const double th = theta[i];
+    FitParameter p;
+    p.name = s.name;
+    p.unit = s.unit;
+    p.value = to_value(s, th);
+    const double var_theta = cov[static_cast<std::size_t>(i * n + i)] * out->residual_variance;
+    const double std_theta = std::sqrt(std::max(0.0, var_theta));
+    p.std = s.log_scale ? std::abs(p.value) * std_theta : s.scale * std_theta;
+    if (!std::isfinite(var_theta)) p.std = std::numeric_limits<double>::quiet_NaN();
+    const double lo = to_theta(s, s.lower), hi = to_theta(s, s.upper);
+    const double tol = 1e-3 * std::max(1.0, hi - lo);
+    if (!null_note[static_cast<std::size_t>(i)].empty()) {
+      p.identifiable = false;
+      p.note = null_note[static_cast<std::size_t>(i)];
+    } else if (std::abs(th - lo) <= tol || std::abs(hi - th) <= tol) {
+      p.identifiable = false;
+      p.note = std::string("sits on its ") + (std::abs(th - lo) <= tol ? "lower" : "upper") + " bound";
+    } else if (!std::isfinite(p.std)) {
+      p.identifiable = false;
+      p.note = "no standard error (the covariance could not be computed)";
+    } else if (p.value != 0.0 && p.std / std::abs(p.value) > 0.3) {
+      p.identifiable = false;
+      p.note = "relative standard error " + percent(p.std / std::abs(p.value)) + " (above 30 %)";
+    }
+    out->values.push_back(p.value);
+    out->parameters.push_back(std::move(p));
+  }
+}
+
+}  // namespace detail
+}  // namespace shakearray::identify

@@ -1,0 +1,110 @@
+#pragma once
+// Lab records in, as channels in SI units on one uniform time base, checked.
+//
+// Formats:
+//   csv  a header row of column names, then rows of numbers, separated by commas,
+//        semicolons or tabs. Lines starting with #, % or ! before the header are comments.
+//   mts  an MTS-style text export: a few free header lines, a line of column names, an
+//        optional line of units, then whitespace- or tab-separated numbers. The data start
+//        at the first line whose every field is a number.
+//   mat  MATLAB v5 or v7.3 through libmatio. A channel's `column` is either a plain numeric
+//        variable (a vector) or, in the dSPACE ControlDesk recorder layout (a struct
+//        holding X.Data, the time, and an array Y whose elements carry Name, Path and
+//        Data), the Name or the Path of an element of Y.
+//   auto by extension: .mat is mat, .csv is csv, anything else mts.
+//
+// A channel's value in SI = raw value * scale * unit factor. Units: m, mm, cm, um (length);
+// m/s2 (m/s^2), cm/s2, mm/s2, g (acceleration); N, kN, MN (force); Pa, kPa, MPa, bar, psi
+// (pressure); V, mV, 1 (drive, normalized: the scale turns volts into a valve opening).
+// An empty unit takes the unit the file states (an MTS units line), else it is an error.
+//
+// Checks, each an error (LabDataError) naming the channel and the sample:
+//   - the time strictly increasing; a gap (a step above 1.5 times the median step);
+//   - a value that is NaN or infinite;
+//   - clipping: at least 8 samples, and at least 0.1 % of them, sitting exactly at the
+//     channel's maximum or minimum (a clipped ADC or a saturated amplifier);
+//   - a constant channel.
+// The time step's jitter (RMS and worst deviation from the median step) is reported, not
+// refused: the record is treated as uniform at 1 / median step.
+// The band check is separate (check_excitation): the input's spectrum must reach, in every
+// third-octave of the band a fit needs, within 40 dB of its strongest third-octave.
+
+#include <cstddef>
+#include <filesystem>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace shakearray::identify {
+
+class LabDataError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+enum class Quantity { kLength, kAcceleration, kForce, kPressure, kDrive };
+[[nodiscard]] const char* to_string(Quantity q) noexcept;
+[[nodiscard]] const char* si_unit(Quantity q) noexcept;  // "m", "m/s^2", "N", "Pa", "1"
+
+struct Unit {
+  Quantity quantity = Quantity::kDrive;
+  double to_si = 1.0;
+};
+/// Throws LabDataError naming the text and the units known.
+[[nodiscard]] Unit parse_unit(std::string_view text);
+
+/// What a channel measures. The role fixes the quantity its unit must have.
+enum class Role { kDrive, kDisplacement, kAcceleration, kDeltaP, kForce, kReference };
+[[nodiscard]] Role parse_role(std::string_view text);  // throws LabDataError
+[[nodiscard]] const char* to_string(Role r) noexcept;
+[[nodiscard]] Quantity quantity_of(Role r) noexcept;
+
+struct ChannelSpec {
+  std::string name;    // the name fits and reports use
+  std::string column;  // csv/mts: column name or 1-based index; mat: variable, or dSPACE Name or Path
+  Role role = Role::kAcceleration;
+  std::string unit;  // "" = from the file
+  double scale = 1.0;
+};
+
+struct LabDataSpec {
+  std::filesystem::path file;
+  std::string format = "auto";  // auto | csv | mts | mat
+  /// The time column (csv/mts name or index, mat variable); "" with mat = the dSPACE X.Data
+  /// if the file has that layout. If there is no time channel, sample_rate_hz is required.
+  std::string time_column = "time";
+  double sample_rate_hz = 0.0;
+  std::vector<ChannelSpec> channels;
+};
+
+struct LabChannel {
+  std::string name, column;
+  Role role = Role::kAcceleration;
+  std::string unit;  // as given (the file's or the config's)
+  std::vector<double> si;
+};
+
+struct LabRecord {
+  std::string file, format;
+  double fs_hz = 0.0;
+  std::size_t samples = 0;
+  double jitter_rms = 0.0;    // RMS of (step - median) / median
+  double jitter_worst = 0.0;  // worst |step - median| / median
+  std::vector<LabChannel> channels;
+  /// The channel named `name`; throws LabDataError listing the names there are.
+  [[nodiscard]] const LabChannel& channel(const std::string& name) const;
+};
+
+/// Reads and checks a record. Throws LabDataError (file, channel, sample) on any problem.
+[[nodiscard]] LabRecord read_lab_data(const LabDataSpec& spec);
+
+/// The same from text already read (csv or mts), for tests and the fuzzer.
+[[nodiscard]] LabRecord parse_lab_text(const LabDataSpec& spec, std::string_view text, const std::string& format);
+
+/// Throws LabDataError if `input` does not excite [f_lo, f_hi] (see the header); `why`
+/// says what needs the band, for the message.
+void check_excitation(const std::vector<double>& input, double fs_hz, double f_lo_hz, double f_hi_hz,
+                      const std::string& input_name, const std::string& why);
+
+}  // namespace shakearray::identify
