@@ -7,6 +7,8 @@ add_library(shakearray_identify STATIC
   fit.cpp
   hydraulic.cpp
   lab_data.cpp
-  support.cpp)
+  modal.cpp
+  support.cpp
+  transfer.cpp)
 shakearray_library(shakearray_identify identify)
 target_link_libraries(shakearray_identify PUBLIC shakearray_core Ceres::ceres PRIVATE PkgConfig::MATIO)

@@ -27,7 +27,7 @@ std::array<T, kAll> full(const T* fitted, const std::vector<int>& index, const s
 // States: v, p, x_v, x_v', a_s, a_s', p_s, p_s', x, x_s, x_s' (the last three only with a
 // displacement output).
 template <class T>
-LinearModelT<T> state_space(const std::array<T, kAll>& q, double Ap, const std::vector<Role>& outputs) {
+LinearModelT<T> hydraulic_state_space(const std::array<T, kAll>& q, double Ap, const std::vector<Role>& outputs) {
   const bool disp = std::find(outputs.begin(), outputs.end(), Role::kDisplacement) != outputs.end();
   const Eigen::Index n = disp ? 11 : 8;
   LinearModelT<T> m;
@@ -90,58 +90,22 @@ Cx<T> frequency_response(const std::array<T, kAll>& q, double Ap, Role out, doub
          delay_factor(omega, q[kDelay]);
 }
 
-struct Problem {
-  const Signals* sig;
-  const MeasuredFrf* frf;  // frequency domain; else time
-  double Ap, ts;
-  Hold hold;
+struct HydraulicModel {
+  double Ap;
   std::vector<int> index;
   std::array<double, kAll> fixed;
   std::vector<Role> roles;
-  std::vector<double> rms;  // per output, time-domain normalization
-  // Buffers kept across evaluations (one residual block: Ceres evaluates it on one thread).
-  mutable std::vector<double> y_value;
-  mutable std::vector<ceres::Jet<double, 8>> y_jet;
   template <class T>
-  std::vector<T>& buffer() const {
-    if constexpr (std::is_same_v<T, double>)
-      return y_value;
-    else
-      return y_jet;
-  }
-
-  [[nodiscard]] std::size_t count() const {
-    return frf ? 2 * frf->f_hz.size() * roles.size() : sig->input->si.size() * roles.size();
+  LinearModelT<T> state_space(const T* v) const {
+    return hydraulic_state_space(full(v, index, fixed), Ap, roles);
   }
   template <class T>
-  bool operator()(const T* fitted, T* r) const {
-    const std::array<T, kAll> q = full(fitted, index, fixed);
-    if (frf) {
-      std::size_t i = 0;
-      for (std::size_t j = 0; j < roles.size(); ++j)
-        for (std::size_t k = 0; k < frf->f_hz.size(); ++k) {
-          const std::complex<double> h = frf->h[j][k];
-          const std::complex<double> hm = h / hold_response(kTwoPi * frf->f_hz[k], ts, hold);
-          const Cx<T> ratio = frequency_response(q, Ap, roles[j], kTwoPi * frf->f_hz[k]) / Cx<T>(T(hm.real()), T(hm.imag()));
-          const double w = 1.0 / frf->sigma[j][k];
-          r[i++] = (ratio.re - T(1.0)) * T(w);
-          r[i++] = ratio.im * T(w);
-        }
-      return true;
-    }
-    const DiscreteModelT<T> d = discretize(state_space(q, Ap, roles), ts, hold);
-    std::vector<T>& y = buffer<T>();
-    if (index[kDelay] >= 0 || fixed[kDelay] != 0.0)
-      simulate(d, delayed_input(sig->input->si, ts, q[kDelay]), &y);
-    else
-      simulate(d, sig->input->si, &y);
-    const std::size_t N = sig->input->si.size();
-    for (std::size_t j = 0; j < roles.size(); ++j) {
-      const std::vector<double>& meas = sig->outputs[j]->si;
-      const T w = T(1.0 / rms[j]);
-      for (std::size_t k = 0; k < N; ++k) r[j * N + k] = (y[j * N + k] - T(meas[k])) * w;
-    }
-    return true;
+  T delay(const T* v) const {
+    return full(v, index, fixed)[kDelay];
+  }
+  template <class T>
+  Cx<T> frf(const T* v, std::size_t j, double omega) const {
+    return frequency_response(full(v, index, fixed), Ap, roles[j], omega);
   }
 };
 
@@ -189,13 +153,10 @@ FitResult fit_hydraulic(const LabRecord& rec, const HydraulicSpec& spec) {
   const Signals sig = select_signals(rec, c, {Role::kDrive},
                                      {Role::kAcceleration, Role::kDeltaP, Role::kForce, Role::kDisplacement},
                                      "the hydraulic fit");
-  Problem prob;
-  prob.sig = &sig;
-  prob.Ap = spec.start.piston_area_m2;
-  prob.ts = 1.0 / rec.fs_hz;
-  prob.hold = c.hold;
-  prob.fixed = values_of(spec.start, spec.delay_start_s);
-  prob.index.assign(kAll, -1);
+  HydraulicModel model;
+  model.Ap = spec.start.piston_area_m2;
+  model.fixed = values_of(spec.start, spec.delay_start_s);
+  model.index.assign(kAll, -1);
   std::vector<ParameterSpec> specs;
   for (const std::string& name : spec.fit) {
     const auto* it = std::find_if(std::begin(kHydraulicParameters), std::end(kHydraulicParameters),
@@ -206,44 +167,26 @@ FitResult fit_hydraulic(const LabRecord& rec, const HydraulicSpec& spec) {
       throw LabDataError("identify.fit: '" + name + "' is not a hydraulic parameter (known: " + known + ")");
     }
     const auto i = static_cast<std::size_t>(it - std::begin(kHydraulicParameters));
-    if (prob.index[i] >= 0) throw LabDataError("identify.fit names '" + name + "' twice");
-    prob.index[i] = static_cast<int>(specs.size());
-    specs.push_back(spec_of(i, prob.fixed[i]));
+    if (model.index[i] >= 0) throw LabDataError("identify.fit names '" + name + "' twice");
+    model.index[i] = static_cast<int>(specs.size());
+    specs.push_back(spec_of(i, model.fixed[i]));
   }
   if (specs.empty()) throw LabDataError("identify.fit: no parameter to fit");
-  for (const LabChannel* o : sig.outputs) {
-    prob.roles.push_back(o->role);
-    const double ss = std::inner_product(o->si.begin(), o->si.end(), o->si.begin(), 0.0);
-    prob.rms.push_back(std::sqrt(ss / static_cast<double>(o->si.size())));
-  }
+  for (const LabChannel* o : sig.outputs) model.roles.push_back(o->role);
   if (c.domain == Domain::kTime &&
-      std::find(prob.roles.begin(), prob.roles.end(), Role::kDisplacement) != prob.roles.end())
+      std::find(model.roles.begin(), model.roles.end(), Role::kDisplacement) != model.roles.end())
     result.warnings.push_back(
         "displacement in a time-domain output-error fit: the model integrates the drive, so a small error drifts; "
         "the frequency domain is safer for it");
-
-  MeasuredFrf frf;
-  const bool freq = c.domain == Domain::kFrequency;
-  frf = measured_frf(rec, c);  // for the comparison in both domains
-  prob.frf = freq ? &frf : nullptr;
-  const SolveOutcome outcome = solve(prob, specs, {}, c.solver);
-
-  // The comparison: the fitted model simulated on the record and its FRF.
-  std::array<double, kAll> q = prob.fixed;
-  for (std::size_t i = 0; i < kAll; ++i)
-    if (prob.index[i] >= 0) q[i] = outcome.values[static_cast<std::size_t>(prob.index[i])];
-  const DiscreteModelT<double> d = discretize(state_space(q, prob.Ap, prob.roles), prob.ts, c.hold);
-  std::vector<double> y;
-  simulate(d, q[kDelay] != 0.0 ? delayed_input(sig.input->si, prob.ts, q[kDelay]) : sig.input->si, &y);
-  std::vector<std::vector<double>> yhat(prob.roles.size());
-  for (std::size_t j = 0; j < prob.roles.size(); ++j)
-    yhat[j].assign(y.begin() + static_cast<long>(j * rec.samples), y.begin() + static_cast<long>((j + 1) * rec.samples));
-  compare(sig, &frf, yhat,
-          [&](std::size_t j, double f) {
-            return frequency_response(q, prob.Ap, prob.roles[j], kTwoPi * f).value() * hold_response(kTwoPi * f, prob.ts, c.hold);
-          }, &result);
+  const MeasuredFrf frf = measured_frf(rec, c);  // fitted in the frequency domain, compared in both
+  const ModelResiduals<HydraulicModel> residuals(&model, &sig, c.domain == Domain::kFrequency ? &frf : nullptr,
+                                                 1.0 / rec.fs_hz, c.hold,
+                                                 model.index[kDelay] >= 0 || model.fixed[kDelay] != 0.0);
+  const SolveOutcome outcome = solve(residuals, specs, {}, c.solver);
+  residuals.compare_fitted(outcome.values, frf, &result);
   finish(outcome, &result);
 
+  std::array<double, kAll> q = full(outcome.values.data(), model.index, model.fixed);
   TableParams t = spec.start;
   t.mass_kg = q[kMass];
   t.bulk_modulus_pa = q[kStiffness] * t.oil_volume_m3;

@@ -30,7 +30,10 @@
 //                 the absolute acceleration of a classically damped specimen on a rigid base
 //                 (r_jm = phi_jm Gamma_m, the residue or modal participation). Starts are
 //                 peak-picked from the FRF magnitude (the highest local maxima of the summed
-//                 |H1 - 1|), then shifted by +-5 % as further starts.
+//                 |H1 - 1|), then shifted by +-5 % as further starts; a time-domain fit
+//                 starts from the frequency-domain one. The H1 estimate's Hann window
+//                 widens a peak narrower than a few bins: lightly damped modes need long
+//                 segments (identify.segment_s) or the time domain.
 // transfer        K prod(poles) e^{-s tau} from any channel to any channel: `poles` poles,
 //                 complex pairs (w^2 / (s^2 + 2 z w s + w^2)) and one real pole if odd
 //                 (w / (s + w)); frequency domain only. Starts: pole frequencies spread over

@@ -189,14 +189,15 @@ Cx<T> delay_factor(double w, const T& tau) {
   return {cos(T(w) * tau), -sin(T(w) * tau)};
 }
 
-/// The frequency response of the hold at omega [rad/s], as the sampled record sees it (the
-/// model's FRF times this is the discretization's FRF, up to aliasing):
-/// zoh (1 - e^{-j w Ts}) / (j w Ts); foh its square times e^{j w Ts} (the triangle hold).
+/// The frequency response of the hold at omega [rad/s] between the record's input samples
+/// and its output samples, besides the model's own: zoh (a staircase input, a digital
+/// loop's drive) (1 - e^{-j w Ts}) / (j w Ts); foh 1 (a band-limited input, whose samples
+/// relate to the output's by the model's continuous FRF; the triangle hold of the time
+/// domain approximates that).
 inline std::complex<double> hold_response(double omega, double ts, Hold hold) {
   const double x = omega * ts;
-  if (x == 0.0) return 1.0;
-  const std::complex<double> zoh = (1.0 - std::exp(std::complex<double>(0.0, -x))) / std::complex<double>(0.0, x);
-  return hold == Hold::kZoh ? zoh : zoh * zoh * std::exp(std::complex<double>(0.0, x));
+  if (x == 0.0 || hold == Hold::kFoh) return 1.0;
+  return (1.0 - std::exp(std::complex<double>(0.0, -x))) / std::complex<double>(0.0, x);
 }
 
 /// w^2 / (s^2 + 2 z w s + w^2) at s = j omega (a unit-DC-gain second-order low pass).

@@ -2,8 +2,10 @@
 // Pieces the three fits share (support.cpp): the measured FRFs in the band, their
 // weights, the comparison of measured and model, and the warnings of an outcome.
 
+#include <cmath>
 #include <complex>
 #include <functional>
+#include <type_traits>
 #include <string>
 #include <vector>
 
@@ -43,5 +45,97 @@ void finish(const SolveOutcome& outcome, FitResult* result);
 
 /// The common fields of a result.
 [[nodiscard]] FitResult begin_result(const std::string& kind, const LabRecord& rec, const FitCommon& c);
+
+}  // namespace shakearray::identify
+
+namespace shakearray::identify {
+
+/// Residuals of a model fitted in the time domain (output error, normalized per output by
+/// its RMS) or in the frequency domain (model / H1 - 1 over the bin's relative standard
+/// deviation, real and imaginary parts). `Model` has
+///   template <class T> LinearModelT<T> state_space(const T* values) const;
+///   template <class T> T delay(const T* values) const;            // [s], 0 if none
+///   template <class T> Cx<T> frf(const T* values, std::size_t output, double omega) const;
+/// The hold's response (zoh: the input is a staircase) multiplies the model's FRF.
+template <class Model>
+struct ModelResiduals {
+  const Model* model;
+  const Signals* sig;
+  const MeasuredFrf* frf;  // frequency domain; null: time domain
+  double ts;
+  Hold hold;
+  bool has_delay = false;
+  std::vector<double> rms;
+  std::vector<std::complex<double>> hold_at_bin;
+  // Kept across evaluations (one residual block: Ceres evaluates it on one thread).
+  mutable std::vector<double> y_value;
+  mutable std::vector<ceres::Jet<double, 8>> y_jet;
+
+  ModelResiduals(const Model* m, const Signals* s, const MeasuredFrf* f, double ts_s, Hold h, bool delay)
+      : model(m), sig(s), frf(f), ts(ts_s), hold(h), has_delay(delay) {
+    for (const LabChannel* o : s->outputs) {
+      double ss = 0.0;
+      for (double v : o->si) ss += v * v;
+      rms.push_back(std::sqrt(ss / static_cast<double>(o->si.size())));
+    }
+    if (f)
+      for (double fh : f->f_hz) hold_at_bin.push_back(hold_response(2.0 * M_PI * fh, ts, hold));
+  }
+  [[nodiscard]] std::size_t count() const {
+    return frf ? 2 * frf->f_hz.size() * sig->outputs.size() : sig->input->si.size() * sig->outputs.size();
+  }
+  template <class T>
+  std::vector<T>& buffer() const {
+    if constexpr (std::is_same_v<T, double>)
+      return y_value;
+    else
+      return y_jet;
+  }
+  template <class T>
+  bool operator()(const T* v, T* r) const {
+    const std::size_t p = sig->outputs.size();
+    if (frf) {
+      std::size_t i = 0;
+      for (std::size_t j = 0; j < p; ++j)
+        for (std::size_t k = 0; k < frf->f_hz.size(); ++k) {
+          const std::complex<double> h = frf->h[j][k] / hold_at_bin[k];
+          const Cx<T> ratio = model->frf(v, j, 2.0 * M_PI * frf->f_hz[k]) / Cx<T>(T(h.real()), T(h.imag()));
+          const double w = 1.0 / frf->sigma[j][k];
+          r[i++] = (ratio.re - T(1.0)) * T(w);
+          r[i++] = ratio.im * T(w);
+        }
+      return true;
+    }
+    const DiscreteModelT<T> d = discretize(model->state_space(v), ts, hold);
+    std::vector<T>& y = buffer<T>();
+    if (has_delay)
+      simulate(d, delayed_input(sig->input->si, ts, model->delay(v)), &y);
+    else
+      simulate(d, sig->input->si, &y);
+    const std::size_t N = sig->input->si.size();
+    for (std::size_t j = 0; j < p; ++j) {
+      const std::vector<double>& meas = sig->outputs[j]->si;
+      const T w = T(1.0 / rms[j]);
+      for (std::size_t k = 0; k < N; ++k) r[j * N + k] = (y[j * N + k] - T(meas[k])) * w;
+    }
+    return true;
+  }
+
+  /// The fitted model on the record: yhat per output, and the result's comparisons.
+  void compare_fitted(const std::vector<double>& values, const MeasuredFrf& measured, FitResult* result) const {
+    const DiscreteModelT<double> d = discretize(model->state_space(values.data()), ts, hold);
+    std::vector<double> y;
+    simulate(d, has_delay ? delayed_input(sig->input->si, ts, model->delay(values.data())) : sig->input->si, &y);
+    const std::size_t N = sig->input->si.size();
+    std::vector<std::vector<double>> yhat(sig->outputs.size());
+    for (std::size_t j = 0; j < yhat.size(); ++j)
+      yhat[j].assign(y.begin() + static_cast<long>(j * N), y.begin() + static_cast<long>((j + 1) * N));
+    compare(*sig, &measured, yhat,
+            [&](std::size_t j, double f) {
+              return model->frf(values.data(), j, 2.0 * M_PI * f).value() * hold_response(2.0 * M_PI * f, ts, hold);
+            },
+            result);
+  }
+};
 
 }  // namespace shakearray::identify

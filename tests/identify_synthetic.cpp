@@ -70,3 +70,118 @@ identify::LabRecord synthetic_table_record(const Config& config, const Synthetic
 }
 
 }  // namespace shakearray::testing
+
+namespace shakearray::testing {
+
+identify::LabRecord synthetic_specimen_record(const SyntheticSpecimen& s, SpecimenTruth* truth) {
+  Eigen::Matrix3d M = Eigen::Matrix3d::Zero(), K = Eigen::Matrix3d::Zero();
+  for (int i = 0; i < 3; ++i) M(i, i) = s.masses_kg[i];
+  for (int i = 0; i < 3; ++i) {  // storey i joins floor i-1 (the base for i = 0) and floor i
+    K(i, i) += s.stiffness_n_per_m[i];
+    if (i > 0) {
+      K(i - 1, i - 1) += s.stiffness_n_per_m[i];
+      K(i - 1, i) -= s.stiffness_n_per_m[i];
+      K(i, i - 1) -= s.stiffness_n_per_m[i];
+    }
+  }
+  Eigen::GeneralizedSelfAdjointEigenSolver<Eigen::Matrix3d> eig(K, M);  // Phi^T M Phi = I
+  const Eigen::Vector3d w = eig.eigenvalues().cwiseSqrt();
+  const Eigen::Matrix3d Phi = eig.eigenvectors();
+  Eigen::Matrix3d Z = Eigen::Matrix3d::Zero();
+  for (int i = 0; i < 3; ++i) Z(i, i) = 2.0 * s.damping[i] * w(i);
+  const Eigen::Matrix3d C = M * Phi * Z * Phi.transpose() * M;
+  truth->frequency_hz.clear();
+  truth->damping_ratio.clear();
+  for (int i = 0; i < 3; ++i) {
+    truth->frequency_hz.push_back(w(i) / (2.0 * M_PI));
+    truth->damping_ratio.push_back(s.damping[i]);
+  }
+  // States z, z'; input a_b; outputs z'' + a_b.
+  const Eigen::Matrix3d Minv = M.inverse();
+  StateSpace sys;
+  sys.A = Eigen::MatrixXd::Zero(6, 6);
+  sys.A.topRightCorner(3, 3) = Eigen::Matrix3d::Identity();
+  sys.A.bottomLeftCorner(3, 3) = -Minv * K;
+  sys.A.bottomRightCorner(3, 3) = -Minv * C;
+  sys.B = Eigen::MatrixXd::Zero(6, 1);
+  sys.B.bottomRows(3) = -Eigen::Vector3d::Ones();
+  sys.C = sys.A.bottomRows(3);
+  sys.D = Eigen::MatrixXd::Zero(3, 1);  // z'' + a_b = -M^-1 (K z + C z'): the base's own cancels
+  sys.states.assign(6, {"z", "m"});
+  sys.inputs = {{"base_acceleration", "m/s^2"}};
+  sys.outputs.assign(3, {"floor_acceleration", "m/s^2"});
+  const DiscreteSystem d = discretize_zoh(sys, 1.0 / s.fs_hz);
+  const auto n = static_cast<std::size_t>(std::llround(s.duration_s * s.fs_hz));
+  std::vector<double> ab = band_limited_noise(n, s.fs_hz, s.band_lo_hz, s.band_hi_hz, s.seed);
+  std::vector<std::vector<double>> y(3, std::vector<double>(n));
+  Eigen::VectorXd x = Eigen::VectorXd::Zero(6);
+  for (std::size_t k = 0; k < n; ++k) {
+    const Eigen::VectorXd out = sys.C * x;
+    for (int j = 0; j < 3; ++j) y[static_cast<std::size_t>(j)][k] = out(j);
+    x = d.Phi * x + d.Gamma.col(0) * ab[k];
+  }
+  std::mt19937_64 rng(s.seed + 1);
+  std::normal_distribution<double> g(0.0, 1.0);
+  const double noise = std::pow(10.0, -s.snr_db / 20.0);
+  identify::LabRecord r;
+  r.file = "synthetic specimen";
+  r.format = "synthetic";
+  r.fs_hz = s.fs_hz;
+  r.samples = n;
+  auto add = [&](std::string name, std::vector<double> v) {
+    const double rms = std::sqrt(std::inner_product(v.begin(), v.end(), v.begin(), 0.0) / static_cast<double>(v.size()));
+    for (double& e : v) e += noise * rms * g(rng);
+    identify::LabChannel ch;
+    ch.name = name;
+    ch.column = name;
+    ch.role = identify::Role::kAcceleration;
+    ch.unit = "m/s^2";
+    ch.si = std::move(v);
+    r.channels.push_back(std::move(ch));
+  };
+  add("base", ab);
+  for (int j = 0; j < 3; ++j) add("floor" + std::to_string(j + 1), y[static_cast<std::size_t>(j)]);
+  return r;
+}
+
+}  // namespace shakearray::testing
+
+namespace shakearray::testing {
+
+identify::LabRecord synthetic_transfer_record(const SyntheticTransfer& s) {
+  const double w = 2.0 * M_PI * s.frequency_hz;
+  StateSpace sys;
+  sys.A = Eigen::MatrixXd(2, 2);
+  sys.A << 0.0, 1.0, -w * w, -2.0 * s.damping_ratio * w;
+  sys.B = Eigen::MatrixXd(2, 1);
+  sys.B << 0.0, s.gain * w * w;
+  sys.C = Eigen::MatrixXd(1, 2);
+  sys.C << 1.0, 0.0;
+  sys.D = Eigen::MatrixXd::Zero(1, 1);
+  sys.states.assign(2, {"x", "1"});
+  sys.inputs = {{"command", "1"}};
+  sys.outputs = {{"response", "1"}};
+  const DiscreteSystem d = discretize_zoh(sys, 1.0 / s.fs_hz);
+  const auto n = static_cast<std::size_t>(std::llround(s.duration_s * s.fs_hz));
+  const std::vector<double> u = band_limited_noise(n, s.fs_hz, s.band_lo_hz, s.band_hi_hz, s.seed);
+  std::vector<double> y(n, 0.0);
+  Eigen::Vector2d x = Eigen::Vector2d::Zero();
+  for (std::size_t k = 0; k < n; ++k) {
+    if (k >= static_cast<std::size_t>(s.delay_samples)) y[k] = sys.C.row(0).dot(x);
+    if (k >= static_cast<std::size_t>(s.delay_samples)) x = d.Phi * x + d.Gamma * u[k - static_cast<std::size_t>(s.delay_samples)];
+  }
+  std::mt19937_64 rng(s.seed + 1);
+  std::normal_distribution<double> g(0.0, 1.0);
+  const double rms = std::sqrt(std::inner_product(y.begin(), y.end(), y.begin(), 0.0) / static_cast<double>(n));
+  for (double& v : y) v += std::pow(10.0, -s.snr_db / 20.0) * rms * g(rng);
+  identify::LabRecord r;
+  r.file = "synthetic transfer";
+  r.format = "synthetic";
+  r.fs_hz = s.fs_hz;
+  r.samples = n;
+  r.channels.push_back({"command", "command", identify::Role::kReference, "m/s^2", u});
+  r.channels.push_back({"response", "response", identify::Role::kAcceleration, "m/s^2", y});
+  return r;
+}
+
+}  // namespace shakearray::testing

@@ -28,3 +28,42 @@ struct SyntheticTable {
 [[nodiscard]] identify::LabRecord synthetic_table_record(const Config& config, const SyntheticTable& s);
 
 }  // namespace shakearray::testing
+
+namespace shakearray::testing {
+
+/// A 3-storey shear specimen on a table (masses, storey stiffnesses, modal damping ratios
+/// below), in physical coordinates: M z'' + C z' + K z = -M 1 a_b, absolute accelerations
+/// a_b + z''. The base acceleration is band-limited noise; ZOH at fs.
+struct SyntheticSpecimen {
+  double fs_hz = 1024.0;
+  double duration_s = 120.0;
+  double band_lo_hz = 0.5, band_hi_hz = 60.0;
+  double snr_db = 30.0;
+  std::uint64_t seed = 11;
+  double masses_kg[3] = {2000.0, 2000.0, 1500.0};
+  double stiffness_n_per_m[3] = {8.0e6, 6.0e6, 4.0e6};
+  double damping[3] = {0.02, 0.03, 0.04};
+};
+struct SpecimenTruth {
+  std::vector<double> frequency_hz, damping_ratio;  // by frequency
+};
+/// Channels: base, floor1, floor2, floor3 (acceleration, m/s^2).
+[[nodiscard]] identify::LabRecord synthetic_specimen_record(const SyntheticSpecimen& s, SpecimenTruth* truth);
+
+}  // namespace shakearray::testing
+
+namespace shakearray::testing {
+
+/// K w^2 / (s^2 + 2 z w s + w^2) e^{-s tau}, tau whole samples, ZOH at fs, from a
+/// band-limited command (role reference) to a response (acceleration).
+struct SyntheticTransfer {
+  double fs_hz = 1024.0, duration_s = 60.0;
+  double band_lo_hz = 0.5, band_hi_hz = 200.0;
+  double gain = 2.0, frequency_hz = 20.0, damping_ratio = 0.5;
+  int delay_samples = 5;
+  double snr_db = 30.0;
+  std::uint64_t seed = 5;
+};
+[[nodiscard]] identify::LabRecord synthetic_transfer_record(const SyntheticTransfer& s);
+
+}  // namespace shakearray::testing
