@@ -101,12 +101,12 @@ if(SHAKEARRAY_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
 
-# The package: find_package(ShakeArray) gives ShakeArray::core, ::compensators, ::experiments.
+# The package: find_package(ShakeArray) gives ShakeArray::core, ::compensators, ::identify, ::experiments.
 include(CMakePackageConfigHelpers)
-install(TARGETS shakearray_core shakearray_compensators shakearray_experiments EXPORT ShakeArrayTargets
+install(TARGETS shakearray_core shakearray_compensators shakearray_identify shakearray_experiments EXPORT ShakeArrayTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(TARGETS shakearray RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-foreach(layer core compensators experiments)
+foreach(layer core compensators identify experiments)
   install(DIRECTORY ${layer}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/shakearray/${layer} FILES_MATCHING PATTERN "*.hpp")
 endforeach()
 install(FILES "${PROJECT_BINARY_DIR}/generated/shakearray/version.hpp" DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/shakearray)

@@ -186,6 +186,14 @@ struct Config::Impl {
         values[key] = v;
         continue;
       }
+      // identify.channels.NAME.FIELD is open too: the channels of a lab record, checked by
+      // identify_section().
+      if (key.rfind("identify.channels.", 0) == 0) {
+        if (v.kind == Value::Kind::kArray)
+          throw ConfigError("config key '" + key + "' (" + v.origin + "): a channel's field is a string or a number");
+        values[key] = v;
+        continue;
+      }
       if (!defaults.contains(key) && !optional_keys().contains(key)) unknown_key(key, v);
       const Value::Kind want = expected_kind(key);
       Value given = v;
@@ -524,6 +532,98 @@ SimulationOptions Config::simulation_options() const {
     return 0;
   });
   return o;
+}
+
+Config::IdentifySection Config::identify_section() const {
+  const Impl& c = *impl_;
+  IdentifySection s;
+  s.data = c.text("identify.data");
+  std::error_code ec;
+  if (!s.data.empty() && s.data.is_relative() && !std::filesystem::exists(s.data, ec)) {
+    try {
+      const std::filesystem::path shipped = resource_dir("datasets") / s.data;
+      if (std::filesystem::exists(shipped, ec)) s.data = shipped;
+    } catch (const std::runtime_error&) {
+      // none found: the path stays as given, and reading it names it
+    }
+  }
+  s.format = c.text("identify.format");
+  s.time_column = c.text("identify.time");
+  s.sample_rate_hz = c.number("identify.sample_rate_hz");
+  s.kind = c.text("identify.kind");
+  s.domain = c.text("identify.domain");
+  s.hold = c.text("identify.hold");
+  s.input = c.text("identify.input");
+  s.outputs = c.string_list("identify.outputs");
+  s.fit = c.string_list("identify.fit");
+  const Value& band = c.get("identify.band_hz");
+  if (band.items.size() != 2 || band.items[0].kind == Value::Kind::kString || band.items[1].kind == Value::Kind::kString ||
+      band.items[0].kind == Value::Kind::kBool || band.items[1].kind == Value::Kind::kBool)
+    throw ConfigError("identify.band_hz = " + show(band) + " must be [lo, hi] in Hz");
+  s.band_lo_hz = band.items[0].number;
+  s.band_hi_hz = band.items[1].number;
+  s.segment_s = c.number("identify.segment_s");
+  s.delay_s = c.number("identify.delay_s");
+  s.max_delay_s = c.number("identify.max_delay_s");
+  s.max_iterations = static_cast<int>(c.integer("identify.max_iterations"));
+  s.modes = static_cast<int>(c.integer("identify.modes"));
+  s.poles = static_cast<int>(c.integer("identify.poles"));
+  auto positive = [](const char* key, double v) {
+    if (!(v > 0.0) || !std::isfinite(v))
+      throw ConfigError(std::string(key) + " = " + check::format_value(v) + " must be a finite number > 0");
+  };
+  positive("identify.segment_s", s.segment_s);
+  positive("identify.max_delay_s", s.max_delay_s);
+  if (!(s.band_lo_hz > 0.0 && s.band_hi_hz > s.band_lo_hz && std::isfinite(s.band_hi_hz)))
+    throw ConfigError("identify.band_hz = [" + check::format_value(s.band_lo_hz) + ", " + check::format_value(s.band_hi_hz) +
+                      "] must satisfy 0 < lo < hi");
+  if (!(s.sample_rate_hz >= 0.0) || !std::isfinite(s.sample_rate_hz))
+    throw ConfigError("identify.sample_rate_hz = " + check::format_value(s.sample_rate_hz) + " must be >= 0");
+  if (!(s.delay_s >= 0.0 && s.delay_s < 1.0))
+    throw ConfigError("identify.delay_s = " + check::format_value(s.delay_s) + " must be in [0, 1) s");
+  if (s.max_iterations < 1 || s.max_iterations > 10000)
+    throw ConfigError("identify.max_iterations = " + std::to_string(s.max_iterations) + " must be 1 to 10000");
+  std::map<std::string, IdentifySection::Channel> channels;
+  for (const auto& [k, v] : c.values) {
+    if (k.rfind("identify.channels.", 0) != 0) continue;
+    const std::string rest = k.substr(18);
+    const std::size_t dot = rest.find('.');
+    if (dot == std::string::npos || dot == 0 || rest.find('.', dot + 1) != std::string::npos)
+      throw ConfigError("config key '" + k + "' (" + v.origin + "): a channel is [identify.channels.NAME] with column, role, unit, scale");
+    const std::string name = rest.substr(0, dot), field = rest.substr(dot + 1);
+    IdentifySection::Channel& ch = channels[name];
+    ch.name = name;
+    auto want = [&](Value::Kind kind) {
+      const bool ok = v.kind == kind || (kind == Value::Kind::kFloat && v.kind == Value::Kind::kInt);
+      if (!ok) throw ConfigError("config key '" + k + "' = " + show(v) + " (" + v.origin + ") must be " + kind_name(kind));
+    };
+    if (field == "column") {
+      if (v.kind == Value::Kind::kInt) {
+        ch.column = std::to_string(static_cast<long>(v.number));
+      } else {
+        want(Value::Kind::kString);
+        ch.column = v.text;
+      }
+    } else if (field == "role") {
+      want(Value::Kind::kString);
+      ch.role = v.text;
+    } else if (field == "unit") {
+      want(Value::Kind::kString);
+      ch.unit = v.text;
+    } else if (field == "scale") {
+      want(Value::Kind::kFloat);
+      ch.scale = v.number;
+    } else {
+      throw ConfigError("config key '" + k + "' (" + v.origin + "): unknown channel field '" + field +
+                        "' (known: column, role, unit, scale)");
+    }
+  }
+  for (auto& [name, ch] : channels) {
+    if (ch.column.empty()) ch.column = name;
+    if (ch.role.empty()) throw ConfigError("identify.channels." + name + ".role is required (drive, displacement, acceleration, delta_p, force, reference)");
+    s.channels.push_back(ch);
+  }
+  return s;
 }
 
 Config::CompensatorSpec Config::compensator_spec() const {

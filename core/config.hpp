@@ -72,6 +72,23 @@ class Config {
   /// [sensors] measured, checked: known names, and TVC's three present.
   [[nodiscard]] std::vector<std::string> measured_signals() const;
 
+  /// [identify], checked for types and ranges here; names (kinds, roles, units,
+  /// parameters) are checked by the identify layer.
+  struct IdentifySection {
+    std::filesystem::path data;
+    std::string format, time_column, kind, domain, hold, input;
+    double sample_rate_hz = 0.0;
+    std::vector<std::string> outputs, fit;
+    double band_lo_hz = 0.5, band_hi_hz = 300.0, segment_s = 2.0, delay_s = 0.0, max_delay_s = 0.05;
+    int max_iterations = 100, modes = 1, poles = 2;
+    struct Channel {
+      std::string name, column, role, unit;
+      double scale = 1.0;
+    };
+    std::vector<Channel> channels;  // by name
+  };
+  [[nodiscard]] IdentifySection identify_section() const;
+
   struct OutputOptions {
     double band_lo_hz = 0.4, band_hi_hz = 50.0;
     int log_decimation = 1;

@@ -2,11 +2,12 @@
 add_library(shakearray_experiments STATIC
   conformance.cpp
   figures.cpp
+  identify_run.cpp
   output.cpp
   paper.cpp
   paper_report.cpp
   run.cpp)
 shakearray_library(shakearray_experiments experiments)
 find_package(Threads REQUIRED)
-target_link_libraries(shakearray_experiments PUBLIC shakearray_compensators Threads::Threads)
+target_link_libraries(shakearray_experiments PUBLIC shakearray_compensators shakearray_identify Threads::Threads)
 target_compile_definitions(shakearray_experiments PRIVATE SHAKEARRAY_DEFAULT_PYTHON="${SHAKEARRAY_PYTHON}")

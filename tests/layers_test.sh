@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Layers point one way (README, "Layout"): core <- compensators <- experiments <- apps.
+# Layers point one way (README, "Layout"): core <- compensators <- identify <- experiments <- apps.
 # Fails naming every include that points upward. Usage: layers_test.sh SOURCE_DIR
 set -uo pipefail
 src=$1
@@ -17,8 +17,9 @@ check() {
     done
   done
 }
-check core compensators experiments apps
-check compensators experiments apps
+check core compensators identify experiments apps
+check compensators identify experiments apps
+check identify experiments apps
 check experiments apps
 [ $fail -eq 0 ] && echo "layers_test: ok"
 exit $fail

@@ -26,5 +26,6 @@ struct CommandLine {
 int run_freq(const CommandLine& cl);
 int run_paper(const CommandLine& cl);
 int run_simulate(const CommandLine& cl);
+int run_identify(const CommandLine& cl);
 
 }  // namespace shakearray::app

@@ -21,6 +21,8 @@ constexpr const char* kUsage =
     "            (default DIR: freq_out)\n"
     "  simulate  time-domain run on a record: DIR/time_history.csv, metrics.json, config.json,\n"
     "            PNGs (default DIR: simulate_out); exit 3 if the run diverged or tripped\n"
+    "  identify  fit a model to a lab record ([identify]): DIR/fit.json, fit.toml, report.md, PNGs\n"
+    "            (default DIR: identify_out); exit 3 if the fit did not converge\n"
     "  compensators  list every registered compensator with its parameters, units, defaults\n"
     "\n"
     "options:\n"
@@ -99,7 +101,11 @@ int main(int argc, char** argv) {
       if (cl.out.empty()) cl.out = "simulate_out";
       return shakearray::app::run_simulate(cl);
     }
-    throw UsageError("unknown subcommand '" + cl.subcommand + "' (known: compensators, freq, paper, simulate)");
+    if (cl.subcommand == "identify") {
+      if (cl.out.empty()) cl.out = "identify_out";
+      return shakearray::app::run_identify(cl);
+    }
+    throw UsageError("unknown subcommand '" + cl.subcommand + "' (known: compensators, freq, identify, paper, simulate)");
   } catch (const UsageError& e) {
     std::fprintf(stderr, "shakearray: error: %s (shakearray --help)\n", e.what());
     return 2;
