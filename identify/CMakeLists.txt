@@ -2,7 +2,7 @@
 # fits of hydraulic, specimen and transfer models. Links core only.
 find_package(Ceres 2 REQUIRED)
 find_package(PkgConfig REQUIRED)
-pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
+pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET GLOBAL matio)
 add_library(shakearray_identify STATIC
   fit.cpp
   hydraulic.cpp

@@ -179,10 +179,38 @@ FitResult fit_hydraulic(const LabRecord& rec, const HydraulicSpec& spec) {
         "displacement in a time-domain output-error fit: the model integrates the drive, so a small error drifts; "
         "the frequency domain is safer for it");
   const MeasuredFrf frf = measured_frf(rec, c);  // fitted in the frequency domain, compared in both
-  const ModelResiduals<HydraulicModel> residuals(&model, &sig, c.domain == Domain::kFrequency ? &frf : nullptr,
-                                                 1.0 / rec.fs_hz, c.hold,
-                                                 model.index[kDelay] >= 0 || model.fixed[kDelay] != 0.0);
-  const SolveOutcome outcome = solve(residuals, specs, {}, c.solver);
+  // The frequency domain first; the time domain refines its result (the output error's
+  // landscape has narrow valleys: started far off, it can settle in a wrong one).
+  const bool delayed = model.index[kDelay] >= 0 || model.fixed[kDelay] != 0.0;
+  const ModelResiduals<HydraulicModel> in_frequency(&model, &sig, &frf, 1.0 / rec.fs_hz, c.hold, delayed);
+  SolveOutcome outcome = solve(in_frequency, specs, {}, c.solver);
+  const ModelResiduals<HydraulicModel> in_time(&model, &sig, nullptr, 1.0 / rec.fs_hz, c.hold, delayed);
+  if (c.domain == Domain::kTime) outcome = solve(in_time, specs, {outcome.values}, c.solver);
+  const ModelResiduals<HydraulicModel>& residuals = c.domain == Domain::kTime ? in_time : in_frequency;
+  // The valve's and the sensors' poles multiply in every channel: a solution and its swap
+  // fit equally. Keep the order of the starting values.
+  const int iv = model.index[kValveHz], is = model.index[kSensorHz];
+  if (iv >= 0 && is >= 0) {
+    const bool started_below = model.fixed[kValveHz] < model.fixed[kSensorHz];
+    auto& P = outcome.parameters;
+    auto& V = outcome.values;
+    const int zv = model.index[kValveZeta], zs = model.index[kSensorZeta];
+    // A swap is the same model only if the damping ratios go with it (both fitted, or both
+    // fixed at one value).
+    const bool swappable = (zv >= 0 && zs >= 0) || (zv < 0 && zs < 0 && model.fixed[kValveZeta] == model.fixed[kSensorZeta]);
+    if (swappable && (V[static_cast<std::size_t>(iv)] < V[static_cast<std::size_t>(is)]) != started_below) {
+      auto swap_values = [&](int a, int b) {
+        std::swap(V[static_cast<std::size_t>(a)], V[static_cast<std::size_t>(b)]);
+        std::swap(P[static_cast<std::size_t>(a)].value, P[static_cast<std::size_t>(b)].value);
+        std::swap(P[static_cast<std::size_t>(a)].std, P[static_cast<std::size_t>(b)].std);
+      };
+      swap_values(iv, is);
+      if (zv >= 0 && zs >= 0) swap_values(zv, zs);
+    }
+    result.warnings.push_back(std::string("the valve's and the sensors' dynamics are interchangeable in these data; they are "
+                                          "reported in the order of their starting values (valve ") +
+                              (started_below ? "below" : "above") + " sensor)");
+  }
   residuals.compare_fitted(outcome.values, frf, &result);
   finish(outcome, &result);
 

@@ -244,7 +244,8 @@ std::vector<double> numeric_vector(matvar_t* v, const std::string& what) {
 
 std::string mat_string(matvar_t* v) {
   if (!v || v->class_type != MAT_C_CHAR || !v->data) return {};
-  const std::size_t n = Mat_VarGetSize(v) / std::max<std::size_t>(1, v->data_size);
+  std::size_t n = 1;
+  for (int k = 0; k < v->rank; ++k) n *= v->dims[k];
   std::string s;
   if (v->data_size == 1) {
     s.assign(static_cast<const char*>(v->data), n);
@@ -265,21 +266,27 @@ Columns read_mat(const LabDataSpec& spec, std::vector<std::string> wanted, const
   // The dSPACE layout: the first struct variable with fields X and Y.
   std::map<std::string, std::vector<double>> found;
   std::vector<std::string> plain;
-  MatVar dspace;
+  // First every variable's name and class (reading a variable in the middle of this walk
+  // would move libmatio's position in the file), then the dSPACE struct if there is one.
+  std::vector<std::pair<std::string, matio_classes>> infos;
   for (;;) {
     MatVar info;
     info.v = Mat_VarReadNextInfo(f.mat);
     if (!info.v) break;
-    if (!info.v->name) continue;
-    if (info.v->class_type == MAT_C_STRUCT && !dspace.v) {
-      MatVar full;
-      full.v = Mat_VarRead(f.mat, info.v->name);
-      if (full.v && Mat_VarGetStructFieldByName(full.v, "X", 0) && Mat_VarGetStructFieldByName(full.v, "Y", 0)) {
-        dspace.v = full.v;
-        full.v = nullptr;
-      }
-    } else {
-      plain.emplace_back(info.v->name);
+    if (info.v->name) infos.emplace_back(info.v->name, info.v->class_type);
+  }
+  MatVar dspace;
+  for (const auto& [name, cls] : infos) {
+    if (cls != MAT_C_STRUCT) {
+      plain.push_back(name);
+      continue;
+    }
+    if (dspace.v) continue;
+    MatVar full;
+    full.v = Mat_VarRead(f.mat, name.c_str());
+    if (full.v && Mat_VarGetStructFieldByName(full.v, "X", 0) && Mat_VarGetStructFieldByName(full.v, "Y", 0)) {
+      dspace.v = full.v;
+      full.v = nullptr;
     }
   }
   Columns c;
@@ -437,8 +444,8 @@ LabRecord assemble(const LabDataSpec& spec, const Columns& c, const std::string&
       throw LabDataError("channel '" + s.name + "': " + e.what());
     }
     if (u.quantity != quantity_of(s.role))
-      throw LabDataError("channel '" + s.name + "': unit '" + ch.unit + "' is a " + to_string(u.quantity) + ", but a " +
-                         to_string(s.role) + " channel is a " + to_string(quantity_of(s.role)));
+      throw LabDataError("channel '" + s.name + "': unit '" + ch.unit + "' measures " + to_string(u.quantity) +
+                         "; a channel of role " + to_string(s.role) + " needs a unit of " + to_string(quantity_of(s.role)));
     if (!std::isfinite(s.scale) || s.scale == 0.0)
       throw LabDataError("channel '" + s.name + "': scale " + fmt(s.scale) + " must be finite and non-zero");
     ch.si.resize(n);

@@ -17,8 +17,13 @@ add_executable(shakearray_tests
   test_zoh_step.cpp
   test_output_sinks.cpp
   test_records.cpp
-  test_metrics.cpp)
-target_link_libraries(shakearray_tests PRIVATE shakearray_experiments shakearray_fuzz_entries GTest::gtest_main shakearray_warnings)
+  test_metrics.cpp
+  test_identify.cpp
+  test_identify_cli.cpp
+  test_lab_data.cpp
+  identify_synthetic.cpp)
+target_link_libraries(shakearray_tests PRIVATE shakearray_experiments shakearray_fuzz_entries GTest::gtest_main shakearray_warnings
+  PkgConfig::MATIO)
 target_compile_definitions(shakearray_tests PRIVATE SHAKEARRAY_BIN="$<TARGET_FILE:shakearray>"
   SHAKEARRAY_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(shakearray_tests shakearray)

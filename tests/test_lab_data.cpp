@@ -1,0 +1,220 @@
+// Lab records in (identify/lab_data.hpp): CSV, MTS text and .mat (plain and dSPACE, v5 and
+// v7.3, written here with libmatio), units and scales, and every check's message.
+#include <gtest/gtest.h>
+#include <matio.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include "shakearray/identify/lab_data.hpp"
+
+namespace shakearray {
+namespace {
+
+namespace fs = std::filesystem;
+using identify::ChannelSpec;
+using identify::LabDataError;
+using identify::LabDataSpec;
+using identify::Role;
+
+class LabData : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::path(::testing::TempDir()) /
+           ("shakearray_lab_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  fs::path write(const std::string& name, const std::string& text) const {
+    const fs::path p = dir_ / name;
+    std::ofstream(p, std::ios::binary) << text;
+    return p;
+  }
+  // A 200-sample record at 100 Hz: t, a sine in g, a cosine in kN.
+  std::string csv_text(char delim = ',') const {
+    std::string s = std::string("time") + delim + "acc" + delim + "force\n";
+    for (int k = 0; k < 200; ++k) {
+      const double t = k * 0.01;
+      s += std::to_string(t) + delim + std::to_string(std::sin(2.0 * M_PI * 3.0 * t)) + delim +
+           std::to_string(2.0 * std::cos(2.0 * M_PI * 3.0 * t)) + "\n";
+    }
+    return s;
+  }
+  static LabDataSpec spec(const fs::path& file) {
+    LabDataSpec s;
+    s.file = file;
+    s.channels = {{"a", "acc", Role::kAcceleration, "g", 1.0}, {"f", "force", Role::kForce, "kN", 0.5}};
+    return s;
+  }
+  std::string error_of(const LabDataSpec& s) const {
+    try {
+      (void)identify::read_lab_data(s);
+    } catch (const LabDataError& e) {
+      return e.what();
+    }
+    return "(no error)";
+  }
+  fs::path dir_;
+};
+
+TEST_F(LabData, CsvWithUnitsAndScales) {
+  const auto rec = identify::read_lab_data(spec(write("r.csv", csv_text())));
+  EXPECT_EQ(rec.samples, 200u);
+  EXPECT_NEAR(rec.fs_hz, 100.0, 1e-6);
+  EXPECT_NEAR(rec.channel("a").si[25], 9.80665 * std::sin(2.0 * M_PI * 3.0 * 0.25), 1e-4);
+  EXPECT_NEAR(rec.channel("f").si[0], 2.0 * 1e3 * 0.5, 1e-9);  // 2 kN, scale 0.5 -> 1000 N
+  EXPECT_LT(rec.jitter_worst, 1e-3);
+}
+
+TEST_F(LabData, MtsTextWithHeaderLinesAndAUnitsLine) {
+  std::string text = "MTS 793 Data Export\nStation: table 1\nTest: sine sweep\n";
+  text += "Time\tTable Acc\tActuator Force\ns\tg\tkN\n";
+  for (int k = 0; k < 200; ++k) {
+    const double t = k * 0.01;
+    text += std::to_string(t) + "\t" + std::to_string(std::sin(t * 10.0)) + "\t" + std::to_string(std::cos(t * 10.0)) + "\n";
+  }
+  LabDataSpec s;
+  s.file = write("export.txt", text);
+  s.time_column = "Time";
+  s.channels = {{"a", "Table Acc", Role::kAcceleration, "", 1.0}, {"f", "Actuator Force", Role::kForce, "", 1.0}};
+  const auto rec = identify::read_lab_data(s);
+  EXPECT_EQ(rec.format, "mts");
+  EXPECT_EQ(rec.channel("a").unit, "g");  // from the units line
+  EXPECT_NEAR(rec.channel("f").si[0], 1e3, 1e-9);
+}
+
+void write_vector(mat_t* mat, const char* name, const std::vector<double>& v) {
+  std::size_t dims[2] = {v.size(), 1};
+  matvar_t* var = Mat_VarCreate(name, MAT_C_DOUBLE, MAT_T_DOUBLE, 2, dims, const_cast<double*>(v.data()), 0);
+  ASSERT_NE(var, nullptr);
+  Mat_VarWrite(mat, var, MAT_COMPRESSION_NONE);
+  Mat_VarFree(var);
+}
+
+matvar_t* string_var(const std::string& s) {
+  std::size_t dims[2] = {1, s.size()};
+  return Mat_VarCreate(nullptr, MAT_C_CHAR, MAT_T_UINT8, 2, dims, const_cast<char*>(s.data()), 0);
+}
+
+matvar_t* double_var(const std::vector<double>& v) {
+  std::size_t dims[2] = {1, v.size()};
+  return Mat_VarCreate(nullptr, MAT_C_DOUBLE, MAT_T_DOUBLE, 2, dims, const_cast<double*>(v.data()), 0);
+}
+
+TEST_F(LabData, MatPlainVariablesV5AndV73) {
+  std::vector<double> t(300), a(300);
+  for (std::size_t k = 0; k < t.size(); ++k) t[k] = static_cast<double>(k) / 200.0, a[k] = std::sin(0.1 * static_cast<double>(k));
+  for (auto version : {MAT_FT_MAT5, MAT_FT_MAT73}) {
+    const fs::path p = dir_ / (version == MAT_FT_MAT5 ? "v5.mat" : "v73.mat");
+    mat_t* mat = Mat_CreateVer(p.c_str(), nullptr, version);
+    ASSERT_NE(mat, nullptr) << "libmatio cannot write " << p;
+    write_vector(mat, "time", t);
+    write_vector(mat, "acc", a);
+    Mat_Close(mat);
+    LabDataSpec s;
+    s.file = p;
+    s.channels = {{"a", "acc", Role::kAcceleration, "m/s2", 1.0}};
+    const auto rec = identify::read_lab_data(s);
+    EXPECT_EQ(rec.samples, 300u) << p;
+    EXPECT_NEAR(rec.fs_hz, 200.0, 1e-9) << p;
+    EXPECT_DOUBLE_EQ(rec.channel("a").si[7], a[7]) << p;
+  }
+}
+
+TEST_F(LabData, MatDspaceRecorderLayoutByNameAndPath) {
+  std::vector<double> t(256), a(256), d(256);
+  for (std::size_t k = 0; k < t.size(); ++k) {
+    t[k] = static_cast<double>(k) / 1024.0;
+    a[k] = std::sin(0.3 * static_cast<double>(k));
+    d[k] = 1e-3 * std::cos(0.3 * static_cast<double>(k));
+  }
+  const fs::path p = dir_ / "dspace.mat";
+  mat_t* mat = Mat_CreateVer(p.c_str(), nullptr, MAT_FT_MAT5);
+  ASSERT_NE(mat, nullptr);
+  const char* top_fields[] = {"X", "Y", "Description"};
+  const char* x_fields[] = {"Name", "Data"};
+  const char* y_fields[] = {"Name", "Path", "Data"};
+  std::size_t one[2] = {1, 1}, two[2] = {1, 2};
+  matvar_t* X = Mat_VarCreateStruct("X", 2, one, x_fields, 2);
+  Mat_VarSetStructFieldByName(X, "Name", 0, string_var("Time"));
+  Mat_VarSetStructFieldByName(X, "Data", 0, double_var(t));
+  matvar_t* Y = Mat_VarCreateStruct("Y", 2, two, y_fields, 3);
+  Mat_VarSetStructFieldByName(Y, "Name", 0, string_var("acc_table"));
+  Mat_VarSetStructFieldByName(Y, "Path", 0, string_var("Model Root/Sensors/acc_table"));
+  Mat_VarSetStructFieldByName(Y, "Data", 0, double_var(a));
+  Mat_VarSetStructFieldByName(Y, "Name", 1, string_var("disp"));
+  Mat_VarSetStructFieldByName(Y, "Path", 1, string_var("Model Root/Sensors/disp"));
+  Mat_VarSetStructFieldByName(Y, "Data", 1, double_var(d));
+  matvar_t* top = Mat_VarCreateStruct("test_run_042", 2, one, top_fields, 3);
+  Mat_VarSetStructFieldByName(top, "X", 0, X);
+  Mat_VarSetStructFieldByName(top, "Y", 0, Y);
+  Mat_VarSetStructFieldByName(top, "Description", 0, string_var("sine"));
+  Mat_VarWrite(mat, top, MAT_COMPRESSION_NONE);
+  Mat_VarFree(top);
+  Mat_Close(mat);
+  LabDataSpec s;
+  s.file = p;  // time = "time" finds X.Data
+  s.channels = {{"a", "acc_table", Role::kAcceleration, "m/s2", 1.0},
+                {"x", "Model Root/Sensors/disp", Role::kDisplacement, "m", 1.0}};
+  const auto rec = identify::read_lab_data(s);
+  EXPECT_NEAR(rec.fs_hz, 1024.0, 1e-6);
+  EXPECT_DOUBLE_EQ(rec.channel("a").si[5], a[5]);
+  EXPECT_DOUBLE_EQ(rec.channel("x").si[9], d[9]);
+  s.channels = {{"a", "acc_tabel", Role::kAcceleration, "m/s2", 1.0}};
+  const std::string e = error_of(s);
+  EXPECT_NE(e.find("no variable or dSPACE channel 'acc_tabel'"), std::string::npos) << e;
+  EXPECT_NE(e.find("acc_table"), std::string::npos) << e;  // lists what there is
+}
+
+TEST_F(LabData, EveryCheckNamesTheChannelAndTheSample) {
+  auto with = [&](const std::string& name, int line, const std::string& replacement) {
+    std::string text = csv_text();
+    std::size_t pos = 0;
+    for (int i = 0; i < line; ++i) pos = text.find('\n', pos) + 1;
+    const std::size_t end = text.find('\n', pos);
+    text.replace(pos, end - pos, replacement);
+    return spec(write(name, text));
+  };
+  // Row 51 (file line 52) is sample 51.
+  EXPECT_NE(error_of(with("back.csv", 51, "0.3,0.1,0.2")).find("not increasing at sample 51 (line 52)"), std::string::npos)
+      << error_of(with("back.csv", 51, "0.3,0.1,0.2"));
+  EXPECT_NE(error_of(with("nan.csv", 51, "0.5,nan,0.2")).find("channel 'a' is NaN at sample 51"), std::string::npos)
+      << error_of(with("nan.csv", 51, "0.5,nan,0.2"));
+  EXPECT_NE(error_of(with("txt.csv", 51, "0.5,abc,0.2")).find("txt.csv:52: column 'acc': 'abc' is not a number"),
+            std::string::npos);
+  // A gap: the time jumps 0.5 s.
+  std::string gap = "time,acc,force\n";
+  for (int k = 0; k < 200; ++k) gap += std::to_string(k * 0.01 + (k >= 100 ? 0.5 : 0.0)) + "," + std::to_string(std::sin(k * 0.2)) + ",1\n";
+  EXPECT_NE(error_of(spec(write("gap.csv", gap))).find("has a gap of 0.51 s"), std::string::npos) << error_of(spec(write("gap.csv", gap)));
+  // Clipping: the sine cut at 0.8 g.
+  std::string clip = "time,acc,force\n";
+  for (int k = 0; k < 200; ++k)
+    clip += std::to_string(k * 0.01) + "," + std::to_string(std::min(0.8, std::sin(k * 0.2))) + "," + std::to_string(std::cos(k * 0.3)) + "\n";
+  EXPECT_NE(error_of(spec(write("clip.csv", clip))).find("channel 'a' is clipped"), std::string::npos)
+      << error_of(spec(write("clip.csv", clip)));
+  // A missing column lists the columns there are; a unit that does not parse; a wrong quantity.
+  LabDataSpec s = spec(write("r.csv", csv_text()));
+  s.channels[0].column = "accel";
+  EXPECT_NE(error_of(s).find("no column 'accel' (the columns are: time, acc, force)"), std::string::npos) << error_of(s);
+  s = spec(write("r.csv", csv_text()));
+  s.channels[0].unit = "furlongs";
+  EXPECT_NE(error_of(s).find("channel 'a': unit 'furlongs' does not parse"), std::string::npos) << error_of(s);
+  s.channels[0].unit = "kN";
+  EXPECT_NE(error_of(s).find("unit 'kN' measures force; a channel of role acceleration needs a unit of acceleration"), std::string::npos) << error_of(s);
+}
+
+TEST(LabUnits, FactorsToSi) {
+  EXPECT_DOUBLE_EQ(identify::parse_unit("mm").to_si, 1e-3);
+  EXPECT_DOUBLE_EQ(identify::parse_unit("g").to_si, 9.80665);
+  EXPECT_DOUBLE_EQ(identify::parse_unit("bar").to_si, 1e5);
+  EXPECT_DOUBLE_EQ(identify::parse_unit("MPa").to_si, 1e6);
+  EXPECT_DOUBLE_EQ(identify::parse_unit("kN").to_si, 1e3);
+  EXPECT_EQ(identify::parse_unit("V").quantity, identify::Quantity::kDrive);
+  EXPECT_THROW((void)identify::parse_unit("mN"), LabDataError);  // ambiguous once lowered
+  EXPECT_THROW((void)identify::parse_role("velocity"), LabDataError);
+}
+
+}  // namespace
+}  // namespace shakearray
