@@ -584,7 +584,10 @@ Config::IdentifySection Config::identify_section() const {
   if (s.max_iterations < 1 || s.max_iterations > 10000)
     throw ConfigError("identify.max_iterations = " + std::to_string(s.max_iterations) + " must be 1 to 10000");
   std::map<std::string, IdentifySection::Channel> channels;
-  for (const auto& [k, v] : c.values) {
+  for (const auto& kv : c.values) {
+    // (Not a structured binding: clang 14 cannot capture one in the lambda below.)
+    const std::string& k = kv.first;
+    const Value& v = kv.second;
     if (k.rfind("identify.channels.", 0) != 0) continue;
     const std::string rest = k.substr(18);
     const std::size_t dot = rest.find('.');

@@ -1,5 +1,9 @@
 #include "entries.hpp"
 
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -7,6 +11,7 @@
 #include "shakearray/core/config.hpp"
 #include "shakearray/core/motion.hpp"
 #include "shakearray/core/record.hpp"
+#include "shakearray/identify/lab_data.hpp"
 
 namespace shakearray::fuzz {
 
@@ -46,6 +51,60 @@ void config(const std::uint8_t* data, std::size_t size) {
   } catch (const std::invalid_argument&) {
   } catch (const std::runtime_error&) {
   }
+}
+
+namespace {
+identify::LabDataSpec lab_spec(const std::string& file, bool with_time) {
+  identify::LabDataSpec spec;
+  spec.file = file;
+  spec.time_column = with_time ? "1" : "";
+  spec.sample_rate_hz = 100.0;
+  spec.channels = {{"u", "2", identify::Role::kDrive, "V", 0.1}, {"a", "3", identify::Role::kAcceleration, "", 1.0}};
+  return spec;
+}
+void after_read(const identify::LabRecord& r) {
+  if (!r.channels.empty() && r.samples >= 256)
+    identify::check_excitation(r.channels[0].si, r.fs_hz, 1.0, 0.4 * r.fs_hz, r.channels[0].name, "the fuzzer");
+}
+}  // namespace
+
+void lab_text(const std::uint8_t* data, std::size_t size) {
+  const std::string_view text(reinterpret_cast<const char*>(data), size);
+  for (const char* format : {"csv", "mts"})
+    for (bool with_time : {true, false}) {
+      try {
+        after_read(identify::parse_lab_text(lab_spec("fuzz-input", with_time), text, format));
+      } catch (const std::runtime_error&) {
+      } catch (const std::invalid_argument&) {
+      }
+    }
+}
+
+void lab_mat(const std::uint8_t* data, std::size_t size) {
+  // libmatio reads files only: the bytes go to a private temporary file.
+  std::string name = (std::filesystem::temp_directory_path() / "shakearray-fuzz-mat-XXXXXX").string();
+  char* path = name.data();
+  const int fd = mkstemp(path);
+  if (fd < 0) return;
+  std::FILE* f = fdopen(fd, "wb");
+  if (!f) {
+    close(fd);
+    return;
+  }
+  std::fwrite(data, 1, size, f);
+  std::fclose(f);
+  for (bool with_time : {true, false}) {
+    identify::LabDataSpec spec = lab_spec(path, with_time);
+    spec.format = "mat";
+    spec.time_column = with_time ? "time" : "";
+    spec.channels = {{"u", "drive", identify::Role::kDrive, "V", 1.0}, {"a", "acc", identify::Role::kAcceleration, "g", 1.0}};
+    try {
+      after_read(identify::read_lab_data(spec));
+    } catch (const std::runtime_error&) {
+    } catch (const std::invalid_argument&) {
+    }
+  }
+  std::remove(path);
 }
 
 }  // namespace shakearray::fuzz

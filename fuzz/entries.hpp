@@ -17,4 +17,11 @@ void record(const std::uint8_t* data, std::size_t size);
 /// The bytes as a TOML configuration overlaid on the default, then every section read.
 void config(const std::uint8_t* data, std::size_t size);
 
+/// The bytes as a lab record (identify/lab_data.hpp), CSV and MTS text, with a time column
+/// and without, then the excitation check on its first channel.
+void lab_text(const std::uint8_t* data, std::size_t size);
+
+/// The bytes as a .mat file (libmatio), plain variables and the dSPACE layout.
+void lab_mat(const std::uint8_t* data, std::size_t size);
+
 }  // namespace shakearray::fuzz

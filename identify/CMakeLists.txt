@@ -9,6 +9,7 @@ add_library(shakearray_identify STATIC
   lab_data.cpp
   modal.cpp
   support.cpp
+  synthetic.cpp
   transfer.cpp)
 shakearray_library(shakearray_identify identify)
 target_link_libraries(shakearray_identify PUBLIC shakearray_core Ceres::ceres PRIVATE PkgConfig::MATIO)

@@ -9,8 +9,8 @@ cd "$(dirname "$0")/.."
 seconds=${1:-60}
 cmake -S . -B build-fuzz -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSHAKEARRAY_FUZZ=ON \
   -DSHAKEARRAY_BUILD_TESTS=OFF >/dev/null
-cmake --build build-fuzz -j2 --target fuzz_record fuzz_config
-for target in record config; do
+cmake --build build-fuzz -j2 --target fuzz_record fuzz_config fuzz_lab_text fuzz_lab_mat
+for target in record config lab_text lab_mat; do
   mkdir -p "build-fuzz/corpus/$target"
   echo "fuzz: $target for $seconds s"
   rc=0

@@ -41,6 +41,8 @@ void replay(const std::string& target, void (*entry)(const std::uint8_t*, std::s
 
 TEST(FuzzReplay, RecordParserTakesEveryKeptInput) { replay("record", &fuzz::record); }
 TEST(FuzzReplay, ConfigParserTakesEveryKeptInput) { replay("config", &fuzz::config); }
+TEST(FuzzReplay, LabTextReaderTakesEveryKeptInput) { replay("lab_text", &fuzz::lab_text); }
+TEST(FuzzReplay, LabMatReaderTakesEveryKeptInput) { replay("lab_mat", &fuzz::lab_mat); }
 
 }  // namespace
 }  // namespace shakearray

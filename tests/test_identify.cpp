@@ -7,7 +7,7 @@
 #include <numbers>
 #include <random>
 
-#include "identify_synthetic.hpp"
+#include "shakearray/identify/synthetic.hpp"
 #include "shakearray/core/plant.hpp"
 #include "shakearray/identify/identify.hpp"
 #include "test_support.hpp"
@@ -125,9 +125,9 @@ TEST(Identify, FitPercentAndWhitenessAgainstTheirDefinitions) {
 }
 
 TEST(Identify, HydraulicTimeDomainRecoversTheTable) {
-  testing::SyntheticTable s;
+  identify::SyntheticTable s;
   s.duration_s = 10.0;
-  const auto rec = testing::synthetic_table_record(Config(), s);
+  const auto rec = identify::synthetic_table_record(Config(), s);
   const FitResult r = identify::fit_hydraulic(rec, perturbed_start(Domain::kTime));
   expect_recovered(r, truth_of(bare_table()), 0.02);
   for (const auto& o : r.outputs) {
@@ -140,17 +140,17 @@ TEST(Identify, HydraulicTimeDomainRecoversTheTable) {
 }
 
 TEST(Identify, HydraulicFrequencyDomainRecoversTheTable) {
-  testing::SyntheticTable s;
+  identify::SyntheticTable s;
   s.duration_s = 20.0;
-  const auto rec = testing::synthetic_table_record(Config(), s);
+  const auto rec = identify::synthetic_table_record(Config(), s);
   const FitResult r = identify::fit_hydraulic(rec, perturbed_start(Domain::kFrequency, {"acceleration", "delta_p", "displacement"}));
   expect_recovered(r, truth_of(bare_table()), 0.02);
 }
 
 TEST(Identify, HydraulicWithSensorDynamicsEightParameters) {
-  testing::SyntheticTable s;
+  identify::SyntheticTable s;
   s.duration_s = 10.0;
-  const auto rec = testing::synthetic_table_record(Config(), s);
+  const auto rec = identify::synthetic_table_record(Config(), s);
   identify::HydraulicSpec h = perturbed_start(Domain::kTime);
   h.fit.push_back("sensor_hz");
   h.fit.push_back("sensor_zeta");
@@ -166,10 +166,10 @@ TEST(Identify, RecordOffTheControllersClockNeedsFohAndADelay) {
   // (foh), the staircase's half-sample lag (0.122 ms) is missing: the valve comes out
   // biased and the residuals are not white. With a fitted delay the parameters are
   // recovered and the delay is the half sample.
-  testing::SyntheticTable s;
+  identify::SyntheticTable s;
   s.duration_s = 10.0;
   s.record_fs_hz = 5000.0;
-  const auto rec = testing::synthetic_table_record(Config(), s);
+  const auto rec = identify::synthetic_table_record(Config(), s);
   identify::HydraulicSpec h = perturbed_start(Domain::kTime);
   h.common.hold = Hold::kFoh;
   const FitResult without = identify::fit_hydraulic(rec, h);
@@ -188,9 +188,9 @@ TEST(Identify, RecordOffTheControllersClockNeedsFohAndADelay) {
 
 TEST(Identify, AccelerationAloneCannotSeparateMassFromOilStiffness) {
   // a / u depends on k_q, M (V / 4 beta) and M K_ce only: M and beta/V move together.
-  testing::SyntheticTable s;
+  identify::SyntheticTable s;
   s.duration_s = 20.0;
-  const auto rec = testing::synthetic_table_record(Config(), s);
+  const auto rec = identify::synthetic_table_record(Config(), s);
   const FitResult r = identify::fit_hydraulic(rec, perturbed_start(Domain::kFrequency, {"acceleration"}));
   EXPECT_FALSE(parameter(r, "mass_kg").identifiable);
   EXPECT_FALSE(parameter(r, "oil_stiffness_pa_per_m3").identifiable);
@@ -200,10 +200,10 @@ TEST(Identify, AccelerationAloneCannotSeparateMassFromOilStiffness) {
 }
 
 TEST(Identify, UnexcitingRecordIsRefused) {
-  testing::SyntheticTable s;
+  identify::SyntheticTable s;
   s.duration_s = 10.0;
   s.band_hi_hz = 20.0;  // nothing near the valve's 100 Hz
-  const auto rec = testing::synthetic_table_record(Config(), s);
+  const auto rec = identify::synthetic_table_record(Config(), s);
   try {
     (void)identify::fit_hydraulic(rec, perturbed_start(Domain::kTime));
     FAIL() << "no error";
@@ -213,7 +213,7 @@ TEST(Identify, UnexcitingRecordIsRefused) {
   }
 }
 
-void expect_modes(const FitResult& r, const testing::SpecimenTruth& truth) {
+void expect_modes(const FitResult& r, const identify::SpecimenTruth& truth) {
   EXPECT_TRUE(r.solve.converged) << r.solve.termination;
   ASSERT_EQ(r.modes.size(), truth.frequency_hz.size());
   for (std::size_t m = 0; m < r.modes.size(); ++m) {
@@ -236,17 +236,17 @@ identify::ModalSpec three_modes(Domain d) {
 }
 
 TEST(Identify, SpecimenModesFromBaseExcitationInFrequency) {
-  testing::SyntheticSpecimen s;
-  testing::SpecimenTruth truth;
-  const auto rec = testing::synthetic_specimen_record(s, &truth);
+  identify::SyntheticSpecimen s;
+  identify::SpecimenTruth truth;
+  const auto rec = identify::synthetic_specimen_record(s, &truth);
   expect_modes(identify::fit_modal(rec, three_modes(Domain::kFrequency)), truth);
 }
 
 TEST(Identify, SpecimenModesFromBaseExcitationInTime) {
-  testing::SyntheticSpecimen s;
+  identify::SyntheticSpecimen s;
   s.duration_s = 40.0;
-  testing::SpecimenTruth truth;
-  const auto rec = testing::synthetic_specimen_record(s, &truth);
+  identify::SpecimenTruth truth;
+  const auto rec = identify::synthetic_specimen_record(s, &truth);
   identify::ModalSpec m = three_modes(Domain::kTime);
   m.common.hold = Hold::kZoh;  // the synthetic base acceleration is held
   m.common.segment_s = 4.0;
@@ -261,8 +261,8 @@ TEST(Identify, SpecimenModesFromBaseExcitationInTime) {
 }
 
 TEST(Identify, TransferRecoversGainPolesDelayAndBandwidth) {
-  testing::SyntheticTransfer s;
-  const auto rec = testing::synthetic_transfer_record(s);
+  identify::SyntheticTransfer s;
+  const auto rec = identify::synthetic_transfer_record(s);
   identify::TransferSpec t;
   t.poles = 2;
   t.common.input = "command";
@@ -286,9 +286,9 @@ TEST(Identify, TransferRecoversGainPolesDelayAndBandwidth) {
 }
 
 TEST(Identify, TransferRefusesTheTimeDomainAndTwoOutputs) {
-  testing::SyntheticTransfer s;
+  identify::SyntheticTransfer s;
   s.duration_s = 20.0;
-  const auto rec = testing::synthetic_transfer_record(s);
+  const auto rec = identify::synthetic_transfer_record(s);
   identify::TransferSpec t;
   t.common.input = "command";
   t.common.outputs = {"response"};
@@ -300,9 +300,9 @@ TEST(Identify, TransferRefusesTheTimeDomainAndTwoOutputs) {
 }
 
 TEST(Identify, NotConvergedIsSaidSo) {
-  testing::SyntheticTable s;
+  identify::SyntheticTable s;
   s.duration_s = 10.0;
-  const auto rec = testing::synthetic_table_record(Config(), s);
+  const auto rec = identify::synthetic_table_record(Config(), s);
   identify::HydraulicSpec h = perturbed_start(Domain::kFrequency);
   h.common.solver.max_iterations = 1;
   const FitResult r = identify::fit_hydraulic(rec, h);

@@ -8,7 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli_fixture.hpp"
-#include "identify_synthetic.hpp"
+#include "shakearray/identify/synthetic.hpp"
 
 namespace shakearray {
 namespace {
@@ -45,9 +45,9 @@ unit = "bar"
 class IdentifyCli : public Cli {
  protected:
   fs::path table_config(double duration_s, const std::string& extra = "") const {
-    testing::SyntheticTable s;
+    identify::SyntheticTable s;
     s.duration_s = duration_s;
-    const auto rec = testing::synthetic_table_record(Config(), s);
+    const auto rec = identify::synthetic_table_record(Config(), s);
     std::ofstream(dir_ / "lab.csv") << table_csv(rec);
     const fs::path cfg = dir_ / "identify.toml";
     std::ofstream(cfg) << "[identify]\ndata = \"" << (dir_ / "lab.csv").string()
@@ -94,9 +94,9 @@ TEST_F(IdentifyCli, HydraulicFromCsvWritesFitJsonTomlAndReportThatFreqTakes) {
 }
 
 TEST_F(IdentifyCli, TransferFromAnMtsTextExport) {
-  testing::SyntheticTransfer s;
+  identify::SyntheticTransfer s;
   s.duration_s = 30.0;
-  const auto rec = testing::synthetic_transfer_record(s);
+  const auto rec = identify::synthetic_transfer_record(s);
   std::string text = "MTS 793 export\nStation: array A\nTime\tCommand\tResponse\nsec\tm/s2\tm/s2\n";
   char line[120];
   for (std::size_t k = 0; k < rec.samples; ++k) {
@@ -123,10 +123,10 @@ TEST_F(IdentifyCli, TransferFromAnMtsTextExport) {
 }
 
 TEST_F(IdentifyCli, SpecimenModesFromAMatFile) {
-  testing::SyntheticSpecimen s;
+  identify::SyntheticSpecimen s;
   s.duration_s = 60.0;
-  testing::SpecimenTruth truth;
-  const auto rec = testing::synthetic_specimen_record(s, &truth);
+  identify::SpecimenTruth truth;
+  const auto rec = identify::synthetic_specimen_record(s, &truth);
   const fs::path mat_path = dir_ / "shake.mat";
   mat_t* mat = Mat_CreateVer(mat_path.c_str(), nullptr, MAT_FT_MAT73);
   ASSERT_NE(mat, nullptr);

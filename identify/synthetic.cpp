@@ -1,4 +1,4 @@
-#include "identify_synthetic.hpp"
+#include "shakearray/identify/synthetic.hpp"
 
 #include <cmath>
 #include <numeric>
@@ -8,9 +8,9 @@
 #include "shakearray/core/signal.hpp"
 #include "shakearray/core/state_space.hpp"
 
-namespace shakearray::testing {
+namespace shakearray::identify {
 
-identify::LabRecord synthetic_table_record(const Config& config, const SyntheticTable& s) {
+LabRecord synthetic_table_record(const Config& config, const SyntheticTable& s) {
   Config c = config.without_specimen();
   c.set("array.tables=1");
   const ModelParams params = c.model();
@@ -48,32 +48,29 @@ identify::LabRecord synthetic_table_record(const Config& config, const Synthetic
     const double rms = std::sqrt(std::inner_product(ch.begin(), ch.end(), ch.begin(), 0.0) / static_cast<double>(ch.size()));
     for (double& v : ch) v += noise * rms * g(rng);
   }
-  identify::LabRecord r;
+  LabRecord r;
   r.file = "synthetic";
   r.format = "synthetic";
   r.fs_hz = fs;
   r.samples = drive.size();
-  auto add = [&](const char* name, identify::Role role, std::vector<double> v) {
-    identify::LabChannel ch;
+  auto add = [&](const char* name, Role role, std::vector<double> v) {
+    LabChannel ch;
     ch.name = name;
     ch.column = name;
     ch.role = role;
-    ch.unit = identify::si_unit(identify::quantity_of(role));
+    ch.unit = si_unit(quantity_of(role));
     ch.si = std::move(v);
     r.channels.push_back(std::move(ch));
   };
-  add("drive", identify::Role::kDrive, drive);
-  add("displacement", identify::Role::kDisplacement, y[0]);
-  add("acceleration", identify::Role::kAcceleration, y[1]);
-  add("delta_p", identify::Role::kDeltaP, y[2]);
+  add("drive", Role::kDrive, drive);
+  add("displacement", Role::kDisplacement, y[0]);
+  add("acceleration", Role::kAcceleration, y[1]);
+  add("delta_p", Role::kDeltaP, y[2]);
   return r;
 }
 
-}  // namespace shakearray::testing
 
-namespace shakearray::testing {
-
-identify::LabRecord synthetic_specimen_record(const SyntheticSpecimen& s, SpecimenTruth* truth) {
+LabRecord synthetic_specimen_record(const SyntheticSpecimen& s, SpecimenTruth* truth) {
   Eigen::Matrix3d M = Eigen::Matrix3d::Zero(), K = Eigen::Matrix3d::Zero();
   for (int i = 0; i < 3; ++i) M(i, i) = s.masses_kg[i];
   for (int i = 0; i < 3; ++i) {  // storey i joins floor i-1 (the base for i = 0) and floor i
@@ -123,7 +120,7 @@ identify::LabRecord synthetic_specimen_record(const SyntheticSpecimen& s, Specim
   std::mt19937_64 rng(s.seed + 1);
   std::normal_distribution<double> g(0.0, 1.0);
   const double noise = std::pow(10.0, -s.snr_db / 20.0);
-  identify::LabRecord r;
+  LabRecord r;
   r.file = "synthetic specimen";
   r.format = "synthetic";
   r.fs_hz = s.fs_hz;
@@ -131,10 +128,10 @@ identify::LabRecord synthetic_specimen_record(const SyntheticSpecimen& s, Specim
   auto add = [&](std::string name, std::vector<double> v) {
     const double rms = std::sqrt(std::inner_product(v.begin(), v.end(), v.begin(), 0.0) / static_cast<double>(v.size()));
     for (double& e : v) e += noise * rms * g(rng);
-    identify::LabChannel ch;
+    LabChannel ch;
     ch.name = name;
     ch.column = name;
-    ch.role = identify::Role::kAcceleration;
+    ch.role = Role::kAcceleration;
     ch.unit = "m/s^2";
     ch.si = std::move(v);
     r.channels.push_back(std::move(ch));
@@ -144,11 +141,8 @@ identify::LabRecord synthetic_specimen_record(const SyntheticSpecimen& s, Specim
   return r;
 }
 
-}  // namespace shakearray::testing
 
-namespace shakearray::testing {
-
-identify::LabRecord synthetic_transfer_record(const SyntheticTransfer& s) {
+LabRecord synthetic_transfer_record(const SyntheticTransfer& s) {
   const double w = 2.0 * M_PI * s.frequency_hz;
   StateSpace sys;
   sys.A = Eigen::MatrixXd(2, 2);
@@ -174,14 +168,14 @@ identify::LabRecord synthetic_transfer_record(const SyntheticTransfer& s) {
   std::normal_distribution<double> g(0.0, 1.0);
   const double rms = std::sqrt(std::inner_product(y.begin(), y.end(), y.begin(), 0.0) / static_cast<double>(n));
   for (double& v : y) v += std::pow(10.0, -s.snr_db / 20.0) * rms * g(rng);
-  identify::LabRecord r;
+  LabRecord r;
   r.file = "synthetic transfer";
   r.format = "synthetic";
   r.fs_hz = s.fs_hz;
   r.samples = n;
-  r.channels.push_back({"command", "command", identify::Role::kReference, "m/s^2", u});
-  r.channels.push_back({"response", "response", identify::Role::kAcceleration, "m/s^2", y});
+  r.channels.push_back({"command", "command", Role::kReference, "m/s^2", u});
+  r.channels.push_back({"response", "response", Role::kAcceleration, "m/s^2", y});
   return r;
 }
 
-}  // namespace shakearray::testing
+}  // namespace shakearray::identify

@@ -1,7 +1,8 @@
 #pragma once
-// Synthetic lab records with known truth, made by the library's own plant (plant.hpp,
-// discretized by core's zero-order hold, state_space.hpp): independent of the fit's
-// templated model, its own discretization and its own exponential.
+// Synthetic lab records with known truth, for tests, benchmarks and trying the fits: made
+// by the library's own plant (plant.hpp, discretized by core's zero-order hold,
+// state_space.hpp) and by physical-coordinate models, independent of the fits' templated
+// models, their discretization and their exponential. Every generator is seeded.
 
 #include <cstdint>
 #include <string>
@@ -10,7 +11,7 @@
 #include "shakearray/core/config.hpp"
 #include "shakearray/identify/lab_data.hpp"
 
-namespace shakearray::testing {
+namespace shakearray::identify {
 
 struct SyntheticTable {
   double fs_hz = 4096.0;   // the loop's (and the drive's) clock
@@ -25,11 +26,8 @@ struct SyntheticTable {
 /// A bare table (the configuration's table 1) driven open-loop by band-limited noise:
 /// channels drive [1], displacement [m], acceleration [m/s^2], delta_p [Pa], all measured
 /// through the sensor (plant.hpp), with noise.
-[[nodiscard]] identify::LabRecord synthetic_table_record(const Config& config, const SyntheticTable& s);
+[[nodiscard]] LabRecord synthetic_table_record(const Config& config, const SyntheticTable& s);
 
-}  // namespace shakearray::testing
-
-namespace shakearray::testing {
 
 /// A 3-storey shear specimen on a table (masses, storey stiffnesses, modal damping ratios
 /// below), in physical coordinates: M z'' + C z' + K z = -M 1 a_b, absolute accelerations
@@ -48,11 +46,8 @@ struct SpecimenTruth {
   std::vector<double> frequency_hz, damping_ratio;  // by frequency
 };
 /// Channels: base, floor1, floor2, floor3 (acceleration, m/s^2).
-[[nodiscard]] identify::LabRecord synthetic_specimen_record(const SyntheticSpecimen& s, SpecimenTruth* truth);
+[[nodiscard]] LabRecord synthetic_specimen_record(const SyntheticSpecimen& s, SpecimenTruth* truth);
 
-}  // namespace shakearray::testing
-
-namespace shakearray::testing {
 
 /// K w^2 / (s^2 + 2 z w s + w^2) e^{-s tau}, tau whole samples, ZOH at fs, from a
 /// band-limited command (role reference) to a response (acceleration).
@@ -64,6 +59,6 @@ struct SyntheticTransfer {
   double snr_db = 30.0;
   std::uint64_t seed = 5;
 };
-[[nodiscard]] identify::LabRecord synthetic_transfer_record(const SyntheticTransfer& s);
+[[nodiscard]] LabRecord synthetic_transfer_record(const SyntheticTransfer& s);
 
-}  // namespace shakearray::testing
+}  // namespace shakearray::identify
