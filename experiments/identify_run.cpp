@@ -124,6 +124,7 @@ nlohmann::json fit_json(const IdentifyRun& run) {
   j["termination"] = f.solve.termination;
   j["iterations"] = f.solve.iterations;
   j["starts"] = f.solve.starts;
+  j["started_from"] = f.started_from;
   j["residuals"] = f.solve.residuals;
   j["residual_variance"] = f.solve.residual_variance;
   j["rank_deficient"] = f.solve.rank_deficient;
@@ -252,8 +253,12 @@ void write_identify_report(const IdentifyRun& run, const std::filesystem::path& 
     << g(run.record.fs_hz) << " Hz (" << g(static_cast<double>(run.record.samples) / run.record.fs_hz, 4)
     << " s; time-step jitter RMS " << g(100.0 * run.record.jitter_rms, 3) << " %, worst " << g(100.0 * run.record.jitter_worst, 3)
     << " %). Input `" << f.input << "`; band " << g(f.band_lo_hz) << "-" << g(f.band_hi_hz) << " Hz; " << f.domain
-    << " domain, " << f.hold << " hold. Ceres: " << f.solve.iterations << " iterations from " << f.solve.starts
-    << " start(s), " << f.solve.termination << "\n\n";
+    << " domain, " << f.hold << " hold. Ceres: " << f.solve.iterations << " iterations from " << f.started_from << " ("
+    << f.solve.starts << " start(s) in the reported solve); " << f.solve.termination << "\n\n";
+  r << "| channel | column | role | unit |\n|---|---|---|---|\n";
+  for (const identify::LabChannel& c : run.record.channels)
+    r << "| " << c.name << " | " << c.column << " | " << identify::to_string(c.role) << " | " << c.unit << " |\n";
+  r << "\n";
   if (!f.warnings.empty()) {
     r << "## Warnings\n\n";
     for (const std::string& w : f.warnings) r << "- " << w << "\n";
@@ -279,8 +284,9 @@ void write_identify_report(const IdentifyRun& run, const std::filesystem::path& 
     r << "\n";
   }
   r << "\n## Fit\n\nFit percent as MATLAB's `compare`, 100 (1 - |y - yhat| / |y - mean y|), of the fitted model simulated "
-       "on the record (time) and of the complex FRF over the band (frequency). Whiteness: the residual's "
-       "autocorrelation at lags 1-20 against the 99 % band.\n\n| output | time fit [%] | FRF fit [%] | residual white |\n"
+       "on the record (time) and of the complex FRF over the band (frequency; the H1 estimate's window flattens "
+       "peaks narrower than a few bins, which lowers it for lightly damped modes: the time fit is the direct one). "
+       "Whiteness: the residual's autocorrelation at lags 1-20 against the 99 % band.\n\n| output | time fit [%] | FRF fit [%] | residual white |\n"
        "|---|---|---|---|\n";
   for (const identify::OutputComparison& o : f.outputs)
     r << "| " << o.channel << " | " << g(o.fit_percent, 4) << " | " << g(o.frf_fit_percent, 4) << " | "

@@ -32,7 +32,14 @@
 #include <string>
 #include <vector>
 
+#include "shakearray/identify/lab_data.hpp"
+
 namespace shakearray::identify {
+
+/// The memory a solve may take: the Jacobian (residuals x parameters) and the Jets'
+/// buffer. A time-domain fit of a very long record is refused with this in the message
+/// (fit an excerpt, or in the frequency domain, whose size is the band's bins).
+inline constexpr double kSolveMemoryBudgetBytes = 4.0e9;
 
 struct ParameterSpec {
   std::string name, unit;
@@ -149,6 +156,11 @@ SolveOutcome solve(const Residuals& residuals, const std::vector<ParameterSpec>&
     begin.emplace_back();
     for (const ParameterSpec& s : specs) begin.back().push_back(s.start);
   }
+  const double bytes = static_cast<double>(residuals.count()) * (8.0 * static_cast<double>(specs.size()) + 200.0);
+  if (bytes > kSolveMemoryBudgetBytes)
+    throw LabDataError("the fit would need " + std::to_string(static_cast<long>(bytes / 1e9)) + " GB for " +
+                       std::to_string(residuals.count()) +
+                       " residuals (the budget is 4 GB): fit an excerpt of the record, or in the frequency domain");
   SolveOutcome best;
   best.cost = std::numeric_limits<double>::infinity();
   for (const std::vector<double>& start : begin) {

@@ -185,7 +185,11 @@ FitResult fit_hydraulic(const LabRecord& rec, const HydraulicSpec& spec) {
   const ModelResiduals<HydraulicModel> in_frequency(&model, &sig, &frf, 1.0 / rec.fs_hz, c.hold, delayed);
   SolveOutcome outcome = solve(in_frequency, specs, {}, c.solver);
   const ModelResiduals<HydraulicModel> in_time(&model, &sig, nullptr, 1.0 / rec.fs_hz, c.hold, delayed);
-  if (c.domain == Domain::kTime) outcome = solve(in_time, specs, {outcome.values}, c.solver);
+  result.started_from = "the configured values ([table], [valve], [sensor])";
+  if (c.domain == Domain::kTime) {
+    outcome = solve(in_time, specs, {outcome.values}, c.solver);
+    result.started_from = "the frequency-domain fit, itself started from the configured values";
+  }
   const ModelResiduals<HydraulicModel>& residuals = c.domain == Domain::kTime ? in_time : in_frequency;
   // The valve's and the sensors' poles multiply in every channel: a solution and its swap
   // fit equally. Keep the order of the starting values.

@@ -118,7 +118,8 @@ struct FitResult {
   std::size_t samples = 0;
   double band_lo_hz = 0.0, band_hi_hz = 0.0;
   SolveOutcome solve;
-  std::vector<FitParameter> parameters;  // also the fixed ones? no: only the fitted
+  std::string started_from;              // where the reported solve started, for the report
+  std::vector<FitParameter> parameters;  // the fitted ones (the rest stay at their configured values)
   std::vector<Mode> modes;               // specimen_modal, by frequency
   std::optional<TransferSummary> transfer;
   std::optional<TableParams> table;  // hydraulic: the config's table with the fitted values in

@@ -364,6 +364,7 @@ std::string sample_at(std::size_t i, const Columns& c) {
 
 void check_channel(const LabChannel& ch, const Columns& c, const std::string& file) {
   const std::vector<double>& x = ch.si;
+  if (x.empty()) throw LabDataError(file + ": channel '" + ch.name + "' has no samples");
   for (std::size_t i = 0; i < x.size(); ++i)
     if (!std::isfinite(x[i]))
       throw LabDataError(file + ": channel '" + ch.name + "' is " + (std::isnan(x[i]) ? "NaN" : "infinite") + " at " +
@@ -389,7 +390,8 @@ LabRecord assemble(const LabDataSpec& spec, const Columns& c, const std::string&
   std::size_t n = c.values.empty() ? 0 : c.values[0].size();
   const bool has_time = !spec.time_column.empty();
   if (has_time) {
-    const std::size_t j = column_index(c, spec.time_column, file, "time");
+    const std::size_t j = column_index(c, spec.time_column, file,
+                                       "the time (identify.time; set it to \"\" and give identify.sample_rate_hz for a record without one)");
     const std::vector<double>& t = c.values[j];
     n = t.size();
     if (n < 2) throw LabDataError(file + ": " + std::to_string(n) + " samples: too short to be a record");
@@ -421,6 +423,7 @@ LabRecord assemble(const LabDataSpec& spec, const Columns& c, const std::string&
       throw LabDataError(file + ": no time channel, so identify.sample_rate_hz must be given (> 0)");
     r.fs_hz = spec.sample_rate_hz;
   }
+  if (n < 2) throw LabDataError(file + ": " + std::to_string(n) + " samples: too short to be a record");
   if (!(r.fs_hz >= 1.0 && r.fs_hz <= 1.0e4))
     throw LabDataError(file + ": sample rate " + fmt(r.fs_hz) + " Hz is outside 1 Hz to 10 kHz");
   r.samples = n;

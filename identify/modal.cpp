@@ -145,7 +145,11 @@ FitResult fit_modal(const LabRecord& rec, const ModalSpec& spec) {
   const ModelResiduals<ModalModel> in_frequency(&model, &sig, &frf, ts, c.hold, false);
   SolveOutcome outcome = solve(in_frequency, specs, starts, c.solver);
   const ModelResiduals<ModalModel> in_time(&model, &sig, nullptr, ts, c.hold, false);
-  if (c.domain == Domain::kTime) outcome = solve(in_time, specs, {outcome.values}, c.solver);
+  result.started_from = "peak-picked modes, as picked and shifted by -5 % and +5 %";
+  if (c.domain == Domain::kTime) {
+    outcome = solve(in_time, specs, {outcome.values}, c.solver);
+    result.started_from = "the frequency-domain fit, itself started from peak-picked modes";
+  }
   const ModelResiduals<ModalModel>& residuals = c.domain == Domain::kTime ? in_time : in_frequency;
   residuals.compare_fitted(outcome.values, frf, &result);
   finish(outcome, &result);

@@ -127,6 +127,7 @@ FitResult fit_transfer(const LabRecord& rec, const TransferSpec& spec) {
       starts.push_back(s);
     }
   const ModelResiduals<TransferModel> residuals(&model, &sig, &frf, ts, c.hold, true);
+  result.started_from = "nine starts: the corner at 0.5, 1 and 2 times the -3 dB point of |H1|, each with three delays";
   const SolveOutcome outcome = solve(residuals, specs, starts, c.solver);
   residuals.compare_fitted(outcome.values, frf, &result);
   finish(outcome, &result);
