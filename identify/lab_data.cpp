@@ -222,6 +222,9 @@ std::vector<double> numeric_vector(matvar_t* v, const std::string& what) {
   }
   if (non_singleton > 1) throw LabDataError(what + " is a matrix; a channel is a vector");
   if (!v->data && n > 0) throw LabDataError(what + " holds no data");
+  // The dimensions must agree with the bytes read (a damaged file may claim more).
+  if (v->data_size <= 0 || n > v->nbytes / static_cast<std::size_t>(v->data_size))
+    throw LabDataError(what + " is damaged: its dimensions claim more values than it holds");
   std::vector<double> out(n);
   auto copy = [&](auto* p) {
     for (std::size_t i = 0; i < n; ++i) out[i] = static_cast<double>(p[i]);
@@ -246,6 +249,8 @@ std::string mat_string(matvar_t* v) {
   if (!v || v->class_type != MAT_C_CHAR || !v->data) return {};
   std::size_t n = 1;
   for (int k = 0; k < v->rank; ++k) n *= v->dims[k];
+  if (v->data_size <= 0) return {};
+  n = std::min(n, v->nbytes / static_cast<std::size_t>(v->data_size));  // never past what was read
   std::string s;
   if (v->data_size == 1) {
     s.assign(static_cast<const char*>(v->data), n);
