@@ -91,7 +91,7 @@ void lab_mat(const std::uint8_t* data, std::size_t size) {
     close(fd);
     return;
   }
-  std::fwrite(data, 1, size, f);
+  if (size > 0) std::fwrite(data, 1, size, f);
   std::fclose(f);
   for (bool with_time : {true, false}) {
     identify::LabDataSpec spec = lab_spec(path, with_time);

@@ -245,10 +245,38 @@ std::vector<double> numeric_vector(matvar_t* v, const std::string& what) {
   return out;
 }
 
-std::string mat_string(matvar_t* v) {
-  if (!v || v->class_type != MAT_C_CHAR || !v->data) return {};
+// Elements of a variable, from its dimensions.
+std::size_t elements_of(const matvar_t* v) {
   std::size_t n = 1;
   for (int k = 0; k < v->rank; ++k) n *= v->dims[k];
+  return n;
+}
+
+// A struct (array) whose field table is all there: libmatio's field getters index it by
+// the dimensions without checking, so a damaged file must be caught first.
+bool struct_whole(const matvar_t* v) {
+  if (!v || v->class_type != MAT_C_STRUCT || !v->data) return false;
+  const std::size_t cells = elements_of(v) * Mat_VarGetNumberOfFields(const_cast<matvar_t*>(v));
+  return cells > 0 && v->nbytes / sizeof(matvar_t*) >= cells;
+}
+
+// The field of element `index`, or null if the struct is damaged or has no such field.
+// Looked up here, not by Mat_VarGetStructFieldByName, which trusts a damaged file's field
+// table (a fuzzed file crashed it).
+matvar_t* field(matvar_t* v, const char* name, std::size_t index) {
+  if (!struct_whole(v) || index >= elements_of(v)) return nullptr;
+  const unsigned nfields = Mat_VarGetNumberOfFields(v);
+  char* const* names = Mat_VarGetStructFieldnames(v);
+  if (!names) return nullptr;
+  for (unsigned k = 0; k < nfields; ++k)
+    if (names[k] && std::string_view(names[k]) == name)
+      return static_cast<matvar_t**>(v->data)[index * nfields + k];
+  return nullptr;
+}
+
+std::string mat_string(matvar_t* v) {
+  if (!v || v->class_type != MAT_C_CHAR || !v->data) return {};
+  std::size_t n = elements_of(v);
   if (v->data_size <= 0) return {};
   n = std::min(n, v->nbytes / static_cast<std::size_t>(v->data_size));  // never past what was read
   std::string s;
@@ -269,7 +297,6 @@ Columns read_mat(const LabDataSpec& spec, std::vector<std::string> wanted, const
   f.mat = Mat_Open(spec.file.c_str(), MAT_ACC_RDONLY);
   if (!f.mat) throw LabDataError(file + ": not a MATLAB .mat file libmatio can open (v4, v5 or v7.3)");
   // The dSPACE layout: the first struct variable with fields X and Y.
-  std::map<std::string, std::vector<double>> found;
   std::vector<std::string> plain;
   // First every variable's name and class (reading a variable in the middle of this walk
   // would move libmatio's position in the file), then the dSPACE struct if there is one.
@@ -289,7 +316,7 @@ Columns read_mat(const LabDataSpec& spec, std::vector<std::string> wanted, const
     if (dspace.v) continue;
     MatVar full;
     full.v = Mat_VarRead(f.mat, name.c_str());
-    if (full.v && Mat_VarGetStructFieldByName(full.v, "X", 0) && Mat_VarGetStructFieldByName(full.v, "Y", 0)) {
+    if (field(full.v, "X", 0) && field(full.v, "Y", 0)) {
       dspace.v = full.v;
       full.v = nullptr;
     }
@@ -306,20 +333,16 @@ Columns read_mat(const LabDataSpec& spec, std::vector<std::string> wanted, const
     } else if (dspace.v) {
       const std::string where = file + ": dSPACE struct '" + std::string(dspace.v->name) + "'";
       if (name == "X" || name == "time") {
-        data = numeric_vector(Mat_VarGetStructFieldByName(Mat_VarGetStructFieldByName(dspace.v, "X", 0), "Data", 0),
-                              where + " X.Data");
+        data = numeric_vector(field(field(dspace.v, "X", 0), "Data", 0), where + " X.Data");
         got = true;
       } else {
-        matvar_t* y = Mat_VarGetStructFieldByName(dspace.v, "Y", 0);
-        std::size_t elems = 1;
-        if (y)
-          for (int k = 0; k < y->rank; ++k) elems *= y->dims[k];
-        for (std::size_t i = 0; y && i < elems && !got; ++i) {
-          const std::string n = mat_string(Mat_VarGetStructFieldByName(y, "Name", i));
-          const std::string p = mat_string(Mat_VarGetStructFieldByName(y, "Path", i));
+        matvar_t* y = field(dspace.v, "Y", 0);
+        const std::size_t elems = struct_whole(y) ? elements_of(y) : 0;
+        for (std::size_t i = 0; i < elems && !got; ++i) {
+          const std::string n = mat_string(field(y, "Name", i));
+          const std::string p = mat_string(field(y, "Path", i));
           if (name == n || name == p || (!p.empty() && name == p + "/" + n)) {
-            data = numeric_vector(Mat_VarGetStructFieldByName(y, "Data", i),
-                                  where + " Y(" + std::to_string(i + 1) + ") '" + n + "'");
+            data = numeric_vector(field(y, "Data", i), where + " Y(" + std::to_string(i + 1) + ") '" + n + "'");
             got = true;
           }
         }
@@ -329,12 +352,9 @@ Columns read_mat(const LabDataSpec& spec, std::vector<std::string> wanted, const
       std::string have;
       for (const std::string& p : plain) have += (have.empty() ? "" : ", ") + p;
       if (dspace.v) {
-        matvar_t* y = Mat_VarGetStructFieldByName(dspace.v, "Y", 0);
-        std::size_t elems = 1;
-        if (y)
-          for (int k = 0; k < y->rank; ++k) elems *= y->dims[k];
-        for (std::size_t i = 0; y && i < elems; ++i)
-          have += (have.empty() ? "" : ", ") + mat_string(Mat_VarGetStructFieldByName(y, "Name", i));
+        matvar_t* y = field(dspace.v, "Y", 0);
+        const std::size_t elems = struct_whole(y) ? elements_of(y) : 0;
+        for (std::size_t i = 0; i < elems; ++i) have += (have.empty() ? "" : ", ") + mat_string(field(y, "Name", i));
         have += (have.empty() ? "" : ", ") + std::string("X (dSPACE time)");
       }
       throw LabDataError(file + ": no variable or dSPACE channel '" + name + "' (there are: " + (have.empty() ? "none" : have) + ")");
