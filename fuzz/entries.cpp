@@ -46,6 +46,7 @@ void config(const std::uint8_t* data, std::size_t size) {
     (void)c.compensator_spec();
     (void)c.measured_signals();
     (void)c.simulation_output();
+    (void)c.identify_section();
     (void)c.resolved_json();
   } catch (const ConfigError&) {
   } catch (const std::invalid_argument&) {
