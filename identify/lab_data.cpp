@@ -403,7 +403,7 @@ void check_channel(const LabChannel& ch, const Columns& c, const std::string& fi
       if (x[i] == extreme && n++ == 0) first = i;
     if (n >= 8 && static_cast<double>(n) >= 1e-3 * static_cast<double>(x.size()))
       throw LabDataError(file + ": channel '" + ch.name + "' is clipped: " + std::to_string(n) + " samples sit at its " +
-                         (extreme == hi ? "maximum " : "minimum ") + fmt(extreme) + " " + si_unit(quantity_of(ch.role)) +
+                         (extreme == hi ? "maximum " : "minimum ") + fmt(extreme) + " " + si_unit(ch.quantity) +
                          ", the first at " + sample_at(first, c));
   }
 }
@@ -471,7 +471,8 @@ LabRecord assemble(const LabDataSpec& spec, const Columns& c, const std::string&
     } catch (const LabDataError& e) {
       throw LabDataError("channel '" + s.name + "': " + e.what());
     }
-    if (u.quantity != quantity_of(s.role))
+    ch.quantity = u.quantity;
+    if (u.quantity != quantity_of(s.role) && s.role != Role::kReference)
       throw LabDataError("channel '" + s.name + "': unit '" + ch.unit + "' measures " + to_string(u.quantity) +
                          "; a channel of role " + to_string(s.role) + " needs a unit of " + to_string(quantity_of(s.role)));
     if (!std::isfinite(s.scale) || s.scale == 0.0)

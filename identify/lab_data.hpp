@@ -54,10 +54,13 @@ struct Unit {
 /// Throws LabDataError naming the text and the units known.
 [[nodiscard]] Unit parse_unit(std::string_view text);
 
-/// What a channel measures. The role fixes the quantity its unit must have.
+/// What a channel measures. The role fixes the quantity its unit must have, but for
+/// `reference` (a command or reference signal), which takes a unit of any quantity.
 enum class Role { kDrive, kDisplacement, kAcceleration, kDeltaP, kForce, kReference };
 [[nodiscard]] Role parse_role(std::string_view text);  // throws LabDataError
 [[nodiscard]] const char* to_string(Role r) noexcept;
+/// The quantity a role's unit must measure (reference: acceleration, its usual quantity, but
+/// any is taken).
 [[nodiscard]] Quantity quantity_of(Role r) noexcept;
 
 struct ChannelSpec {
@@ -83,6 +86,7 @@ struct LabChannel {
   Role role = Role::kAcceleration;
   std::string unit;  // as given (the file's or the config's)
   std::vector<double> si;
+  Quantity quantity = Quantity::kAcceleration;  // what the unit measures; si is in its SI unit
 };
 
 struct LabRecord {

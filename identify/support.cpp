@@ -121,7 +121,7 @@ void compare(const Signals& s, const MeasuredFrf* frf, const std::vector<std::ve
   for (std::size_t j = 0; j < s.outputs.size(); ++j) {
     OutputComparison o;
     o.channel = s.outputs[j]->name;
-    o.unit = si_unit(quantity_of(s.outputs[j]->role));
+    o.unit = si_unit(s.outputs[j]->quantity);
     o.measured = s.outputs[j]->si;
     o.model = yhat[j];
     o.fit_percent = fit_percent(o.measured, o.model);

@@ -58,7 +58,8 @@ LabRecord synthetic_table_record(const Config& config, const SyntheticTable& s) 
     ch.name = name;
     ch.column = name;
     ch.role = role;
-    ch.unit = si_unit(quantity_of(role));
+    ch.quantity = quantity_of(role);
+    ch.unit = si_unit(ch.quantity);
     ch.si = std::move(v);
     r.channels.push_back(std::move(ch));
   };

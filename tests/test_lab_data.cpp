@@ -68,6 +68,14 @@ TEST_F(LabData, CsvWithUnitsAndScales) {
   EXPECT_LT(rec.jitter_worst, 1e-3);
 }
 
+TEST_F(LabData, AReferenceTakesAUnitOfAnyQuantity) {
+  LabDataSpec s = spec(write("r.csv", csv_text()));
+  s.channels = {{"ref", "acc", Role::kReference, "mm", 1.0}};  // a displacement command
+  const auto rec = identify::read_lab_data(s);
+  EXPECT_EQ(rec.channel("ref").quantity, identify::Quantity::kLength);
+  EXPECT_NEAR(rec.channel("ref").si[25], 1e-3 * std::sin(2.0 * M_PI * 3.0 * 0.25), 1e-9);
+}
+
 TEST_F(LabData, MtsTextWithHeaderLinesAndAUnitsLine) {
   std::string text = "MTS 793 Data Export\nStation: table 1\nTest: sine sweep\n";
   text += "Time\tTable Acc\tActuator Force\ns\tg\tkN\n";
