@@ -5,6 +5,7 @@
 #include <numeric>
 #include <type_traits>
 
+#include "shakearray/core/validate.hpp"
 #include "shakearray/identify/identify.hpp"
 #include "shakearray/identify/support.hpp"
 
@@ -172,6 +173,23 @@ FitResult fit_hydraulic(const LabRecord& rec, const HydraulicSpec& spec) {
     specs.push_back(spec_of(i, model.fixed[i]));
   }
   if (specs.empty()) throw LabDataError("identify.fit: no parameter to fit");
+  // The band each requested parameter needs (at its starting value): the valve's and the
+  // sensors' corners inside it, and the oil column's frequency for M_T, beta/V, K_ce.
+  auto need = [&](std::size_t i, double f_hz, const std::string& what) {
+    if (model.index[i] < 0) return;
+    if (f_hz < c.band_lo_hz || f_hz > c.band_hi_hz)
+      throw LabDataError("identify.band_hz [" + check::format_value(c.band_lo_hz) + ", " + check::format_value(c.band_hi_hz) +
+                         "] Hz does not reach " + what + " (" + check::format_value(f_hz) + " Hz at the starting values), which " +
+                         kHydraulicParameters[i] + " needs: widen the band (and its excitation) or drop it from identify.fit");
+  };
+  const double f_oil = spec.start.oil_column_frequency_rad_s() / kTwoPi;
+  need(kValveHz, model.fixed[kValveHz], "the valve's corner");
+  need(kValveZeta, model.fixed[kValveHz], "the valve's corner");
+  need(kSensorHz, model.fixed[kSensorHz], "the sensors' corner");
+  need(kSensorZeta, model.fixed[kSensorHz], "the sensors' corner");
+  need(kMass, f_oil, "the oil column's frequency");
+  need(kStiffness, f_oil, "the oil column's frequency");
+  need(kKce, f_oil, "the oil column's frequency");
   for (const LabChannel* o : sig.outputs) model.roles.push_back(o->role);
   if (c.domain == Domain::kTime &&
       std::find(model.roles.begin(), model.roles.end(), Role::kDisplacement) != model.roles.end())

@@ -213,6 +213,23 @@ TEST(Identify, UnexcitingRecordIsRefused) {
   }
 }
 
+TEST(Identify, ABandThatMissesWhatAParameterNeedsIsRefused) {
+  identify::SyntheticTable s;
+  s.duration_s = 10.0;
+  const auto rec = identify::synthetic_table_record(Config(), s);
+  identify::HydraulicSpec h = perturbed_start(Domain::kFrequency);
+  h.common.band_hi_hz = 60.0;  // below the valve's 100 Hz (110 Hz at the start)
+  try {
+    (void)identify::fit_hydraulic(rec, h);
+    FAIL() << "no error";
+  } catch (const identify::LabDataError& e) {
+    EXPECT_NE(std::string(e.what()).find("does not reach the valve's corner"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("valve_hz"), std::string::npos) << e.what();
+  }
+  h.fit = {"mass_kg", "oil_stiffness_pa_per_m3", "kce_m5_per_n_s", "flow_gain_m3_per_s"};  // the valve fixed: fine
+  EXPECT_NO_THROW((void)identify::fit_hydraulic(rec, h));
+}
+
 void expect_modes(const FitResult& r, const identify::SpecimenTruth& truth) {
   EXPECT_TRUE(r.solve.converged) << r.solve.termination;
   ASSERT_EQ(r.modes.size(), truth.frequency_hz.size());
