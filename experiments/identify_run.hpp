@@ -11,7 +11,7 @@
 //                   alone do not give it); the other modes as comments.
 //   transfer        comments only: no configuration key holds a transfer function.
 // A fit that did not converge is written with "converged": false and a warning at the top
-// of the report, and `identify` exits 3.
+// of the report and of fit.toml; `identify` writes it to DIR.failed and exits 3.
 
 #include <filesystem>
 #include <nlohmann/json.hpp>

@@ -193,12 +193,17 @@ TEST_F(IdentifyCli, BadInputEndsInOneLineAndWritesNothing) {
   }
 }
 
-TEST_F(IdentifyCli, AFitThatDidNotConvergeIsMarkedAndExitsThree) {
-  const fs::path cfg = table_config(10.0, "domain = \"frequency\"\nmax_iterations = 1\n");
-  const fs::path out = dir_ / "nc";
-  const RunResult r = run({"identify", "--no-plots", "--config", cfg.string(), "--out", out.string()});
+TEST_F(IdentifyCli, AFitThatDidNotConvergeIsMarkedExitsThreeAndLeavesAnEarlierFit) {
+  const fs::path cfg = table_config(10.0, "domain = \"frequency\"\n");
+  const fs::path good = dir_ / "nc";
+  ASSERT_EQ(run({"identify", "--no-plots", "--config", cfg.string(), "--out", good.string()}).rc, 0);
+  const std::string good_json = slurp(good / "fit.json");
+  const RunResult r = run({"identify", "--no-plots", "--config", cfg.string(), "--set", "identify.max_iterations=1", "--out",
+                           good.string()});
   EXPECT_EQ(r.rc, 3) << r.err;
   EXPECT_NE(r.err.find("did not converge"), std::string::npos) << r.err;
+  EXPECT_EQ(slurp(good / "fit.json"), good_json);  // the earlier fit is untouched
+  const fs::path out = dir_ / "nc.failed";
   const auto j = nlohmann::json::parse(slurp(out / "fit.json"));
   EXPECT_EQ(j["converged"], false);
   EXPECT_EQ(j["status"], "not_converged");

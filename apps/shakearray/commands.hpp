@@ -20,6 +20,15 @@ struct CommandLine {
   bool plots = true;
 };
 
+/// Where a run that did not finish well (diverged, tripped, did not converge) writes what
+/// it has: DIR.failed beside DIR ("out/" is "out"), so that an earlier result in DIR stays.
+[[nodiscard]] inline std::filesystem::path failed_target(const std::filesystem::path& out) {
+  std::filesystem::path failed = out;
+  if (failed.filename().empty()) failed = failed.parent_path();
+  failed += ".failed";
+  return failed;
+}
+
 /// Built-in default, then --config, then every --set in order.
 [[nodiscard]] Config load_config(const CommandLine& cl);
 

@@ -9,14 +9,19 @@ namespace shakearray::app {
 
 int run_identify(const CommandLine& cl) {
   const Config config = load_config(cl);
+  // A fit that did not converge is written to DIR.failed, never over DIR (an earlier good
+  // fit stays), as simulate does with a run that diverged.
+  const std::filesystem::path failed = failed_target(cl.out);
   check_output_target(cl.out);
+  check_output_target(failed);
   const IdentifyRun run = shakearray::run_identify(config);
+  const identify::FitResult& f = run.fit;
   StagedOutput out(cl.out);
   write_text(out.file("fit.json"), fit_json(run).dump(2) + "\n");
   write_text(out.file("fit.toml"), fit_toml(run));
   write_identify_report(run, out.staging(), cl.plots);
+  if (!f.solve.converged) out.retarget(failed);
   out.commit();
-  const identify::FitResult& f = run.fit;
   for (const std::string& w : f.warnings) std::fprintf(stderr, "shakearray: warning: %s\n", w.c_str());
   if (!f.solve.converged) {
     std::fprintf(stderr, "shakearray: error: the %s fit did not converge (%s); its values, marked so, are in %s\n",

@@ -22,7 +22,7 @@ constexpr const char* kUsage =
     "  simulate  time-domain run on a record: DIR/time_history.csv, metrics.json, config.json,\n"
     "            PNGs (default DIR: simulate_out); exit 3 if the run diverged or tripped\n"
     "  identify  fit a model to a lab record ([identify]): DIR/fit.json, fit.toml, report.md, PNGs\n"
-    "            (default DIR: identify_out); exit 3 if the fit did not converge\n"
+    "            (default DIR: identify_out); exit 3 if the fit did not converge (into DIR.failed)\n"
     "  compensators  list every registered compensator with its parameters, units, defaults\n"
     "\n"
     "options:\n"

@@ -43,9 +43,7 @@ int run_simulate(const CommandLine& cl) {
   const Config::OutputOptions output = config.simulation_output();
   // A run that diverges or trips the interlock writes DIR.failed, never over DIR (an
   // earlier good result stays).
-  std::filesystem::path failed = cl.out;
-  if (failed.filename().empty()) failed = failed.parent_path();  // "out/" is "out"
-  failed += ".failed";
+  const std::filesystem::path failed = failed_target(cl.out);
   check_output_target(cl.out);
   check_output_target(failed);
   // The rows go to the CSV and to the figures' data as the run goes: nothing of the run
