@@ -140,6 +140,22 @@ std::size_t edit_distance(std::string_view a, std::string_view b) {
   return row[b.size()];
 }
 
+// A data file's path: as given if it exists or is absolute, else inside the shipped
+// datasets/ folder (resources.hpp) if it is there; otherwise as given, so that reading it
+// names it.
+std::filesystem::path as_given_or_shipped(std::filesystem::path p) {
+  std::error_code ec;
+  if (p.is_relative() && !std::filesystem::exists(p, ec)) {
+    try {
+      const std::filesystem::path shipped = resource_dir("datasets") / p;
+      if (std::filesystem::exists(shipped, ec)) return shipped;
+    } catch (const std::runtime_error&) {
+      // no datasets/ folder found
+    }
+  }
+  return p;
+}
+
 // Validation errors (std::invalid_argument) surface as configuration errors.
 template <class F>
 auto rethrow_as_config_error(F&& f) {
@@ -460,17 +476,7 @@ FrequencyGrid Config::frequency_grid() const {
 RecordSpec Config::record_spec() const {
   const Impl& c = *impl_;
   RecordSpec r;
-  r.path = c.text("simulate.record");
-  std::error_code ec;
-  if (r.path.is_relative() && !std::filesystem::exists(r.path, ec)) {
-    // Inside the shipped datasets/ folder (resources.hpp), if there is one.
-    try {
-      const std::filesystem::path shipped = resource_dir("datasets") / r.path;
-      if (std::filesystem::exists(shipped, ec)) r.path = shipped;
-    } catch (const std::runtime_error&) {
-      // none found: the path stays as given, and loading it names it
-    }
-  }
+  r.path = as_given_or_shipped(c.text("simulate.record"));
   r.format = c.text("simulate.record_format");
   r.unit = c.text("simulate.record_unit");
   r.unit_from_user = c.get("simulate.record_unit").origin.rfind("built-in default", 0) != 0;
@@ -538,15 +544,7 @@ Config::IdentifySection Config::identify_section() const {
   const Impl& c = *impl_;
   IdentifySection s;
   s.data = c.text("identify.data");
-  std::error_code ec;
-  if (!s.data.empty() && s.data.is_relative() && !std::filesystem::exists(s.data, ec)) {
-    try {
-      const std::filesystem::path shipped = resource_dir("datasets") / s.data;
-      if (std::filesystem::exists(shipped, ec)) s.data = shipped;
-    } catch (const std::runtime_error&) {
-      // none found: the path stays as given, and reading it names it
-    }
-  }
+  if (!s.data.empty()) s.data = as_given_or_shipped(s.data);
   s.format = c.text("identify.format");
   s.time_column = c.text("identify.time");
   s.sample_rate_hz = c.number("identify.sample_rate_hz");
