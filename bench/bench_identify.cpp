@@ -3,7 +3,7 @@
 //
 // The record is the bare table (identify/synthetic.hpp): 30 dB noise on acceleration and
 // delta p, the drive band-limited to 0.3-400 Hz. The fit starts 10 to 30 % off the truth
-// in every parameter (as tests/test_identify.cpp) and fits mass, beta/V, K_ce, k_q, the
+// in every parameter (identify::perturbed_table, as tests/test_identify.cpp) and fits mass, beta/V, K_ce, k_q, the
 // valve's and the sensors' frequency and damping. Timed: the whole fit_hydraulic call
 // (band checks, H1, the frequency-domain start, the time-domain fit, covariance, the
 // comparison); the record's generation is outside.
@@ -23,19 +23,8 @@ TEST_CASE("identify: hydraulic, 60 s at 4096 Hz, 8 parameters, time domain", "[i
   identify::SyntheticTable s;
   s.duration_s = 60.0;
   const identify::LabRecord rec = identify::synthetic_table_record(Config(), s);
-  Config c = Config().without_specimen();
-  c.set("array.tables=1");
-  const TableParams truth = c.model().tables[0];
   identify::HydraulicSpec h;
-  h.start = truth;
-  h.start.mass_kg *= 1.2;
-  h.start.bulk_modulus_pa *= 0.8;
-  h.start.flow_pressure_coefficient_m5_per_n_s *= 1.3;
-  h.start.flow_gain_m3_per_s *= 0.9;
-  h.start.valve.natural_frequency_hz *= 1.1;
-  h.start.valve.damping_ratio *= 0.85;
-  h.start.sensor.natural_frequency_hz *= 1.1;
-  h.start.sensor.damping_ratio *= 0.9;
+  h.start = identify::perturbed_table(identify::synthetic_table_truth(Config()), true);
   h.fit.push_back("sensor_hz");
   h.fit.push_back("sensor_zeta");
   h.common.input = "drive";

@@ -197,18 +197,11 @@ FitResult fit_hydraulic(const LabRecord& rec, const HydraulicSpec& spec) {
         "displacement in a time-domain output-error fit: the model integrates the drive, so a small error drifts; "
         "the frequency domain is safer for it");
   const MeasuredFrf frf = measured_frf(rec, c);  // fitted in the frequency domain, compared in both
-  // The frequency domain first; the time domain refines its result (the output error's
-  // landscape has narrow valleys: started far off, it can settle in a wrong one).
   const bool delayed = model.index[kDelay] >= 0 || model.fixed[kDelay] != 0.0;
   const ModelResiduals<HydraulicModel> in_frequency(&model, &sig, &frf, 1.0 / rec.fs_hz, c.hold, delayed);
-  SolveOutcome outcome = solve(in_frequency, specs, {}, c.solver);
   const ModelResiduals<HydraulicModel> in_time(&model, &sig, nullptr, 1.0 / rec.fs_hz, c.hold, delayed);
-  result.started_from = "the configured values ([table], [valve], [sensor])";
-  if (c.domain == Domain::kTime) {
-    outcome = solve(in_time, specs, {outcome.values}, c.solver);
-    result.started_from = "the frequency-domain fit, itself started from the configured values";
-  }
-  const ModelResiduals<HydraulicModel>& residuals = c.domain == Domain::kTime ? in_time : in_frequency;
+  SolveOutcome outcome = solve_in_domain(in_frequency, in_time, c.domain, specs, {}, c.solver,
+                                         "the configured values ([table], [valve], [sensor])", &result);
   // The valve's and the sensors' poles multiply in every channel: a solution and its swap
   // fit equally. Keep the order of the starting values.
   const int iv = model.index[kValveHz], is = model.index[kSensorHz];
@@ -233,7 +226,7 @@ FitResult fit_hydraulic(const LabRecord& rec, const HydraulicSpec& spec) {
                                           "reported in the order of their starting values (valve ") +
                               (started_below ? "below" : "above") + " sensor)");
   }
-  residuals.compare_fitted(outcome.values, frf, &result);
+  in_time.compare_fitted(outcome.values, frf, &result);
   finish(outcome, &result);
 
   std::array<double, kAll> q = full(outcome.values.data(), model.index, model.fixed);

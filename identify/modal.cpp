@@ -140,18 +140,11 @@ FitResult fit_modal(const LabRecord& rec, const ModalSpec& spec) {
     for (int m = 0; m < spec.modes; ++m) s[static_cast<std::size_t>(2 * m)] *= shift;
     starts.push_back(s);
   }
-  // The frequency domain from the peak-picked starts; the time domain then refines its
-  // result from that one start (the output error's valleys are narrow around each mode).
   const ModelResiduals<ModalModel> in_frequency(&model, &sig, &frf, ts, c.hold, false);
-  SolveOutcome outcome = solve(in_frequency, specs, starts, c.solver);
   const ModelResiduals<ModalModel> in_time(&model, &sig, nullptr, ts, c.hold, false);
-  result.started_from = "peak-picked modes, as picked and shifted by -5 % and +5 %";
-  if (c.domain == Domain::kTime) {
-    outcome = solve(in_time, specs, {outcome.values}, c.solver);
-    result.started_from = "the frequency-domain fit, itself started from peak-picked modes";
-  }
-  const ModelResiduals<ModalModel>& residuals = c.domain == Domain::kTime ? in_time : in_frequency;
-  residuals.compare_fitted(outcome.values, frf, &result);
+  const SolveOutcome outcome = solve_in_domain(in_frequency, in_time, c.domain, specs, starts, c.solver,
+                                               "peak-picked modes, as picked and shifted by -5 % and +5 %", &result);
+  in_time.compare_fitted(outcome.values, frf, &result);
   finish(outcome, &result);
 
   for (int m = 0; m < spec.modes; ++m) {

@@ -121,7 +121,8 @@ struct ModelResiduals {
     return true;
   }
 
-  /// The fitted model on the record: yhat per output, and the result's comparisons.
+  /// The fitted model on the record: yhat per output, and the result's comparisons (the
+  /// same whichever domain these residuals are in).
   void compare_fitted(const std::vector<double>& values, const MeasuredFrf& measured, FitResult* result) const {
     const DiscreteModelT<double> d = discretize(model->state_space(values.data()), ts, hold);
     std::vector<double> y;
@@ -137,5 +138,23 @@ struct ModelResiduals {
             result);
   }
 };
+
+/// The fit in the configured domain: in the frequency domain from `starts` (`starts_text`
+/// says what they are), and for the time domain then the output error from that result,
+/// whose landscape has narrow valleys (started far off it can settle in a wrong one).
+/// result->started_from says where the reported solve started.
+template <class Model>
+SolveOutcome solve_in_domain(const ModelResiduals<Model>& in_frequency, const ModelResiduals<Model>& in_time,
+                             Domain domain, const std::vector<ParameterSpec>& specs,
+                             const std::vector<std::vector<double>>& starts, const SolveOptions& opt,
+                             const std::string& starts_text, FitResult* result) {
+  SolveOutcome outcome = solve(in_frequency, specs, starts, opt);
+  result->started_from = starts_text;
+  if (domain == Domain::kTime) {
+    outcome = solve(in_time, specs, {outcome.values}, opt);
+    result->started_from = "the frequency-domain fit, itself started from " + starts_text;
+  }
+  return outcome;
+}
 
 }  // namespace shakearray::identify

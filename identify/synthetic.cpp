@@ -10,10 +10,33 @@
 
 namespace shakearray::identify {
 
-LabRecord synthetic_table_record(const Config& config, const SyntheticTable& s) {
+namespace {
+Config bare_single_table(const Config& config) {
   Config c = config.without_specimen();
   c.set("array.tables=1");
-  const ModelParams params = c.model();
+  return c;
+}
+}  // namespace
+
+TableParams synthetic_table_truth(const Config& config) { return bare_single_table(config).model().tables.at(0); }
+
+TableParams perturbed_table(const TableParams& truth, bool sensor) {
+  TableParams t = truth;
+  t.mass_kg *= 1.2;
+  t.bulk_modulus_pa *= 0.8;
+  t.flow_pressure_coefficient_m5_per_n_s *= 1.3;
+  t.flow_gain_m3_per_s *= 0.9;
+  t.valve.natural_frequency_hz *= 1.1;
+  t.valve.damping_ratio *= 0.85;
+  if (sensor) {
+    t.sensor.natural_frequency_hz *= 1.1;
+    t.sensor.damping_ratio *= 0.9;
+  }
+  return t;
+}
+
+LabRecord synthetic_table_record(const Config& config, const SyntheticTable& s) {
+  const ModelParams params = bare_single_table(config).model();
   const StateSpace plant = plant_state_space(params);
   const DiscreteSystem d = discretize_zoh(plant, 1.0 / s.fs_hz);
   const auto n = static_cast<std::size_t>(std::llround(s.duration_s * s.fs_hz));

@@ -28,6 +28,14 @@ struct SyntheticTable {
 /// through the sensor (plant.hpp), with noise.
 [[nodiscard]] LabRecord synthetic_table_record(const Config& config, const SyntheticTable& s);
 
+/// The table synthetic_table_record simulates: the configuration's table 1, bare.
+[[nodiscard]] TableParams synthetic_table_truth(const Config& config);
+
+/// Starting values 10 to 30 % off a table, as the tests and the benchmark start their fits:
+/// mass x1.2, beta x0.8, K_c x1.3, k_q x0.9, the valve's frequency x1.1 and damping x0.85,
+/// and with `sensor` the sensors' frequency x1.1 and damping x0.9.
+[[nodiscard]] TableParams perturbed_table(const TableParams& truth, bool sensor);
+
 
 /// A 3-storey shear specimen on a table (masses, storey stiffnesses, modal damping ratios
 /// below), in physical coordinates: M z'' + C z' + K z = -M 1 a_b, absolute accelerations

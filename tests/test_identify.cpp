@@ -31,11 +31,7 @@ const identify::FitParameter& parameter(const FitResult& r, const std::string& n
   throw std::runtime_error("no parameter " + name);
 }
 
-TableParams bare_table() {
-  Config c = Config().without_specimen();
-  c.set("array.tables=1");
-  return c.model().tables[0];
-}
+TableParams bare_table() { return identify::synthetic_table_truth(Config()); }
 
 // The truth of table 1 as the hydraulic fit names it.
 std::map<std::string, double> truth_of(const TableParams& t) {
@@ -49,16 +45,10 @@ std::map<std::string, double> truth_of(const TableParams& t) {
           {"sensor_zeta", t.sensor.damping_ratio}};
 }
 
-// Starting values 10 to 30 % off the truth.
+// Starting values 10 to 30 % off the truth (the sensors' at the truth: not fitted).
 identify::HydraulicSpec perturbed_start(Domain domain, std::vector<std::string> outputs = {"acceleration", "delta_p"}) {
   identify::HydraulicSpec h;
-  h.start = bare_table();
-  h.start.mass_kg *= 1.2;
-  h.start.bulk_modulus_pa *= 0.8;
-  h.start.flow_pressure_coefficient_m5_per_n_s *= 1.3;
-  h.start.flow_gain_m3_per_s *= 0.9;
-  h.start.valve.natural_frequency_hz *= 1.1;
-  h.start.valve.damping_ratio *= 0.85;
+  h.start = identify::perturbed_table(bare_table(), false);
   h.common.input = "drive";
   h.common.outputs = std::move(outputs);
   h.common.domain = domain;
@@ -154,8 +144,7 @@ TEST(Identify, HydraulicWithSensorDynamicsEightParameters) {
   identify::HydraulicSpec h = perturbed_start(Domain::kTime);
   h.fit.push_back("sensor_hz");
   h.fit.push_back("sensor_zeta");
-  h.start.sensor.natural_frequency_hz *= 1.1;
-  h.start.sensor.damping_ratio *= 0.9;
+  h.start = identify::perturbed_table(bare_table(), true);
   const FitResult r = identify::fit_hydraulic(rec, h);
   EXPECT_EQ(r.parameters.size(), 8u);
   expect_recovered(r, truth_of(bare_table()), 0.02);
