@@ -4,12 +4,15 @@
 #include <gtest/gtest.h>
 
 #include <sys/wait.h>
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
 #include <vector>
+
+#include "temp_folder.hpp"
 
 namespace shakearray {
 
@@ -33,15 +36,9 @@ struct RunResult {
   std::string out, err;
 };
 
-class Cli : public ::testing::Test {
+class Cli : public TempFolderTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::path(::testing::TempDir()) /
-           ("shakearray_cli_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
+  Cli() : TempFolderTest("cli") {}
 
   RunResult run(const std::vector<std::string>& args) const {
     std::string cmd = quote(SHAKEARRAY_BIN);
@@ -62,7 +59,14 @@ class Cli : public ::testing::Test {
       EXPECT_EQ(e.path().filename().string().find(".partial"), std::string::npos) << e.path();
   }
 
-  fs::path dir_;
+  // Bad input: exit 1, one line on stderr holding `expected`, and nothing left at `out`.
+  void expect_refused(const std::vector<std::string>& args, const std::string& expected, const fs::path& out) const {
+    const RunResult r = run(args);
+    EXPECT_EQ(r.rc, 1) << expected << ": " << r.err;
+    EXPECT_NE(r.err.find(expected), std::string::npos) << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    expect_no_output_left(out);
+  }
 };
 
 }  // namespace shakearray

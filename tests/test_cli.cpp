@@ -139,12 +139,8 @@ TEST_F(Cli, BadInputGivesOneLineNamingItAndLeavesNoOutput) {
       const fs::path out = dir_ / "out";
       std::vector<std::string> a{sub, "--no-plots", "--out", out.string()};
       a.insert(a.end(), args.begin(), args.end());
-      const RunResult r = run(a);
       SCOPED_TRACE(std::string(sub) + " " + args.back());
-      EXPECT_EQ(r.rc, 1);
-      EXPECT_NE(r.err.find(expected), std::string::npos) << r.err;
-      EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
-      expect_no_output_left(out);
+      expect_refused(a, expected, out);
     }
   for (const char* sub : {"freq", "paper", "simulate"}) {
     for (const auto& [args, expected] : cases) {
@@ -285,11 +281,8 @@ TEST_F(Cli, SimulateRefusesRunsThatCannotBeDoneBeforeStartingThem) {
   for (const auto& [sets, expected] : cases) {
     std::vector<std::string> args{"simulate", "--no-plots", "--out", (dir_ / "out").string()};
     for (const std::string& s : sets) args.insert(args.end(), {"--set", s});
-    const RunResult r = run(args);
-    EXPECT_EQ(r.rc, 1) << sets.front();
-    EXPECT_NE(r.err.find(expected), std::string::npos) << r.err;
-    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
-    expect_no_output_left(dir_ / "out");
+    SCOPED_TRACE(sets.front());
+    expect_refused(args, expected, dir_ / "out");
   }
 }
 

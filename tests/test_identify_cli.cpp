@@ -185,11 +185,7 @@ TEST_F(IdentifyCli, BadInputEndsInOneLineAndWritesNothing) {
     std::vector<std::string> args{"identify", "--no-plots", "--config", cfg.string()};
     for (const auto& s : c.sets) args.insert(args.end(), {"--set", s});
     args.insert(args.end(), {"--out", out.string()});
-    const RunResult r = run(args);
-    EXPECT_EQ(r.rc, 1) << c.expect << ": " << r.err;
-    EXPECT_NE(r.err.find(c.expect), std::string::npos) << r.err;
-    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
-    expect_no_output_left(out);
+    expect_refused(args, c.expect, out);
   }
 }
 

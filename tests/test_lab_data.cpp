@@ -8,6 +8,7 @@
 #include <fstream>
 
 #include "shakearray/identify/lab_data.hpp"
+#include "temp_folder.hpp"
 
 namespace shakearray {
 namespace {
@@ -18,15 +19,9 @@ using identify::LabDataError;
 using identify::LabDataSpec;
 using identify::Role;
 
-class LabData : public ::testing::Test {
+class LabData : public TempFolderTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::path(::testing::TempDir()) /
-           ("shakearray_lab_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
+  LabData() : TempFolderTest("lab") {}
   fs::path write(const std::string& name, const std::string& text) const {
     const fs::path p = dir_ / name;
     std::ofstream(p, std::ios::binary) << text;
@@ -56,7 +51,6 @@ class LabData : public ::testing::Test {
     }
     return "(no error)";
   }
-  fs::path dir_;
 };
 
 TEST_F(LabData, CsvWithUnitsAndScales) {

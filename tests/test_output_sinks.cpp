@@ -7,22 +7,16 @@
 #include <sstream>
 
 #include "shakearray/experiments/output.hpp"
+#include "temp_folder.hpp"
 
 namespace shakearray {
 namespace {
 
 namespace fs = std::filesystem;
 
-class Sinks : public ::testing::Test {
+class Sinks : public TempFolderTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::path(::testing::TempDir()) /
-           ("shakearray_sinks_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  fs::path dir_;
+  Sinks() : TempFolderTest("sinks") {}
 };
 
 std::vector<std::vector<double>> read_rows(const fs::path& p, std::string* header) {
