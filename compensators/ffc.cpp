@@ -23,7 +23,14 @@ const ParamTable<FfcParams>& FfcParams::table() {
       choice("force_signal", &FfcParams::force_signal, {"delta_p", "force"},
              "delta_p (A_p times the measured delta-P) or force (the actuator load cell)"),
       number("cutoff_hz", &FfcParams::cutoff_hz, "Hz", Range::above(0.0),
-             "corner of the third-order low pass that makes the inverse causal"),
+             "corner of the low pass that makes the inverse causal"),
+      flag("sensor_inverse", &FfcParams::sensor_inverse,
+           "include the inverse of the model's sensor dynamics, whose lag leaves part of the force uncompensated"),
+      flag("lag_compensation", &FfcParams::lag_compensation,
+           "a first-order lead cancelling the low pass's and the digital loop's hold and delay lag"),
+      text("model", &FfcParams::model,
+           "a model file (the fit.toml of shakearray identify) overlaid on the configuration for the inverse; "
+           "\"\" = the configured model"),
   };
   return t;
 }
@@ -48,21 +55,53 @@ cd ffc_filter(double cutoff_hz, cd s) {
   return std::pow(wc / (s + wc), 3);
 }
 
-StateSpace inverse_chain(const TableParams& t, const std::string& inverse, double cutoff_hz) {
-  const double wv = kTwoPi * t.valve.natural_frequency_hz, zv = t.valve.damping_ratio;
-  const double wc = kTwoPi * cutoff_hz;
-  const double b = t.bulk_modulus_pa, V = t.oil_volume_m3, A = t.piston_area_m2, M = t.mass_kg,
-               kce = t.total_flow_pressure_coefficient(), kq = t.flow_gain_m3_per_s;
-  // -C(s) L(s) in sections of at most second order (see the header for C).
-  const double k = V / (4.0 * b) / (A * kq) * wc * wc * wc / (wv * wv);
-  const StateSpace first = inverse == "free_table"
-                               ? second_order(1.0, 4.0 * b * kce / V, 4.0 * b * A * A / (M * V), wc, 0.0)
-                               : first_order(1.0, 4.0 * b * kce / V, wc);
-  const StateSpace valve = second_order(1.0, 2.0 * zv * wv, wv * wv, 2.0 * wc, wc * wc);
-  return series(series(first, valve), gain(-k));
+double hold_delay_s(int delay_samples, double fs) noexcept { return (delay_samples + 0.5) / fs; }
+
+InverseRealization inverse_realization(const FfcParams& p, int delay_samples, double fs) {
+  return {p.inverse, p.cutoff_hz, p.sensor_inverse, p.lag_compensation, hold_delay_s(delay_samples, fs)};
 }
 
-StateSpace ffc_realization(const ModelParams& model, const FfcParams& p) {
+namespace {
+// The lead's time constant: L's low-frequency lag plus the hold's.
+double lead_s(const InverseRealization& r) {
+  return r.filter_order() / (kTwoPi * r.cutoff_hz) + r.hold_delay_s;
+}
+cd sensor_inverse_at(const TableParams& t, cd s) {
+  const double ws = kTwoPi * t.sensor.natural_frequency_hz, zs = t.sensor.damping_ratio;
+  return (s * s + 2.0 * zs * ws * s + ws * ws) / (ws * ws);
+}
+}  // namespace
+
+cd realized_inverse(const TableParams& t, const InverseRealization& r, cd s) {
+  const double wc = kTwoPi * r.cutoff_hz;
+  cd c = ffc_inverse(t, r.inverse, s) * std::pow(wc / (s + wc), r.filter_order());
+  if (r.sensor_inverse) c *= sensor_inverse_at(t, s);
+  if (r.lag_compensation) c *= 1.0 + lead_s(r) * s;
+  return c;
+}
+
+StateSpace inverse_chain(const TableParams& t, const InverseRealization& r) {
+  const double wv = kTwoPi * t.valve.natural_frequency_hz, zv = t.valve.damping_ratio;
+  const double ws = kTwoPi * t.sensor.natural_frequency_hz, zs = t.sensor.damping_ratio;
+  const double wc = kTwoPi * r.cutoff_hz;
+  const double b = t.bulk_modulus_pa, V = t.oil_volume_m3, A = t.piston_area_m2, M = t.mass_kg,
+               kce = t.total_flow_pressure_coefficient(), kq = t.flow_gain_m3_per_s;
+  // -C(s) L(s) in sections of at most second order (see the header for C), each with its
+  // share of L's poles at -w_c.
+  double k = V / (4.0 * b) / (A * kq) * wc * wc * wc / (wv * wv);
+  StateSpace chain = r.inverse == "free_table" ? second_order(1.0, 4.0 * b * kce / V, 4.0 * b * A * A / (M * V), wc, 0.0)
+                                               : first_order(1.0, 4.0 * b * kce / V, wc);
+  chain = series(chain, second_order(1.0, 2.0 * zv * wv, wv * wv, 2.0 * wc, wc * wc));
+  if (r.sensor_inverse) {
+    chain = series(chain, second_order(1.0, 2.0 * zs * ws, ws * ws, 2.0 * wc, wc * wc));
+    k *= wc * wc / (ws * ws);
+  }
+  if (r.lag_compensation) chain = series(chain, first_order(lead_s(r) * wc, wc, wc));  // w_c (1 + tau s) / (s + w_c)
+  return series(chain, gain(-k));
+}
+
+StateSpace ffc_realization(const ModelParams& model, const FfcParams& p, int delay_samples, double fs) {
+  const InverseRealization how = inverse_realization(p, delay_samples, fs);
   std::vector<StateSpace> per_table;
   for (int i = 0; i < model.n_tables(); ++i) {
     const TableParams& t = model.tables[static_cast<std::size_t>(i)];
@@ -78,7 +117,7 @@ StateSpace ffc_realization(const ModelParams& model, const FfcParams& p) {
     force.inputs = {{tn + ".measured_acceleration", "m/s^2"},
                     {tn + (load_cell ? ".measured_force" : ".measured_delta_p"), load_cell ? "N" : "Pa"}};
     force.outputs = {{tn + ".interaction_force", "N"}};
-    StateSpace chain = series(force, inverse_chain(t, p.inverse, p.cutoff_hz));
+    StateSpace chain = series(force, inverse_chain(t, how));
     for (auto& st : chain.states) st.name = tn + ".ffc." + st.name;
     chain.inputs = force.inputs;
     chain.outputs = {{tn + ".drive_correction", "1"}};
@@ -87,8 +126,9 @@ StateSpace ffc_realization(const ModelParams& model, const FfcParams& p) {
   return append(per_table);
 }
 
-ForceFeedbackCompensator::ForceFeedbackCompensator(const ModelParams& model, const FfcParams& p, double fs)
-    : LtiCompensator(ffc_realization(model, p), fs), p_(p) {}
+ForceFeedbackCompensator::ForceFeedbackCompensator(const ModelParams& model, const FfcParams& p, double fs,
+                                                   int delay_samples)
+    : LtiCompensator(ffc_realization(model, p, delay_samples, fs), fs), p_(p) {}
 
 void register_ffc(CompensatorRegistry& r) {
   r.add(compensator_entry<FfcParams>(
@@ -96,7 +136,7 @@ void register_ffc(CompensatorRegistry& r) {
       "force feedback compensation (paper eqs. 12-15): the interaction force from the measured acceleration and "
       "delta-P or force, through an inverse of the valve-to-force path, fed back to the drive",
       FfcParams::table(), [](const FfcParams& p, const CompensatorContext& ctx) {
-        return std::make_unique<ForceFeedbackCompensator>(*ctx.model, p, ctx.sample_rate_hz);
+        return std::make_unique<ForceFeedbackCompensator>(*ctx.model, p, ctx.sample_rate_hz, ctx.delay_samples);
       }));
 }
 

@@ -17,9 +17,24 @@
 // free_table adds 1/(M_T s) F_T beyond it: see README, "Which inverse".
 //
 // Causal realization (time view, and the "realized" frequency view): C(s) L(s) with
-//   L(s) = (w_c / (s + w_c))^3,  w_c = 2 pi cutoff_hz,
-// third order because 1/G_sv makes both inverses improper by up to three degrees. The
+//   L(s) = (w_c / (s + w_c))^n,  w_c = 2 pi cutoff_hz,
+// n = 3 because 1/G_sv makes both inverses improper by up to three degrees. The
 // free_table inverse keeps its integrator (the 1/s of eq. 13) exactly.
+//
+// The sensor-aware realization adds, each by a flag:
+//   sensor_inverse     G_sen^-1(s) of the model's [sensor]: a_m and p_m reach FFC through
+//                      the sensors (plant.hpp), whose lag leaves part of the specimen's
+//                      force uncompensated (4.8 degrees at 9 Hz for Table 1's 150 Hz
+//                      sensors); n grows by 2.
+//   lag_compensation   a first-order lead (1 + tau s) with tau = n / w_c + (d + 1/2) / fs:
+//                      L lags like a delay n / w_c at low frequencies, and the digital loop's
+//                      hold and d computational delay samples (CompensatorContext) like
+//                      (d + 1/2) / fs; the lead cancels both to first order in w, leaving a
+//                      phase error of order (w / w_c)^3; n grows by 1. The hold term is the
+//                      digital loop's: in the continuous frequency view it is a lead of
+//                      (d + 1/2) / fs too many.
+// Built from an identified model (`model` = a fit.toml of `shakearray identify`, overlaid on
+// the configuration by the experiments layer, make_compensator), this is the fit-built FFC.
 
 #include <complex>
 #include <string>
@@ -35,6 +50,11 @@ struct FfcParams {
   double force_error = 0.0;              // gamma
   std::string force_signal = "delta_p";  // "delta_p" (A_p p_m) | "force" (load cell)
   double cutoff_hz = 300.0;              // of L(s)
+  bool sensor_inverse = false;           // include G_sen^-1 (above)
+  bool lag_compensation = false;         // the lead cancelling L's and the hold's lag (above)
+  /// A model file (fit.toml) overlaid on the configuration for this compensator's model;
+  /// "" = the configured model. Applied by make_compensator (experiments/run.hpp).
+  std::string model;
   /// Name, member, unit, limits and help of every field.
   [[nodiscard]] static const ParamTable<FfcParams>& table();
   /// The table's limits, and cutoff_hz below the Nyquist frequency.
@@ -47,17 +67,37 @@ struct FfcParams {
 /// L(s).
 [[nodiscard]] std::complex<double> ffc_filter(double cutoff_hz, std::complex<double> s);
 
-/// -C(s) L(s) for one table as a state space: input the force to compensate [N], output
-/// the drive correction [1]. Shared with the reaction force compensation (rfc.hpp).
-[[nodiscard]] StateSpace inverse_chain(const TableParams& table, const std::string& inverse, double cutoff_hz);
+/// How C(s) is realized (the header's causal realization and its two flags).
+struct InverseRealization {
+  std::string inverse = "given_motion";
+  double cutoff_hz = 300.0;
+  bool sensor_inverse = false, lag_compensation = false;
+  double hold_delay_s = 0.0;  // (d + 1/2) / fs, the lag the lead cancels besides L's
+  /// The order n of L(s).
+  [[nodiscard]] int filter_order() const noexcept { return 3 + (sensor_inverse ? 2 : 0) + (lag_compensation ? 1 : 0); }
+};
+/// The hold's and the computational delay's lag, (d + 1/2) / fs [s].
+[[nodiscard]] double hold_delay_s(int delay_samples, double sample_rate_hz) noexcept;
+/// FFC's realization of its inverse, in a loop of `delay_samples` at `sample_rate_hz`.
+[[nodiscard]] InverseRealization inverse_realization(const FfcParams& p, int delay_samples, double sample_rate_hz);
+
+/// The realized C(s) L(s) (times G_sen^-1 and the lead, as flagged) [1/N].
+[[nodiscard]] std::complex<double> realized_inverse(const TableParams& table, const InverseRealization& r,
+                                                    std::complex<double> s);
+
+/// -C(s) L(s) (times G_sen^-1 and the lead, as flagged) for one table as a state space:
+/// input the force to compensate [N], output the drive correction [1]. Shared with the
+/// reaction force compensation (rfc.hpp).
+[[nodiscard]] StateSpace inverse_chain(const TableParams& table, const InverseRealization& r);
 
 /// The realization for all tables: inputs per table a_m and p_m (or F_m), outputs the
 /// drive corrections.
-[[nodiscard]] StateSpace ffc_realization(const ModelParams& model, const FfcParams& p);
+[[nodiscard]] StateSpace ffc_realization(const ModelParams& model, const FfcParams& p, int delay_samples = 0,
+                                         double sample_rate_hz = 4096.0);
 
 class ForceFeedbackCompensator final : public LtiCompensator {
  public:
-  ForceFeedbackCompensator(const ModelParams& model, const FfcParams& p, double sample_rate_hz);
+  ForceFeedbackCompensator(const ModelParams& model, const FfcParams& p, double sample_rate_hz, int delay_samples = 0);
   [[nodiscard]] std::string_view name() const noexcept override { return "ffc"; }
   [[nodiscard]] const FfcParams& params() const noexcept { return p_; }
 

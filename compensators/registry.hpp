@@ -23,10 +23,13 @@ namespace shakearray {
 
 /// What a factory may use: the model (nominal parameters), the controller rate, the
 /// signals the loop measures.
+/// A compensator's string parameter named `model` is a model file (fit.toml) that
+/// make_compensator (experiments/run.hpp) overlays on the configuration to give `model`.
 struct CompensatorContext {
   const ModelParams* model = nullptr;
   double sample_rate_hz = 4096.0;
   std::vector<std::string> measured{"displacement", "velocity", "acceleration", "delta_p"};
+  int delay_samples = 0;  // the loop's computational delay (simulate.delay_samples)
 };
 
 struct CompensatorEntry {

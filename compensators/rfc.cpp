@@ -10,11 +10,17 @@ const ParamTable<RfcParams>& RfcParams::table() {
   static const ParamTable<RfcParams> t{
       choice("inverse", &RfcParams::inverse, {"given_motion", "free_table"}, "given_motion or free_table, as for ffc"),
       number("cutoff_hz", &RfcParams::cutoff_hz, "Hz", Range::above(0.0),
-             "corner of the third-order low pass that makes the inverse causal"),
+             "corner of the low pass that makes the inverse causal"),
       number("mass_error", &RfcParams::mass_error, "1", Range::half_open(-0.9, 10.0),
              "relative error of the model specimen's mass"),
       number("stiffness_error", &RfcParams::stiffness_error, "1", Range::half_open(-0.9, 10.0),
              "relative error of the model specimen's stiffness"),
+      flag("sensor_inverse", &RfcParams::sensor_inverse, "include the inverse of the model's sensor dynamics (as ffc)"),
+      flag("lag_compensation", &RfcParams::lag_compensation,
+           "a first-order lead cancelling the low pass's and the digital loop's hold and delay lag (as ffc)"),
+      text("model", &RfcParams::model,
+           "a model file (fit.toml of shakearray identify) overlaid on the configuration for the model specimen and "
+           "the inverse; \"\" = the configured model"),
   };
   return t;
 }
@@ -24,7 +30,7 @@ void RfcParams::validate(double fs) const {
   check::below_nyquist("compensator", "cutoff_hz", cutoff_hz, fs);
 }
 
-StateSpace rfc_realization(const ModelParams& model, const RfcParams& p) {
+StateSpace rfc_realization(const ModelParams& model, const RfcParams& p, int delay_samples, double fs) {
   const Specimen& sp = model.specimen;
   const int N = model.n_tables();
   const Eigen::Index n = sp.interior_dofs(), nb = sp.boundary_dofs();
@@ -64,8 +70,9 @@ StateSpace rfc_realization(const ModelParams& model, const RfcParams& p) {
           {"table" + std::to_string(sp.attachment_tables[static_cast<std::size_t>(b)] + 1) + "." + kind, ""});
   for (int i = 0; i < N; ++i) s.outputs.push_back({"table" + std::to_string(i + 1) + ".specimen_force", "N"});
   std::vector<StateSpace> chains;
-  for (int i = 0; i < N; ++i)
-    chains.push_back(inverse_chain(model.tables[static_cast<std::size_t>(i)], p.inverse, p.cutoff_hz));
+  const InverseRealization how{p.inverse, p.cutoff_hz, p.sensor_inverse, p.lag_compensation,
+                               hold_delay_s(delay_samples, fs)};
+  for (int i = 0; i < N; ++i) chains.push_back(inverse_chain(model.tables[static_cast<std::size_t>(i)], how));
   StateSpace out = series(s, append(chains));
   out.inputs = s.inputs;
   out.outputs.clear();
@@ -79,7 +86,7 @@ void register_rfc(CompensatorRegistry& r) {
       "reaction force compensation (after Tang et al.): the specimen's force on each table from the theoretical "
       "specimen model and the measured table motion, through the FFC inverse",
       RfcParams::table(), [](const RfcParams& p, const CompensatorContext& ctx) {
-        return std::make_unique<ReactionForceCompensator>(*ctx.model, p, ctx.sample_rate_hz);
+        return std::make_unique<ReactionForceCompensator>(*ctx.model, p, ctx.sample_rate_hz, ctx.delay_samples);
       }));
 }
 

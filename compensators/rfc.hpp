@@ -11,6 +11,10 @@
 // x_m, v_m are the measured displacement and velocity of the attached tables. The model is
 // the configured specimen scaled by (1 + mass_error) and (1 + stiffness_error), damping
 // unchanged, to study model error. Works for any N and any specimen (matrix form too).
+// sensor_inverse and lag_compensation realize the inverse as ffc.hpp says (x_m and v_m
+// come through the sensors as a_m and p_m do); `model` is a model file (fit.toml: the
+// hydraulic fit's [table] and [valve], the modal fit's [specimen]) for the model specimen
+// and the inverse, overlaid on the configuration by make_compensator.
 
 #include "shakearray/compensators/ffc.hpp"
 
@@ -21,17 +25,20 @@ struct RfcParams {
   double cutoff_hz = 300.0;
   double mass_error = 0.0;       // relative error of the model's mass matrix
   double stiffness_error = 0.0;  // relative error of the model's stiffness matrix
+  bool sensor_inverse = false, lag_compensation = false;
+  std::string model;  // a model file overlaid on the configuration; "" = the configured model
   [[nodiscard]] static const ParamTable<RfcParams>& table();
   /// The table's limits, and cutoff_hz below the Nyquist frequency.
   void validate(double sample_rate_hz) const;
 };
 
-[[nodiscard]] StateSpace rfc_realization(const ModelParams& model, const RfcParams& p);
+[[nodiscard]] StateSpace rfc_realization(const ModelParams& model, const RfcParams& p, int delay_samples = 0,
+                                         double sample_rate_hz = 4096.0);
 
 class ReactionForceCompensator final : public LtiCompensator {
  public:
-  ReactionForceCompensator(const ModelParams& model, const RfcParams& p, double sample_rate_hz)
-      : LtiCompensator(rfc_realization(model, p), sample_rate_hz) {}
+  ReactionForceCompensator(const ModelParams& model, const RfcParams& p, double sample_rate_hz, int delay_samples = 0)
+      : LtiCompensator(rfc_realization(model, p, delay_samples, sample_rate_hz), sample_rate_hz) {}
   [[nodiscard]] std::string_view name() const noexcept override { return "rfc"; }
 };
 

@@ -5,6 +5,8 @@
 #include <cerrno>
 #include <charconv>
 #include <cstdlib>
+#include <fstream>
+#include <iterator>
 #include <map>
 #include <set>
 #include <vector>
@@ -329,6 +331,37 @@ void Config::merge_file(const std::filesystem::path& path) {
     throw ConfigError(path.string() + ":" + std::to_string(e.source().begin.line) +
                       ": malformed TOML: " + std::string(e.description()));
   }
+}
+
+namespace {
+// The sections a model fragment (fit.toml) may set.
+void check_model_fragment(const std::map<std::string, Value>& flat, const std::string& source) {
+  if (flat.empty())
+    throw ConfigError(source + " sets no model key: a model file needs [table], [valve], [sensor] or [specimen] keys "
+                      "(a transfer fit's fit.toml, or one whose parameters were all unidentifiable, has none)");
+  for (const auto& kv : flat) {
+    const std::string section = kv.first.substr(0, kv.first.find('.'));
+    if (section != "table" && section != "valve" && section != "sensor" && section != "specimen")
+      throw ConfigError(source + ": '" + kv.first +
+                        "' is not a model key (a model file sets [table], [valve], [sensor] and [specimen] only)");
+  }
+}
+}  // namespace
+
+void Config::merge_model_text(std::string_view toml, const std::string& source) {
+  const std::map<std::string, Value> flat = parse_toml(toml, source);
+  check_model_fragment(flat, source);
+  impl_->merge(flat);
+}
+
+void Config::merge_model_file(const std::filesystem::path& path) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec))
+    throw ConfigError("model file '" + path.string() + "' does not exist or is not a file");
+  std::ifstream in(path, std::ios::binary);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (!in.good() && !in.eof()) throw ConfigError("model file '" + path.string() + "' cannot be read");
+  merge_model_text(text, path.string());
 }
 
 void Config::set(std::string_view assignment) {

@@ -48,6 +48,11 @@ class Config {
   void merge_text(std::string_view toml, const std::string& source);
   /// Applies "key=value"; the value is TOML (3, 2.5e-3, "text", [1, 2]) or a bare word.
   void set(std::string_view assignment);
+  /// Overlays a model fragment, such as the fit.toml that `shakearray identify` writes:
+  /// keys of [table], [valve], [sensor] and [specimen] only. Throws ConfigError as
+  /// merge_file does, and for a key of another section or a fragment that sets no key.
+  void merge_model_file(const std::filesystem::path& path);
+  void merge_model_text(std::string_view toml, const std::string& source);
 
   /// This configuration with bare tables: specimen.model = "none", every specimen key
   /// back to its default (so that none is refused as set for a model that ignores it).

@@ -133,6 +133,11 @@ template <class P>
                                    std::string help) {
   return detail::field(std::move(name), member, "", Range{}, std::move(choices), std::move(help));
 }
+/// A free text, such as a file name.
+template <class P>
+[[nodiscard]] ParamField<P> text(std::string name, std::string P::*member, std::string help) {
+  return detail::field(std::move(name), member, "", Range{}, {}, std::move(help));
+}
 template <class P>
 [[nodiscard]] ParamField<P> flag(std::string name, bool P::*member, std::string help) {
   return detail::field(std::move(name), member, "", Range{}, {}, std::move(help));

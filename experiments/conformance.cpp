@@ -87,7 +87,10 @@ ConformanceReport check_conformance(const CompensatorRegistry& registry, const s
     Config config;
     config.set("array.tables=" + std::to_string(N));
     const ModelParams model = config.model();
-    CompensatorContext ctx{&model, fs, {"displacement", "velocity", "acceleration", "delta_p", "force"}};
+    CompensatorContext ctx;
+    ctx.model = &model;
+    ctx.sample_rate_hz = fs;
+    ctx.measured = {"displacement", "velocity", "acceleration", "delta_p", "force"};
     std::unique_ptr<Compensator> c;
     try {
       c = registry.create(name, opt.params, ctx);

@@ -7,7 +7,9 @@
 #include "shakearray/compensators/ffc.hpp"
 #include "shakearray/core/analytic.hpp"
 #include "shakearray/core/loop.hpp"
+#include "shakearray/experiments/identify_run.hpp"
 #include "shakearray/experiments/output.hpp"
+#include "shakearray/identify/synthetic.hpp"
 
 namespace shakearray::paper {
 
@@ -111,12 +113,139 @@ Curve measured_curve(const std::string& id, const std::string& label, const Conf
   return k;
 }
 
+// H11 and H12 of the digital loop at the configured rate (Simulator::digital_frf: hold,
+// delay and the compensator's discretization exactly), features refined on it.
+Curve digital_curve(const std::string& id, const std::string& label, const Config& c,
+                    std::unique_ptr<Compensator> comp, const std::vector<double>& f) {
+  Curve k = labelled(id, label);
+  const ModelParams p = c.model();
+  const Simulator sim(p, c.simulation_options(), std::move(comp));
+  try {
+    sim.require_digital_stable();
+  } catch (const UnstableLoopError& e) {
+    k.stable = false;
+    k.note = e.what();
+    return k;
+  }
+  for (double fk : f) {
+    const Eigen::MatrixXcd H = sim.digital_frf(fk);
+    k.h11.push_back(H(0, 0));
+    k.h12.push_back(H(1, 0));
+  }
+  const double fp = p.lumped->natural_frequency_hz;
+  const std::vector<double> m11 = to_db(k.h11), m12 = to_db(k.h12);
+  const auto exact = [&](int i, const FrfExtremum& coarse, bool maximize) {
+    if (!coarse.found()) return coarse;
+    std::size_t j = 0;
+    while (j + 1 < f.size() && f[j] < coarse.f_hz) ++j;
+    return refine_extremum([&](double fr) { return db(sim.digital_frf(fr)(i, 0)); }, coarse, f[j > 0 ? j - 1 : 0],
+                           f[std::min(j + 1, f.size() - 1)], maximize);
+  };
+  k.features.h11_peak = exact(0, highest_local_peak(f, m11, 0.5 * fp, 2.0 * fp), true);
+  k.features.h11_notch = exact(0, deepest_notch(f, m11, 0.5 * fp, 2.0 * fp), false);
+  k.features.h12_peak = exact(1, max_in_band(f, m12, 0.4, 50.0), true);
+  k.note = "digital loop at " + format_number(c.simulation_options().sample_rate_hz, "%g") + " Hz";
+  return k;
+}
+
 // |H| at f0 (nearest grid point) [dB].
 double db_at(const std::vector<double>& f, const std::vector<cd>& h, double f0) {
   std::size_t best = 0;
   for (std::size_t k = 0; k < f.size(); ++k)
     if (std::abs(f[k] - f0) < std::abs(f[best] - f0)) best = k;
   return db(h[best]);
+}
+
+constexpr const char* kFitBuiltRow = "the same on the fitted model: **fit-built**";
+constexpr const char* kFitBuiltGamma15Row = "fit-built, gamma = 15 %";
+
+// The fit-built FFC on `design`, in the loop of `c`.
+std::unique_ptr<Compensator> ffc_on(const ModelParams& design, const FfcParams& p, const Config& c) {
+  const SimulationOptions o = c.simulation_options();
+  p.validate(o.sample_rate_hz);
+  return std::make_unique<ForceFeedbackCompensator>(design, p, o.sample_rate_hz, o.delay_samples);
+}
+
+// The identification and the ladder of realizations (paper.hpp, FitBuiltSection).
+FitBuiltSection compute_fit_built(const Config& base, const std::vector<double>& f, ModelParams* fitted) {
+  FitBuiltSection fb;
+  identify::SyntheticTable st;  // 20 s of noise drive, 0.3-400 Hz, 30 dB SNR on every channel, seed 7
+  st.fs_hz = base.simulation_options().sample_rate_hz;
+  fb.record = format_number(st.duration_s, "%g") + " s of band-limited noise drive (" +
+              format_number(st.band_lo_hz, "%g") + "-" + format_number(st.band_hi_hz, "%g") + " Hz, RMS " +
+              format_number(st.drive_rms, "%g") + ") on the bare table 1 at " + format_number(st.fs_hz, "%g") +
+              " Hz, open loop; drive, acceleration and delta-P recorded through the sensors with noise at " +
+              format_number(st.snr_db, "%g") + " dB SNR (seed " + std::to_string(st.seed) + ")";
+  fb.truth = identify::synthetic_table_truth(base);
+  identify::HydraulicSpec spec;
+  spec.common.input = "drive";
+  spec.common.outputs = {"acceleration", "delta_p"};
+  spec.start = identify::perturbed_table(fb.truth, true);
+  spec.fit.insert(spec.fit.end(), {"sensor_hz", "sensor_zeta"});
+  IdentifyRun run;
+  run.record = identify::synthetic_table_record(base, st);
+  run.fit = identify::fit_hydraulic(run.record, spec);
+  if (!run.fit.solve.converged)
+    throw std::runtime_error("paper: the hydraulic fit of the synthetic table record did not converge (" +
+                             run.fit.solve.termination + ")");
+  fb.fit = run.fit;
+  fb.fit_toml = fit_toml(run);
+  Config overlaid = base;
+  overlaid.merge_model_text(fb.fit_toml, "the paper's fit.toml");
+  *fitted = overlaid.model();
+  fb.params.sensor_inverse = true;
+  fb.params.lag_compensation = true;
+  fb.params.model = "fit.toml";
+
+  // From the plain realization on the configured model to the fit-built one, and what
+  // moves it.
+  const ModelParams configured = base.model();
+  struct Step {
+    std::string label;
+    bool sensor, lag, on_fit;
+    std::vector<std::string> sets;  // on the configuration (the loop)
+    double cutoff_hz = 300.0, alpha = 0.0, gamma = 0.0;
+  };
+  const std::vector<Step> steps{
+      {"low pass only (the realized FFC above), configured model", false, false, false, {}},
+      {"+ sensor inverse", true, false, false, {}},
+      {"+ lag compensation only", false, true, false, {}},
+      {"+ sensor inverse + lag compensation, configured model", true, true, false, {}},
+      {kFitBuiltRow, true, true, true, {}},
+      {"fit-built, low pass at 500 Hz", true, true, true, {}, 500.0},
+      {"fit-built, low pass at 1000 Hz", true, true, true, {}, 1000.0},
+      {"fit-built, one sample of computational delay", true, true, true, {"simulate.delay_samples=1"}},
+      {"fit-built, alpha = 15 %", true, true, true, {}, 300.0, 0.15, 0.0},
+      {kFitBuiltGamma15Row, true, true, true, {}, 300.0, 0.0, 0.15},
+  };
+  const TableParams& t0 = configured.tables[0];
+  const double fs = base.simulation_options().sample_rate_hz;
+  const cd s1k(0.0, 2.0 * std::numbers::pi * 1000.0);
+  const double plain_1k = std::abs(realized_inverse(t0, inverse_realization(FfcParams{}, 0, fs), s1k));
+  for (const Step& st2 : steps) {
+    FfcParams p;
+    p.sensor_inverse = st2.sensor;
+    p.lag_compensation = st2.lag;
+    p.cutoff_hz = st2.cutoff_hz;
+    p.acceleration_error = st2.alpha;
+    p.force_error = st2.gamma;
+    const Config c = with(base, st2.sets);
+    const ModelParams& design = st2.on_fit ? *fitted : configured;
+    const Curve k = digital_curve("row", st2.label, c, ffc_on(design, p, c), f);
+    RealizationRow row;
+    row.label = st2.label;
+    row.stable = k.stable;
+    row.note = k.note;
+    if (k.stable) {
+      const Simulator sim(c.model(), c.simulation_options(), ffc_on(design, p, c));
+      row.h12_at_fp_db = db(sim.digital_frf(configured.lumped->natural_frequency_hz)(1, 0));
+      row.features = k.features;
+    }
+    const InverseRealization how = inverse_realization(p, c.simulation_options().delay_samples, fs);
+    row.gain_1khz_db = 20.0 * std::log10(std::abs(realized_inverse(design.tables[0], how, s1k)) / plain_1k);
+    fb.ladder.push_back(std::move(row));
+  }
+  return fb;
 }
 
 }  // namespace
@@ -288,6 +417,12 @@ CompensationSection compute_compensation_section(const Config& base, const TimeS
   };
   cs.ffc.curves[0].has_h12 = false;  // the bare tables do not couple
 
+  // FFC built from an identified model, in the digital loop.
+  ModelParams fitted;
+  cs.fit_built = compute_fit_built(base, f, &fitted);
+  cs.ffc.curves.push_back(digital_curve("fit", "TVC + FFC fit-built, sensor-aware (digital loop)", ffc,
+                                        ffc_on(fitted, cs.fit_built.params, base), f));
+
   // Figures 17-20.
   for (double e : {0.0, 0.05, 0.10, 0.15}) {
     const std::string pct = format_number(100.0 * e, "%g"), v = format_number(e, "%g");
@@ -320,6 +455,7 @@ CompensationSection compute_compensation_section(const Config& base, const TimeS
   // El Centro with the specimen under each compensator.
   for (const char* name : {"ffc", "rfc", "dob", "notch"})
     cs.runs.emplace(name, run_simulation(with(base, {std::string("compensator.name=") + name})));
+  cs.runs.emplace("ffc_fit", run_simulation(base, ffc_on(fitted, cs.fit_built.params, base)));
 
   // Headline numbers.
   Headline& h = cs.headline;
@@ -350,6 +486,21 @@ CompensationSection compute_compensation_section(const Config& base, const TimeS
   h.j2_bare_pct = tvc.bare.metrics.tables[0].acceleration.nrms_error_percent;
   h.j2_tvc_pct = tvc.with_specimen.metrics.tables[0].acceleration.nrms_error_percent;
   h.j2_ffc_pct = cs.run("ffc").metrics.tables[0].acceleration.nrms_error_percent;
+  h.j2_fit_pct = cs.run("ffc_fit").metrics.tables[0].acceleration.nrms_error_percent;
+  {
+    const Curve& fit_c = cs.ffc.at("fit");
+    for (const RealizationRow& row : cs.fit_built.ladder)
+      if (row.label == kFitBuiltRow)
+        h.h12_fit_at_fp_db = row.h12_at_fp_db;  // exactly at f_p
+      else if (row.label == kFitBuiltGamma15Row)
+        h.h12_fit_gamma15_peak_db = row.features.h12_peak.db;
+    h.h11_fit_distortion_db = fit_c.features.h11_distortion_db();
+    h.h11_fit_worst_db = 0.0;
+    for (std::size_t k = 0; k < f.size(); ++k)
+      if (f[k] >= 0.5 * cs.fp_hz && f[k] <= 2.0 * cs.fp_hz)
+        h.h11_fit_worst_db = std::max(h.h11_fit_worst_db, std::abs(db(fit_c.h11[k])));
+    h.fit_sample_rate_hz = base.simulation_options().sample_rate_hz;
+  }
   h.free_table_stable = cs.ffc.at("free").stable;
   h.free_table_note = cs.ffc.at("free").note;
   return cs;

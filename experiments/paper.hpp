@@ -26,10 +26,12 @@
 #include <string>
 #include <vector>
 
+#include "shakearray/compensators/ffc.hpp"
 #include "shakearray/core/config.hpp"
 #include "shakearray/core/frf_features.hpp"
 #include "shakearray/core/state_space.hpp"
 #include "shakearray/experiments/run.hpp"
+#include "shakearray/identify/identify.hpp"
 
 namespace shakearray::paper {
 
@@ -107,21 +109,48 @@ struct Headline {
   [[nodiscard]] double bandwidth_lost_per_5pct_hz() const noexcept {
     return (bandwidth_gamma0_hz - bandwidth_gamma15_hz) / 3.0;
   }
-  double j2_bare_pct = 0.0, j2_tvc_pct = 0.0, j2_ffc_pct = 0.0;  // El Centro, table 1
+  double h12_fit_at_fp_db = 0.0;  // FFC fit-built, digital loop at the configured rate
+  double h12_fit_gamma15_peak_db = 0.0;  // the same at gamma = 15 %
+  double h11_fit_distortion_db = 0.0, h11_fit_worst_db = 0.0;  // its H11 peak - notch; max |H11| in [f_p/2, 2 f_p]
+  double fit_sample_rate_hz = 0.0;
+  double j2_bare_pct = 0.0, j2_tvc_pct = 0.0, j2_ffc_pct = 0.0, j2_fit_pct = 0.0;  // El Centro, table 1
   bool free_table_stable = false;
   std::string free_table_note;
+};
+
+/// One realization of FFC's inverse in the digital loop: what it leaves of H12 at f_p.
+struct RealizationRow {
+  std::string label;
+  bool stable = true;
+  double h12_at_fp_db = 0.0;
+  CurveFeatures features;  // of the digital loop's H11 and H12
+  double gain_1khz_db = 0.0;  // |realized inverse| at 1 kHz over the plain realization's: its noise gain
+  std::string note;
+};
+
+/// FFC built from an identified model: a synthetic lab record of the bare table (the
+/// configured table, identify/synthetic.hpp), the hydraulic fit with the sensors, and the
+/// sensor-aware realization (compensators/ffc.hpp) on the fitted model.
+struct FitBuiltSection {
+  std::string record;               // how the record was made
+  TableParams truth;                // the table the record simulates
+  identify::FitResult fit;
+  std::string fit_toml;             // what `shakearray identify` writes for it
+  FfcParams params;                 // the fit-built FFC's parameters (model = the fit)
+  std::vector<RealizationRow> ladder;  // from the plain realization to the fit-built one, and its limits
 };
 
 struct CompensationSection {
   std::vector<double> f_hz;
   double fp_hz = 0.0;
   double ffc_cutoff_hz = 0.0;
-  CurveSet ffc;         // bare, tvc, ffc, ideal, free, freeideal       (Figures 11-12)
+  CurveSet ffc;         // bare, tvc, ffc, ideal, free, freeideal, fit  (Figures 11-12)
   CurveSet alpha;       // a0, a5, a10, a15                             (Figures 17-18)
   CurveSet gamma;       // g0, g5, g10, g15                             (Figures 19-20)
   CurveSet baselines;   // tvc, ffc, rfc, dob, notch
   CurveSet robustness;  // g15, rfc_k15, rfc_m15, dob_m15
-  /// El Centro with the specimen, by name: ffc, rfc, dob, notch (TVC's are in TimeSection).
+  FitBuiltSection fit_built;
+  /// El Centro with the specimen, by name: ffc, ffc_fit, rfc, dob, notch (TVC's are in TimeSection).
   std::map<std::string, SimulationRun> runs;
   Headline headline;
   [[nodiscard]] const SimulationRun& run(const std::string& name) const;

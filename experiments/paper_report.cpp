@@ -358,6 +358,66 @@ std::string write_time_section(const TimeSection& ts, const StagedOutput& out, b
   return md;
 }
 
+// The fit-built FFC: the identification, and what limits H12 at f_p.
+std::string write_fit_built(const FitBuiltSection& fb, const Headline& h, const StagedOutput& out) {
+  write_text(out.file("fit.toml"), fb.fit_toml);
+  std::string md = "### FFC built from an identified model\n\n";
+  md +=
+      "The inverse above is built on the configured table, and its plain realization leaves the sensors' lag "
+      "(4.8 degrees at 9 Hz for 150 Hz, damping 0.7) and the low pass's (5.2 degrees at 300 Hz, third order) "
+      "uncompensated: a few per cent of the specimen's force, on which the specimen, no longer loaded by the "
+      "tables, resonates. Here FFC is built as a lab would build it: a hydraulic fit (`shakearray identify`, "
+      "identify/identify.hpp) of a record of the bare table, " +
+      fb.record +
+      ", with the sensors among the fitted parameters; then the sensor-aware realization "
+      "(compensators/ffc.hpp): the fitted sensors' inverse, and a lead that cancels the low pass's and the digital "
+      "loop's hold lag. The fit's `fit.toml` is in this folder; `shakearray simulate --set compensator.name=ffc "
+      "--set compensator.model=fit.toml --set compensator.sensor_inverse=true --set "
+      "compensator.lag_compensation=true` runs the same FFC.\n\n";
+  md += "| parameter | truth | fitted | std | identifiable |\n|---|---|---|---|---|\n";
+  const TableParams& t = fb.truth;
+  const auto truth_of = [&](const std::string& name) {
+    if (name == "mass_kg") return t.mass_kg;
+    if (name == "oil_stiffness_pa_per_m3") return t.bulk_modulus_pa / t.oil_volume_m3;
+    if (name == "kce_m5_per_n_s") return t.total_flow_pressure_coefficient();
+    if (name == "flow_gain_m3_per_s") return t.flow_gain_m3_per_s;
+    if (name == "valve_hz") return t.valve.natural_frequency_hz;
+    if (name == "valve_zeta") return t.valve.damping_ratio;
+    if (name == "sensor_hz") return t.sensor.natural_frequency_hz;
+    if (name == "sensor_zeta") return t.sensor.damping_ratio;
+    return std::nan("");
+  };
+  for (const auto& p : fb.fit.parameters)
+    md += "| " + p.name + " | " + num(truth_of(p.name), "%.6g") + " | " + num(p.value, "%.6g") + " | " +
+          (std::isfinite(p.std) ? num(p.std, "%.2g") : "-") + " | " + (p.identifiable ? "yes" : "no: " + p.note) +
+          " |\n";
+  md +=
+      "\nThe ladder below goes from the plain realization on the configured model to the fit-built FFC, each "
+      "row in the digital loop (Simulator::digital_frf: the hold, the delay and FFC's Tustin discretization "
+      "exactly), and then moves one thing at a time to show what limits it. The last column is the inverse's "
+      "gain at 1 kHz over the plain realization's, the price in sensor noise.\n\n";
+  md += "| realization | H12 at f_p | H12 peak (0.4-50 Hz) | H11 peak | H11 notch | gain at 1 kHz |\n"
+        "|---|---|---|---|---|---|\n";
+  for (const RealizationRow& r : fb.ladder) {
+    if (!r.stable) {
+      md += "| " + r.label + " | unstable: " + r.note + " | | | | |\n";
+      continue;
+    }
+    md += "| " + r.label + " | " + num(r.h12_at_fp_db) + " dB | " + cell(r.features.h12_peak) + " | " +
+          cell(r.features.h11_peak) + " | " + cell(r.features.h11_notch) + " | " + num(r.gain_1khz_db, "%+.1f") +
+          " dB |\n";
+  }
+  md += "\nThe fit-built FFC leaves H12 at " + num(h.h12_fit_at_fp_db, "%.1f") + " dB at f_p in the digital loop at " +
+        num(h.fit_sample_rate_hz, "%g") + " Hz, with H11 within " + num(h.h11_fit_worst_db, "%.1f") +
+        " dB over f_p/2 to 2 f_p (peak-notch " + num(h.h11_fit_distortion_db, "%.1f") +
+        " dB). What limits it: with the sensors and the lag cancelled, the residue is the low pass's magnitude "
+        "droop, of order (f_p / f_c)^2, and the fit's error; raising the low pass's corner lowers H12 further and "
+        "raises the noise gain. A computational delay is cancelled by the lead to first order. A sensor error "
+        "(alpha, gamma) is outside what any inverse can know, and sets the level at once, as the paper's "
+        "Figures 17-20 say.\n\n";
+  return md;
+}
+
 std::string write_compensation_section(const CompensationSection& cs, const TimeSection& tvc, const StagedOutput& out,
                                        bool plots) {
   const std::vector<double>& f = cs.f_hz;
@@ -376,7 +436,7 @@ std::string write_compensation_section(const CompensationSection& cs, const Time
   // Figures 11-12.
   write_curves(out, "section3_ffc.csv", f, cs.ffc.curves);
   if (plots) {
-    bode_pair(out, "section3_ffc.csv", cs.ffc.pick({"bare", "tvc", "ffc", "ideal"}), 11, 12,
+    bode_pair(out, "section3_ffc.csv", cs.ffc.pick({"bare", "tvc", "ffc", "ideal", "fit"}), 11, 12,
               "TVC and TVC + FFC with the specimen", "ffc");
     bode_pair(out, "section3_ffc.csv", cs.ffc.pick({"tvc", "ffc", "ideal", "free", "freeideal"}), 111, 121,
               "the two inverses, ideal and realized", "inverses");
@@ -387,7 +447,8 @@ std::string write_compensation_section(const CompensationSection& cs, const Time
   md +=
       "The two inverses, ideal and realized (the free_table curves appear only where the loop is stable):\n\n"
       "![inverses H11](fig111_inverses_H11.png)\n\n![inverses H12](fig121_inverses_H12.png)\n\n";
-  md += curve_table(cs.ffc.pick({"tvc", "ffc", "ideal", "free", "freeideal"}), f, fp);
+  md += curve_table(cs.ffc.pick({"tvc", "ffc", "ideal", "free", "freeideal", "fit"}), f, fp);
+  md += write_fit_built(cs.fit_built, h, out);
 
   // Figures 17-20.
   write_curves(out, "section5_alpha.csv", f, cs.alpha.curves);
@@ -465,7 +526,7 @@ std::string write_compensation_section(const CompensationSection& cs, const Time
     bode_pair(out, "section5_baselines.csv", cs.baselines.curves, 21, 22, "FFC and the three baselines", "baselines");
   const std::vector<std::pair<std::string, const SimulationRun*>> runs{
       {"TVC, no specimen", &tvc.bare}, {"TVC, with specimen", &tvc.with_specimen},
-      {"TVC + FFC", &cs.run("ffc")},   {"TVC + RFC", &cs.run("rfc")},
+      {"TVC + FFC", &cs.run("ffc")},   {"TVC + FFC fit-built", &cs.run("ffc_fit")}, {"TVC + RFC", &cs.run("rfc")},
       {"TVC + DOB", &cs.run("dob")},   {"TVC + adaptive notch", &cs.run("notch")}};
 
   // Headline numbers.
@@ -531,12 +592,17 @@ std::string headline_markdown(const Headline& h) {
         num(h.h12_ffc_peak.db, "%.1f") + " dB at " + num(h.h12_ffc_peak.f_hz, "%.1f") +
         " Hz remains, while H12 falls by " + num(h.h12_drop_5hz_db, "%.0f") + " dB at 5 Hz, " +
         num(h.h12_drop_2hz_db, "%.0f") + " dB at 2 Hz and " + num(h.h12_drop_0p1hz_db, "%.0f") + " dB at 0.1 Hz |\n";
+  md += "| H12 at f_p, TVC + FFC fit-built (identified model, sensor-aware; digital loop at " +
+        num(h.fit_sample_rate_hz, "%g") + " Hz) | -40 dB | " + num(h.h12_fit_at_fp_db, "%.1f") + " dB, H11 within " +
+        num(h.h11_fit_worst_db, "%.1f") + " dB over f_p/2 to 2 f_p; H12 peak " + num(h.h12_fit_gamma15_peak_db, "%.1f") +
+        " dB at gamma = 15 % (paper: -12 dB) |\n";
   md += "| H12 peak at gamma = 15 % | -12 dB | " + num(h.h12_gamma15_peak.db, "%.1f") + " dB |\n";
   md += "| H11 with alpha or gamma up to 15 % | within 3 dB | within " +
         num(std::max(h.h11_worst_alpha_db, h.h11_worst_gamma_db), "%.1f") + " dB |\n";
   md += "| bandwidth lost per 5 % of gamma | about 3 Hz | " + num(h.bandwidth_lost_per_5pct_hz(), "%.1f") + " Hz |\n";
   md += "| El Centro, table 1 NRMS error (J2) | (figures only) | TVC " + num(h.j2_tvc_pct, "%.1f") + " %, TVC + FFC " +
-        num(h.j2_ffc_pct, "%.1f") + " %, bare table " + num(h.j2_bare_pct, "%.1f") + " % |\n";
+        num(h.j2_ffc_pct, "%.1f") + " %, fit-built " + num(h.j2_fit_pct, "%.1f") + " %, bare table " +
+        num(h.j2_bare_pct, "%.1f") + " % |\n";
   return md;
 }
 

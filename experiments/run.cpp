@@ -20,7 +20,22 @@ std::unique_ptr<Compensator> make_compensator(const Config& config, const ModelP
   CompensatorContext ctx;
   ctx.model = &model;
   ctx.sample_rate_hz = fs;
+  ctx.delay_samples = config.simulation_options().delay_samples;
   ctx.measured = config.measured_signals();
+  // A model file: the compensator is designed on the configuration overlaid by it.
+  ModelParams design;
+  if (const auto it = spec.params.find("model"); it != spec.params.end()) {
+    if (const auto* path = std::get_if<std::string>(&it->second); path && !path->empty()) {
+      Config overlaid = config;
+      try {
+        overlaid.merge_model_file(*path);
+        design = overlaid.model();
+      } catch (const std::exception& e) {
+        throw std::invalid_argument("compensator.model: " + std::string(e.what()));
+      }
+      ctx.model = &design;
+    }
+  }
   return registry().create(spec.name, spec.params, ctx);
 }
 
@@ -68,11 +83,15 @@ void check_run_budget(std::size_t samples, int n_tables, double sample_rate_hz, 
 }
 
 SimulationRun run_simulation(const Config& config, RunSink* sink) {
+  return run_simulation(config, make_compensator(config, config.model(), config.simulation_options().sample_rate_hz),
+                        sink);
+}
+
+SimulationRun run_simulation(const Config& config, std::unique_ptr<Compensator> compensator, RunSink* sink) {
   const ModelParams params = config.model();
   const SimulationOptions options = config.simulation_options();
   const MotionProcessing processing = config.motion_processing();
   const Config::OutputOptions output = config.simulation_output();
-  std::unique_ptr<Compensator> compensator = make_compensator(config, params, options.sample_rate_hz);
   // An unstable loop is refused before it runs, as `freq` refuses it: the continuous loop
   // with an LTI compensator, or TVC alone under an adaptive one.
   require_stable(build_closed_loop(params, compensator ? compensator->realization() : nullptr));

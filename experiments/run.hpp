@@ -21,8 +21,11 @@ namespace shakearray {
 /// before it runs anything.
 [[nodiscard]] CompensatorRegistry& registry();
 
-/// The configured compensator (nullptr for "none"); throws std::invalid_argument for an
-/// unknown name, a bad parameter or a signal the loop does not measure.
+/// The configured compensator (nullptr for "none"), designed on `model`, or, if its
+/// parameters name a `model` file (a fit.toml), on the configuration overlaid by that file
+/// (Config::merge_model_file); the loop's delay_samples goes in its context. Throws
+/// std::invalid_argument for an unknown name, a bad parameter, a bad model file (the
+/// message starts "compensator.model:") or a signal the loop does not measure.
 [[nodiscard]] std::unique_ptr<Compensator> make_compensator(const Config& config, const ModelParams& model,
                                                             double sample_rate_hz);
 
@@ -71,6 +74,10 @@ void check_stream_budget(std::size_t samples, int n_tables, double sample_rate_h
 /// Else the reference and the rows are kept, in run.reference and run.log. Throws for bad input only; a run that
 /// diverges returns with report.status saying so.
 [[nodiscard]] SimulationRun run_simulation(const Config& config, RunSink* sink = nullptr);
+/// The same run with `compensator` (may be nullptr) in place of the configured one: one
+/// built on a model the configuration does not hold (the paper's fit-built FFC).
+[[nodiscard]] SimulationRun run_simulation(const Config& config, std::unique_ptr<Compensator> compensator,
+                                           RunSink* sink = nullptr);
 
 /// How measure_frf excites the loop.
 struct FrfMeasurementOptions {
