@@ -660,6 +660,44 @@ Config::IdentifySection Config::identify_section() const {
   return s;
 }
 
+std::optional<Config::PlantChange> Config::plant_change() const {
+  const double at = impl_->number("simulate.change_at_s");
+  const std::vector<std::string> list = impl_->string_list("simulate.change");
+  if (!std::isfinite(at)) throw ConfigError("simulate.change_at_s = " + check::format_value(at) + " must be finite");
+  if (at < 0.0) {
+    if (!list.empty())
+      throw ConfigError("simulate.change is set but simulate.change_at_s = " + check::format_value(at) +
+                        " (< 0: no change); give the time of the change");
+    return std::nullopt;
+  }
+  if (list.empty())
+    throw ConfigError("simulate.change_at_s = " + check::format_value(at) +
+                      " but simulate.change is empty; give the plant's new values, e.g. "
+                      "[\"table.bulk_modulus_pa=4.9e8\"]");
+  PlantChange change;
+  change.at_s = at;
+  change.assignments = list;
+  Config after(*this);
+  for (const std::string& a : list) {
+    const std::string key = a.substr(0, a.find('='));
+    const std::string section = key.substr(0, key.find('.'));
+    if (section != "table" && section != "valve" && section != "sensor" && section != "specimen")
+      throw ConfigError("simulate.change: '" + a +
+                        "' does not change the plant (the keys of [table], [valve], [sensor] and [specimen] do)");
+    try {
+      after.set(a);
+    } catch (const ConfigError& e) {
+      throw ConfigError("simulate.change: " + std::string(e.what()));
+    }
+  }
+  try {
+    change.after = after.model();
+  } catch (const ConfigError& e) {
+    throw ConfigError("simulate.change: " + std::string(e.what()));
+  }
+  return change;
+}
+
 Config::CompensatorSpec Config::compensator_spec() const {
   CompensatorSpec spec;
   spec.name = impl_->text("compensator.name");

@@ -6,6 +6,7 @@
 
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 #include <string>
@@ -68,6 +69,16 @@ class Config {
   [[nodiscard]] RecordSpec record_spec() const;
   [[nodiscard]] MotionProcessing motion_processing() const;
   [[nodiscard]] SimulationOptions simulation_options() const;
+  /// simulate.change_at_s and simulate.change: from that time on, the plant is this
+  /// configuration with the change's assignments applied (model keys only). None when
+  /// change_at_s < 0. Throws ConfigError for a change without a time (or the reverse), a
+  /// key outside [table], [valve], [sensor], [specimen], or a bad value.
+  struct PlantChange {
+    double at_s = 0.0;
+    std::vector<std::string> assignments;
+    ModelParams after;
+  };
+  [[nodiscard]] std::optional<PlantChange> plant_change() const;
   /// [compensator]: the name ("none" = no compensator) and every other key as a parameter.
   struct CompensatorSpec {
     std::string name = "none";

@@ -33,34 +33,15 @@ Simulator::Simulator(const ModelParams& params, const SimulationOptions& options
   n_tables_ = params_.n_tables();
   const int N = n_tables_;
   T_ = 1.0 / opt_.sample_rate_hz;
-  const StateSpace plant = plant_state_space(params_);
-  A_ = plant.A;
-  B_ = plant.B;
-  std::vector<int> input_block;
-  for (int i = 0; i < N; ++i) input_block.push_back(i);  // table i's valve drive
-  step_ = ZohStep(plant, T_, plant_state_blocks(params_), input_block);
+  before_ = plant_terms(params_, &C_meas_, &C_log_, &A_, &B_);
   balance_ = balancing_scale(A_);
-  const Eigen::Index nx = plant.nx();
+  const Eigen::Index nx = A_.rows();
   const LoopSignalLayout layout = loop_signal_layout(N, params_.tvc);
-  C_meas_ = layout.measurement_matrix(plant);
-  C_log_.resize(3 * N, nx);
   K_ref_ = layout.tvc_reference;
   K_fb_ = layout.tvc_feedback;
   S_ref_ = layout.from_reference;
   S_meas_ = layout.from_measurement;
-  for (int i = 0; i < N; ++i) {
-    C_log_.row(3 * i) = plant.C.row(plant_output(i, PlantOutput::kAcceleration));
-    C_log_.row(3 * i + 1) = plant.C.row(plant_output(i, PlantOutput::kActuatorForce));
-    C_log_.row(3 * i + 2) = plant.C.row(plant_output(i, PlantOutput::kDeltaP));
-    const TableParams& t = params_.tables[static_cast<std::size_t>(i)];
-    area_.push_back(t.piston_area_m2);
-    flow_coeff_.push_back(4.0 * t.bulk_modulus_pa / t.oil_volume_m3 * t.flow_gain_m3_per_s);
-  }
   const auto sparse = [](const Eigen::MatrixXd& m) -> Sparse { return m.sparseView(0.0, 0.0); };
-  A_sparse_ = sparse(A_);
-  B_sparse_ = sparse(B_);
-  C_meas_sparse_ = sparse(C_meas_);
-  C_log_sparse_ = sparse(C_log_);
   K_ref_sparse_ = sparse(K_ref_);
   K_fb_sparse_ = sparse(K_fb_);
   S_ref_sparse_ = sparse(S_ref_);
@@ -80,7 +61,50 @@ Simulator::Simulator(const ModelParams& params, const SimulationOptions& options
   correction_.assign(static_cast<std::size_t>(N), 0.0);
 }
 
+Simulator::PlantTerms Simulator::plant_terms(const ModelParams& p, Eigen::MatrixXd* C_meas, Eigen::MatrixXd* C_log,
+                                             Eigen::MatrixXd* A, Eigen::MatrixXd* B) const {
+  const int N = p.n_tables();
+  const StateSpace plant = plant_state_space(p);
+  std::vector<int> input_block;
+  for (int i = 0; i < N; ++i) input_block.push_back(i);  // table i's valve drive
+  PlantTerms t;
+  t.step = ZohStep(plant, T_, plant_state_blocks(p), input_block);
+  *A = plant.A;
+  *B = plant.B;
+  *C_meas = loop_signal_layout(N, p.tvc).measurement_matrix(plant);
+  C_log->resize(3 * N, plant.nx());
+  for (int i = 0; i < N; ++i) {
+    C_log->row(3 * i) = plant.C.row(plant_output(i, PlantOutput::kAcceleration));
+    C_log->row(3 * i + 1) = plant.C.row(plant_output(i, PlantOutput::kActuatorForce));
+    C_log->row(3 * i + 2) = plant.C.row(plant_output(i, PlantOutput::kDeltaP));
+    const TableParams& tp = p.tables[static_cast<std::size_t>(i)];
+    t.area.push_back(tp.piston_area_m2);
+    t.flow_coeff.push_back(4.0 * tp.bulk_modulus_pa / tp.oil_volume_m3 * tp.flow_gain_m3_per_s);
+  }
+  const auto sparse = [](const Eigen::MatrixXd& m) -> Sparse { return m.sparseView(0.0, 0.0); };
+  t.A = sparse(*A);
+  t.B = sparse(*B);
+  t.C_meas = sparse(*C_meas);
+  t.C_log = sparse(*C_log);
+  return t;
+}
+
+void Simulator::change_plant_at(double t_s, const ModelParams& after) {
+  if (!(t_s >= 0.0) || !std::isfinite(t_s))
+    throw std::invalid_argument("change_plant_at: the time " + check::format_value(t_s) + " s must be >= 0");
+  ModelParams a = after;
+  a.validate();
+  if (a.n_tables() != n_tables_ || a.specimen.interior_dofs() != params_.specimen.interior_dofs() ||
+      a.specimen.boundary_dofs() != params_.specimen.boundary_dofs())
+    throw std::invalid_argument(
+        "change_plant_at: the plant after the change must have the same tables and specimen degrees of freedom");
+  Eigen::MatrixXd cm, cl, A, B;
+  after_ = std::make_unique<PlantTerms>(plant_terms(a, &cm, &cl, &A, &B));
+  change_at_s_ = t_s;
+}
+
 void Simulator::reset() noexcept {
+  changed_ = false;
   x_.setZero();
   u_.setZero();
   u_applied_.setZero();
@@ -98,23 +122,27 @@ double Simulator::quantize(double v, double range) const noexcept {
   return std::round(clipped / lsb) * lsb;
 }
 
-void Simulator::derivatives(const Eigen::VectorXd& x, const Eigen::VectorXd& u, Eigen::VectorXd* xdot) const noexcept {
-  xdot->noalias() = A_sparse_ * x;
-  xdot->noalias() += B_sparse_ * u;
+void Simulator::derivatives(const PlantTerms& pt, const Eigen::VectorXd& x, const Eigen::VectorXd& u,
+                            Eigen::VectorXd* xdot) const noexcept {
+  xdot->noalias() = pt.A * x;
+  xdot->noalias() += pt.B * u;
   for (int i = 0; i < n_tables_; ++i) {
     const double xv = x(plant_state(i, PlantState::kSpool)), p = x(plant_state(i, PlantState::kDeltaP));
     const double q = 1.0 - (xv >= 0.0 ? p : -p) / opt_.supply_pressure_pa;
     (*xdot)(plant_state(i, PlantState::kDeltaP)) +=
-        flow_coeff_[static_cast<std::size_t>(i)] * xv * (std::sqrt(std::max(0.0, q)) - 1.0);
+        pt.flow_coeff[static_cast<std::size_t>(i)] * xv * (std::sqrt(std::max(0.0, q)) - 1.0);
   }
 }
 
 Simulator::TickResult Simulator::tick(std::size_t k, std::size_t slot, bool shared, double* row) noexcept {
   const int N = n_tables_;
   TickResult res;
+  // 0. the plant of this tick (change_plant_at)
+  if (after_ && !changed_ && static_cast<double>(k) * T_ >= change_at_s_) changed_ = true;
+  const PlantTerms& pt = changed_ ? *after_ : before_;
   // 1. sensors: m = C_m x (+ noise) (-> ADC); the delta-P sensor (and the load cell, which
   //    sees A_p times the same measured pressure) only when a compensator reads them
-  y_.noalias() = C_meas_sparse_ * x_;
+  y_.noalias() = pt.C_meas * x_;
   for (int i = 0; i < N; ++i) {
     const auto x = measurement_index(i, LoopSignal::kMeasuredDisplacement),
                v = measurement_index(i, LoopSignal::kMeasuredVelocity),
@@ -132,7 +160,7 @@ Simulator::TickResult Simulator::tick(std::size_t k, std::size_t slot, bool shar
     if (compensator_) {
       if (opt_.sensor_noise) y_(p) += opt_.noise_delta_p_pa * normal_(rng_);
       y_(p) = quantize(y_(p), opt_.adc_range_delta_p_pa);
-      y_(f) = area_[static_cast<std::size_t>(i)] * y_(p);
+      y_(f) = pt.area[static_cast<std::size_t>(i)] * y_(p);
     }
     const std::size_t at = (shared ? 0 : static_cast<std::size_t>(i)) * kBlockRows + slot;
     r_(reference_index(i, 0)) = ref_a_[at];
@@ -165,7 +193,7 @@ Simulator::TickResult Simulator::tick(std::size_t k, std::size_t slot, bool shar
     u_applied_ = delay_line_.col(static_cast<Eigen::Index>(delay_head_));  // the oldest
   }
   // 5. log
-  logv_.noalias() = C_log_sparse_ * x_;
+  logv_.noalias() = pt.C_log * x_;
   for (int i = 0; i < N; ++i) {
     double* c = row + static_cast<std::ptrdiff_t>(i) * kChannelsPerTable;
     c[static_cast<int>(Channel::kReferenceAcceleration)] = r_(reference_index(i, 0));
@@ -180,18 +208,18 @@ Simulator::TickResult Simulator::tick(std::size_t k, std::size_t slot, bool shar
   }
   // 6. plant over one period, drive held
   if (!opt_.valve_flow_nonlinearity) {
-    step_.apply(x_, u_applied_, &xt_);
+    pt.step.apply(x_, u_applied_, &xt_);
     x_.swap(xt_);
   } else {
     const double h = T_ / opt_.rk4_substeps;
     for (int s = 0; s < opt_.rk4_substeps; ++s) {
-      derivatives(x_, u_applied_, &k1_);
+      derivatives(pt, x_, u_applied_, &k1_);
       xt_ = x_ + 0.5 * h * k1_;
-      derivatives(xt_, u_applied_, &k2_);
+      derivatives(pt, xt_, u_applied_, &k2_);
       xt_ = x_ + 0.5 * h * k2_;
-      derivatives(xt_, u_applied_, &k3_);
+      derivatives(pt, xt_, u_applied_, &k3_);
       xt_ = x_ + h * k3_;
-      derivatives(xt_, u_applied_, &k4_);
+      derivatives(pt, xt_, u_applied_, &k4_);
       x_ += (h / 6.0) * (k1_ + 2.0 * k2_ + 2.0 * k3_ + k4_);
     }
   }
@@ -206,8 +234,8 @@ Eigen::MatrixXcd Simulator::digital_frf(double f_hz) const {
   const cd zd = std::pow(z, -opt_.delay_samples);
   // Solved on the balanced system (the same similarity as the continuous view).
   const Eigen::VectorXd& sc = balance_;
-  const Eigen::MatrixXd Phi = sc.cwiseInverse().asDiagonal() * step_.phi() * sc.asDiagonal();
-  const Eigen::MatrixXd Gam = sc.cwiseInverse().asDiagonal() * step_.gamma();
+  const Eigen::MatrixXd Phi = sc.cwiseInverse().asDiagonal() * before_.step.phi() * sc.asDiagonal();
+  const Eigen::MatrixXd Gam = sc.cwiseInverse().asDiagonal() * before_.step.gamma();
   const Eigen::MatrixXd Cm = C_meas_ * sc.asDiagonal(), Ca = C_log_ * sc.asDiagonal();
   // The compensator's discrete transfer matrix Kc(z) from its inputs (loop signals, a
   // linear function Sx x + Sr r of the state and the references) to the drive.
@@ -248,10 +276,10 @@ Eigen::MatrixXcd Simulator::digital_frf(double f_hz) const {
 
 Eigen::VectorXcd Simulator::digital_loop_poles() const {
   const int N = n_tables_;
-  const Eigen::Index n = step_.phi().rows();
+  const Eigen::Index n = before_.step.phi().rows();
   const Eigen::Index d = opt_.delay_samples;
-  const Eigen::MatrixXd& Phi = step_.phi();
-  const Eigen::MatrixXd& Gam = step_.gamma();
+  const Eigen::MatrixXd& Phi = before_.step.phi();
+  const Eigen::MatrixXd& Gam = before_.step.gamma();
   // The drive of this tick from the state: u = Fx x + Fc xc (references at zero).
   Eigen::MatrixXd Fx = -K_fb_ * C_meas_;
   Eigen::MatrixXd Fc(N, 0), Ac(0, 0), Bcx(0, n);

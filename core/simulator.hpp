@@ -88,6 +88,14 @@ class Simulator {
   /// |z| and the frequency arg(z) fs / (2 pi); a non-finite pole counts as unstable.
   void require_digital_stable() const;
 
+  /// From the first tick at or after `t_s` on, the plant is `after`: a change during the
+  /// test, such as the oil's bulk modulus falling (air, temperature) or the specimen's
+  /// stiffness (damage). `after` has the same tables, specimen DOFs and TVC; the state
+  /// carries over (its entries are physical quantities). The frequency views
+  /// (digital_frf, digital_loop_poles) stay those of the plant before the change. Throws
+  /// std::invalid_argument for an `after` of another shape or a negative time.
+  void change_plant_at(double t_s, const ModelParams& after);
+
   [[nodiscard]] int n_tables() const noexcept { return n_tables_; }
   [[nodiscard]] const SimulationOptions& options() const noexcept { return opt_; }
 
@@ -99,32 +107,43 @@ class Simulator {
   // Tick k; its references are slot `slot` of the block buffers (of source 0 for every
   // table when `shared`).
   TickResult tick(std::size_t k, std::size_t slot, bool shared, double* row) noexcept;
-  void derivatives(const Eigen::VectorXd& x, const Eigen::VectorXd& u, Eigen::VectorXd* xdot) const noexcept;
+  using Sparse = Eigen::SparseMatrix<double, Eigen::RowMajor>;
+  // What a tick takes from the plant's parameters: one set before a change, one after.
+  struct PlantTerms {
+    ZohStep step;                     // x <- Phi x + Gamma u (zoh_step.hpp)
+    Sparse A, B;                      // for the nonlinear derivatives
+    Sparse C_meas, C_log;             // C_meas_, C_log_ below, sparse
+    std::vector<double> flow_coeff;   // c_h k_q per table (nonlinear flow)
+    std::vector<double> area;         // A_p per table
+  };
+  [[nodiscard]] PlantTerms plant_terms(const ModelParams& p, Eigen::MatrixXd* C_meas, Eigen::MatrixXd* C_log,
+                                       Eigen::MatrixXd* A, Eigen::MatrixXd* B) const;
+  void derivatives(const PlantTerms& p, const Eigen::VectorXd& x, const Eigen::VectorXd& u,
+                   Eigen::VectorXd* xdot) const noexcept;
   [[nodiscard]] double quantize(double v, double range) const noexcept;
 
   ModelParams params_;
   SimulationOptions opt_;
   int n_tables_ = 0;
   double T_ = 0.0;
-  using Sparse = Eigen::SparseMatrix<double, Eigen::RowMajor>;
   Eigen::MatrixXd A_, B_;
-  ZohStep step_;                    // x <- Phi x + Gamma u (zoh_step.hpp)
-  Sparse A_sparse_, B_sparse_;      // for the nonlinear derivatives
+  PlantTerms before_;                      // the plant (of the frequency views)
+  std::unique_ptr<PlantTerms> after_;      // after change_plant_at's time, if set
+  double change_at_s_ = 0.0;
+  bool changed_ = false;                   // this run has passed change_at_s_
   Eigen::VectorXd balance_;         // balancing_scale(A_), for digital_frf
   Eigen::MatrixXd C_meas_;          // 5N x nx: m of loop_signals.hpp (x_m, v_m, a_m, p_m, F_m per table)
   Eigen::MatrixXd C_log_;           // 3N x nx: a, A_p p_L, p_L per table
   Eigen::MatrixXd K_ref_, K_fb_;    // N x 3N, N x 5N: the TVC law on r and m
   Eigen::MatrixXd S_ref_, S_meas_;  // loop signals from r and m (loop_signals.hpp)
   // The same, sparse, for the tick: each row reads a few states of one table.
-  Sparse C_meas_sparse_, C_log_sparse_, K_ref_sparse_, K_fb_sparse_, S_ref_sparse_, S_meas_sparse_;
-  std::vector<double> flow_coeff_;  // c_h k_q per table (nonlinear flow)
+  Sparse K_ref_sparse_, K_fb_sparse_, S_ref_sparse_, S_meas_sparse_;
   // Run state, sized in the constructor.
   Eigen::VectorXd x_, y_, r_, u_, u_applied_, k1_, k2_, k3_, k4_, xt_, logv_;
   Eigen::MatrixXd delay_line_;                 // N x (delay + 1), ring buffer
   std::vector<double> block_;                  // kBlockRows rows for the sink
   std::vector<double> ref_a_, ref_v_, ref_d_;  // per source, kBlockRows references
   std::vector<std::string> channels_;
-  std::vector<double> area_;  // A_p per table
   std::unique_ptr<Compensator> compensator_;
   Eigen::VectorXd signals_;
   std::vector<double> correction_;

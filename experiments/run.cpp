@@ -89,6 +89,7 @@ SimulationRun run_simulation(const Config& config, RunSink* sink) {
 
 SimulationRun run_simulation(const Config& config, std::unique_ptr<Compensator> compensator, RunSink* sink) {
   const ModelParams params = config.model();
+  const std::optional<Config::PlantChange> change = config.plant_change();
   const SimulationOptions options = config.simulation_options();
   const MotionProcessing processing = config.motion_processing();
   const Config::OutputOptions output = config.simulation_output();
@@ -108,6 +109,7 @@ SimulationRun run_simulation(const Config& config, std::unique_ptr<Compensator> 
   Simulator sim(params, options, std::move(compensator));
   // And the digital loop, sampled, held and delayed as it will run.
   sim.require_digital_stable();
+  if (change) sim.change_plant_at(change->at_s, change->after);
   MetricsAccumulator metrics(output.band_lo_hz, output.band_hi_hz);
   if (sink) {
     ReferenceStream stream(run.record, processing, options.sample_rate_hz);
