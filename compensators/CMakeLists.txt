@@ -1,10 +1,13 @@
 add_library(shakearray_compensators STATIC
+  adaptive_ffc.cpp
   builtin.cpp
   dob.cpp
   ffc.cpp
   lti.cpp
   notch.cpp
+  online.cpp
   registry.cpp
   rfc.cpp)
 shakearray_library(shakearray_compensators compensators)
-target_link_libraries(shakearray_compensators PUBLIC shakearray_core)
+find_package(Threads REQUIRED)
+target_link_libraries(shakearray_compensators PUBLIC shakearray_core Threads::Threads)

@@ -1,3 +1,4 @@
+#include "shakearray/compensators/adaptive_ffc.hpp"
 #include "shakearray/compensators/dob.hpp"
 #include "shakearray/compensators/ffc.hpp"
 #include "shakearray/compensators/notch.hpp"
@@ -10,6 +11,7 @@ void register_builtin_compensators(CompensatorRegistry& r) {
   register_notch(r);
   register_dob(r);
   register_rfc(r);
+  register_adaptive_ffc(r);
 }
 
 }  // namespace shakearray

@@ -100,23 +100,63 @@ StateSpace inverse_chain(const TableParams& t, const InverseRealization& r) {
   return series(chain, gain(-k));
 }
 
+double inverse_a(const TableParams& t) noexcept {
+  return t.oil_volume_m3 / (4.0 * t.bulk_modulus_pa * t.flow_gain_m3_per_s);
+}
+double inverse_b(const TableParams& t) noexcept { return t.total_flow_pressure_coefficient() / t.flow_gain_m3_per_s; }
+
+StateSpace inverse_basis(const TableParams& t, const InverseRealization& r) {
+  const double wv = kTwoPi * t.valve.natural_frequency_hz, zv = t.valve.damping_ratio;
+  const double ws = kTwoPi * t.sensor.natural_frequency_hz, zs = t.sensor.damping_ratio;
+  const double wc = kTwoPi * r.cutoff_hz;
+  // Sections with their share of L's poles; the last one splits into s / (s + w_c) and
+  // 1 / (s + w_c): a single state, outputs [1 - w_c / (s + w_c); 1 / (s + w_c)].
+  StateSpace chain = second_order(1.0, 2.0 * zv * wv, wv * wv, 2.0 * wc, wc * wc);
+  double k = std::pow(wc, r.filter_order()) / (wv * wv * t.piston_area_m2);
+  if (r.sensor_inverse) {
+    chain = series(chain, second_order(1.0, 2.0 * zs * ws, ws * ws, 2.0 * wc, wc * wc));
+    k /= ws * ws;
+  }
+  if (r.lag_compensation) {
+    chain = series(chain, first_order(lead_s(r) * wc, wc, wc));
+    k /= wc;
+  }
+  StateSpace split;
+  split.A = Eigen::MatrixXd::Constant(1, 1, -wc);
+  split.B = Eigen::MatrixXd::Constant(1, 1, k);
+  split.C.resize(2, 1);
+  split.C << -wc, 1.0;
+  split.D.resize(2, 1);
+  split.D << k, 0.0;
+  split.states = {{"split", ""}};
+  split.inputs = {{"u", ""}};
+  split.outputs = {{"sH", ""}, {"H", ""}};
+  return series(chain, split);
+}
+
+StateSpace force_estimate(const TableParams& t, int i, const FfcParams& p) {
+  // F_T from [a_m, p_m]: (1 - alpha) M_T a_m - (1 - gamma) A_p p_m (or - (1 - gamma) F_m).
+  StateSpace force;
+  force.A.resize(0, 0);
+  force.B.resize(0, 2);
+  force.C.resize(1, 0);
+  force.D.resize(1, 2);
+  const bool load_cell = p.force_signal == "force";
+  force.D << (1.0 - p.acceleration_error) * t.mass_kg, -(1.0 - p.force_error) * (load_cell ? 1.0 : t.piston_area_m2);
+  const std::string tn = "table" + std::to_string(i + 1);
+  force.inputs = {{tn + ".measured_acceleration", "m/s^2"},
+                  {tn + (load_cell ? ".measured_force" : ".measured_delta_p"), load_cell ? "N" : "Pa"}};
+  force.outputs = {{tn + ".interaction_force", "N"}};
+  return force;
+}
+
 StateSpace ffc_realization(const ModelParams& model, const FfcParams& p, int delay_samples, double fs) {
   const InverseRealization how = inverse_realization(p, delay_samples, fs);
   std::vector<StateSpace> per_table;
   for (int i = 0; i < model.n_tables(); ++i) {
     const TableParams& t = model.tables[static_cast<std::size_t>(i)];
-    // F_T from [a_m, p_m]: (1 - alpha) M_T a_m - (1 - gamma) A_p p_m (or - (1 - gamma) F_m).
-    StateSpace force;
-    force.A.resize(0, 0);
-    force.B.resize(0, 2);
-    force.C.resize(1, 0);
-    force.D.resize(1, 2);
-    const bool load_cell = p.force_signal == "force";
-    force.D << (1.0 - p.acceleration_error) * t.mass_kg, -(1.0 - p.force_error) * (load_cell ? 1.0 : t.piston_area_m2);
+    const StateSpace force = force_estimate(t, i, p);
     const std::string tn = "table" + std::to_string(i + 1);
-    force.inputs = {{tn + ".measured_acceleration", "m/s^2"},
-                    {tn + (load_cell ? ".measured_force" : ".measured_delta_p"), load_cell ? "N" : "Pa"}};
-    force.outputs = {{tn + ".interaction_force", "N"}};
     StateSpace chain = series(force, inverse_chain(t, how));
     for (auto& st : chain.states) st.name = tn + ".ffc." + st.name;
     chain.inputs = force.inputs;

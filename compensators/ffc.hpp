@@ -90,6 +90,19 @@ struct InverseRealization {
 /// reaction force compensation (rfc.hpp).
 [[nodiscard]] StateSpace inverse_chain(const TableParams& table, const InverseRealization& r);
 
+/// The given_motion inverse C = (a s + b) / (A_p G_sv), a = V / (4 beta k_q), b = K_ce / k_q,
+/// split as (a s + b) H(s): H = L / (A_p G_sv) (times G_sen^-1 and the lead, as flagged) as
+/// a state space of input the force [N] and two outputs, s H and H, so that the realized
+/// inverse is a y_1 + b y_2 for any a and b (the adaptive FFC's, adaptive_ffc.hpp).
+[[nodiscard]] StateSpace inverse_basis(const TableParams& table, const InverseRealization& r);
+/// a and b of a table.
+[[nodiscard]] double inverse_a(const TableParams& t) noexcept;
+[[nodiscard]] double inverse_b(const TableParams& t) noexcept;
+
+/// F_T of table `i` (0-based) from its [a_m, p_m] (or [a_m, F_m]): a gain-only state space,
+/// inputs named table{i+1}.measured_acceleration and .measured_delta_p (or .measured_force).
+[[nodiscard]] StateSpace force_estimate(const TableParams& table, int i, const FfcParams& p);
+
 /// The realization for all tables: inputs per table a_m and p_m (or F_m), outputs the
 /// drive corrections.
 [[nodiscard]] StateSpace ffc_realization(const ModelParams& model, const FfcParams& p, int delay_samples = 0,

@@ -12,6 +12,24 @@
 
 namespace shakearray {
 
+/// A continuous state space run as its Tustin discretization (above), one sample at a time.
+class TustinFilter {
+ public:
+  TustinFilter() = default;
+  TustinFilter(const StateSpace& sys, double sample_rate_hz);
+  void reset() noexcept { x_.setZero(); }
+  /// Output for input `u` at this sample, then the state to the next; allocates nothing.
+  const Eigen::VectorXd& step(const Eigen::VectorXd& u) noexcept;
+  [[nodiscard]] const Eigen::MatrixXd& Ad() const noexcept { return Ad_; }
+  [[nodiscard]] const Eigen::MatrixXd& Bd() const noexcept { return Bd_; }
+  [[nodiscard]] const Eigen::MatrixXd& Cd() const noexcept { return Cd_; }
+  [[nodiscard]] const Eigen::MatrixXd& Dd() const noexcept { return Dd_; }
+
+ private:
+  Eigen::MatrixXd Ad_, Bd_, Cd_, Dd_;
+  Eigen::VectorXd x_, xn_, y_;
+};
+
 class LtiCompensator : public Compensator {
  public:
   void reset() noexcept override;
@@ -19,13 +37,13 @@ class LtiCompensator : public Compensator {
   [[nodiscard]] std::vector<std::string> required_signals() const override;
   [[nodiscard]] const StateSpace* realization() const noexcept override { return &continuous_; }
   [[nodiscard]] DiscreteRealization discrete_realization() const noexcept override {
-    return {&Ad_, &Bd_, &Cd_, &Dd_, input_index_, output_table_};
+    return {&filter_.Ad(), &filter_.Bd(), &filter_.Cd(), &filter_.Dd(), input_index_, output_table_};
   }
   /// The discretization used in the time view.
-  [[nodiscard]] const Eigen::MatrixXd& Ad() const noexcept { return Ad_; }
-  [[nodiscard]] const Eigen::MatrixXd& Bd() const noexcept { return Bd_; }
-  [[nodiscard]] const Eigen::MatrixXd& Cd() const noexcept { return Cd_; }
-  [[nodiscard]] const Eigen::MatrixXd& Dd() const noexcept { return Dd_; }
+  [[nodiscard]] const Eigen::MatrixXd& Ad() const noexcept { return filter_.Ad(); }
+  [[nodiscard]] const Eigen::MatrixXd& Bd() const noexcept { return filter_.Bd(); }
+  [[nodiscard]] const Eigen::MatrixXd& Cd() const noexcept { return filter_.Cd(); }
+  [[nodiscard]] const Eigen::MatrixXd& Dd() const noexcept { return filter_.Dd(); }
   /// Where each input comes from in LoopSignals::values, and which table each output drives.
   [[nodiscard]] const std::vector<std::size_t>& input_indices() const noexcept { return input_index_; }
   [[nodiscard]] const std::vector<std::size_t>& output_tables() const noexcept { return output_table_; }
@@ -37,10 +55,10 @@ class LtiCompensator : public Compensator {
 
  private:
   StateSpace continuous_;
-  Eigen::MatrixXd Ad_, Bd_, Cd_, Dd_;
+  TustinFilter filter_;
   std::vector<std::size_t> input_index_;  // into LoopSignals::values
   std::vector<std::size_t> output_table_;
-  Eigen::VectorXd x_, xn_, u_, y_;
+  Eigen::VectorXd u_;
 };
 
 }  // namespace shakearray

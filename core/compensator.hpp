@@ -122,6 +122,13 @@ struct DiscreteRealization {
   std::span<const std::size_t> input_indices, output_tables;
 };
 
+/// One online estimate of an adaptive compensator against time (compensators/online.hpp).
+struct EstimateTrack {
+  std::string name;  // "table1.bulk_modulus_pa"
+  std::string unit;
+  std::vector<double> t_s, value;  // when each estimate came into use, and its value
+};
+
 class Compensator {
  public:
   virtual ~Compensator() = default;
@@ -141,6 +148,9 @@ class Compensator {
   [[nodiscard]] virtual const StateSpace* realization() const noexcept { return nullptr; }
   /// Its discretization at the controller rate, for the same compensators.
   [[nodiscard]] virtual DiscreteRealization discrete_realization() const noexcept { return {}; }
+  /// Adaptive compensators with an online identification: its estimates since reset(),
+  /// after the ticks run so far. Others: none.
+  [[nodiscard]] virtual std::vector<EstimateTrack> estimates() const { return {}; }
 
  protected:
   Compensator() = default;

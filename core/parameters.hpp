@@ -143,6 +143,17 @@ template <class P>
   return detail::field(std::move(name), member, "", Range{}, {}, std::move(help));
 }
 
+/// The fields of a base struct's table, as fields of a struct D derived from it (a
+/// compensator whose parameters extend another's).
+template <class D, class B>
+[[nodiscard]] ParamTable<D> inherited(const ParamTable<B>& base) {
+  ParamTable<D> out;
+  for (const ParamField<B>& f : base)
+    out.push_back({f.name, f.unit, f.help, f.range, f.choices, [g = f.get](const D& d) { return g(d); },
+                   [st = f.set](D& d, const ParamValue& v) { return st(d, v); }});
+  return out;
+}
+
 namespace detail {
 [[noreturn]] void unknown_parameter(const std::string& owner, const std::string& name,
                                     const std::vector<std::string>& known);

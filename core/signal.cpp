@@ -5,6 +5,7 @@
 #include <numbers>
 #include <random>
 #include <stdexcept>
+#include <Eigen/LU>
 #include <unsupported/Eigen/FFT>
 
 namespace shakearray {
@@ -213,6 +214,64 @@ FrfEstimate h1_estimate(std::span<const double> x, std::span<const double> y, do
     e.coherence.push_back(sxx[k] > 0.0 && syy[k] > 0.0 ? std::norm(sxy[k]) / (sxx[k] * syy[k]) : 0.0);
   }
   return e;
+}
+
+std::vector<FrfEstimate> h1_estimate(std::span<const std::span<const double>> inputs, std::span<const double> y,
+                                     double fs, std::size_t L) {
+  const std::size_t m = inputs.size();
+  if (m == 0) throw std::invalid_argument("h1_estimate: no input");
+  for (const auto& x : inputs)
+    if (x.size() != y.size()) throw std::invalid_argument("h1_estimate: an input and the output differ in length");
+  if (L < 8 || y.size() < L) throw std::invalid_argument("h1_estimate: the signals are shorter than one segment");
+  std::vector<double> w(L);
+  for (std::size_t i = 0; i < L; ++i)
+    w[i] = 0.5 - 0.5 * std::cos(kTwoPi * static_cast<double>(i) / static_cast<double>(L));
+  const std::size_t hop = L / 2, nb = L / 2 + 1;
+  const auto M = static_cast<Eigen::Index>(m);
+  std::vector<Eigen::MatrixXcd> sxx(nb, Eigen::MatrixXcd::Zero(M, M));
+  std::vector<Eigen::VectorXcd> sxy(nb, Eigen::VectorXcd::Zero(M));
+  std::vector<double> syy(nb, 0.0), buf(L);
+  Eigen::FFT<double> fft;
+  std::vector<std::vector<cd>> X(m);
+  std::vector<cd> Y;
+  int segs = 0;
+  for (std::size_t start = 0; start + L <= y.size(); start += hop, ++segs) {
+    for (std::size_t j = 0; j < m; ++j) {
+      for (std::size_t i = 0; i < L; ++i) buf[i] = w[i] * inputs[j][start + i];
+      fft.fwd(X[j], buf);
+    }
+    for (std::size_t i = 0; i < L; ++i) buf[i] = w[i] * y[start + i];
+    fft.fwd(Y, buf);
+    for (std::size_t k = 0; k < nb; ++k) {
+      for (std::size_t a = 0; a < m; ++a) {
+        const auto ia = static_cast<Eigen::Index>(a);
+        sxy[k](ia) += std::conj(X[a][k]) * Y[k];
+        for (std::size_t b = 0; b < m; ++b) sxx[k](ia, static_cast<Eigen::Index>(b)) += std::conj(X[a][k]) * X[b][k];
+      }
+      syy[k] += std::norm(Y[k]);
+    }
+  }
+  double w2 = 0.0;
+  for (double wi : w) w2 += wi * wi;
+  std::vector<FrfEstimate> out(m);
+  for (FrfEstimate& e : out) e.segments = segs;
+  for (std::size_t k = 0; k < nb; ++k) {
+    const double one_sided = k == 0 || 2 * k == L ? 1.0 : 2.0;
+    const Eigen::FullPivLU<Eigen::MatrixXcd> lu(sxx[k]);
+    const bool ok = lu.rank() == M;
+    const Eigen::VectorXcd h = ok ? Eigen::VectorXcd(lu.solve(sxy[k])) : Eigen::VectorXcd::Zero(M);
+    // Multiple coherence: the share of S_yy the inputs explain, S_xy^H H / S_yy.
+    const double coh = ok && syy[k] > 0.0 ? std::min(1.0, std::max(0.0, sxy[k].dot(h).real() / syy[k])) : 0.0;
+    for (std::size_t j = 0; j < m; ++j) {
+      FrfEstimate& e = out[j];
+      const auto ij = static_cast<Eigen::Index>(j);
+      e.f_hz.push_back(static_cast<double>(k) * fs / static_cast<double>(L));
+      e.h.push_back(h(ij));
+      e.coherence.push_back(coh);
+      e.input_psd.push_back(one_sided * sxx[k](ij, ij).real() / (static_cast<double>(segs) * w2 * fs));
+    }
+  }
+  return out;
 }
 
 std::vector<double> band_limited_noise(std::size_t n, double fs, double f_lo, double f_hi, std::uint64_t seed) {

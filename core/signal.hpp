@@ -82,6 +82,15 @@ struct FrfEstimate {
 [[nodiscard]] FrfEstimate h1_estimate(std::span<const double> x, std::span<const double> y, double fs_hz,
                                       std::size_t segment_length);
 
+/// The multiple-input H1 estimate from m inputs (each the length of y) to y, segmented as
+/// h1_estimate: per bin H = S_xx^-1 S_xy with S_xx the m x m input cross-spectra, so that
+/// each input's H is its own with the others' share removed (inputs correlated or not).
+/// One FrfEstimate per input; its coherence is y's multiple coherence (the same for all),
+/// its input_psd that input's. A bin whose S_xx is singular gets H = 0. Throws as
+/// h1_estimate does, and for no input.
+[[nodiscard]] std::vector<FrfEstimate> h1_estimate(std::span<const std::span<const double>> inputs,
+                                                   std::span<const double> y, double fs_hz, std::size_t segment_length);
+
 /// Gaussian noise band-limited to [f_lo, f_hi] Hz by zeroing its spectrum outside the
 /// band, length n at rate fs, unit RMS, from a seeded generator (std::mt19937_64).
 /// It is periodic in n, so its exact integrals are periodic too (see integrate_periodic).

@@ -97,6 +97,8 @@ class Simulator {
   void change_plant_at(double t_s, const ModelParams& after);
 
   [[nodiscard]] int n_tables() const noexcept { return n_tables_; }
+  /// The compensator (nullptr if none), e.g. for its online estimates after a run.
+  [[nodiscard]] const Compensator* compensator() const noexcept { return compensator_.get(); }
   [[nodiscard]] const SimulationOptions& options() const noexcept { return opt_; }
 
  private:

@@ -3,6 +3,7 @@ add_library(shakearray_experiments STATIC
   conformance.cpp
   figures.cpp
   identify_run.cpp
+  online.cpp
   output.cpp
   paper.cpp
   paper_report.cpp

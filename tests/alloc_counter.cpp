@@ -8,12 +8,14 @@
 
 namespace {
 std::atomic<long> g_allocations{0};
-std::atomic<bool> g_counting{false};
+// Counted on the thread that called allocations_during only: a compensator's step() is
+// what must not allocate, not the estimator thread beside it (compensators/online.hpp).
+thread_local bool t_counting = false;
 std::atomic<long long> g_live{0}, g_peak{0};
 }  // namespace
 
 void* operator new(std::size_t n) {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
+  if (t_counting) g_allocations.fetch_add(1, std::memory_order_relaxed);
   if (void* p = std::malloc(n ? n : 1)) {
     const long long live = g_live.fetch_add(static_cast<long long>(malloc_usable_size(p)), std::memory_order_relaxed) +
                            static_cast<long long>(malloc_usable_size(p));
@@ -33,9 +35,9 @@ void operator delete(void* p, std::size_t) noexcept { operator delete(p); }
 namespace shakearray::testing {
 long allocations_during(const std::function<void()>& f) {
   g_allocations = 0;
-  g_counting = true;
+  t_counting = true;
   f();
-  g_counting = false;
+  t_counting = false;
   return g_allocations.load();
 }
 

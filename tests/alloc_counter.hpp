@@ -1,6 +1,6 @@
 #pragma once
 // A counting global operator new for the whole test binary (alloc_counter.cpp): the
-// number of allocations made while `f` runs, and how far the live heap grew above where
+// number of allocations made on the calling thread while `f` runs, and how far the live heap grew above where
 // it stood when `f` started (bytes, malloc_usable_size of each block).
 #include <functional>
 

@@ -4,7 +4,9 @@
 
 #include <cmath>
 
+#include "shakearray/compensators/adaptive_ffc.hpp"
 #include "shakearray/core/simulator.hpp"
+#include "shakearray/experiments/online.hpp"
 #include "shakearray/experiments/run.hpp"
 #include "test_support.hpp"
 
@@ -60,6 +62,62 @@ TEST(PlantChange, RefusesAnotherShapeAndBadConfig) {
   ASSERT_TRUE(ch.has_value());
   EXPECT_EQ(ch->after.tables[1].bulk_modulus_pa, 4.9e8);
   EXPECT_EQ(c.model().tables[1].bulk_modulus_pa, 7.0e8);
+}
+
+double last_value(const std::vector<EstimateTrack>& tracks, const std::string& name, double before_s) {
+  for (const EstimateTrack& t : tracks)
+    if (t.name == name) {
+      double v = std::nan("");
+      for (std::size_t k = 0; k < t.t_s.size() && t.t_s[k] <= before_s; ++k) v = t.value[k];
+      return v;
+    }
+  return std::nan("");
+}
+
+// The oil's bulk modulus falls 30 % at 20 s of an El Centro run: the fixed sensor-aware FFC
+// loses H12's suppression, the adaptive one keeps it, and its estimate of beta follows the
+// truth on both tables.
+TEST(OnlineFfc, KeepsH12SuppressedWhenTheOilSoftens) {
+  const Config base;
+  const ModelParams m = base.model();
+  FfcParams p;
+  p.sensor_inverse = p.lag_compensation = true;
+  AdaptiveFfcParams ap;
+  static_cast<FfcParams&>(ap) = p;
+  OnlineDemoOptions how;
+  how.change = {"table.bulk_modulus_pa=4.9e8"};
+  std::vector<OnlineCompensator> cases;
+  cases.push_back({"fixed", std::make_unique<ForceFeedbackCompensator>(m, p, 4096.0)});
+  cases.push_back({"adaptive", std::make_unique<AdaptiveForceFeedback>(m, ap, 4096.0)});
+  const OnlineDemo d = run_online_demo(base, how, std::move(cases));
+  const OnlineCase& fixed = d.at("fixed");
+  const OnlineCase& adaptive = d.at("adaptive");
+  ASSERT_EQ(fixed.report.status, RunStatus::kOk);
+  ASSERT_EQ(adaptive.report.status, RunStatus::kOk);
+  const double w = how.window_s, end = 1e9;
+  // Before the change both suppress H12 (the -20 dB goal); after it, only the adaptive one.
+  EXPECT_LT(OnlineDemo::mean_db(fixed, 0.0, 20.0, w), -20.0);
+  EXPECT_LT(OnlineDemo::mean_db(adaptive, 0.0, 20.0, w), -20.0);
+  EXPECT_GT(OnlineDemo::mean_db(fixed, 26.0, end, w), -10.0);
+  EXPECT_LT(OnlineDemo::mean_db(adaptive, 26.0, end, w), -20.0);
+  for (const char* t : {"table1", "table2"}) {
+    const std::string beta = std::string(t) + ".bulk_modulus_pa";
+    EXPECT_NEAR(last_value(adaptive.estimates, beta, 19.9), 7.0e8, 0.01 * 7.0e8) << t;
+    EXPECT_NEAR(last_value(adaptive.estimates, beta, 1e9), 4.9e8, 0.01 * 4.9e8) << t;
+  }
+  EXPECT_TRUE(fixed.estimates.empty());
+}
+
+// The estimator's hand-over is deterministic: the same run twice gives the same samples,
+// bit for bit, whatever the worker thread's timing.
+TEST(OnlineFfc, RunsAreBitIdenticalAcrossRepeats) {
+  Config c;
+  c.set("compensator.name=ffc_adaptive");
+  c.set("simulate.change_at_s=10");
+  c.set("simulate.change=[\"table.bulk_modulus_pa=4.9e8\"]");
+  const SimulationRun a = run_simulation(c), b = run_simulation(c);
+  ASSERT_EQ(a.report.status, RunStatus::kOk);
+  EXPECT_EQ(a.log.channel("table2.acceleration_m_s2"), b.log.channel("table2.acceleration_m_s2"));
 }
 
 }  // namespace

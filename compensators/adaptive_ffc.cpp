@@ -1,0 +1,258 @@
+#include "shakearray/compensators/adaptive_ffc.hpp"
+
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+
+#include "shakearray/core/validate.hpp"
+
+namespace shakearray {
+
+namespace {
+constexpr double kTwoPi = 2.0 * std::numbers::pi;
+constexpr double kSvfDamping = 0.7;
+constexpr double kPrior = 1e-2;        // RLS starting covariance, on theta / theta_0 (10 % standard deviation)
+constexpr double kTraceLimit = 1.0;    // forgetting suspended above this trace of P
+constexpr double kQuiet = 1e-8;        // no update while the mean square of y is below this share of its largest
+constexpr std::size_t kWidth = 3;      // per table and sample: u, p_m, v_m
+
+// The state-variable filter F with outputs [F, s F].
+StateSpace svf(double wf) {
+  StateSpace f = second_order(0.0, 0.0, wf * wf, 2.0 * kSvfDamping * wf, wf * wf);
+  f.C.resize(2, 2);
+  f.C << wf * wf, 0.0, 0.0, wf * wf;
+  f.D = Eigen::MatrixXd::Zero(2, 1);
+  f.outputs = {{"F", ""}, {"sF", ""}};
+  return f;
+}
+StateSpace low_pass(double w, double z) { return second_order(0.0, 0.0, w * w, 2.0 * z * w, w * w); }
+}  // namespace
+
+const ParamTable<AdaptiveFfcParams>& AdaptiveFfcParams::table() {
+  static const ParamTable<AdaptiveFfcParams> t = [] {
+    ParamTable<AdaptiveFfcParams> own = inherited<AdaptiveFfcParams>(FfcParams::table());
+    own.push_back(number("memory_s", &AdaptiveFfcParams::memory_s, "s", Range::above(0.0),
+                       "memory of the recursive least squares (its forgetting)"));
+    own.push_back(number("block_samples", &AdaptiveFfcParams::block_samples, "1", Range::closed(16.0, 65536.0),
+                       "samples per hand-over to the estimator thread (a whole number)"));
+    own.push_back(number("filter_hz", &AdaptiveFfcParams::filter_hz, "Hz", Range::above(0.0),
+                       "corner of the state-variable filter of the equation error"));
+    own.push_back(flag("wait_for_estimate", &AdaptiveFfcParams::wait_for_estimate,
+                     "true: the tick waits for a late estimate (deterministic runs); false: it keeps the old one"));
+    return own;
+  }();
+  return t;
+}
+
+void AdaptiveFfcParams::validate(double fs) const {
+  check_params(table(), *this, "compensator");
+  FfcParams::validate(fs);
+  if (inverse != "given_motion")
+    throw std::invalid_argument("compensator.inverse = \"" + inverse +
+                                "\": ffc_adaptive adapts the given_motion inverse only");
+  if (block_samples != std::floor(block_samples))
+    throw std::invalid_argument("compensator.block_samples = " + check::format_value(block_samples) +
+                                " must be a whole number");
+  if (filter_hz >= 0.25 * fs)
+    throw std::invalid_argument("compensator.filter_hz = " + check::format_value(filter_hz) +
+                                " must be below a quarter of the sample rate (" + check::format_value(0.25 * fs) + " Hz)");
+}
+
+struct AdaptiveForceFeedback::Estimator {
+  Eigen::MatrixXd Phi, Gamma;  // zero-order hold of G_sen G_sv F, from the drive
+  Eigen::RowVectorXd C;
+  Eigen::VectorXd x, xn;
+  TustinFilter pf, vf;  // [F, sF] of p_m and of v_m
+  Rls rls;
+  std::vector<double> delay;  // the drive of the last delay_samples ticks
+  std::size_t head = 0;
+  double lambda = 1.0, ms = 0.0, ms_max = 0.0, weight = 0.0;
+  Eigen::VectorXd phi = Eigen::VectorXd::Zero(3), in = Eigen::VectorXd::Zero(1);
+  void reset() {
+    x.setZero();
+    pf.reset();
+    vf.reset();
+    rls.reset();
+    std::fill(delay.begin(), delay.end(), 0.0);
+    head = 0;
+    ms = ms_max = weight = 0.0;
+  }
+};
+
+AdaptiveForceFeedback::AdaptiveForceFeedback(const ModelParams& model, const AdaptiveFfcParams& p, double fs,
+                                             int delay_samples)
+    : p_(p), fs_(fs), n_(model.n_tables()) {
+  p_.validate(fs);
+  load_cell_ = p_.force_signal == "force";
+  const InverseRealization how = inverse_realization(p_, delay_samples, fs);
+  const double T = 1.0 / fs, wf = kTwoPi * p_.filter_hz;
+  std::vector<StateSpace> per_table;
+  for (int i = 0; i < n_; ++i) {
+    const TableParams& t = model.tables[static_cast<std::size_t>(i)];
+    a0_.push_back(inverse_a(t));
+    b0_.push_back(inverse_b(t));
+    c0_.push_back(t.piston_area_m2 / t.flow_gain_m3_per_s);
+    volume_.push_back(t.oil_volume_m3);
+    area_.push_back(t.piston_area_m2);
+    StateSpace chain = series(force_estimate(t, i, p_), inverse_basis(t, how));
+    const std::string tn = "table" + std::to_string(i + 1);
+    for (auto& st : chain.states) st.name = tn + ".ffc_adaptive." + st.name;
+    per_table.push_back(std::move(chain));
+    acc_.push_back(loop_signal_index(i, LoopSignal::kMeasuredAcceleration));
+    force_.push_back(loop_signal_index(i, load_cell_ ? LoopSignal::kMeasuredForce : LoopSignal::kMeasuredDeltaP));
+    vel_.push_back(loop_signal_index(i, LoopSignal::kMeasuredVelocity));
+    tvc_.push_back(loop_signal_index(i, LoopSignal::kTvcDrive));
+
+    auto e = std::make_unique<Estimator>();
+    const StateSpace drive =
+        series(series(low_pass(kTwoPi * t.valve.natural_frequency_hz, t.valve.damping_ratio),
+                      low_pass(kTwoPi * t.sensor.natural_frequency_hz, t.sensor.damping_ratio)),
+               series(svf(wf), [] {
+                 StateSpace pick = gain(1.0);  // F of [F, sF]
+                 pick.B.resize(0, 2);
+                 pick.D = Eigen::MatrixXd(1, 2);
+                 pick.D << 1.0, 0.0;
+                 pick.inputs = {{"F", ""}, {"sF", ""}};
+                 return pick;
+               }()));
+    const DiscreteSystem d = discretize_zoh(drive, T);
+    e->Phi = d.Phi;
+    e->Gamma = d.Gamma;
+    e->C = drive.C;
+    e->x.setZero(drive.nx());
+    e->xn.setZero(drive.nx());
+    e->pf = TustinFilter(svf(wf), fs);
+    e->vf = TustinFilter(svf(wf), fs);
+    e->lambda = 1.0 - 1.0 / (fs * p_.memory_s);
+    e->rls = Rls(Eigen::VectorXd::Ones(3), kPrior, e->lambda, kTraceLimit);
+    e->delay.assign(static_cast<std::size_t>(delay_samples), 0.0);
+    estimators_.push_back(std::move(e));
+  }
+  basis_ = TustinFilter(append(per_table), fs);
+  u_.setZero(2 * n_);
+  a_ = a0_;
+  b_ = b0_;
+  const std::pair<const char*, const char*> tracked[] = {
+      {"bulk_modulus_pa", "Pa"}, {"flow_pressure_coefficient_m5_per_n_s", "m^5/(N s)"}, {"flow_gain_m3_per_s", "m^3/s"}};
+  for (int i = 0; i < n_; ++i)
+    for (const auto& [q, unit] : tracked) history_.push_back({"table" + std::to_string(i + 1) + "." + q, unit, {}, {}});
+  worker_ = std::make_unique<BlockWorker>(
+      static_cast<std::size_t>(p_.block_samples), kWidth * static_cast<std::size_t>(n_),
+      std::vector<double>(3 * static_cast<std::size_t>(n_), 1.0),
+      [this](std::span<const double> block, std::span<double> estimate) { process(block, estimate); },
+      [this] { reset_estimators(); }, p_.wait_for_estimate);
+}
+
+AdaptiveForceFeedback::~AdaptiveForceFeedback() { worker_.reset(); }
+
+void AdaptiveForceFeedback::reset() noexcept {
+  worker_->reset();
+  basis_.reset();
+  a_ = a0_;
+  b_ = b0_;
+}
+
+void AdaptiveForceFeedback::step(const LoopSignals& in, std::span<double> out) noexcept {
+  for (int i = 0; i < n_; ++i) {
+    u_(2 * i) = in.values[acc_[static_cast<std::size_t>(i)]];
+    u_(2 * i + 1) = in.values[force_[static_cast<std::size_t>(i)]];
+  }
+  const Eigen::VectorXd& y = basis_.step(u_);
+  const std::span<double> row = worker_->sample();
+  for (int i = 0; i < n_; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    const double c = -(a_[k] * y(2 * i) + b_[k] * y(2 * i + 1));
+    if (k < out.size()) out[k] = c;
+    row[kWidth * k] = in.values[tvc_[k]] + c;
+    row[kWidth * k + 1] = load_cell_ ? in.values[force_[k]] / area_[k] : in.values[force_[k]];
+    row[kWidth * k + 2] = in.values[vel_[k]];
+  }
+  for (std::size_t k = static_cast<std::size_t>(n_); k < out.size(); ++k) out[k] = 0.0;
+  if (worker_->commit()) {
+    const std::span<const double> e = worker_->estimate();
+    for (std::size_t k = 0; k < static_cast<std::size_t>(n_); ++k) {
+      a_[k] = e[3 * k] * a0_[k];
+      b_[k] = e[3 * k + 1] * b0_[k];
+    }
+  }
+}
+
+void AdaptiveForceFeedback::process(std::span<const double> block, std::span<double> estimate) {
+  const std::size_t B = block.size() / (kWidth * static_cast<std::size_t>(n_));
+  for (std::size_t s = 0; s < B; ++s) {
+    const double* row = block.data() + s * kWidth * static_cast<std::size_t>(n_);
+    for (std::size_t k = 0; k < static_cast<std::size_t>(n_); ++k) {
+      Estimator& e = *estimators_[k];
+      double u = row[kWidth * k];
+      if (!e.delay.empty()) {  // the drive reaches the valve delay_samples later
+        std::swap(u, e.delay[e.head]);
+        e.head = (e.head + 1) % e.delay.size();
+      }
+      const double yk = e.C.dot(e.x);  // G_sen G_sv F u at this sample (strictly proper)
+      e.xn.noalias() = e.Phi * e.x;
+      e.xn += e.Gamma.col(0) * u;
+      e.x = e.xn;
+      e.in(0) = row[kWidth * k + 1];
+      const Eigen::VectorXd& fp = e.pf.step(e.in);
+      e.in(0) = row[kWidth * k + 2];
+      const Eigen::VectorXd& fv = e.vf.step(e.in);
+      // The mean square of y over the memory (a weighted mean from the start on, so that
+      // the first rows are not inflated by a mean still growing from zero).
+      e.weight = e.lambda * e.weight + 1.0;
+      e.ms += (yk * yk - e.ms) / e.weight;
+      e.ms_max = std::max(e.ms_max, e.ms);
+      if (e.ms <= kQuiet * e.ms_max || e.ms <= 0.0) continue;
+      const double scale = 1.0 / std::sqrt(e.ms);
+      e.phi << a0_[k] * fp(1) * scale, b0_[k] * fp(0) * scale, c0_[k] * fv(0) * scale;
+      e.rls.update(e.phi, yk * scale);
+    }
+  }
+  ++blocks_done_;
+  // This estimate comes into use at the end of the next block (online.hpp).
+  const double t_use = static_cast<double>(blocks_done_ + 1) * static_cast<double>(B) / fs_;
+  const std::lock_guard<std::mutex> lock(history_mutex_);
+  for (std::size_t k = 0; k < static_cast<std::size_t>(n_); ++k) {
+    const Eigen::VectorXd& th = estimators_[k]->rls.theta();
+    for (int j = 0; j < 3; ++j) estimate[3 * k + static_cast<std::size_t>(j)] = th(j);
+    const double a = th(0) * a0_[k], b = th(1) * b0_[k], c = th(2) * c0_[k];
+    const double values[3] = {volume_[k] * c / (4.0 * a * area_[k]), b * area_[k] / c, area_[k] / c};
+    for (int j = 0; j < 3; ++j) {
+      EstimateTrack& tr = history_[3 * k + static_cast<std::size_t>(j)];
+      tr.t_s.push_back(t_use);
+      tr.value.push_back(values[j]);
+    }
+  }
+}
+
+void AdaptiveForceFeedback::reset_estimators() {
+  for (auto& e : estimators_) e->reset();
+  blocks_done_ = 0;
+  const std::lock_guard<std::mutex> lock(history_mutex_);
+  for (EstimateTrack& tr : history_) {
+    tr.t_s.clear();
+    tr.value.clear();
+  }
+}
+
+std::vector<std::string> AdaptiveForceFeedback::required_signals() const {
+  return {"measured_acceleration", load_cell_ ? "measured_force" : "measured_delta_p", "measured_velocity",
+          "tvc_drive"};
+}
+
+std::vector<EstimateTrack> AdaptiveForceFeedback::estimates() const {
+  worker_->drain();
+  const std::lock_guard<std::mutex> lock(history_mutex_);
+  return history_;
+}
+
+void register_adaptive_ffc(CompensatorRegistry& r) {
+  r.add(compensator_entry<AdaptiveFfcParams>(
+      "ffc_adaptive",
+      "FFC whose hydraulic inverse is kept current online: recursive least squares on the pressure equation, on a "
+      "worker thread, the estimate swapped in between ticks",
+      AdaptiveFfcParams::table(), [](const AdaptiveFfcParams& p, const CompensatorContext& ctx) {
+        return std::make_unique<AdaptiveForceFeedback>(*ctx.model, p, ctx.sample_rate_hz, ctx.delay_samples);
+      }));
+}
+
+}  // namespace shakearray

@@ -1,0 +1,119 @@
+#include "shakearray/compensators/online.hpp"
+
+#include <chrono>
+
+namespace shakearray {
+
+Rls::Rls(Eigen::VectorXd theta0, double p0, double lambda, double trace_limit)
+    : theta0_(std::move(theta0)), p0_(p0), lambda_(lambda), trace_limit_(trace_limit) {
+  const Eigen::Index n = theta0_.size();
+  g_.setZero(n);
+  Pphi_.setZero(n);
+  P_.setZero(n, n);
+  reset();
+}
+
+void Rls::reset() noexcept {
+  theta_ = theta0_;
+  P_.setIdentity();
+  P_ *= p0_;
+}
+
+void Rls::update(const Eigen::VectorXd& phi, double y) noexcept {
+  Pphi_.noalias() = P_ * phi;
+  const double denom = lambda_ + phi.dot(Pphi_);
+  if (!(denom > 0.0) || !std::isfinite(denom) || !std::isfinite(y)) return;
+  g_ = Pphi_ / denom;
+  theta_ += g_ * (y - phi.dot(theta_));
+  P_.noalias() -= g_ * Pphi_.transpose();
+  P_ = 0.5 * (P_ + P_.transpose()).eval();  // kept symmetric against round-off
+  if (P_.trace() < trace_limit_) P_ /= lambda_;
+}
+
+BlockWorker::BlockWorker(std::size_t block_samples, std::size_t sample_width, std::vector<double> initial,
+                         Process process, std::function<void()> reset_worker_state, bool wait)
+    : block_(block_samples),
+      width_(sample_width),
+      process_(std::move(process)),
+      reset_state_(std::move(reset_worker_state)),
+      wait_(wait),
+      initial_(std::move(initial)) {
+  for (auto& b : buffers_) b.assign(block_ * width_, 0.0);
+  for (auto& e : estimates_) e = initial_;
+  adopted_ = initial_;
+  thread_ = std::thread([this] { run(); });
+}
+
+BlockWorker::~BlockWorker() {
+  stop_.store(true, std::memory_order_release);
+  if (thread_.joinable()) thread_.join();
+}
+
+bool BlockWorker::commit() noexcept {
+  if (++filled_ < block_) return false;
+  filled_ = 0;
+  bool adopted = false;
+  if (block_index_ >= 1) {
+    const std::int64_t previous = block_index_ - 1;
+    if (done_.load(std::memory_order_acquire) < previous) {
+      if (!wait_) {
+        ++dropped_;  // the worker is still on the previous block: refill this one
+        return false;
+      }
+      while (done_.load(std::memory_order_acquire) < previous) std::this_thread::yield();
+    }
+    const std::vector<double>& e = estimates_[static_cast<std::size_t>(previous % 2)];
+    for (std::size_t i = 0; i < adopted_.size(); ++i) adopted_[i] = e[i];
+    adopted = true;
+  }
+  handed_.store(block_index_, std::memory_order_release);
+  ++block_index_;
+  fill_ = &buffers_[static_cast<std::size_t>(block_index_ % 2)];
+  return adopted;
+}
+
+void BlockWorker::drain() noexcept {
+  while (done_.load(std::memory_order_acquire) < handed_.load(std::memory_order_acquire))
+    std::this_thread::yield();
+}
+
+void BlockWorker::reset() noexcept {
+  handed_.store(-1, std::memory_order_release);
+  const std::uint64_t request = reset_request_.load(std::memory_order_relaxed) + 1;
+  reset_request_.store(request, std::memory_order_release);
+  while (reset_ack_.load(std::memory_order_acquire) != request) std::this_thread::yield();
+  block_index_ = 0;
+  filled_ = 0;
+  dropped_ = 0;
+  fill_ = &buffers_[0];
+  adopted_ = initial_;
+}
+
+void BlockWorker::run() {
+  std::int64_t next = 0;
+  std::uint64_t seen_reset = 0;
+  int idle = 0;
+  while (!stop_.load(std::memory_order_acquire)) {
+    if (const std::uint64_t r = reset_request_.load(std::memory_order_acquire); r != seen_reset) {
+      reset_state_();
+      for (auto& e : estimates_) e = initial_;
+      next = 0;
+      done_.store(-1, std::memory_order_release);
+      seen_reset = r;
+      reset_ack_.store(r, std::memory_order_release);
+      continue;
+    }
+    if (handed_.load(std::memory_order_acquire) >= next) {
+      const auto slot = static_cast<std::size_t>(next % 2);
+      process_(buffers_[slot], estimates_[slot]);
+      done_.store(next, std::memory_order_release);
+      ++next;
+      idle = 0;
+      continue;
+    }
+    // Idle: poll, slower after a while (a finished run's worker costs next to nothing).
+    std::this_thread::sleep_for(std::chrono::microseconds(++idle < 2000 ? 20 : 500));
+  }
+}
+
+}  // namespace shakearray

@@ -1,0 +1,105 @@
+#pragma once
+// Online identification beside the control tick, for adaptive compensators
+// (adaptive_ffc.hpp, adaptive_rfc.hpp). Two pieces:
+//
+// Rls          recursive least squares with exponential forgetting on an equation-error
+//              regression y = phi^T theta:
+//                e = y - phi^T theta,  g = P phi / (lambda + phi^T P phi),
+//                theta += g e,         P = (P - g phi^T P) / lambda,
+//              with the forgetting suspended while trace(P) exceeds trace_limit (no
+//              wind-up when the test is at rest: the regressors vanish and P would grow as
+//              lambda^-k). lambda = 1 - 1 / (fs memory_s).
+//
+// BlockWorker  the estimator's thread. The tick only copies its samples into the block
+//              being filled and, at a block's end, hands it over and adopts an estimate;
+//              everything else (filters, the RLS, rebuilding a model) runs on the worker.
+//              Timing, deterministic by default: at the end of block k the tick
+//                1. waits until the worker has finished block k-1 (a simulation runs much
+//                   faster than real time, so the worker may lag the tick's clock),
+//                2. adopts the estimate after block k-1,
+//                3. hands block k to the worker,
+//              so the estimate from the samples up to the end of block k-1 acts from the
+//              first tick of block k+1 on: a latency of one to two blocks, the same in every
+//              run (byte-identical results). With `wait = false` (a real-time controller)
+//              step 1 never waits: if the worker has not finished, the tick keeps the
+//              estimate it has and drops block k (dropped_blocks() counts them).
+//              The hand-over is two buffers and three atomics; the tick never locks, never
+//              allocates and never makes a system call.
+
+#include <atomic>
+#include <condition_variable>
+#include <cstdint>
+#include <functional>
+#include <mutex>
+#include <span>
+#include <thread>
+#include <vector>
+
+#include <Eigen/Dense>
+
+namespace shakearray {
+
+class Rls {
+ public:
+  Rls() = default;
+  /// `n` parameters starting at `theta0` with covariance p0 I.
+  Rls(Eigen::VectorXd theta0, double p0, double lambda, double trace_limit);
+  void reset() noexcept;
+  /// One regression row; allocates nothing.
+  void update(const Eigen::VectorXd& phi, double y) noexcept;
+  [[nodiscard]] const Eigen::VectorXd& theta() const noexcept { return theta_; }
+  [[nodiscard]] const Eigen::MatrixXd& covariance() const noexcept { return P_; }
+
+ private:
+  Eigen::VectorXd theta0_, theta_, g_, Pphi_;
+  Eigen::MatrixXd P_;
+  double p0_ = 1.0, lambda_ = 1.0, trace_limit_ = 1.0;
+};
+
+class BlockWorker {
+ public:
+  /// Processes one block of `block_samples` samples of `sample_width` doubles each (row
+  /// per sample) and writes the estimate (`estimate_width` doubles). Runs on the worker.
+  using Process = std::function<void(std::span<const double> block, std::span<double> estimate)>;
+  /// Starts the thread. `initial` is the estimate before the first adoption.
+  BlockWorker(std::size_t block_samples, std::size_t sample_width, std::vector<double> initial, Process process,
+              std::function<void()> reset_worker_state, bool wait);
+  ~BlockWorker();
+  BlockWorker(const BlockWorker&) = delete;
+  BlockWorker& operator=(const BlockWorker&) = delete;
+
+  /// The row of the current sample, to be filled by the tick.
+  [[nodiscard]] std::span<double> sample() noexcept {
+    return {fill_->data() + filled_ * width_, width_};
+  }
+  /// After the row is filled: counts it, and at a block's end hands over and adopts
+  /// (above). Returns true when a new estimate was adopted.
+  bool commit() noexcept;
+  /// The estimate in use.
+  [[nodiscard]] std::span<const double> estimate() const noexcept { return adopted_; }
+  /// Back to the start: waits for the worker to go idle, then clears both sides (the
+  /// worker's state through reset_worker_state).
+  void reset() noexcept;
+  [[nodiscard]] std::uint64_t dropped_blocks() const noexcept { return dropped_; }
+  [[nodiscard]] std::size_t block_samples() const noexcept { return block_; }
+  /// Blocks handed over and not yet processed: waits for them (not for the tick).
+  void drain() noexcept;
+
+ private:
+  void run();
+  std::size_t block_, width_;
+  Process process_;
+  std::function<void()> reset_state_;
+  bool wait_;
+  std::vector<double> buffers_[2], estimates_[2], initial_, adopted_;
+  std::vector<double>* fill_ = &buffers_[0];
+  std::size_t filled_ = 0;
+  std::int64_t block_index_ = 0;  // of the block being filled
+  std::uint64_t dropped_ = 0;
+  std::atomic<std::int64_t> handed_{-1}, done_{-1};
+  std::atomic<bool> stop_{false};
+  std::atomic<std::uint64_t> reset_request_{0}, reset_ack_{0};
+  std::thread thread_;
+};
+
+}  // namespace shakearray
