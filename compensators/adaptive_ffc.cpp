@@ -10,21 +10,8 @@ namespace shakearray {
 
 namespace {
 constexpr double kTwoPi = 2.0 * std::numbers::pi;
-constexpr double kSvfDamping = 0.7;
-constexpr double kPrior = 1e-2;        // RLS starting covariance, on theta / theta_0 (10 % standard deviation)
-constexpr double kTraceLimit = 1.0;    // forgetting suspended above this trace of P
-constexpr double kQuiet = 1e-8;        // no update while the mean square of y is below this share of its largest
-constexpr std::size_t kWidth = 3;      // per table and sample: u, p_m, v_m
+constexpr std::size_t kWidth = 3;  // per table and sample: u, p_m, v_m
 
-// The state-variable filter F with outputs [F, s F].
-StateSpace svf(double wf) {
-  StateSpace f = second_order(0.0, 0.0, wf * wf, 2.0 * kSvfDamping * wf, wf * wf);
-  f.C.resize(2, 2);
-  f.C << wf * wf, 0.0, 0.0, wf * wf;
-  f.D = Eigen::MatrixXd::Zero(2, 1);
-  f.outputs = {{"F", ""}, {"sF", ""}};
-  return f;
-}
 StateSpace low_pass(double w, double z) { return second_order(0.0, 0.0, w * w, 2.0 * z * w, w * w); }
 }  // namespace
 
@@ -63,10 +50,9 @@ struct AdaptiveForceFeedback::Estimator {
   Eigen::RowVectorXd C;
   Eigen::VectorXd x, xn;
   TustinFilter pf, vf;  // [F, sF] of p_m and of v_m
-  Rls rls;
+  EquationErrorRls rls;  // theta = [a, b, c]
   std::vector<double> delay;  // the drive of the last delay_samples ticks
   std::size_t head = 0;
-  double lambda = 1.0, ms = 0.0, ms_max = 0.0, weight = 0.0;
   Eigen::VectorXd phi = Eigen::VectorXd::Zero(3), in = Eigen::VectorXd::Zero(1);
   void reset() {
     x.setZero();
@@ -75,7 +61,6 @@ struct AdaptiveForceFeedback::Estimator {
     rls.reset();
     std::fill(delay.begin(), delay.end(), 0.0);
     head = 0;
-    ms = ms_max = weight = 0.0;
   }
 };
 
@@ -107,7 +92,7 @@ AdaptiveForceFeedback::AdaptiveForceFeedback(const ModelParams& model, const Ada
     const StateSpace drive =
         series(series(low_pass(kTwoPi * t.valve.natural_frequency_hz, t.valve.damping_ratio),
                       low_pass(kTwoPi * t.sensor.natural_frequency_hz, t.sensor.damping_ratio)),
-               series(svf(wf), [] {
+               series(state_variable_filter(wf, 2), [] {
                  StateSpace pick = gain(1.0);  // F of [F, sF]
                  pick.B.resize(0, 2);
                  pick.D = Eigen::MatrixXd(1, 2);
@@ -121,10 +106,9 @@ AdaptiveForceFeedback::AdaptiveForceFeedback(const ModelParams& model, const Ada
     e->C = drive.C;
     e->x.setZero(drive.nx());
     e->xn.setZero(drive.nx());
-    e->pf = TustinFilter(svf(wf), fs);
-    e->vf = TustinFilter(svf(wf), fs);
-    e->lambda = 1.0 - 1.0 / (fs * p_.memory_s);
-    e->rls = Rls(Eigen::VectorXd::Ones(3), kPrior, e->lambda, kTraceLimit);
+    e->pf = TustinFilter(state_variable_filter(wf, 2), fs);
+    e->vf = TustinFilter(state_variable_filter(wf, 2), fs);
+    e->rls = EquationErrorRls(Eigen::Vector3d(a0_.back(), b0_.back(), c0_.back()), 1.0 - 1.0 / (fs * p_.memory_s));
     e->delay.assign(static_cast<std::size_t>(delay_samples), 0.0);
     estimators_.push_back(std::move(e));
   }
@@ -135,7 +119,7 @@ AdaptiveForceFeedback::AdaptiveForceFeedback(const ModelParams& model, const Ada
   const std::pair<const char*, const char*> tracked[] = {
       {"bulk_modulus_pa", "Pa"}, {"flow_pressure_coefficient_m5_per_n_s", "m^5/(N s)"}, {"flow_gain_m3_per_s", "m^3/s"}};
   for (int i = 0; i < n_; ++i)
-    for (const auto& [q, unit] : tracked) history_.push_back({"table" + std::to_string(i + 1) + "." + q, unit, {}, {}});
+    for (const auto& [q, unit] : tracked) history_.add_track("table" + std::to_string(i + 1) + "." + q, unit);
   worker_ = std::make_unique<BlockWorker>(
       static_cast<std::size_t>(p_.block_samples), kWidth * static_cast<std::size_t>(n_),
       std::vector<double>(3 * static_cast<std::size_t>(n_), 1.0),
@@ -196,42 +180,29 @@ void AdaptiveForceFeedback::process(std::span<const double> block, std::span<dou
       const Eigen::VectorXd& fp = e.pf.step(e.in);
       e.in(0) = row[kWidth * k + 2];
       const Eigen::VectorXd& fv = e.vf.step(e.in);
-      // The mean square of y over the memory (a weighted mean from the start on, so that
-      // the first rows are not inflated by a mean still growing from zero).
-      e.weight = e.lambda * e.weight + 1.0;
-      e.ms += (yk * yk - e.ms) / e.weight;
-      e.ms_max = std::max(e.ms_max, e.ms);
-      if (e.ms <= kQuiet * e.ms_max || e.ms <= 0.0) continue;
-      const double scale = 1.0 / std::sqrt(e.ms);
-      e.phi << a0_[k] * fp(1) * scale, b0_[k] * fp(0) * scale, c0_[k] * fv(0) * scale;
-      e.rls.update(e.phi, yk * scale);
+      e.phi << fp(1), fp(0), fv(0);
+      e.rls.update(e.phi, yk);
     }
   }
   ++blocks_done_;
   // This estimate comes into use at the end of the next block (online.hpp).
   const double t_use = static_cast<double>(blocks_done_ + 1) * static_cast<double>(B) / fs_;
-  const std::lock_guard<std::mutex> lock(history_mutex_);
+  std::vector<double> values;
   for (std::size_t k = 0; k < static_cast<std::size_t>(n_); ++k) {
-    const Eigen::VectorXd& th = estimators_[k]->rls.theta();
-    for (int j = 0; j < 3; ++j) estimate[3 * k + static_cast<std::size_t>(j)] = th(j);
-    const double a = th(0) * a0_[k], b = th(1) * b0_[k], c = th(2) * c0_[k];
-    const double values[3] = {volume_[k] * c / (4.0 * a * area_[k]), b * area_[k] / c, area_[k] / c};
-    for (int j = 0; j < 3; ++j) {
-      EstimateTrack& tr = history_[3 * k + static_cast<std::size_t>(j)];
-      tr.t_s.push_back(t_use);
-      tr.value.push_back(values[j]);
-    }
+    const EquationErrorRls& r = estimators_[k]->rls;
+    const double a = r.theta(0), b = r.theta(1), c = r.theta(2);
+    estimate[3 * k] = a / a0_[k];
+    estimate[3 * k + 1] = b / b0_[k];
+    estimate[3 * k + 2] = c / c0_[k];
+    values.insert(values.end(), {volume_[k] * c / (4.0 * a * area_[k]), b * area_[k] / c, area_[k] / c});
   }
+  history_.append(t_use, values);
 }
 
 void AdaptiveForceFeedback::reset_estimators() {
   for (auto& e : estimators_) e->reset();
   blocks_done_ = 0;
-  const std::lock_guard<std::mutex> lock(history_mutex_);
-  for (EstimateTrack& tr : history_) {
-    tr.t_s.clear();
-    tr.value.clear();
-  }
+  history_.clear();
 }
 
 std::vector<std::string> AdaptiveForceFeedback::required_signals() const {
@@ -241,8 +212,7 @@ std::vector<std::string> AdaptiveForceFeedback::required_signals() const {
 
 std::vector<EstimateTrack> AdaptiveForceFeedback::estimates() const {
   worker_->drain();
-  const std::lock_guard<std::mutex> lock(history_mutex_);
-  return history_;
+  return history_.snapshot();
 }
 
 void register_adaptive_ffc(CompensatorRegistry& r) {

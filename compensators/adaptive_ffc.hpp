@@ -25,7 +25,6 @@
 // A_p the model's geometry.
 
 #include <memory>
-#include <mutex>
 
 #include "shakearray/compensators/ffc.hpp"
 #include "shakearray/compensators/lti.hpp"
@@ -75,8 +74,7 @@ class AdaptiveForceFeedback final : public Compensator {
   // The worker's.
   std::vector<std::unique_ptr<Estimator>> estimators_;
   std::int64_t blocks_done_ = 0;
-  mutable std::mutex history_mutex_;
-  std::vector<EstimateTrack> history_;
+  EstimateHistory history_;
   std::unique_ptr<BlockWorker> worker_;  // last: stopped first
 };
 

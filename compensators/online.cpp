@@ -1,6 +1,7 @@
 #include "shakearray/compensators/online.hpp"
 
 #include <chrono>
+#include <cmath>
 
 namespace shakearray {
 
@@ -28,6 +29,75 @@ void Rls::update(const Eigen::VectorXd& phi, double y) noexcept {
   P_.noalias() -= g_ * Pphi_.transpose();
   P_ = 0.5 * (P_ + P_.transpose()).eval();  // kept symmetric against round-off
   if (P_.trace() < trace_limit_) P_ /= lambda_;
+}
+
+namespace {
+constexpr double kPrior = 1e-2;      // on theta / theta0
+constexpr double kTraceLimit = 1.0;  // forgetting suspended above this trace of P
+constexpr double kQuiet = 1e-8;      // no update below this share of the largest mean square
+}  // namespace
+
+EquationErrorRls::EquationErrorRls(const Eigen::VectorXd& theta0, double lambda)
+    : rls_(Eigen::VectorXd::Ones(theta0.size()), kPrior, lambda, kTraceLimit),
+      theta0_(theta0),
+      row_(Eigen::VectorXd::Zero(theta0.size())),
+      lambda_(lambda) {}
+
+void EquationErrorRls::reset() noexcept {
+  rls_.reset();
+  ms_ = ms_max_ = weight_ = 0.0;
+}
+
+void EquationErrorRls::update(const Eigen::VectorXd& phi, double y) noexcept {
+  weight_ = lambda_ * weight_ + 1.0;
+  ms_ += (y * y - ms_) / weight_;
+  ms_max_ = std::max(ms_max_, ms_);
+  if (!(ms_ > kQuiet * ms_max_) || !(ms_ > 0.0)) return;
+  const double scale = 1.0 / std::sqrt(ms_);
+  row_ = phi.cwiseProduct(theta0_) * scale;
+  rls_.update(row_, y * scale);
+}
+
+StateSpace state_variable_filter(double w, int outputs) {
+  constexpr double z = 0.7;
+  // x'' = w^2 (u - x) - 2 z w x': x = F u, x' = s F u, x'' = s^2 F u.
+  StateSpace f = second_order(0.0, 0.0, w * w, 2.0 * z * w, w * w);
+  f.B << 0.0, w * w;
+  Eigen::MatrixXd C(3, 2), D = Eigen::MatrixXd::Zero(3, 1);
+  C << 1.0, 0.0, 0.0, 1.0, -w * w, -2.0 * z * w;
+  D(2, 0) = w * w;
+  f.C = C.topRows(outputs);
+  f.D = D.topRows(outputs);
+  const char* names[] = {"F", "sF", "s2F"};
+  f.outputs.clear();
+  for (int i = 0; i < outputs; ++i) f.outputs.push_back({names[i], ""});
+  return f;
+}
+
+void EstimateHistory::add_track(std::string name, std::string unit) {
+  const std::lock_guard<std::mutex> lock(mutex_);
+  tracks_.push_back({std::move(name), std::move(unit), {}, {}});
+}
+
+void EstimateHistory::append(double t, std::span<const double> values) {
+  const std::lock_guard<std::mutex> lock(mutex_);
+  for (std::size_t i = 0; i < tracks_.size() && i < values.size(); ++i) {
+    tracks_[i].t_s.push_back(t);
+    tracks_[i].value.push_back(values[i]);
+  }
+}
+
+void EstimateHistory::clear() {
+  const std::lock_guard<std::mutex> lock(mutex_);
+  for (EstimateTrack& t : tracks_) {
+    t.t_s.clear();
+    t.value.clear();
+  }
+}
+
+std::vector<EstimateTrack> EstimateHistory::snapshot() const {
+  const std::lock_guard<std::mutex> lock(mutex_);
+  return tracks_;
 }
 
 BlockWorker::BlockWorker(std::size_t block_samples, std::size_t sample_width, std::vector<double> initial,

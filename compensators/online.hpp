@@ -37,6 +37,9 @@
 
 #include <Eigen/Dense>
 
+#include "shakearray/core/compensator.hpp"
+#include "shakearray/core/state_space.hpp"
+
 namespace shakearray {
 
 class Rls {
@@ -54,6 +57,44 @@ class Rls {
   Eigen::VectorXd theta0_, theta_, g_, Pphi_;
   Eigen::MatrixXd P_;
   double p0_ = 1.0, lambda_ = 1.0, trace_limit_ = 1.0;
+};
+
+/// Rls on an equation error y = phi^T theta in physical units: theta is estimated as
+/// theta0 .* t (t near 1, prior covariance 1e-2 I: a 10 % standard deviation), each row
+/// divided by the running RMS of y over the memory (a weighted mean from the start on), and
+/// no update while that mean square is below 1e-8 of its largest (the test at rest).
+class EquationErrorRls {
+ public:
+  EquationErrorRls() = default;
+  EquationErrorRls(const Eigen::VectorXd& theta0, double lambda);
+  void reset() noexcept;
+  /// One row; allocates nothing.
+  void update(const Eigen::VectorXd& phi, double y) noexcept;
+  /// The estimate, in physical units.
+  [[nodiscard]] double theta(Eigen::Index i) const noexcept { return rls_.theta()(i) * theta0_(i); }
+
+ private:
+  Rls rls_;
+  Eigen::VectorXd theta0_, row_;
+  double lambda_ = 1.0, ms_ = 0.0, ms_max_ = 0.0, weight_ = 0.0;
+};
+
+/// The state-variable filter F(s) = w^2 / (s^2 + 2 0.7 w s + w^2) with outputs
+/// [F, s F, s^2 F] (the first `outputs` of them, 1 to 3).
+[[nodiscard]] StateSpace state_variable_filter(double w_rad_s, int outputs);
+
+/// Estimates against time, written by the worker and read after a run.
+class EstimateHistory {
+ public:
+  void add_track(std::string name, std::string unit);
+  /// One value per track, in their order, coming into use at `t_s`.
+  void append(double t_s, std::span<const double> values);
+  void clear();
+  [[nodiscard]] std::vector<EstimateTrack> snapshot() const;
+
+ private:
+  mutable std::mutex mutex_;
+  std::vector<EstimateTrack> tracks_;
 };
 
 class BlockWorker {
