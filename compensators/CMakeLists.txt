@@ -1,5 +1,6 @@
 add_library(shakearray_compensators STATIC
   adaptive_ffc.cpp
+  adaptive_rfc.cpp
   builtin.cpp
   dob.cpp
   ffc.cpp

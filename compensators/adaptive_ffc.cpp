@@ -18,31 +18,18 @@ StateSpace low_pass(double w, double z) { return second_order(0.0, 0.0, w * w, 2
 const ParamTable<AdaptiveFfcParams>& AdaptiveFfcParams::table() {
   static const ParamTable<AdaptiveFfcParams> t = [] {
     ParamTable<AdaptiveFfcParams> own = inherited<AdaptiveFfcParams>(FfcParams::table());
-    own.push_back(number("memory_s", &AdaptiveFfcParams::memory_s, "s", Range::above(0.0),
-                       "memory of the recursive least squares (its forgetting)"));
-    own.push_back(number("block_samples", &AdaptiveFfcParams::block_samples, "1", Range::closed(16.0, 65536.0),
-                       "samples per hand-over to the estimator thread (a whole number)"));
-    own.push_back(number("filter_hz", &AdaptiveFfcParams::filter_hz, "Hz", Range::above(0.0),
-                       "corner of the state-variable filter of the equation error"));
-    own.push_back(flag("wait_for_estimate", &AdaptiveFfcParams::wait_for_estimate,
-                     "true: the tick waits for a late estimate (deterministic runs); false: it keeps the old one"));
+    for (auto& f : inherited<AdaptiveFfcParams>(OnlineParams::table())) own.push_back(std::move(f));
     return own;
   }();
   return t;
 }
 
 void AdaptiveFfcParams::validate(double fs) const {
-  check_params(table(), *this, "compensator");
   FfcParams::validate(fs);
+  OnlineParams::validate(fs);
   if (inverse != "given_motion")
     throw std::invalid_argument("compensator.inverse = \"" + inverse +
                                 "\": ffc_adaptive adapts the given_motion inverse only");
-  if (block_samples != std::floor(block_samples))
-    throw std::invalid_argument("compensator.block_samples = " + check::format_value(block_samples) +
-                                " must be a whole number");
-  if (filter_hz >= 0.25 * fs)
-    throw std::invalid_argument("compensator.filter_hz = " + check::format_value(filter_hz) +
-                                " must be below a quarter of the sample rate (" + check::format_value(0.25 * fs) + " Hz)");
 }
 
 struct AdaptiveForceFeedback::Estimator {
@@ -108,7 +95,7 @@ AdaptiveForceFeedback::AdaptiveForceFeedback(const ModelParams& model, const Ada
     e->xn.setZero(drive.nx());
     e->pf = TustinFilter(state_variable_filter(wf, 2), fs);
     e->vf = TustinFilter(state_variable_filter(wf, 2), fs);
-    e->rls = EquationErrorRls(Eigen::Vector3d(a0_.back(), b0_.back(), c0_.back()), 1.0 - 1.0 / (fs * p_.memory_s));
+    e->rls = EquationErrorRls(Eigen::Vector3d(a0_.back(), b0_.back(), c0_.back()), p_.forgetting(fs));
     e->delay.assign(static_cast<std::size_t>(delay_samples), 0.0);
     estimators_.push_back(std::move(e));
   }

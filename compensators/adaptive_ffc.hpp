@@ -32,14 +32,9 @@
 
 namespace shakearray {
 
-struct AdaptiveFfcParams : FfcParams {
-  double memory_s = 1.0;          // the RLS forgetting: lambda = 1 - 1 / (fs memory_s)
-  double block_samples = 256;     // samples per hand-over to the estimator (whole number)
-  double filter_hz = 40.0;        // corner of the state-variable filter F
-  bool wait_for_estimate = true;  // deterministic hand-over (online.hpp); false: real-time
+struct AdaptiveFfcParams : FfcParams, OnlineParams {
   [[nodiscard]] static const ParamTable<AdaptiveFfcParams>& table();
-  /// FFC's checks, the given_motion inverse, block_samples a whole number in [16, 65536],
-  /// filter_hz below a quarter of the sample rate.
+  /// FFC's checks, the estimator's (online.hpp), and the given_motion inverse.
   void validate(double sample_rate_hz) const;
 };
 

@@ -2,6 +2,9 @@
 
 #include <chrono>
 #include <cmath>
+#include <stdexcept>
+
+#include "shakearray/core/validate.hpp"
 
 namespace shakearray {
 
@@ -36,6 +39,30 @@ constexpr double kPrior = 1e-2;      // on theta / theta0
 constexpr double kTraceLimit = 1.0;  // forgetting suspended above this trace of P
 constexpr double kQuiet = 1e-8;      // no update below this share of the largest mean square
 }  // namespace
+
+const ParamTable<OnlineParams>& OnlineParams::table() {
+  static const ParamTable<OnlineParams> t{
+      number("memory_s", &OnlineParams::memory_s, "s", Range::above(0.0),
+             "memory of the recursive least squares (its forgetting)"),
+      number("block_samples", &OnlineParams::block_samples, "1", Range::closed(16.0, 65536.0),
+             "samples per hand-over to the estimator thread (a whole number)"),
+      number("filter_hz", &OnlineParams::filter_hz, "Hz", Range::above(0.0),
+             "corner of the state-variable filter of the equation error"),
+      flag("wait_for_estimate", &OnlineParams::wait_for_estimate,
+           "true: the tick waits for a late estimate (deterministic runs); false: it keeps the old one"),
+  };
+  return t;
+}
+
+void OnlineParams::validate(double fs) const {
+  check_params(table(), *this, "compensator");
+  if (block_samples != std::floor(block_samples))
+    throw std::invalid_argument("compensator.block_samples = " + check::format_value(block_samples) +
+                                " must be a whole number");
+  if (filter_hz >= 0.25 * fs)
+    throw std::invalid_argument("compensator.filter_hz = " + check::format_value(filter_hz) +
+                                " must be below a quarter of the sample rate (" + check::format_value(0.25 * fs) + " Hz)");
+}
 
 EquationErrorRls::EquationErrorRls(const Eigen::VectorXd& theta0, double lambda)
     : rls_(Eigen::VectorXd::Ones(theta0.size()), kPrior, lambda, kTraceLimit),

@@ -38,9 +38,22 @@
 #include <Eigen/Dense>
 
 #include "shakearray/core/compensator.hpp"
+#include "shakearray/core/parameters.hpp"
 #include "shakearray/core/state_space.hpp"
 
 namespace shakearray {
+
+/// The online estimator's parameters, shared by the adaptive compensators.
+struct OnlineParams {
+  double memory_s = 1.0;          // the RLS forgetting: lambda = 1 - 1 / (fs memory_s)
+  double block_samples = 256;     // samples per hand-over to the estimator (whole number)
+  double filter_hz = 40.0;        // corner of the state-variable filter of the equation error
+  bool wait_for_estimate = true;  // deterministic hand-over (below); false: real-time
+  [[nodiscard]] static const ParamTable<OnlineParams>& table();
+  /// The table's limits, block_samples a whole number, filter_hz below a quarter of the rate.
+  void validate(double sample_rate_hz) const;
+  [[nodiscard]] double forgetting(double sample_rate_hz) const noexcept { return 1.0 - 1.0 / (sample_rate_hz * memory_s); }
+};
 
 class Rls {
  public:

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "shakearray/compensators/adaptive_ffc.hpp"
+#include "shakearray/compensators/adaptive_rfc.hpp"
 #include "shakearray/core/simulator.hpp"
 #include "shakearray/experiments/online.hpp"
 #include "shakearray/experiments/run.hpp"
@@ -106,6 +107,40 @@ TEST(OnlineFfc, KeepsH12SuppressedWhenTheOilSoftens) {
     EXPECT_NEAR(last_value(adaptive.estimates, beta, 1e9), 4.9e8, 0.01 * 4.9e8) << t;
   }
   EXPECT_TRUE(fixed.estimates.empty());
+}
+
+// The specimen's stiffness falls 30 % at 20 s (its damping unchanged: f_p 9 -> 7.53 Hz, the
+// damping ratio 0.03 -> 0.0359): the fixed RFC, its model now 43 % too stiff, goes
+// unstable; the adaptive one follows k and stays stable and suppressing.
+TEST(OnlineRfc, StaysStableWhenTheSpecimenLosesStiffness) {
+  const Config base;
+  const ModelParams m = base.model();
+  RfcParams p;
+  p.sensor_inverse = p.lag_compensation = true;
+  AdaptiveRfcParams ap;
+  static_cast<RfcParams&>(ap) = p;
+  OnlineDemoOptions how;
+  how.change = {"specimen.natural_frequency_hz=7.52994", "specimen.damping_ratio=0.0358569"};
+  std::vector<OnlineCompensator> cases;
+  cases.push_back({"tvc", nullptr});
+  cases.push_back({"fixed", std::make_unique<ReactionForceCompensator>(m, p, 4096.0)});
+  cases.push_back({"adaptive", std::make_unique<AdaptiveReactionForce>(m, ap, 4096.0)});
+  const OnlineDemo d = run_online_demo(base, how, std::move(cases));
+  const OnlineCase& tvc = d.at("tvc");
+  const OnlineCase& fixed = d.at("fixed");
+  const OnlineCase& adaptive = d.at("adaptive");
+  EXPECT_EQ(fixed.report.status, RunStatus::kDiverged) << fixed.report.message;
+  EXPECT_GT(fixed.report.stopped_at_s, 20.0);  // after the change, not before
+  ASSERT_EQ(adaptive.report.status, RunStatus::kOk) << adaptive.report.message;
+  EXPECT_LT(OnlineDemo::mean_db(adaptive, 0.0, 20.0, how.window_s), -20.0);
+  EXPECT_LT(OnlineDemo::mean_db(adaptive, 26.0, 1e9, how.window_s), -20.0);
+  // It keeps tracking: table 2 (El Centro alone) better than under TVC alone.
+  EXPECT_LT(adaptive.metrics.tables[1].acceleration.nrms_error_percent,
+            tvc.metrics.tables[1].acceleration.nrms_error_percent);
+  const double k0 = m.lumped->stiffness_n_per_m();
+  EXPECT_NEAR(last_value(adaptive.estimates, "specimen.stiffness_n_per_m", 19.9), k0, 0.01 * k0);
+  EXPECT_NEAR(last_value(adaptive.estimates, "specimen.stiffness_n_per_m", 1e9), 0.7 * k0, 0.01 * 0.7 * k0);
+  EXPECT_NEAR(last_value(adaptive.estimates, "specimen.natural_frequency_hz", 1e9), 7.52994, 0.01);
 }
 
 // The estimator's hand-over is deterministic: the same run twice gives the same samples,
