@@ -43,6 +43,8 @@ class AdaptiveReactionForce final : public Compensator {
   void step(const LoopSignals& in, std::span<double> drive_correction) noexcept override;
   [[nodiscard]] std::vector<std::string> required_signals() const override;
   [[nodiscard]] std::vector<EstimateTrack> estimates() const override;
+  /// Blocks the estimator could not take in time (wait_for_estimate = false only).
+  [[nodiscard]] std::uint64_t dropped_blocks() const noexcept { return worker_->dropped_blocks(); }
 
  private:
   void process(std::span<const double> block, std::span<double> estimate);

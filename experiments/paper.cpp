@@ -4,7 +4,10 @@
 #include <numbers>
 #include <stdexcept>
 
+#include "shakearray/compensators/adaptive_ffc.hpp"
+#include "shakearray/compensators/adaptive_rfc.hpp"
 #include "shakearray/compensators/ffc.hpp"
+#include "shakearray/compensators/rfc.hpp"
 #include "shakearray/core/analytic.hpp"
 #include "shakearray/core/loop.hpp"
 #include "shakearray/experiments/identify_run.hpp"
@@ -418,7 +421,7 @@ CompensationSection compute_compensation_section(const Config& base, const TimeS
   cs.ffc.curves[0].has_h12 = false;  // the bare tables do not couple
 
   // FFC built from an identified model, in the digital loop.
-  ModelParams fitted;
+  ModelParams& fitted = cs.fitted;
   cs.fit_built = compute_fit_built(base, f, &fitted);
   cs.ffc.curves.push_back(digital_curve("fit", "TVC + FFC fit-built, sensor-aware (digital loop)", ffc,
                                         ffc_on(fitted, cs.fit_built.params, base), f));
@@ -506,6 +509,43 @@ CompensationSection compute_compensation_section(const Config& base, const TimeS
   return cs;
 }
 
+OnlineSection compute_online_section(const Config& base, const ModelParams& design) {
+  OnlineSection os;
+  const SimulationOptions o = base.simulation_options();
+  const double fs = o.sample_rate_hz;
+  const ModelParams truth = base.model();
+  // The oil: 30 % softer at 20 s.
+  os.beta_before_pa = truth.tables[0].bulk_modulus_pa;
+  os.beta_after_pa = 0.7 * os.beta_before_pa;
+  os.oil_how.change = {"table.bulk_modulus_pa=" + format_number(os.beta_after_pa, "%.9g")};
+  FfcParams fp;
+  fp.sensor_inverse = fp.lag_compensation = true;
+  AdaptiveFfcParams ap;
+  static_cast<FfcParams&>(ap) = fp;
+  std::vector<OnlineCompensator> oil;
+  oil.push_back({"TVC alone", nullptr});
+  oil.push_back({"FFC fit-built, fixed", std::make_unique<ForceFeedbackCompensator>(design, fp, fs, o.delay_samples)});
+  oil.push_back({"FFC fit-built, adaptive", std::make_unique<AdaptiveForceFeedback>(design, ap, fs, o.delay_samples)});
+  os.oil = run_online_demo(base, os.oil_how, std::move(oil));
+  // The specimen: 30 % less stiff at 20 s, its damping unchanged.
+  const LumpedSpecimen& sp = *truth.lumped;
+  os.k_before_n_per_m = sp.stiffness_n_per_m();
+  os.k_after_n_per_m = 0.7 * os.k_before_n_per_m;
+  os.damage_how.change = {
+      "specimen.natural_frequency_hz=" + format_number(sp.natural_frequency_hz * std::sqrt(0.7), "%.9g"),
+      "specimen.damping_ratio=" + format_number(sp.damping_ratio / std::sqrt(0.7), "%.9g")};
+  RfcParams rp;
+  rp.sensor_inverse = rp.lag_compensation = true;
+  AdaptiveRfcParams arp;
+  static_cast<RfcParams&>(arp) = rp;
+  std::vector<OnlineCompensator> damage;
+  damage.push_back({"TVC alone", nullptr});
+  damage.push_back({"RFC, fixed", std::make_unique<ReactionForceCompensator>(design, rp, fs, o.delay_samples)});
+  damage.push_back({"RFC, adaptive", std::make_unique<AdaptiveReactionForce>(design, arp, fs, o.delay_samples)});
+  os.damage = run_online_demo(base, os.damage_how, std::move(damage));
+  return os;
+}
+
 Paper compute_paper(const Config& config) {
   // Bad input fails before anything is computed.
   if (const ModelParams p = config.model(); p.n_tables() < 2)
@@ -525,7 +565,10 @@ Paper compute_paper(const Config& config) {
   for (const SimulationRun* r : {&paper.section4.bare, &paper.section4.with_specimen})
     if (r->stopped()) throw std::runtime_error("paper: the El Centro run " + r->report.message);
   paper.has_compensation = paper.model.has_section4_specimen;
-  if (paper.has_compensation) paper.compensation = compute_compensation_section(config, paper.section4);
+  if (paper.has_compensation) {
+    paper.compensation = compute_compensation_section(config, paper.section4);
+    paper.online = compute_online_section(config, paper.compensation.fitted);
+  }
   return paper;
 }
 

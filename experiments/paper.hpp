@@ -30,6 +30,7 @@
 #include "shakearray/core/config.hpp"
 #include "shakearray/core/frf_features.hpp"
 #include "shakearray/core/state_space.hpp"
+#include "shakearray/experiments/online.hpp"
 #include "shakearray/experiments/run.hpp"
 #include "shakearray/identify/identify.hpp"
 
@@ -150,6 +151,7 @@ struct CompensationSection {
   CurveSet baselines;   // tvc, ffc, rfc, dob, notch
   CurveSet robustness;  // g15, rfc_k15, rfc_m15, dob_m15
   FitBuiltSection fit_built;
+  ModelParams fitted;  // the configuration overlaid by the fit's fit.toml
   /// El Centro with the specimen, by name: ffc, ffc_fit, rfc, dob, notch (TVC's are in TimeSection).
   std::map<std::string, SimulationRun> runs;
   Headline headline;
@@ -182,6 +184,18 @@ struct CompensationSection {
 /// Sections 3-5 on top of `base` (a lumped specimen); `tvc` supplies the TVC runs.
 [[nodiscard]] CompensationSection compute_compensation_section(const Config& base, const TimeSection& tvc);
 
+/// The two online demonstrations (experiments/online.hpp), both on the fit-built model of
+/// the tables: the oil's bulk modulus falls 30 % (FFC fit-built, fixed and adaptive), the
+/// specimen's stiffness falls 30 % with its damping unchanged (RFC, fixed and adaptive).
+struct OnlineSection {
+  OnlineDemoOptions oil_how, damage_how;
+  OnlineDemo oil, damage;
+  double beta_before_pa = 0.0, beta_after_pa = 0.0, k_before_n_per_m = 0.0, k_after_n_per_m = 0.0;
+};
+
+/// Runs both demonstrations on top of `base`, the compensators designed on `design`.
+[[nodiscard]] OnlineSection compute_online_section(const Config& base, const ModelParams& design);
+
 /// Everything `shakearray paper` reports.
 struct Paper {
   ModelSummary model;
@@ -189,6 +203,7 @@ struct Paper {
   TimeSection section4;
   bool has_compensation = false;  // needs a lumped specimen
   CompensationSection compensation;
+  OnlineSection online;  // with the compensation sections
 };
 
 /// Refuses (std::invalid_argument) fewer than two tables or a preset compensator, then

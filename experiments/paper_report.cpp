@@ -583,6 +583,138 @@ std::string write_compensation_section(const CompensationSection& cs, const Time
   return md;
 }
 
+namespace {
+
+// The last value of a track (NaN if none).
+double final_value(const std::vector<EstimateTrack>& tracks, const std::string& name) {
+  for (const EstimateTrack& t : tracks)
+    if (t.name == name && !t.value.empty()) return t.value.back();
+  return std::nan("");
+}
+
+std::string online_rows(const OnlineDemo& d, double window_s, const std::string& estimate, double truth_after,
+                        const std::string& unit) {
+  std::string md;
+  for (const OnlineCase& c : d.cases) {
+    const double before = OnlineDemo::mean_db(c, 0.0, d.change_at_s, window_s);
+    const double after = OnlineDemo::mean_db(c, d.change_at_s + window_s, 1e9, window_s);
+    const double est = final_value(c.estimates, estimate);
+    md += "| " + c.label + " | " + to_string(c.report.status) +
+          (c.report.status == RunStatus::kOk ? std::string() : " at " + num(c.report.stopped_at_s, "%.1f") + " s") +
+          " | " + (std::isfinite(before) ? num(before, "%.1f") + " dB" : "-") + " | " +
+          (std::isfinite(after) ? num(after, "%.1f") + " dB" : "-") + " | " +
+          (c.report.status == RunStatus::kOk && c.metrics.tables.size() > 1
+               ? num(c.metrics.tables[1].acceleration.nrms_error_percent, "%.1f") + " %"
+               : std::string("-")) +
+          " | " + (std::isfinite(est) ? num(est, "%.4g") + " " + unit + " (truth " + num(truth_after, "%.4g") + ")" : "-") +
+          " |\n";
+  }
+  return md;
+}
+
+}  // namespace
+
+std::string write_online_section(const OnlineSection& os, const StagedOutput& out, bool plots) {
+  std::string md = "## Online identification: the oil softens, the specimen is damaged\n\n";
+  md +=
+      "An inverse identified once drifts when the plant does. Two adaptive compensators keep theirs current while "
+      "the test runs. Each one does recursive least squares with forgetting (1 s memory) on an equation error, on a "
+      "worker thread, never on the control tick (compensators/online.hpp). The tick hands over blocks of 256 samples "
+      "(62.5 ms) and swaps the new estimate in between ticks; the hand-over is deterministic, so every run gives the "
+      "same bytes:\n\n"
+      "* `ffc_adaptive` (compensators/adaptive_ffc.hpp) re-estimates FFC's hydraulic inverse from the pressure "
+      "equation, k_q x_v = (V/4 beta) p' + K_ce p + A_p v;\n"
+      "* `rfc_adaptive` (compensators/adaptive_rfc.hpp) re-estimates RFC's specimen model (k and c) from the "
+      "specimen's equation and the measured interaction force.\n\n"
+      "Both start from the fit-built model above. In each run the plant changes at " +
+      num(os.oil.change_at_s, "%g") +
+      " s of the El Centro run (Simulator::change_plant_at). H12 is measured as a lab would measure it during the "
+      "test: seeded noise (" +
+      num(os.oil_how.noise_rms_m_s2, "%g") + " m/s^2 RMS, " + num(os.oil_how.noise_lo_hz, "%g") + "-" +
+      num(os.oil_how.noise_hi_hz, "%g") +
+      " Hz) is added to table 1's reference, and a two-input H1 estimate over " + num(os.oil_how.window_s, "%g") +
+      " s windows goes from that noise to table 2's acceleration, with El Centro as the second input. Its peak over "
+      "f_p/2 to 2 f_p is plotted per window. Windows this short smear the specimen's narrow peak, so the values read "
+      "a few dB below digital_frf's; compare the cases with each other. Table 2 (El Centro alone) gives the tracking "
+      "error J2.\n\n";
+  md += "| case | run | H12 peak before the change | H12 peak after it (from the second window on) | J2, table 2 | "
+        "final estimate |\n"
+        "|---|---|---|---|---|---|\n";
+  md += online_rows(os.oil, os.oil_how.window_s, "table1.bulk_modulus_pa", os.beta_after_pa, "Pa");
+  md += online_rows(os.damage, os.damage_how.window_s, "specimen.stiffness_n_per_m", os.k_after_n_per_m, "N/m");
+  md += "\nThe changes: " + os.oil.change.front() + " (the oil's bulk modulus 30 % down), and " +
+        os.damage.change[0] + ", " + os.damage.change[1] +
+        " (the specimen's stiffness 30 % down, its damping unchanged). The fixed RFC's model is then 43 % too stiff, "
+        "and its loop goes unstable (the run stops where a table passes 100 m). J2 covers the whole run, the "
+        "adaptation after the change included (its transient shows in the window after the change), and under TVC "
+        "alone it holds the interaction the compensators remove.\n\n";
+  // Figures: H12 per window, and the estimates against time with their truth.
+  std::vector<double> t = os.oil.cases.front().window_mid_s;
+  for (const OnlineDemo* d : {&os.oil, &os.damage})
+    for (const OnlineCase& c : d->cases)
+      if (c.window_mid_s.size() > t.size()) t = c.window_mid_s;
+  std::vector<std::string> names{"t_s"};
+  std::vector<std::vector<double>> cols{t};
+  LineFigure h = time_figure(out, "online_h12.csv", "fig_online_h12.png",
+                             "H12 peak near f_p over " + num(os.oil_how.window_s, "%g") +
+                                 " s windows; the plant changes at " + num(os.oil.change_at_s, "%g") + " s");
+  int panel = 0, column = 0;
+  for (const OnlineDemo* d : {&os.oil, &os.damage}) {
+    for (const OnlineCase& c : d->cases) {
+      std::vector<double> v(t.size(), std::nan(""));
+      for (std::size_t k = 0; k < c.h12_peak_db.size(); ++k) v[k] = c.h12_peak_db[k];
+      names.push_back("case" + std::to_string(column++) + "_db");
+      cols.push_back(v);
+      h.series.push_back({panel, names.back(), c.label});
+    }
+    ++panel;
+  }
+  h.panel_labels = {"oil 30 % softer: H12 [dB]", "specimen 30 % less stiff: H12 [dB]"};
+  write_real_csv(out.file("online_h12.csv"), names, cols, 1);
+  // Estimates: both adaptive compensators hand over the same blocks, so their tracks share times.
+  const OnlineCase& ffc = os.oil.cases.back();
+  const OnlineCase& rfc = os.damage.cases.back();
+  std::vector<double> te;
+  for (const EstimateTrack& tr : ffc.estimates)
+    if (!tr.t_s.empty()) te = tr.t_s;
+  std::vector<std::string> en{"t_s"};
+  std::vector<std::vector<double>> ec{te};
+  LineFigure e = time_figure(out, "online_estimates.csv", "fig_online_estimates.png",
+                             "online estimates against time, and the truth");
+  const auto add = [&](const std::vector<EstimateTrack>& tracks, const std::string& name, const std::string& label,
+                       int p) {
+    for (const EstimateTrack& tr : tracks)
+      if (tr.name == name) {
+        std::vector<double> v(te.size(), std::nan(""));
+        for (std::size_t k = 0; k < tr.value.size() && k < v.size(); ++k) v[k] = tr.value[k];
+        en.push_back("est" + std::to_string(en.size()));
+        ec.push_back(v);
+        e.series.push_back({p, en.back(), label});
+      }
+  };
+  const auto truth = [&](double before, double after, const std::string& label, int p) {
+    std::vector<double> v;
+    for (double tk : te) v.push_back(tk < os.oil.change_at_s ? before : after);
+    en.push_back("truth" + std::to_string(en.size()));
+    ec.push_back(v);
+    e.series.push_back({p, en.back(), label});
+  };
+  add(ffc.estimates, "table1.bulk_modulus_pa", "beta, table 1 (ffc_adaptive)", 0);
+  add(ffc.estimates, "table2.bulk_modulus_pa", "beta, table 2 (ffc_adaptive)", 0);
+  truth(os.beta_before_pa, os.beta_after_pa, "beta, truth", 0);
+  add(rfc.estimates, "specimen.stiffness_n_per_m", "k (rfc_adaptive)", 1);
+  truth(os.k_before_n_per_m, os.k_after_n_per_m, "k, truth", 1);
+  e.panel_labels = {"bulk modulus [Pa]", "specimen spring k [N/m]"};
+  if (!te.empty()) write_real_csv(out.file("online_estimates.csv"), en, ec, 1);
+  if (plots) {
+    draw_lines(h);
+    if (!te.empty()) draw_lines(e);
+  }
+  md += "![H12 over time windows](fig_online_h12.png)\n\n";
+  if (!te.empty()) md += "![online estimates](fig_online_estimates.png)\n\n";
+  return md;
+}
+
 std::string headline_markdown(const Headline& h) {
   std::string md = "| quantity | paper | ours |\n|---|---|---|\n";
   md += "| H12 at f_p (" + num(h.fp_hz, "%g") + " Hz), TVC | 7 dB | " + num(h.h12_tvc_at_fp_db, "%.1f") + " dB (peak " +
@@ -619,7 +751,10 @@ void write_paper(const Paper& paper, const nlohmann::json& config_json, const St
   md += write_model(paper.model);
   md += write_section2(paper.section2, out, plots);
   md += write_time_section(paper.section4, out, plots);
-  if (paper.has_compensation) md += write_compensation_section(paper.compensation, paper.section4, out, plots);
+  if (paper.has_compensation) {
+    md += write_compensation_section(paper.compensation, paper.section4, out, plots);
+    md += write_online_section(paper.online, out, plots);
+  }
   write_text(out.file("report.md"), md);
   write_text(out.file("config.json"), config_json.dump(2) + "\n");
 }

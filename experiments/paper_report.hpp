@@ -16,6 +16,7 @@ namespace shakearray::paper {
 [[nodiscard]] std::string write_time_section(const TimeSection& ts, const StagedOutput& out, bool plots);
 [[nodiscard]] std::string write_compensation_section(const CompensationSection& cs, const TimeSection& tvc,
                                                      const StagedOutput& out, bool plots);
+[[nodiscard]] std::string write_online_section(const OnlineSection& os, const StagedOutput& out, bool plots);
 
 /// The short headline table, paper beside ours: in report.md, and in README.md (a test
 /// holds the README's copy equal to this).
