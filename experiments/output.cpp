@@ -362,6 +362,19 @@ void FigureDataSink::end() {
   write_text(path_, text_);
 }
 
+void write_estimates_csv(const fs::path& path, const std::vector<EstimateTrack>& tracks) {
+  if (tracks.empty() || tracks.front().t_s.empty()) return;
+  std::vector<std::string> names{"t_s"};
+  std::vector<std::vector<double>> cols{tracks.front().t_s};
+  for (const EstimateTrack& t : tracks) {
+    names.push_back(t.name);  // the unit is in the name's suffix (_pa, _n_per_m, ...)
+    std::vector<double> v = t.value;
+    v.resize(cols[0].size(), std::nan(""));
+    cols.push_back(std::move(v));
+  }
+  write_real_csv(path, names, cols, 1);
+}
+
 nlohmann::json metrics_json(const SimulationRun& run) {
   using nlohmann::json;
   auto tracking = [](const SignalTracking& s, const char* unit) {

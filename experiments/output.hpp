@@ -138,6 +138,10 @@ class FigureDataSink final : public RunSink {
   std::string text_;
 };
 
+/// estimates.csv of a run with online estimates: t_s and one column per estimate (name
+/// and unit), the times at which each came into use. Nothing is written for none.
+void write_estimates_csv(const std::filesystem::path& path, const std::vector<EstimateTrack>& tracks);
+
 /// metrics.json of a run: status, record, reference, per-table tracking, synchronization.
 [[nodiscard]] nlohmann::json metrics_json(const SimulationRun& run);
 

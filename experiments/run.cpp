@@ -127,6 +127,7 @@ SimulationRun run_simulation(const Config& config, std::unique_ptr<Compensator> 
     run.report = sim.run(std::span<const Reference>(&run.reference, 1), all);
   }
   run.metrics = metrics.metrics();
+  if (const Compensator* c = sim.compensator()) run.estimates = c->estimates();
   return run;
 }
 

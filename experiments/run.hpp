@@ -44,6 +44,7 @@ struct SimulationRun {
   RunReport report;
   TimeHistory log;
   RunMetrics metrics;
+  std::vector<EstimateTrack> estimates;  // an adaptive compensator's online estimates (Compensator::estimates)
   /// Diverged or interlock tripped (the log then ends there).
   [[nodiscard]] bool stopped() const noexcept {
     return report.status == RunStatus::kDiverged || report.status == RunStatus::kInterlock;

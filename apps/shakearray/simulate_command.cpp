@@ -63,6 +63,7 @@ int run_simulate(const CommandLine& cl) {
   const SimulationRun run = run_simulation(config, &sink);
   const bool stopped = run.report.status == RunStatus::kDiverged || run.report.status == RunStatus::kInterlock;
   write_text(out.file("metrics.json"), metrics_json(run).dump(2) + "\n");
+  write_estimates_csv(out.file("estimates.csv"), run.estimates);
   write_text(out.file("config.json"), resolved_config_json(config).dump(2) + "\n");
   if (cl.plots) {
     draw_run_figures(out, "figure_data.csv", shown,
