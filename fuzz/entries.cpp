@@ -47,7 +47,17 @@ void config(const std::uint8_t* data, std::size_t size) {
     (void)c.measured_signals();
     (void)c.simulation_output();
     (void)c.identify_section();
+    (void)c.plant_change();
     (void)c.resolved_json();
+  } catch (const ConfigError&) {
+  } catch (const std::invalid_argument&) {
+  } catch (const std::runtime_error&) {
+  }
+  // The same text as a compensator's model file (compensator.model, fit.toml).
+  try {
+    Config m;
+    m.merge_model_text(text, "fuzz-input");
+    (void)m.model();
   } catch (const ConfigError&) {
   } catch (const std::invalid_argument&) {
   } catch (const std::runtime_error&) {
