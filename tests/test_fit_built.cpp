@@ -45,6 +45,24 @@ TEST(SensorAwareInverse, StateSpaceEqualsItsTransferFunction) {
       }
 }
 
+// The adaptive FFC's split, (a s + b) H: a y_1 + b y_2 of inverse_basis is the realized
+// given_motion inverse, for every flag combination.
+TEST(SensorAwareInverse, BasisTimesAAndBIsTheRealizedInverse) {
+  const TableParams t = model_with().tables[0];
+  for (const bool sensor : {false, true})
+    for (const bool lag : {false, true}) {
+      const InverseRealization how{"given_motion", 300.0, sensor, lag, hold_delay_s(0, 4096.0)};
+      const StateSpace basis = inverse_basis(t, how);
+      ASSERT_EQ(basis.ny(), 2);
+      EXPECT_EQ(basis.nx(), how.filter_order());
+      for (double f : {0.5, 9.0, 80.0, 700.0}) {
+        const Eigen::MatrixXcd y = frequency_response(basis, f);
+        const cd got = inverse_a(t) * y(0, 0) + inverse_b(t) * y(1, 0);
+        EXPECT_LT(rel_err(got, realized_inverse(t, how, jw(f))), 1e-9) << sensor << lag << " at " << f << " Hz";
+      }
+    }
+}
+
 // With the sensors and the hold in front of it, the sensor-aware inverse is the ideal one to
 // second order in w: realized x G_sen x e^{-s tau_hold} / C = 1 + O((n w / w_c)^2).
 TEST(SensorAwareInverse, CancelsSensorsHoldAndLowPassToSecondOrder) {
