@@ -334,14 +334,18 @@ void Config::merge_file(const std::filesystem::path& path) {
 }
 
 namespace {
-// The sections a model fragment (fit.toml) may set.
+// A key of the plant's model: what a model file (fit.toml) and simulate.change may set.
+bool is_model_key(const std::string& key) {
+  const std::string section = key.substr(0, key.find('.'));
+  return section == "table" || section == "valve" || section == "sensor" || section == "specimen";
+}
+
 void check_model_fragment(const std::map<std::string, Value>& flat, const std::string& source) {
   if (flat.empty())
     throw ConfigError(source + " sets no model key: a model file needs [table], [valve], [sensor] or [specimen] keys "
                       "(a transfer fit's fit.toml, or one whose parameters were all unidentifiable, has none)");
   for (const auto& kv : flat) {
-    const std::string section = kv.first.substr(0, kv.first.find('.'));
-    if (section != "table" && section != "valve" && section != "sensor" && section != "specimen")
+    if (!is_model_key(kv.first))
       throw ConfigError(source + ": '" + kv.first +
                         "' is not a model key (a model file sets [table], [valve], [sensor] and [specimen] only)");
   }
@@ -679,9 +683,7 @@ std::optional<Config::PlantChange> Config::plant_change() const {
   change.assignments = list;
   Config after(*this);
   for (const std::string& a : list) {
-    const std::string key = a.substr(0, a.find('='));
-    const std::string section = key.substr(0, key.find('.'));
-    if (section != "table" && section != "valve" && section != "sensor" && section != "specimen")
+    if (!is_model_key(a.substr(0, a.find('='))))
       throw ConfigError("simulate.change: '" + a +
                         "' does not change the plant (the keys of [table], [valve], [sensor] and [specimen] do)");
     try {
