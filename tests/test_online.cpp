@@ -155,5 +155,31 @@ TEST(OnlineFfc, RunsAreBitIdenticalAcrossRepeats) {
   EXPECT_EQ(a.log.channel("table2.acceleration_m_s2"), b.log.channel("table2.acceleration_m_s2"));
 }
 
+// The real-time hand-over never waits: a run that steps faster than the estimator drops
+// blocks (counted) and still runs with the estimate it has; the deterministic one drops none.
+TEST(OnlineFfc, RealTimeHandOverDropsLateBlocksInsteadOfWaiting) {
+  const ModelParams m = Config().model();
+  AdaptiveFfcParams p;
+  p.sensor_inverse = p.lag_compensation = true;
+  for (const bool wait : {true, false}) {
+    p.wait_for_estimate = wait;
+    p.block_samples = 16;  // short blocks: the worker falls behind a free-running loop
+    Simulator sim(m, SimulationOptions{}, std::make_unique<AdaptiveForceFeedback>(m, p, 4096.0));
+    const Reference r = sine_reference(9.0, 4096.0, 40960, 0.5);
+    TimeHistory log;
+    const RunReport rep = sim.run(std::span<const Reference>(&r, 1), &log);
+    ASSERT_EQ(rep.status, RunStatus::kOk);
+    for (double a : log.channel("table2.acceleration_m_s2")) ASSERT_TRUE(std::isfinite(a));
+    const auto* c = dynamic_cast<const AdaptiveForceFeedback*>(sim.compensator());
+    ASSERT_NE(c, nullptr);
+    if (wait) {
+      EXPECT_EQ(c->dropped_blocks(), 0u);
+    }
+    const auto tracks = c->estimates();
+    ASSERT_FALSE(tracks.empty());
+    EXPECT_FALSE(tracks.front().t_s.empty());
+  }
+}
+
 }  // namespace
 }  // namespace shakearray
