@@ -30,7 +30,8 @@ void Rls::update(const Eigen::VectorXd& phi, double y) noexcept {
   g_ = Pphi_ / denom;
   theta_ += g_ * (y - phi.dot(theta_));
   P_.noalias() -= g_ * Pphi_.transpose();
-  P_ = 0.5 * (P_ + P_.transpose()).eval();  // kept symmetric against round-off
+  for (Eigen::Index i = 0; i < P_.rows(); ++i)  // kept symmetric against round-off, in place
+    for (Eigen::Index j = i + 1; j < P_.cols(); ++j) P_(i, j) = P_(j, i) = 0.5 * (P_(i, j) + P_(j, i));
   if (P_.trace() < trace_limit_) P_ /= lambda_;
 }
 
