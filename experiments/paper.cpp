@@ -558,6 +558,10 @@ Paper compute_paper(const Config& config) {
   if (const auto comp = config.compensator_spec(); comp.name != "none")
     throw std::invalid_argument("paper sets its own compensators case by case: compensator.name = \"" + comp.name +
                                 "\" must be \"none\" here (use simulate or freq for one of your choice)");
+  if (config.plant_change())
+    throw std::invalid_argument(
+        "paper compares the time view with the frequency views of one plant: simulate.change_at_s must be < 0 here "
+        "(its online section makes its own changes)");
   Paper paper;
   paper.model = compute_model_summary(config);
   paper.section2 = compute_section2(config);

@@ -206,7 +206,8 @@ struct Paper {
   OnlineSection online;  // with the compensation sections
 };
 
-/// Refuses (std::invalid_argument) fewer than two tables or a preset compensator, then
+/// Refuses (std::invalid_argument) fewer than two tables, a preset compensator or a plant
+/// change (simulate.change_at_s >= 0), then
 /// computes every section. Throws std::runtime_error if an El Centro run under TVC stops.
 [[nodiscard]] Paper compute_paper(const Config& config);
 

@@ -300,6 +300,14 @@ TEST_F(Cli, PaperNeedsTwoTables) {
   expect_no_output_left(dir_ / "out");
 }
 
+TEST_F(Cli, PaperRefusesAPlantChange) {
+  const RunResult r = run({"paper", "--no-plots", "--out", (dir_ / "out").string(), "--set", "simulate.change_at_s=3",
+                           "--set", "simulate.change=[\"table.mass_kg=5000\"]"});
+  EXPECT_EQ(r.rc, 1);
+  EXPECT_NE(r.err.find("simulate.change_at_s must be < 0 here"), std::string::npos) << r.err;
+  expect_no_output_left(dir_ / "out");
+}
+
 TEST_F(Cli, UnstableLoopNamesThePoles) {
   const RunResult r = run({"freq", "--no-plots", "--out", (dir_ / "out").string(), "--set", "tvc.ka_fb_s2_per_m=0.05"});
   EXPECT_EQ(r.rc, 1);
