@@ -53,7 +53,7 @@ struct AdaptiveForceFeedback::Estimator {
 
 AdaptiveForceFeedback::AdaptiveForceFeedback(const ModelParams& model, const AdaptiveFfcParams& p, double fs,
                                              int delay_samples)
-    : p_(p), fs_(fs), n_(model.n_tables()) {
+    : p_(p), n_(model.n_tables()) {
   p_.validate(fs);
   load_cell_ = p_.force_signal == "force";
   const InverseRealization how = inverse_realization(p_, delay_samples, fs);
@@ -105,13 +105,15 @@ AdaptiveForceFeedback::AdaptiveForceFeedback(const ModelParams& model, const Ada
   b_ = b0_;
   const std::pair<const char*, const char*> tracked[] = {
       {"bulk_modulus_pa", "Pa"}, {"flow_pressure_coefficient_m5_per_n_s", "m^5/(N s)"}, {"flow_gain_m3_per_s", "m^3/s"}};
-  for (int i = 0; i < n_; ++i)
-    for (const auto& [q, unit] : tracked) history_.add_track("table" + std::to_string(i + 1) + "." + q, unit);
   worker_ = std::make_unique<BlockWorker>(
-      static_cast<std::size_t>(p_.block_samples), kWidth * static_cast<std::size_t>(n_),
+      static_cast<std::size_t>(p_.block_samples), kWidth * static_cast<std::size_t>(n_), fs,
       std::vector<double>(3 * static_cast<std::size_t>(n_), 1.0),
-      [this](std::span<const double> block, std::span<double> estimate) { process(block, estimate); },
+      [this](std::span<const double> block, std::span<double> estimate, double t, EstimateHistory& h) {
+        process(block, estimate, t, h);
+      },
       [this] { reset_estimators(); }, p_.wait_for_estimate);
+  for (int i = 0; i < n_; ++i)
+    for (const auto& [q, unit] : tracked) worker_->history().add_track("table" + std::to_string(i + 1) + "." + q, unit);
 }
 
 AdaptiveForceFeedback::~AdaptiveForceFeedback() { worker_.reset(); }
@@ -148,7 +150,8 @@ void AdaptiveForceFeedback::step(const LoopSignals& in, std::span<double> out) n
   }
 }
 
-void AdaptiveForceFeedback::process(std::span<const double> block, std::span<double> estimate) {
+void AdaptiveForceFeedback::process(std::span<const double> block, std::span<double> estimate, double t_use,
+                                    EstimateHistory& history) {
   const std::size_t B = block.size() / (kWidth * static_cast<std::size_t>(n_));
   for (std::size_t s = 0; s < B; ++s) {
     const double* row = block.data() + s * kWidth * static_cast<std::size_t>(n_);
@@ -171,9 +174,6 @@ void AdaptiveForceFeedback::process(std::span<const double> block, std::span<dou
       e.rls.update(e.phi, yk);
     }
   }
-  ++blocks_done_;
-  // This estimate comes into use at the end of the next block (online.hpp).
-  const double t_use = static_cast<double>(blocks_done_ + 1) * static_cast<double>(B) / fs_;
   std::vector<double> values;
   for (std::size_t k = 0; k < static_cast<std::size_t>(n_); ++k) {
     const EquationErrorRls& r = estimators_[k]->rls;
@@ -183,13 +183,11 @@ void AdaptiveForceFeedback::process(std::span<const double> block, std::span<dou
     estimate[3 * k + 2] = c / c0_[k];
     values.insert(values.end(), {volume_[k] * c / (4.0 * a * area_[k]), b * area_[k] / c, area_[k] / c});
   }
-  history_.append(t_use, values);
+  history.append(t_use, values);
 }
 
 void AdaptiveForceFeedback::reset_estimators() {
   for (auto& e : estimators_) e->reset();
-  blocks_done_ = 0;
-  history_.clear();
 }
 
 std::vector<std::string> AdaptiveForceFeedback::required_signals() const {
@@ -198,8 +196,7 @@ std::vector<std::string> AdaptiveForceFeedback::required_signals() const {
 }
 
 std::vector<EstimateTrack> AdaptiveForceFeedback::estimates() const {
-  worker_->drain();
-  return history_.snapshot();
+  return worker_->estimates();
 }
 
 void register_adaptive_ffc(CompensatorRegistry& r) {

@@ -53,11 +53,11 @@ class AdaptiveForceFeedback final : public Compensator {
 
  private:
   struct Estimator;  // one table's filters and RLS, on the worker
-  void process(std::span<const double> block, std::span<double> estimate);
+  void process(std::span<const double> block, std::span<double> estimate, double in_use_at_s,
+               EstimateHistory& history);
   void reset_estimators();
 
   AdaptiveFfcParams p_;
-  double fs_ = 0.0;
   int n_ = 0;
   std::vector<double> a0_, b0_, c0_, volume_, area_;
   // The tick's.
@@ -68,8 +68,6 @@ class AdaptiveForceFeedback final : public Compensator {
   bool load_cell_ = false;
   // The worker's.
   std::vector<std::unique_ptr<Estimator>> estimators_;
-  std::int64_t blocks_done_ = 0;
-  EstimateHistory history_;
   std::unique_ptr<BlockWorker> worker_;  // last: stopped first
 };
 

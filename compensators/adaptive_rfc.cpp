@@ -91,13 +91,15 @@ AdaptiveReactionForce::AdaptiveReactionForce(const ModelParams& model, const Ada
   specimen_model(k0_, c0_, mass_, attached_, 1.0 / fs, initial);
   adopt(initial);
   z_.setZero();
-  history_.add_track("specimen.stiffness_n_per_m", "N/m");
-  history_.add_track("specimen.damping_n_s_per_m", "N s/m");
-  history_.add_track("specimen.natural_frequency_hz", "Hz");
   worker_ = std::make_unique<BlockWorker>(
-      static_cast<std::size_t>(p_.block_samples), kWidth, initial,
-      [this](std::span<const double> block, std::span<double> estimate) { process(block, estimate); },
+      static_cast<std::size_t>(p_.block_samples), kWidth, fs, initial,
+      [this](std::span<const double> block, std::span<double> estimate, double t, EstimateHistory& h) {
+        process(block, estimate, t, h);
+      },
       [this] { reset_worker(); }, p_.wait_for_estimate);
+  worker_->history().add_track("specimen.stiffness_n_per_m", "N/m");
+  worker_->history().add_track("specimen.damping_n_s_per_m", "N s/m");
+  worker_->history().add_track("specimen.natural_frequency_hz", "Hz");
 }
 
 AdaptiveReactionForce::~AdaptiveReactionForce() { worker_.reset(); }
@@ -147,7 +149,8 @@ void AdaptiveReactionForce::step(const LoopSignals& in, std::span<double> out) n
   if (worker_->commit()) adopt(worker_->estimate());
 }
 
-void AdaptiveReactionForce::process(std::span<const double> block, std::span<double> estimate) {
+void AdaptiveReactionForce::process(std::span<const double> block, std::span<double> estimate, double t_use,
+                                    EstimateHistory& history) {
   const double n = attached_, M = mass_;
   for (std::size_t s = 0; s + kWidth <= block.size(); s += kWidth) {
     in_(0) = block[s];
@@ -157,20 +160,16 @@ void AdaptiveReactionForce::process(std::span<const double> block, std::span<dou
     phi_ << -(n * fs(1) + M * fa(1)), -(n * fs(0) + M * fa(0));
     rls_.update(phi_, M * fs(2));
   }
-  ++blocks_done_;
   const double k = std::min(std::max(rls_.theta(1), 0.1 * k0_), 10.0 * k0_), c = std::max(rls_.theta(0), 0.0);
   specimen_model(k, c, M, attached_, 1.0 / fs_, estimate);
-  const double t_use = static_cast<double>(blocks_done_ + 1) * static_cast<double>(block.size() / kWidth) / fs_;
   const double values[3] = {k, c, std::sqrt(n * k / M) / (2.0 * std::numbers::pi)};
-  history_.append(t_use, values);
+  history.append(t_use, values);
 }
 
 void AdaptiveReactionForce::reset_worker() {
   sf_.reset();
   af_.reset();
   rls_.reset();
-  blocks_done_ = 0;
-  history_.clear();
 }
 
 std::vector<std::string> AdaptiveReactionForce::required_signals() const {
@@ -178,8 +177,7 @@ std::vector<std::string> AdaptiveReactionForce::required_signals() const {
 }
 
 std::vector<EstimateTrack> AdaptiveReactionForce::estimates() const {
-  worker_->drain();
-  return history_.snapshot();
+  return worker_->estimates();
 }
 
 void register_adaptive_rfc(CompensatorRegistry& r) {

@@ -47,7 +47,8 @@ class AdaptiveReactionForce final : public Compensator {
   [[nodiscard]] std::uint64_t dropped_blocks() const noexcept { return worker_->dropped_blocks(); }
 
  private:
-  void process(std::span<const double> block, std::span<double> estimate);
+  void process(std::span<const double> block, std::span<double> estimate, double in_use_at_s,
+               EstimateHistory& history);
   void reset_worker();
   void adopt(std::span<const double> e) noexcept;
 
@@ -68,8 +69,6 @@ class AdaptiveReactionForce final : public Compensator {
   TustinFilter sf_, af_;  // [F, sF, s^2 F] of S, [F, sF] of A
   EquationErrorRls rls_;  // theta = [c, k]
   Eigen::VectorXd in_ = Eigen::VectorXd::Zero(1), phi_ = Eigen::VectorXd::Zero(2);
-  std::int64_t blocks_done_ = 0;
-  EstimateHistory history_;
   std::unique_ptr<BlockWorker> worker_;  // last: stopped first
 };
 

@@ -128,10 +128,12 @@ std::vector<EstimateTrack> EstimateHistory::snapshot() const {
   return tracks_;
 }
 
-BlockWorker::BlockWorker(std::size_t block_samples, std::size_t sample_width, std::vector<double> initial,
-                         Process process, std::function<void()> reset_worker_state, bool wait)
+BlockWorker::BlockWorker(std::size_t block_samples, std::size_t sample_width, double sample_rate_hz,
+                         std::vector<double> initial, Process process, std::function<void()> reset_worker_state,
+                         bool wait)
     : block_(block_samples),
       width_(sample_width),
+      fs_(sample_rate_hz),
       process_(std::move(process)),
       reset_state_(std::move(reset_worker_state)),
       wait_(wait),
@@ -175,6 +177,11 @@ void BlockWorker::drain() noexcept {
     std::this_thread::yield();
 }
 
+std::vector<EstimateTrack> BlockWorker::estimates() noexcept {
+  drain();
+  return history_.snapshot();
+}
+
 void BlockWorker::reset() noexcept {
   handed_.store(-1, std::memory_order_release);
   const std::uint64_t request = reset_request_.load(std::memory_order_relaxed) + 1;
@@ -194,6 +201,7 @@ void BlockWorker::run() {
   while (!stop_.load(std::memory_order_acquire)) {
     if (const std::uint64_t r = reset_request_.load(std::memory_order_acquire); r != seen_reset) {
       reset_state_();
+      history_.clear();
       for (auto& e : estimates_) e = initial_;
       next = 0;
       done_.store(-1, std::memory_order_release);
@@ -203,7 +211,9 @@ void BlockWorker::run() {
     }
     if (handed_.load(std::memory_order_acquire) >= next) {
       const auto slot = static_cast<std::size_t>(next % 2);
-      process_(buffers_[slot], estimates_[slot]);
+      // The estimate after block `next` comes into use at the end of block next + 1.
+      process_(buffers_[slot], estimates_[slot],
+               static_cast<double>(next + 2) * static_cast<double>(block_) / fs_, history_);
       done_.store(next, std::memory_order_release);
       ++next;
       idle = 0;

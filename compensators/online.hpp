@@ -113,11 +113,16 @@ class EstimateHistory {
 class BlockWorker {
  public:
   /// Processes one block of `block_samples` samples of `sample_width` doubles each (row
-  /// per sample) and writes the estimate (`estimate_width` doubles). Runs on the worker.
-  using Process = std::function<void(std::span<const double> block, std::span<double> estimate)>;
-  /// Starts the thread. `initial` is the estimate before the first adoption.
-  BlockWorker(std::size_t block_samples, std::size_t sample_width, std::vector<double> initial, Process process,
-              std::function<void()> reset_worker_state, bool wait);
+  /// per sample), writes the estimate (as many doubles as `initial`) and may record it in
+  /// `history` (this worker's history()) at `in_use_at_s`, the time the tick adopts it (the
+  /// end of the next block). Runs on the worker; it must not reach the worker through its
+  /// owner, which may be destroying it.
+  using Process = std::function<void(std::span<const double> block, std::span<double> estimate, double in_use_at_s,
+                                     EstimateHistory& history)>;
+  /// Starts the thread. `initial` is the estimate before the first adoption; the rate gives
+  /// the blocks' times.
+  BlockWorker(std::size_t block_samples, std::size_t sample_width, double sample_rate_hz, std::vector<double> initial,
+              Process process, std::function<void()> reset_worker_state, bool wait);
   ~BlockWorker();
   BlockWorker(const BlockWorker&) = delete;
   BlockWorker& operator=(const BlockWorker&) = delete;
@@ -138,10 +143,15 @@ class BlockWorker {
   [[nodiscard]] std::size_t block_samples() const noexcept { return block_; }
   /// Blocks handed over and not yet processed: waits for them (not for the tick).
   void drain() noexcept;
+  /// The estimates recorded by the process, cleared by reset().
+  [[nodiscard]] EstimateHistory& history() noexcept { return history_; }
+  /// drain(), then the history.
+  [[nodiscard]] std::vector<EstimateTrack> estimates() noexcept;
 
  private:
   void run();
   std::size_t block_, width_;
+  double fs_;
   Process process_;
   std::function<void()> reset_state_;
   bool wait_;
@@ -150,6 +160,7 @@ class BlockWorker {
   std::size_t filled_ = 0;
   std::int64_t block_index_ = 0;  // of the block being filled
   std::uint64_t dropped_ = 0;
+  EstimateHistory history_;
   std::atomic<std::int64_t> handed_{-1}, done_{-1};
   std::atomic<bool> stop_{false};
   std::atomic<std::uint64_t> reset_request_{0}, reset_ack_{0};
