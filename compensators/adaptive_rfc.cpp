@@ -71,8 +71,7 @@ AdaptiveReactionForce::AdaptiveReactionForce(const ModelParams& model, const Ada
     v_.push_back(loop_signal_index(t, LoopSignal::kMeasuredVelocity));
   }
   std::vector<StateSpace> chains;
-  const InverseRealization how{p_.inverse, p_.cutoff_hz, p_.sensor_inverse, p_.lag_compensation,
-                               hold_delay_s(delay_samples, fs)};
+  const InverseRealization how = inverse_realization(p_, delay_samples, fs);
   for (int i = 0; i < n_tables_; ++i) {
     const TableParams& t = model.tables[static_cast<std::size_t>(i)];
     table_mass_.push_back(t.mass_kg);

@@ -57,8 +57,13 @@ cd ffc_filter(double cutoff_hz, cd s) {
 
 double hold_delay_s(int delay_samples, double fs) noexcept { return (delay_samples + 0.5) / fs; }
 
+InverseRealization inverse_realization(const std::string& inverse, double cutoff_hz, bool sensor_inverse,
+                                       bool lag_compensation, int delay_samples, double fs) {
+  return {inverse, cutoff_hz, sensor_inverse, lag_compensation, hold_delay_s(delay_samples, fs)};
+}
+
 InverseRealization inverse_realization(const FfcParams& p, int delay_samples, double fs) {
-  return {p.inverse, p.cutoff_hz, p.sensor_inverse, p.lag_compensation, hold_delay_s(delay_samples, fs)};
+  return inverse_realization(p.inverse, p.cutoff_hz, p.sensor_inverse, p.lag_compensation, delay_samples, fs);
 }
 
 namespace {
@@ -80,24 +85,37 @@ cd realized_inverse(const TableParams& t, const InverseRealization& r, cd s) {
   return c;
 }
 
-StateSpace inverse_chain(const TableParams& t, const InverseRealization& r) {
+namespace {
+// What every realization of the inverse shares: G_sv^-1, and as flagged G_sen^-1 and the
+// lead, in sections that each carry their share of L's poles at -w_c. Their product is
+// that part of C(s) L(s) divided by *scale, the gain that gives the sections unit DC
+// gain (w_c^2 / w^2 for each second-order section; the lead's section has unit DC gain).
+StateSpace shared_sections(const TableParams& t, const InverseRealization& r, double* scale) {
   const double wv = kTwoPi * t.valve.natural_frequency_hz, zv = t.valve.damping_ratio;
   const double ws = kTwoPi * t.sensor.natural_frequency_hz, zs = t.sensor.damping_ratio;
   const double wc = kTwoPi * r.cutoff_hz;
-  const double b = t.bulk_modulus_pa, V = t.oil_volume_m3, A = t.piston_area_m2, M = t.mass_kg,
-               kce = t.total_flow_pressure_coefficient(), kq = t.flow_gain_m3_per_s;
-  // -C(s) L(s) in sections of at most second order (see the header for C), each with its
-  // share of L's poles at -w_c.
-  double k = V / (4.0 * b) / (A * kq) * wc * wc * wc / (wv * wv);
-  StateSpace chain = r.inverse == "free_table" ? second_order(1.0, 4.0 * b * kce / V, 4.0 * b * A * A / (M * V), wc, 0.0)
-                                               : first_order(1.0, 4.0 * b * kce / V, wc);
-  chain = series(chain, second_order(1.0, 2.0 * zv * wv, wv * wv, 2.0 * wc, wc * wc));
+  StateSpace chain = second_order(1.0, 2.0 * zv * wv, wv * wv, 2.0 * wc, wc * wc);
+  *scale = wc * wc / (wv * wv);
   if (r.sensor_inverse) {
     chain = series(chain, second_order(1.0, 2.0 * zs * ws, ws * ws, 2.0 * wc, wc * wc));
-    k *= wc * wc / (ws * ws);
+    *scale *= wc * wc / (ws * ws);
   }
   if (r.lag_compensation) chain = series(chain, first_order(lead_s(r) * wc, wc, wc));  // w_c (1 + tau s) / (s + w_c)
-  return series(chain, gain(-k));
+  return chain;
+}
+}  // namespace
+
+StateSpace inverse_chain(const TableParams& t, const InverseRealization& r) {
+  const double wc = kTwoPi * r.cutoff_hz;
+  const double b = t.bulk_modulus_pa, V = t.oil_volume_m3, A = t.piston_area_m2, M = t.mass_kg,
+               kce = t.total_flow_pressure_coefficient(), kq = t.flow_gain_m3_per_s;
+  // -C(s) L(s): the inverse's own first section (see the header for C), then the shared ones.
+  const StateSpace first = r.inverse == "free_table"
+                               ? second_order(1.0, 4.0 * b * kce / V, 4.0 * b * A * A / (M * V), wc, 0.0)
+                               : first_order(1.0, 4.0 * b * kce / V, wc);
+  double scale = 0.0;
+  const StateSpace rest = shared_sections(t, r, &scale);
+  return series(series(first, rest), gain(-V / (4.0 * b) / (A * kq) * wc * scale));
 }
 
 double inverse_a(const TableParams& t) noexcept {
@@ -106,21 +124,12 @@ double inverse_a(const TableParams& t) noexcept {
 double inverse_b(const TableParams& t) noexcept { return t.total_flow_pressure_coefficient() / t.flow_gain_m3_per_s; }
 
 StateSpace inverse_basis(const TableParams& t, const InverseRealization& r) {
-  const double wv = kTwoPi * t.valve.natural_frequency_hz, zv = t.valve.damping_ratio;
-  const double ws = kTwoPi * t.sensor.natural_frequency_hz, zs = t.sensor.damping_ratio;
   const double wc = kTwoPi * r.cutoff_hz;
-  // Sections with their share of L's poles; the last one splits into s / (s + w_c) and
-  // 1 / (s + w_c): a single state, outputs [1 - w_c / (s + w_c); 1 / (s + w_c)].
-  StateSpace chain = second_order(1.0, 2.0 * zv * wv, wv * wv, 2.0 * wc, wc * wc);
-  double k = std::pow(wc, r.filter_order()) / (wv * wv * t.piston_area_m2);
-  if (r.sensor_inverse) {
-    chain = series(chain, second_order(1.0, 2.0 * zs * ws, ws * ws, 2.0 * wc, wc * wc));
-    k /= ws * ws;
-  }
-  if (r.lag_compensation) {
-    chain = series(chain, first_order(lead_s(r) * wc, wc, wc));
-    k /= wc;
-  }
+  // The shared sections, then one that splits into s / (s + w_c) and 1 / (s + w_c): a
+  // single state, outputs [1 - w_c / (s + w_c); 1 / (s + w_c)], with L's last pole.
+  double scale = 0.0;
+  const StateSpace chain = shared_sections(t, r, &scale);
+  const double k = scale * wc / t.piston_area_m2;
   StateSpace split;
   split.A = Eigen::MatrixXd::Constant(1, 1, -wc);
   split.B = Eigen::MatrixXd::Constant(1, 1, k);

@@ -78,7 +78,10 @@ struct InverseRealization {
 };
 /// The hold's and the computational delay's lag, (d + 1/2) / fs [s].
 [[nodiscard]] double hold_delay_s(int delay_samples, double sample_rate_hz) noexcept;
-/// FFC's realization of its inverse, in a loop of `delay_samples` at `sample_rate_hz`.
+/// The realization of an inverse, in a loop of `delay_samples` at `sample_rate_hz`.
+[[nodiscard]] InverseRealization inverse_realization(const std::string& inverse, double cutoff_hz, bool sensor_inverse,
+                                                     bool lag_compensation, int delay_samples, double sample_rate_hz);
+/// FFC's.
 [[nodiscard]] InverseRealization inverse_realization(const FfcParams& p, int delay_samples, double sample_rate_hz);
 
 /// The realized C(s) L(s) (times G_sen^-1 and the lead, as flagged) [1/N].

@@ -30,6 +30,10 @@ void RfcParams::validate(double fs) const {
   check::below_nyquist("compensator", "cutoff_hz", cutoff_hz, fs);
 }
 
+InverseRealization inverse_realization(const RfcParams& p, int delay_samples, double fs) {
+  return inverse_realization(p.inverse, p.cutoff_hz, p.sensor_inverse, p.lag_compensation, delay_samples, fs);
+}
+
 StateSpace rfc_realization(const ModelParams& model, const RfcParams& p, int delay_samples, double fs) {
   const Specimen& sp = model.specimen;
   const int N = model.n_tables();
@@ -70,8 +74,7 @@ StateSpace rfc_realization(const ModelParams& model, const RfcParams& p, int del
           {"table" + std::to_string(sp.attachment_tables[static_cast<std::size_t>(b)] + 1) + "." + kind, ""});
   for (int i = 0; i < N; ++i) s.outputs.push_back({"table" + std::to_string(i + 1) + ".specimen_force", "N"});
   std::vector<StateSpace> chains;
-  const InverseRealization how{p.inverse, p.cutoff_hz, p.sensor_inverse, p.lag_compensation,
-                               hold_delay_s(delay_samples, fs)};
+  const InverseRealization how = inverse_realization(p, delay_samples, fs);
   for (int i = 0; i < N; ++i) chains.push_back(inverse_chain(model.tables[static_cast<std::size_t>(i)], how));
   StateSpace out = series(s, append(chains));
   out.inputs = s.inputs;

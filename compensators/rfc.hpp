@@ -32,6 +32,9 @@ struct RfcParams {
   void validate(double sample_rate_hz) const;
 };
 
+/// RFC's realization of its inverse (ffc.hpp).
+[[nodiscard]] InverseRealization inverse_realization(const RfcParams& p, int delay_samples, double sample_rate_hz);
+
 [[nodiscard]] StateSpace rfc_realization(const ModelParams& model, const RfcParams& p, int delay_samples = 0,
                                          double sample_rate_hz = 4096.0);
 
