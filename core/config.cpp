@@ -678,6 +678,12 @@ std::optional<Config::PlantChange> Config::plant_change() const {
     throw ConfigError("simulate.change_at_s = " + check::format_value(at) +
                       " but simulate.change is empty; give the plant's new values, e.g. "
                       "[\"table.bulk_modulus_pa=4.9e8\"]");
+  return plant_change(at, list);
+}
+
+Config::PlantChange Config::plant_change(double at, const std::vector<std::string>& list) const {
+  if (!(at >= 0.0) || !std::isfinite(at))
+    throw ConfigError("simulate.change_at_s = " + check::format_value(at) + " must be finite and >= 0 for a change");
   PlantChange change;
   change.at_s = at;
   change.assignments = list;

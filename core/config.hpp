@@ -79,6 +79,9 @@ class Config {
     ModelParams after;
   };
   [[nodiscard]] std::optional<PlantChange> plant_change() const;
+  /// The change at `at_s` (>= 0) to this configuration with `assignments` applied, checked
+  /// as plant_change() checks simulate.change (which it serves).
+  [[nodiscard]] PlantChange plant_change(double at_s, const std::vector<std::string>& assignments) const;
   /// [compensator]: the name ("none" = no compensator) and every other key as a parameter.
   struct CompensatorSpec {
     std::string name = "none";

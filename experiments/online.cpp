@@ -11,30 +11,6 @@
 
 namespace shakearray {
 
-namespace {
-
-// The change as simulate.change would give it, so that its checks and messages are the
-// configuration's.
-Config::PlantChange plant_change(const Config& base, const OnlineDemoOptions& how) {
-  Config c = base;
-  std::string list = "[";
-  for (const std::string& a : how.change) {
-    std::string quoted;
-    for (char ch : a) {
-      if (ch == '"' || ch == '\\') quoted += '\\';
-      quoted += ch;
-    }
-    list += (list.size() > 1 ? ", \"" : "\"") + quoted + "\"";
-  }
-  c.set("simulate.change_at_s=" + check::format_value(how.change_at_s));
-  c.set("simulate.change=" + list + "]");
-  const auto change = c.plant_change();
-  if (!change) throw std::invalid_argument("online demo: no plant change given");
-  return *change;
-}
-
-}  // namespace
-
 const OnlineCase& OnlineDemo::at(const std::string& label) const {
   for (const OnlineCase& c : cases)
     if (c.label == label) return c;
@@ -60,7 +36,8 @@ OnlineDemo run_online_demo(const Config& base, const OnlineDemoOptions& how, std
   if (!model.lumped) throw std::invalid_argument("online demo: the specimen must be the lumped one (its f_p)");
   const SimulationOptions options = base.simulation_options();
   const double fs = options.sample_rate_hz;
-  const Config::PlantChange change = plant_change(base, how);
+  if (how.change.empty()) throw std::invalid_argument("online demo: no plant change given");
+  const Config::PlantChange change = base.plant_change(how.change_at_s, how.change);
   const Reference quake = prepare_reference(load_record(base.record_spec()), base.motion_processing(), fs);
   const std::size_t n = quake.size();
   const auto segment = static_cast<std::size_t>(std::llround(how.segment_s * fs));
