@@ -79,14 +79,7 @@ AdaptiveForceFeedback::AdaptiveForceFeedback(const ModelParams& model, const Ada
     const StateSpace drive =
         series(series(low_pass(kTwoPi * t.valve.natural_frequency_hz, t.valve.damping_ratio),
                       low_pass(kTwoPi * t.sensor.natural_frequency_hz, t.sensor.damping_ratio)),
-               series(state_variable_filter(wf, 2), [] {
-                 StateSpace pick = gain(1.0);  // F of [F, sF]
-                 pick.B.resize(0, 2);
-                 pick.D = Eigen::MatrixXd(1, 2);
-                 pick.D << 1.0, 0.0;
-                 pick.inputs = {{"F", ""}, {"sF", ""}};
-                 return pick;
-               }()));
+               state_variable_filter(wf, 1));
     const DiscreteSystem d = discretize_zoh(drive, T);
     e->Phi = d.Phi;
     e->Gamma = d.Gamma;

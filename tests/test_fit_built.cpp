@@ -12,6 +12,7 @@
 #include "shakearray/compensators/rfc.hpp"
 #include "shakearray/core/loop.hpp"
 #include "shakearray/experiments/identify_run.hpp"
+#include "shakearray/experiments/output.hpp"
 #include "shakearray/experiments/run.hpp"
 #include "shakearray/identify/synthetic.hpp"
 #include "temp_folder.hpp"
@@ -24,8 +25,6 @@ using cd = std::complex<double>;
 using testing::jw;
 using testing::model_with;
 using testing::rel_err;
-
-double db(cd z) { return 20.0 * std::log10(std::abs(z)); }
 
 void write(const std::filesystem::path& p, const std::string& text) { std::ofstream(p) << text; }
 
