@@ -577,6 +577,62 @@ SimulationOptions Config::simulation_options() const {
   return o;
 }
 
+std::filesystem::path Config::drive_file() const {
+  const std::string p = impl_->text("simulate.drive");
+  return p.empty() ? std::filesystem::path() : std::filesystem::path(p);
+}
+
+Config::IterateSection Config::iterate_section() const {
+  const Impl& c = *impl_;
+  IterateSection s;
+  auto pair = [&](const std::string& key, double* lo, double* hi) {
+    const Value& v = c.get(key);
+    auto number = [](const Value& x) { return x.kind == Value::Kind::kInt || x.kind == Value::Kind::kFloat; };
+    if (v.items.size() != 2 || !number(v.items[0]) || !number(v.items[1]) ||
+        !(v.items[0].number > 0.0) || !(v.items[1].number > v.items[0].number) || !std::isfinite(v.items[1].number))
+      throw ConfigError(key + " = " + show(v) + " must be [lo, hi] in Hz with 0 < lo < hi");
+    *lo = v.items[0].number;
+    *hi = v.items[1].number;
+  };
+  auto positive = [&](const std::string& key) {
+    const double v = c.number(key);
+    if (!(v > 0.0) || !std::isfinite(v))
+      throw ConfigError(key + " = " + check::format_value(v) + " must be a finite number > 0");
+    return v;
+  };
+  s.identification_level = positive("iterate.identification_level");
+  s.identification_s = positive("iterate.identification_s");
+  pair("iterate.identification_band_hz", &s.identification_lo_hz, &s.identification_hi_hz);
+  s.segment_s = positive("iterate.segment_s");
+  s.discard_s = c.number("iterate.discard_s");
+  if (!(s.discard_s >= 0.0) || !(s.discard_s + s.segment_s <= s.identification_s))
+    throw ConfigError("iterate.discard_s = " + check::format_value(s.discard_s) +
+                      " must be >= 0 and leave a segment of the noise run (iterate.identification_s = " +
+                      check::format_value(s.identification_s) + ")");
+  const long seed = c.integer("iterate.seed");
+  if (seed < 0) throw ConfigError("iterate.seed = " + std::to_string(seed) + " must be >= 0");
+  s.seed = static_cast<std::uint64_t>(seed);
+  s.sensor_noise = c.flag("iterate.sensor_noise");
+  s.sensor_correction = c.flag("iterate.sensor_correction");
+  const std::string mode = c.text("iterate.mode");
+  if (mode != "full" && mode != "diagonal")
+    throw ConfigError("iterate.mode = \"" + mode + "\" must be \"full\" or \"diagonal\"");
+  s.diagonal = mode == "diagonal";
+  s.beta = c.number("iterate.beta");
+  const long iters = c.integer("iterate.max_iterations");
+  if (iters < 1 || iters > 100)
+    throw ConfigError("iterate.max_iterations = " + std::to_string(iters) + " must be 1 to 100");
+  s.max_iterations = static_cast<int>(iters);
+  s.target_nrms_pct = c.number("iterate.target_nrms_pct");
+  s.divergence_growth = c.number("iterate.divergence_growth");
+  pair("iterate.band_hz", &s.band_lo_hz, &s.band_hi_hz);
+  s.regularization = c.number("iterate.regularization");
+  s.coherence_min = c.number("iterate.coherence_min");
+  s.max_condition = c.number("iterate.max_condition");
+  s.online = c.text("iterate.online");
+  return s;
+}
+
 Config::IdentifySection Config::identify_section() const {
   const Impl& c = *impl_;
   IdentifySection s;

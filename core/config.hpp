@@ -4,6 +4,7 @@
 // Every key a user sets must exist in the default or be one of the optional specimen
 // matrix keys, with a value of the same type; otherwise ConfigError names the key.
 
+#include <cstdint>
 #include <filesystem>
 #include <memory>
 #include <optional>
@@ -107,6 +108,21 @@ class Config {
     std::vector<Channel> channels;  // by name
   };
   [[nodiscard]] IdentifySection identify_section() const;
+
+  /// [iterate], checked for types and ranges here (the iterate layer checks the rest).
+  struct IterateSection {
+    double identification_level = 1.0, identification_s = 120.0, identification_lo_hz = 0.1,
+           identification_hi_hz = 100.0, segment_s = 8.0, discard_s = 4.0;
+    std::uint64_t seed = 20261215;
+    bool sensor_noise = true, sensor_correction = true, diagonal = false;
+    double beta = 0.8, target_nrms_pct = 1.0, divergence_growth = 0.1, band_lo_hz = 0.2, band_hi_hz = 40.0,
+           regularization = 1e-3, coherence_min = 0.5, max_condition = 1000.0;
+    int max_iterations = 5;
+    std::string online;
+  };
+  [[nodiscard]] IterateSection iterate_section() const;
+  /// simulate.drive, resolved as simulate.record is (empty: none).
+  [[nodiscard]] std::filesystem::path drive_file() const;
 
   struct OutputOptions {
     double band_lo_hz = 0.4, band_hi_hz = 50.0;

@@ -3,6 +3,8 @@ add_library(shakearray_experiments STATIC
   conformance.cpp
   figures.cpp
   identify_run.cpp
+  iterate_report.cpp
+  iterate_run.cpp
   online.cpp
   output.cpp
   paper.cpp
@@ -10,5 +12,5 @@ add_library(shakearray_experiments STATIC
   run.cpp)
 shakearray_library(shakearray_experiments experiments)
 find_package(Threads REQUIRED)
-target_link_libraries(shakearray_experiments PUBLIC shakearray_compensators shakearray_identify Threads::Threads)
+target_link_libraries(shakearray_experiments PUBLIC shakearray_compensators shakearray_identify shakearray_iterate Threads::Threads)
 target_compile_definitions(shakearray_experiments PRIVATE SHAKEARRAY_DEFAULT_PYTHON="${SHAKEARRAY_PYTHON}")

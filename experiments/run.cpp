@@ -1,6 +1,7 @@
 #include "shakearray/experiments/run.hpp"
 
 #include "shakearray/core/loop.hpp"
+#include "shakearray/experiments/iterate_run.hpp"
 
 #include <cstdio>
 
@@ -15,7 +16,11 @@ CompensatorRegistry& registry() {
 }
 
 std::unique_ptr<Compensator> make_compensator(const Config& config, const ModelParams& model, double fs) {
-  const Config::CompensatorSpec spec = config.compensator_spec();
+  return make_compensator(config, config.compensator_spec(), model, fs);
+}
+
+std::unique_ptr<Compensator> make_compensator(const Config& config, const Config::CompensatorSpec& spec,
+                                              const ModelParams& model, double fs) {
   if (spec.name == "none") return nullptr;
   CompensatorContext ctx;
   ctx.model = &model;
@@ -82,6 +87,48 @@ void check_run_budget(std::size_t samples, int n_tables, double sample_rate_hz, 
   }
 }
 
+std::unique_ptr<Simulator> stable_simulator(const ModelParams& params, const SimulationOptions& options,
+                                            std::unique_ptr<Compensator> compensator) {
+  require_stable(build_closed_loop(params, compensator ? compensator->realization() : nullptr));
+  auto sim = std::make_unique<Simulator>(params, options, std::move(compensator));
+  sim->require_digital_stable();
+  return sim;
+}
+
+void RetargetSink::begin(const std::vector<std::string>& channels, double fs, int n_tables, std::size_t max_rows) {
+  if (target_.size() != 1 && target_.size() != static_cast<std::size_t>(n_tables))
+    throw std::invalid_argument("retarget: " + std::to_string(target_.size()) + " targets for " +
+                                std::to_string(n_tables) + " tables");
+  width_ = channels.size();
+  row_ = 0;
+  acc_col_.clear();
+  disp_col_.clear();
+  auto find = [&](const std::string& name) {
+    const auto it = std::find(channels.begin(), channels.end(), name);
+    if (it == channels.end()) throw std::invalid_argument("retarget: the run logs no " + name);
+    return static_cast<std::size_t>(it - channels.begin());
+  };
+  for (int i = 0; i < n_tables; ++i) {
+    acc_col_.push_back(find(channel_name(i, Channel::kReferenceAcceleration)));
+    disp_col_.push_back(find(channel_name(i, Channel::kReferenceDisplacement)));
+  }
+  buf_.assign(width_ * Simulator::kBlockRows, 0.0);
+  next_->begin(channels, fs, n_tables, max_rows);
+}
+
+void RetargetSink::write(const double* rows, std::size_t n_rows) {
+  if (buf_.size() < n_rows * width_) buf_.resize(n_rows * width_);
+  std::copy(rows, rows + n_rows * width_, buf_.begin());
+  for (std::size_t r = 0; r < n_rows; ++r, ++row_)
+    for (std::size_t i = 0; i < acc_col_.size(); ++i) {
+      const Reference& t = target_[target_.size() == 1 ? 0 : i];
+      const bool in = row_ < t.size();
+      buf_[r * width_ + acc_col_[i]] = in ? t.acceleration_m_s2[row_] : 0.0;
+      buf_[r * width_ + disp_col_[i]] = in ? t.displacement_m[row_] : t.displacement_m.back();
+    }
+  next_->write(buf_.data(), n_rows);
+}
+
 SimulationRun run_simulation(const Config& config, RunSink* sink) {
   return run_simulation(config, make_compensator(config, config.model(), config.simulation_options().sample_rate_hz),
                         sink);
@@ -93,9 +140,7 @@ SimulationRun run_simulation(const Config& config, std::unique_ptr<Compensator> 
   const SimulationOptions options = config.simulation_options();
   const MotionProcessing processing = config.motion_processing();
   const Config::OutputOptions output = config.simulation_output();
-  // An unstable loop is refused before it runs, as `freq` refuses it: the continuous loop
-  // with an LTI compensator, or TVC alone under an adaptive one.
-  require_stable(build_closed_loop(params, compensator ? compensator->realization() : nullptr));
+  const std::filesystem::path drive_file = config.drive_file();
   SimulationRun run;
   run.record = load_record(config.record_spec());
   check_record_step(run.record, processing);
@@ -106,12 +151,31 @@ SimulationRun run_simulation(const Config& config, std::unique_ptr<Compensator> 
   else
     check_run_budget(samples, params.n_tables(), options.sample_rate_hz, true);
   const TableParams& t = params.tables[0];
-  Simulator sim(params, options, std::move(compensator));
-  // And the digital loop, sampled, held and delayed as it will run.
-  sim.require_digital_stable();
+  const std::unique_ptr<Simulator> simulator = stable_simulator(params, options, std::move(compensator));
+  Simulator& sim = *simulator;  // an unstable loop is refused, as `freq` refuses it
   if (change) sim.change_plant_at(change->at_s, change->after);
   MetricsAccumulator metrics(output.band_lo_hz, output.band_hi_hz);
-  if (sink) {
+  if (!drive_file.empty()) {
+    // The loop is fed the drive; the record's references are the target.
+    run.reference = prepare_reference(run.record, processing, options.sample_rate_hz);
+    run.reference_summary = summarize(run.reference);
+    const std::vector<Reference> drive = load_drive_file(drive_file, params.n_tables(), options.sample_rate_hz);
+    if (drive[0].size() != run.reference.size())
+      throw std::invalid_argument("simulate.drive: " + drive_file.string() + " has " + std::to_string(drive[0].size()) +
+                                  " samples, the record's references " + std::to_string(run.reference.size()) +
+                                  " (the drive of another record or processing?)");
+    for (std::size_t i = 0; i < drive.size(); ++i) {
+      try {
+        check_table_limits(drive[i], t.stroke_m, t.max_velocity_m_s());
+      } catch (const LimitError& e) {
+        throw LimitError("simulate.drive: table " + std::to_string(i + 1) + "'s drive: " + e.what());
+      }
+    }
+    TimeHistorySink keep(&run.log);
+    TeeSink all({&metrics, sink ? sink : static_cast<RunSink*>(&keep)});
+    RetargetSink retarget(std::span<const Reference>(&run.reference, 1), all);
+    run.report = sim.run(drive, retarget);
+  } else if (sink) {
     ReferenceStream stream(run.record, processing, options.sample_rate_hz);
     run.reference_summary = stream.summary();
     check_table_limits(run.reference_summary, t.stroke_m, t.max_velocity_m_s());

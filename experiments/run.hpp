@@ -29,12 +29,43 @@ namespace shakearray {
 [[nodiscard]] std::unique_ptr<Compensator> make_compensator(const Config& config, const ModelParams& model,
                                                             double sample_rate_hz);
 
+/// The same for another compensator spec than the configured one (the online inverse run
+/// beside a drive iteration); nullptr for "none".
+[[nodiscard]] std::unique_ptr<Compensator> make_compensator(const Config& config, const Config::CompensatorSpec& spec,
+                                                            const ModelParams& model, double sample_rate_hz);
+
 /// config.resolved_json() with the compensator's parameters completed by its defaults.
 [[nodiscard]] nlohmann::json resolved_config_json(const Config& config);
 
 /// The text of `shakearray compensators`: every entry with its parameters, units,
 /// defaults, limits and help.
 [[nodiscard]] std::string describe_compensators(const CompensatorRegistry& r);
+
+/// The loop's simulator, refused before it runs if unstable (UnstableLoopError, loop.hpp):
+/// the continuous loop with an LTI compensator (or TVC alone under an adaptive one), then
+/// the digital loop, sampled, held and delayed as it will run.
+[[nodiscard]] std::unique_ptr<Simulator> stable_simulator(const ModelParams& params, const SimulationOptions& options,
+                                                          std::unique_ptr<Compensator> compensator);
+
+/// Passes a run's rows on with each table's reference columns (reference_acceleration,
+/// reference_displacement) replaced by the target's: for a loop fed a drive other than
+/// its target (a drive iteration's), so that the metrics and the log compare the motion
+/// with the target.
+class RetargetSink final : public RunSink {
+ public:
+  /// One target per table, or one for all; it must outlive the sink.
+  RetargetSink(std::span<const Reference> target, RunSink& next) : target_(target), next_(&next) {}
+  void begin(const std::vector<std::string>& channels, double fs_hz, int n_tables, std::size_t max_rows) override;
+  void write(const double* rows, std::size_t n_rows) override;
+  void end() override { next_->end(); }
+
+ private:
+  std::span<const Reference> target_;
+  RunSink* next_;
+  std::vector<std::size_t> acc_col_, disp_col_;
+  std::size_t width_ = 0, row_ = 0;
+  std::vector<double> buf_;
+};
 
 /// One time-view run: the record, its references, the run's report, log and metrics.
 struct SimulationRun {
@@ -72,7 +103,10 @@ void check_stream_budget(std::size_t samples, int n_tables, double sample_rate_h
 /// and computes the metrics as the rows come (MetricsAccumulator). The rows go to `sink`
 /// if one is given: then the reference is computed as the run reads it (ReferenceStream)
 /// and run.log and run.reference stay empty, so nothing of the run is held in memory.
-/// Else the reference and the rows are kept, in run.reference and run.log. Throws for bad input only; a run that
+/// Else the reference and the rows are kept, in run.reference and run.log. With a drive file
+/// (simulate.drive, iterate_run.hpp's load_drive_file), the loop is fed the drive and the
+/// record's references stay the target of the metrics and the log (RetargetSink); the
+/// drive is checked against the table's limits too. Throws for bad input only; a run that
 /// diverges returns with report.status saying so.
 [[nodiscard]] SimulationRun run_simulation(const Config& config, RunSink* sink = nullptr);
 /// The same run with `compensator` (may be nullptr) in place of the configured one: one

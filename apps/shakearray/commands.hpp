@@ -36,5 +36,6 @@ int run_freq(const CommandLine& cl);
 int run_paper(const CommandLine& cl);
 int run_simulate(const CommandLine& cl);
 int run_identify(const CommandLine& cl);
+int run_iterate(const CommandLine& cl);
 
 }  // namespace shakearray::app

@@ -24,6 +24,9 @@ constexpr const char* kUsage =
     "            the run diverged or tripped\n"
     "  identify  fit a model to a lab record ([identify]): DIR/fit.json, fit.toml, report.md, PNGs\n"
     "            (default DIR: identify_out); exit 3 if the fit did not converge (into DIR.failed)\n"
+    "  iterate   drive iteration on the measured N x N matrix ([iterate]): DIR/iterations.csv,\n"
+    "            drive.csv, matrix.csv, iterate.json, report.md, PNGs (default DIR: iterate_out);\n"
+    "            exit 3 if it diverged, a run failed or the matrix was refused (into DIR.failed)\n"
     "  compensators  list every registered compensator with its parameters, units, defaults\n"
     "\n"
     "options:\n"
@@ -106,7 +109,12 @@ int main(int argc, char** argv) {
       if (cl.out.empty()) cl.out = "identify_out";
       return shakearray::app::run_identify(cl);
     }
-    throw UsageError("unknown subcommand '" + cl.subcommand + "' (known: compensators, freq, identify, paper, simulate)");
+    if (cl.subcommand == "iterate") {
+      if (cl.out.empty()) cl.out = "iterate_out";
+      return shakearray::app::run_iterate(cl);
+    }
+    throw UsageError("unknown subcommand '" + cl.subcommand +
+                     "' (known: compensators, freq, identify, iterate, paper, simulate)");
   } catch (const UsageError& e) {
     std::fprintf(stderr, "shakearray: error: %s (shakearray --help)\n", e.what());
     return 2;
