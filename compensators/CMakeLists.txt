@@ -1,6 +1,7 @@
 add_library(shakearray_compensators STATIC
   adaptive_ffc.cpp
   adaptive_rfc.cpp
+  aic.cpp
   builtin.cpp
   dob.cpp
   ffc.cpp

@@ -1,4 +1,5 @@
 #include "shakearray/compensators/adaptive_ffc.hpp"
+#include "shakearray/compensators/aic.hpp"
 #include "shakearray/compensators/adaptive_rfc.hpp"
 #include "shakearray/compensators/dob.hpp"
 #include "shakearray/compensators/ffc.hpp"
@@ -14,6 +15,7 @@ void register_builtin_compensators(CompensatorRegistry& r) {
   register_rfc(r);
   register_adaptive_ffc(r);
   register_adaptive_rfc(r);
+  register_aic(r);
 }
 
 }  // namespace shakearray

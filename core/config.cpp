@@ -630,6 +630,10 @@ Config::IterateSection Config::iterate_section() const {
   s.coherence_min = c.number("iterate.coherence_min");
   s.max_condition = c.number("iterate.max_condition");
   s.online = c.text("iterate.online");
+  const long passes = c.integer("iterate.online_passes");
+  if (passes < 1 || passes > 20)
+    throw ConfigError("iterate.online_passes = " + std::to_string(passes) + " must be 1 to 20");
+  s.online_passes = static_cast<int>(passes);
   return s;
 }
 

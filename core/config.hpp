@@ -117,7 +117,7 @@ class Config {
     bool sensor_noise = true, sensor_correction = true, diagonal = false;
     double beta = 0.8, target_nrms_pct = 1.0, divergence_growth = 0.1, band_lo_hz = 0.2, band_hi_hz = 40.0,
            regularization = 1e-3, coherence_min = 0.5, max_condition = 1000.0;
-    int max_iterations = 5;
+    int max_iterations = 5, online_passes = 3;
     std::string online;
   };
   [[nodiscard]] IterateSection iterate_section() const;

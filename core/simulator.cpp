@@ -274,7 +274,7 @@ Eigen::MatrixXcd Simulator::digital_frf(double f_hz) const {
   return H;
 }
 
-Eigen::VectorXcd Simulator::digital_loop_poles() const {
+StateSpace Simulator::digital_loop() const {
   const int N = n_tables_;
   const Eigen::Index n = before_.step.phi().rows();
   const Eigen::Index d = opt_.delay_samples;
@@ -313,12 +313,34 @@ Eigen::VectorXcd Simulator::digital_loop_poles() const {
     M.block(s0, n, N, nc) = Fc;
     for (Eigen::Index k = 1; k < d; ++k) M.block(s0 + k * N, s0 + (k - 1) * N, N, N).setIdentity();
   }
+  // A correction added to the drive of this tick: into the plant's input, or the delay line's first slot.
+  Eigen::MatrixXd Bc = Eigen::MatrixXd::Zero(nz, N);
+  if (d == 0)
+    Bc.topRows(n) = Gam;
+  else
+    Bc.block(n + nc, 0, N, N).setIdentity();
   StateSpace sys;
   sys.A = M;
-  sys.B.resize(nz, 0);
-  sys.C.resize(0, nz);
-  sys.D.resize(0, 0);
+  sys.B = Bc;
+  sys.C = Eigen::MatrixXd::Zero(N, nz);
+  for (int i = 0; i < N; ++i)
+    sys.C.row(i).head(n) = C_meas_.row(measurement_index(i, LoopSignal::kMeasuredAcceleration));
+  sys.D = Eigen::MatrixXd::Zero(N, N);
   sys.states.resize(static_cast<std::size_t>(nz));
+  for (int i = 0; i < N; ++i) {
+    sys.inputs.push_back({"table" + std::to_string(i + 1) + ".drive_correction", "1"});
+    sys.outputs.push_back({"table" + std::to_string(i + 1) + ".measured_acceleration", "m/s^2"});
+  }
+  return sys;
+}
+
+Eigen::VectorXcd Simulator::digital_loop_poles() const {
+  StateSpace sys = digital_loop();
+  sys.B.resize(sys.A.rows(), 0);
+  sys.C.resize(0, sys.A.rows());
+  sys.D.resize(0, 0);
+  sys.inputs.clear();
+  sys.outputs.clear();
   return poles(sys);
 }
 

@@ -84,6 +84,14 @@ class Simulator {
   /// one-tick transition matrix's eigenvalues (LAPACK dgeev). An adaptive compensator is
   /// left out (TVC alone is checked). Stable when every |z| < 1.
   [[nodiscard]] Eigen::VectorXcd digital_loop_poles() const;
+  /// The same digital loop as a discrete state space, one tick a step, for a compensator
+  /// that needs the loop's path from its own output (filtered-x adaptation): the state of
+  /// digital_loop_poles; inputs "table{i}.drive_correction", a correction added to each
+  /// table's drive at a tick (before the delay); outputs "table{i}.measured_acceleration",
+  /// each table's sensor signal at the tick (D = 0: a correction reaches the sensors a tick
+  /// later at the earliest). Noise-free, linear, the compensator in this simulator included
+  /// when LTI.
+  [[nodiscard]] StateSpace digital_loop() const;
   /// Throws UnstableLoopError (loop.hpp) naming the poles with |z| >= 1 - 1e-9, each as
   /// |z| and the frequency arg(z) fs / (2 pi); a non-finite pole counts as unstable.
   void require_digital_stable() const;

@@ -52,7 +52,14 @@ void write_iterations_csv(const fs::path& path, const IterateRun& run) {
   write_text(path, text);
 }
 
-void write_matrix_csv(const fs::path& path, const iterate::TransferMatrix& m) {
+// The bins of the matrix within the identification noise's band (above it nothing was excited).
+std::size_t excited_bins(const IterateRun& run) {
+  std::size_t top = 0;
+  while (top < run.matrix.f_hz.size() && run.matrix.f_hz[top] <= run.settings.identification_hi_hz) ++top;
+  return top;
+}
+
+void write_matrix_csv(const fs::path& path, const iterate::TransferMatrix& m, std::size_t top) {
   const int N = m.n();
   std::string text = "f_hz";
   for (int i = 0; i < N; ++i)
@@ -63,7 +70,7 @@ void write_matrix_csv(const fs::path& path, const iterate::TransferMatrix& m) {
   for (int i = 0; i < N; ++i) text += ",coherence" + std::to_string(i + 1);
   text += "\n";
   char buf[40];
-  for (std::size_t k = 1; k < m.f_hz.size(); ++k) {
+  for (std::size_t k = 1; k < top; ++k) {
     std::snprintf(buf, sizeof buf, "%.7g", m.f_hz[k]);
     text += buf;
     for (int i = 0; i < N; ++i)
@@ -147,19 +154,20 @@ nlohmann::json iterate_json(const IterateRun& run) {
     j["noisy_replay_nrms_error_pct"] = j2;
   }
   if (run.online) {
-    std::vector<double> j2;
-    for (const TableMetrics& t : run.online->metrics.tables) j2.push_back(t.acceleration.nrms_error_percent);
-    j["online"] = {{"compensator", run.online->compensator},
-                   {"status", to_string(run.online->report.status)},
-                   {"nrms_error_pct", j2},
-                   {"last_half_nrms_pct", run.online->last_half_nrms_pct}};
+    nlohmann::json passes = nlohmann::json::array();
+    for (std::size_t p = 0; p < run.online->passes.size(); ++p) {
+      std::vector<double> j2;
+      for (const TableMetrics& t : run.online->passes[p].tables) j2.push_back(t.acceleration.nrms_error_percent);
+      passes.push_back({{"pass", p}, {"status", to_string(run.online->reports[p].status)}, {"nrms_error_pct", j2}});
+    }
+    j["online"] = {{"compensator", run.online->compensator}, {"passes", passes}};
   }
   return j;
 }
 
 void write_iterate_outputs(const IterateRun& run, const fs::path& dir, bool plots) {
   write_text(dir / "iterate.json", iterate_json(run).dump(2) + "\n");
-  if (!run.matrix.h.empty()) write_matrix_csv(dir / "matrix.csv", run.matrix);
+  if (!run.matrix.h.empty()) write_matrix_csv(dir / "matrix.csv", run.matrix, excited_bins(run));
   const int N = run.matrix.n();
   const int shown = std::min(N, kMaxFigureTables);
   std::string md = "# Drive iteration\n\n";
@@ -217,14 +225,19 @@ void write_iterate_outputs(const IterateRun& run, const fs::path& dir, bool plot
     md += " (the table's own response to the noise fed back through TVC adds to the error; no drive removes it).\n";
   }
   if (run.online) {
-    md += "\n**Online inverse** (`" + run.online->compensator + "`, adapted during one run of the record, in place of the "
-          "configured compensator): J2";
-    for (std::size_t i = 0; i < run.online->metrics.tables.size() && static_cast<int>(i) < shown; ++i)
-      md += (i ? ", " : " ") + pct(run.online->metrics.tables[i].acceleration.nrms_error_percent) + " %";
-    md += " over the whole record; over its second half";
-    for (std::size_t i = 0; i < run.online->last_half_nrms_pct.size() && static_cast<int>(i) < shown; ++i)
-      md += (i ? ", " : " ") + pct(run.online->last_half_nrms_pct[i]) + " %";
-    md += " (status " + std::string(to_string(run.online->report.status)) + ").\n";
+    md += "\n**Online inverse** (`" + run.online->compensator +
+          "` with its defaults, in place of the configured compensator, adapted during each run of the record; "
+          "each pass starts from the weights the last one left):\n\n| pass |";
+    for (int i = 0; i < shown; ++i) md += " J2 table " + std::to_string(i + 1) + " [%] |";
+    md += " status |\n|---|";
+    for (int i = 0; i < shown; ++i) md += "---|";
+    md += "---|\n";
+    for (std::size_t p = 0; p < run.online->passes.size(); ++p) {
+      md += "| " + std::to_string(p) + " |";
+      for (std::size_t i = 0; i < run.online->passes[p].tables.size() && static_cast<int>(i) < shown; ++i)
+        md += " " + pct(run.online->passes[p].tables[i].acceleration.nrms_error_percent) + " |";
+      md += " " + std::string(to_string(run.online->reports[p].status)) + " |\n";
+    }
   }
   if (plots) {
     // Error against iteration.
@@ -287,14 +300,15 @@ void write_iterate_outputs(const IterateRun& run, const fs::path& dir, bool plot
         for (std::size_t m = 0; m < tc.back().size(); ++m) tc.back()[m] = tc[1][m] - t.acceleration[0][m];
         tn.push_back("drive_run" + k);
         tc.push_back(t.drive[0]);
+        for (std::size_t m = 0; m < std::min(tc.back().size(), tc[1].size()); ++m) tc.back()[m] -= tc[1][m];
         runs.series.push_back({0, "acc_run" + k, "run " + k});
         runs.series.push_back({1, "err_run" + k, "run " + k});
-        runs.series.push_back({2, "drive_run" + k, "run " + k});
+        if (t.iteration > 0) runs.series.push_back({2, "drive_run" + k, "run " + k});
       }
       std::size_t rows = tc[0].size();  // a run that stopped early is shorter
       for (const auto& c : tc) rows = std::min(rows, c.size());
       for (auto& c : tc) c.resize(rows);
-      runs.panel_labels = {"acceleration [m/s^2]", "target - achieved [m/s^2]", "drive (command) [m/s^2]"};
+      runs.panel_labels = {"acceleration [m/s^2]", "target - achieved [m/s^2]", "drive - target [m/s^2]"};
       write_real_csv(runs.csv, tn, tc);
       draw_lines(runs);
     }
@@ -310,19 +324,20 @@ void write_iterate_outputs(const IterateRun& run, const fs::path& dir, bool plot
     mag.x_max = s.identification_hi_hz;
     std::vector<std::string> mn{"f_hz"};
     std::vector<std::vector<double>> mc(1);
-    for (std::size_t k = 1; k < run.matrix.f_hz.size(); ++k) mc[0].push_back(run.matrix.f_hz[k]);
+    const std::size_t top = excited_bins(run);
+    for (std::size_t k = 1; k < top; ++k) mc[0].push_back(run.matrix.f_hz[k]);
     for (int i = 0; i < shown; ++i)
       for (int j = 0; j < shown; ++j) {
         const std::string p = "H" + std::to_string(i + 1) + std::to_string(j + 1);
         mn.push_back(p + "_db");
         mc.emplace_back();
-        for (std::size_t k = 1; k < run.matrix.f_hz.size(); ++k) mc.back().push_back(db(run.matrix.h[k](i, j)));
+        for (std::size_t k = 1; k < top; ++k) mc.back().push_back(db(run.matrix.h[k](i, j)));
         mag.series.push_back({0, p + "_db", "|" + p + "|"});
       }
     for (int i = 0; i < shown; ++i) {
       mn.push_back("coherence" + std::to_string(i + 1));
       mc.emplace_back();
-      for (std::size_t k = 1; k < run.matrix.f_hz.size(); ++k) mc.back().push_back(run.matrix.coherence[k](i));
+      for (std::size_t k = 1; k < top; ++k) mc.back().push_back(run.matrix.coherence[k](i));
       mag.series.push_back({1, "coherence" + std::to_string(i + 1), "table " + std::to_string(i + 1)});
     }
     mag.panel_labels = {"magnitude [dB]", "multiple coherence"};

@@ -9,7 +9,8 @@
 //                    drive_velocity_m_s, drive_displacement_m per table), every sample, in
 //                    shortest round-trip form so that `simulate --set simulate.drive=...`
 //                    plays back exactly that drive
-//   matrix.csv       the measured matrix: f_hz, H{i}{j}_re, H{i}{j}_im, coherence{i}
+//   matrix.csv       the measured matrix: f_hz, H{i}{j}_re, H{i}{j}_im, coherence{i}, over
+//                    the identification noise's band
 //   iterate.json     how it stopped, the best run, the matrix's conditioning, per-run
 //                    errors, the online inverse's metrics
 //   report.md        the tables and figures (error against iteration, drive and response

@@ -6,6 +6,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "shakearray/compensators/aic.hpp"
 #include "shakearray/core/signal.hpp"
 #include "shakearray/core/validate.hpp"
 #include "shakearray/experiments/run.hpp"
@@ -322,27 +323,25 @@ IterateRun run_drive_iteration(const Config& config) {
     if (replay.problem.empty()) run.noisy_replay = std::move(replay.metrics);
   }
 
-  // The online inverse on the same record.
+  // The online inverse on the same record, pass after pass (an aic starting each from the
+  // weights the last one left).
   if (!s.online.empty()) {
     Config::CompensatorSpec spec;
     spec.name = s.online;  // with its defaults
     OnlineInverseRun o;
     o.compensator = s.online;
-    const std::unique_ptr<Simulator> sim = stable_simulator(params, options, make_compensator(config, spec, params, fs));
-    MetricsAccumulator metrics(output.band_lo_hz, output.band_hi_hz);
-    IterationSink keep(dec);
-    TeeSink all({&metrics, &keep});
-    o.report = sim->run(std::span<const Reference>(&run.target, 1), all);
-    o.metrics = metrics.metrics();
-    const std::vector<double> r = decimate(run.target.acceleration_m_s2, dec);
-    for (const auto& x : keep.trace) {
-      const std::size_t h = std::min(x.size(), r.size()) / 2, e = std::min(x.size(), r.size());
-      double se = 0.0, sr = 0.0;
-      for (std::size_t k = h; k < e; ++k) {
-        se += (x[k] - r[k]) * (x[k] - r[k]);
-        sr += r[k] * r[k];
-      }
-      o.last_half_nrms_pct.push_back(sr > 0.0 ? 100.0 * std::sqrt(se / sr) : 0.0);
+    std::vector<double> weights;
+    for (int pass = 0; pass < s.online_passes; ++pass) {
+      std::unique_ptr<Compensator> comp = make_compensator(config, spec, params, fs);
+      auto* aic = dynamic_cast<AdaptiveInverseControl*>(comp.get());
+      if (aic && !weights.empty()) aic->set_initial_weights(weights);
+      const std::unique_ptr<Simulator> sim = stable_simulator(params, options, std::move(comp));
+      MetricsAccumulator metrics(output.band_lo_hz, output.band_hi_hz);
+      o.reports.push_back(sim->run(std::span<const Reference>(&run.target, 1), metrics));
+      o.passes.push_back(metrics.metrics());
+      if (!aic || o.reports.back().status == RunStatus::kDiverged || o.reports.back().status == RunStatus::kInterlock)
+        break;
+      weights = aic->weights();
     }
     run.online = std::move(o);
   }

@@ -39,13 +39,13 @@ struct IterationTrace {
   std::vector<std::vector<double>> drive, acceleration;  // per table
 };
 
-/// The online inverse's run on the same record (its compensator in place of the
-/// configured one).
+/// The online inverse's runs on the same record (its compensator, with its defaults, in
+/// place of the configured one): iterate.online_passes passes, an aic starting each from
+/// the weights the last one left (another compensator runs once).
 struct OnlineInverseRun {
   std::string compensator;
-  RunReport report;
-  RunMetrics metrics;
-  std::vector<double> last_half_nrms_pct;  // per table, J2 over the second half of the record
+  std::vector<RunReport> reports;
+  std::vector<RunMetrics> passes;
 };
 
 struct IterateRun {

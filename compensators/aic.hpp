@@ -1,0 +1,94 @@
+#pragma once
+// Online adaptive inverse control ("aic"): a FIR filter per table pair, adapted during the
+// run by filtered-x normalized LMS on the measured tracking error, so that every table's
+// motion follows its reference with the interaction of the others included.
+//
+// The correction of table i's drive, at tick n:
+//   c_i[n] = sum_j sum_l w_ijl phi_j[n - l D],  l = 0 .. taps - 1,  D = round(tap_spacing_s fs) ticks,
+// phi_j = ka_ref a_r,j: TVC's acceleration reference term of table j, so that w acts as a
+// correction of the acceleration command, as a drive iteration does offline (the whole
+// reference term, with the velocity and displacement ones, would be dominated by the
+// displacement at low frequency, where a weight's jitter becomes drive noise); with
+// cross = false only w_iil (each table on its own reference). The span, (taps - 1) D,
+// must cover the loop's memory: the specimen mode (9 Hz, 3 %) rings for about 0.6 s, and
+// a span of 0.5 s (the default) halves the default run's error in one pass where 0.13 s
+// takes off a fifth (measured on the default El Centro run).
+//
+// The error of table k is e_k = G_sen(a_r,k) - a_m,k: the measured acceleration against
+// the reference seen through the model's sensor (Tustin), so that the true table motion,
+// not the sensor's lagging signal, is what follows the reference (sensor_reference = false:
+// e_k = a_r,k - a_m,k). The gradient of e_k with respect to w_ijl is the filtered regressor
+//   x_kij[n - l D] = (S_ki * phi_j)[n - l D],
+// S_ki the loop's path from a correction of table i's drive to table k's measured
+// acceleration: the digital loop under TVC (Simulator::digital_loop) of the model (a
+// fit's: `model`), run as a state space per (i, j) pair. The loop's memory (hundreds of
+// ticks) lies between a weight and its effect, which makes plain filtered-x LMS unstable at
+// any useful step; the modified filtered-x form takes it out: the error the weights now
+// would give,
+//   e'_k = e_k + (S * c)_k - sum_ijl w_ijl x_kij[n - l D],
+// (S * c the model's response to the corrections actually applied), is a linear regression
+// in w, and the normalized LMS update on it,
+//   w_ijl += mu e'_k x_kij[n - l D] / (eps + P),
+// is stable for mu < 2. P is the running power of all filtered regressors over the filter's
+// span (times the taps), eps = taps N^2 (1e-3 m/s^2)^2 so that nothing adapts while the
+// references rest.
+//
+// Cost per tick: N^2 + 1 state-space steps of the loop's size plus 2 N^3 taps multiply-adds;
+// nothing is allocated in step(). The loop model's error is what limits it: the
+// filtered-x gradient is right while the phase error of S stays below 90 degrees.
+
+#include <memory>
+
+#include "shakearray/compensators/lti.hpp"
+#include "shakearray/compensators/registry.hpp"
+#include "shakearray/core/compensator.hpp"
+#include "shakearray/core/model.hpp"
+
+namespace shakearray {
+
+struct AicParams {
+  double taps = 64.0;             // FIR taps per table pair
+  double tap_spacing_s = 0.008;   // between taps, rounded to whole ticks
+  double step_size = 0.01;        // mu, normalized
+  bool cross = true;              // filters between tables (the interaction)
+  bool sensor_reference = true;   // the error against G_sen(a_r)
+  std::string model;              // a fit.toml for the loop model; "" = the configured one
+  [[nodiscard]] static const ParamTable<AicParams>& table();
+  void validate(double sample_rate_hz) const;
+};
+
+class AdaptiveInverseControl final : public Compensator {
+ public:
+  AdaptiveInverseControl(const ModelParams& model, const AicParams& p, double sample_rate_hz, int delay_samples = 0);
+  [[nodiscard]] std::string_view name() const noexcept override { return "aic"; }
+  void reset() noexcept override;
+  void step(const LoopSignals& in, std::span<double> drive_correction) noexcept override;
+  [[nodiscard]] std::vector<std::string> required_signals() const override;
+  /// The weights, w(i, j, l) at [(i N + j) taps + l].
+  [[nodiscard]] const std::vector<double>& weights() const noexcept { return w_; }
+  /// Starting weights for the next reset() (a warm start, e.g. from an earlier run's
+  /// weights()); std::invalid_argument for another size.
+  void set_initial_weights(std::vector<double> w);
+
+ private:
+  AicParams p_;
+  int N_ = 0;
+  std::size_t L_ = 0, D_ = 1, span_ = 1;  // taps, spacing, history length (L - 1) D + 1
+  double ka_ref_ = 0.0;          // TVC's acceleration reference gain
+  Eigen::MatrixXd A_, B_, C_;   // the correction path S, one tick a step
+  Eigen::MatrixXd Z_, Zn_;      // its state per (i, j) pair: nz x N^2
+  Eigen::MatrixXd F_;           // this tick's filtered regressors: N x N^2, (k, i N + j)
+  Eigen::VectorXd zc_, zcn_, yc_, cvec_;  // the path's state under the corrections applied, its output
+  std::vector<double> phi_;     // span x N ring of phi_j
+  std::vector<double> x_;       // span x (N N^2) ring of the filtered regressors
+  std::size_t head_ = 0;
+  std::vector<double> w_, w0_;
+  std::vector<TustinFilter> sensor_;  // G_sen per table, for the error
+  Eigen::VectorXd one_;
+  std::vector<double> e_;
+  double power_ = 0.0, eps_ = 0.0;
+};
+
+void register_aic(CompensatorRegistry& r);
+
+}  // namespace shakearray
