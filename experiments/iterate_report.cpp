@@ -193,8 +193,10 @@ void write_iterate_outputs(const IterateRun& run, const fs::path& dir, bool plot
     return;
   }
   write_iterations_csv(dir / "iterations.csv", run);
-  md += "**Stopped:** " + run.result.message + ". The drive in `drive.csv` is run " +
-        std::to_string(run.result.best_iteration) + "'s.\n\n";
+  md += "**Stopped:** " + run.result.message + "." +
+        (run.result.best_iteration >= 0 ? " The drive in `drive.csv` is run " + std::to_string(run.result.best_iteration) + "'s."
+                                        : std::string()) +
+        "\n\n";
   md += "J2 is the NRMS acceleration error of the true table motion against the target (the record's reference), "
         "J3 the peak error, J1 the delay; *measured* is the in-band error of the sensor signal, the one the iteration "
         "decides on.\n\n| run |";

@@ -315,7 +315,7 @@ IterateRun run_drive_iteration(const Config& config) {
     return test_run(k, drive, o);
   };
   run.result = iterate::iterate_drive(target, *inverse, fs, it, loop);
-  if (!options.sensor_noise) {
+  if (!options.sensor_noise && run.result.best_iteration >= 0) {
     SimulationOptions o = options;
     o.sensor_noise = true;
     iterate::LoopRun replay = test_run(run.result.best_iteration, run.result.best_drive, o);

@@ -73,10 +73,13 @@ IterationResult iterate_drive(const Drive& target, const RegularizedInverse& inv
       step.problem = r.problem.empty() ? "the run returned no measurement" : r.problem;
       out.steps.push_back(std::move(step));
       out.stop = StopReason::kRunFailed;
-      std::snprintf(msg, sizeof msg, "run %d failed (%s); kept run %d", k, out.steps.back().problem.c_str(),
-                    out.best_iteration);
+      if (k == 0)
+        std::snprintf(msg, sizeof msg, "run 0 (the loop as it is) failed (%s); no drive to keep",
+                      out.steps.back().problem.c_str());
+      else
+        std::snprintf(msg, sizeof msg, "run %d failed (%s); kept run %d", k, out.steps.back().problem.c_str(),
+                      out.best_iteration);
       out.message = msg;
-      if (k == 0) out.best_drive = drive;
       return out;
     }
     step.worst_measured_nrms_pct = 0.0;

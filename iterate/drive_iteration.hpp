@@ -65,7 +65,7 @@ struct IterationStep {
 struct IterationResult {
   std::vector<IterationStep> steps;  // run 0 first; a failed run's step last
   Drive best_drive;                  // of the run with the least worst error
-  int best_iteration = 0;
+  int best_iteration = -1;           // -1: no run succeeded (run 0 failed), best_drive empty
   StopReason stop = StopReason::kMaxIterations;
   std::string message;  // one line: why it stopped
 };

@@ -126,7 +126,7 @@ TEST_F(Cli, BadInputGivesOneLineNamingItAndLeavesNoOutput) {
       {{"--set", "nonsense"}, "must have the form key=value"},
   };
   const std::vector<std::pair<std::vector<std::string>, std::string>> compensator_cases{
-      {{"--set", "compensator.name=fcc"}, "unknown compensator 'fcc' (known: ffc, notch, dob, rfc, ffc_adaptive, rfc_adaptive)"},
+      {{"--set", "compensator.name=fcc"}, "unknown compensator 'fcc' (known: ffc, notch, dob, rfc, ffc_adaptive, rfc_adaptive, aic)"},
       {{"--set", "compensator.name=ffc", "--set", "compensator.force_error=2"},
        "compensator.force_error = 2 must be in [-0.99, 0.99)"},
       {{"--set", "compensator.name=ffc", "--set", "compensator.force_signal=force"},
@@ -457,6 +457,72 @@ TEST_F(Cli, UsageErrorsExitWithTwo) {
   EXPECT_EQ(run({"freq", "--bogus"}).rc, 2);
   EXPECT_EQ(run({}).rc, 2);
   EXPECT_EQ(run({"--help"}).rc, 0);
+}
+
+}  // namespace
+}  // namespace shakearray
+
+namespace shakearray {
+namespace {
+
+// `shakearray iterate` (issue 11): the files of the contract; a refused matrix, a drive
+// beyond saturation, a record beyond the stroke, each with a clear message, DIR left alone
+// and what was done in DIR.failed; simulate plays the drive back.
+TEST_F(Cli, IterateWritesItsFilesAndSimulatePlaysTheDriveBack) {
+  const fs::path out = dir_ / "it";
+  const RunResult r = run({"iterate", "--no-plots", "--out", out.string(), "--set", "iterate.online=\"\""});
+  ASSERT_EQ(r.rc, 0) << r.err;
+  EXPECT_NE(r.out.find("reached the target"), std::string::npos) << r.out;
+  for (const char* f : {"iterations.csv", "drive.csv", "matrix.csv", "iterate.json", "report.md", "config.json"})
+    EXPECT_TRUE(fs::exists(out / f)) << f;
+  const std::string csv = slurp(out / "iterations.csv");
+  EXPECT_EQ(csv.substr(0, csv.find('\n')),
+            "iteration,table,nrms_error_pct,peak_error_pct,delay_ms,sync_error_pct,peak_drive,fas_error_pct,"
+            "displacement_nrms_pct,measured_band_nrms_pct,status");
+  EXPECT_NE(csv.find("\n0,1,"), std::string::npos);
+  EXPECT_NE(csv.find("\n1,2,"), std::string::npos);
+  const std::string drive = slurp(out / "drive.csv");
+  EXPECT_EQ(drive.substr(0, drive.find('\n')),
+            "t_s,table1.drive_acceleration_m_s2,table1.drive_velocity_m_s,table1.drive_displacement_m,"
+            "table2.drive_acceleration_m_s2,table2.drive_velocity_m_s,table2.drive_displacement_m");
+  const fs::path sim = dir_ / "sim";
+  const RunResult p = run({"simulate", "--no-plots", "--out", sim.string(), "--set",
+                           "simulate.drive=\"" + (out / "drive.csv").string() + "\""});
+  ASSERT_EQ(p.rc, 0) << p.err;
+  const std::string metrics = slurp(sim / "metrics.json");
+  EXPECT_NE(metrics.find("nrms_error_percent_J2"), std::string::npos);
+  // A drive for another table count is refused naming the file.
+  const RunResult three = run({"simulate", "--no-plots", "--out", (dir_ / "sim3").string(), "--set",
+                               "simulate.drive=\"" + (out / "drive.csv").string() + "\"", "--set", "array.tables=3"});
+  EXPECT_EQ(three.rc, 1);
+  EXPECT_NE(three.err.find("drive.csv line 1: the header must be"), std::string::npos) << three.err;
+}
+
+TEST_F(Cli, IterateReportsAnIllConditionedMatrixASaturatingDriveAndTheStroke) {
+  const fs::path out = dir_ / "it";
+  const RunResult cond = run({"iterate", "--no-plots", "--out", out.string(), "--set", "iterate.online=\"\"", "--set",
+                              "iterate.max_condition=1.5"});
+  EXPECT_EQ(cond.rc, 3);
+  EXPECT_NE(cond.err.find("badly conditioned at "), std::string::npos) << cond.err;
+  EXPECT_NE(cond.err.find(" Hz (condition number "), std::string::npos) << cond.err;
+  EXPECT_EQ(std::count(cond.err.begin(), cond.err.end(), '\n'), 1) << cond.err;
+  EXPECT_FALSE(fs::exists(out));
+  const fs::path failed = dir_ / "it.failed";
+  EXPECT_TRUE(fs::exists(failed / "matrix.csv"));
+  EXPECT_FALSE(fs::exists(failed / "drive.csv"));
+
+  const RunResult sat = run({"iterate", "--no-plots", "--out", out.string(), "--set", "iterate.online=\"\"", "--set",
+                             "simulate.drive_limit=0.03"});
+  EXPECT_EQ(sat.rc, 3);
+  EXPECT_NE(sat.err.find("beyond simulate.drive_limit = 0.03"), std::string::npos) << sat.err;
+  EXPECT_NE(sat.err.find("no drive to keep"), std::string::npos) << sat.err;
+  EXPECT_TRUE(fs::exists(failed / "iterations.csv"));
+  EXPECT_FALSE(fs::exists(out));
+
+  expect_refused({"iterate", "--no-plots", "--out", out.string(), "--set", "table.stroke_m=0.005"}, "stroke", out);
+  expect_refused({"iterate", "--no-plots", "--out", out.string(), "--set", "iterate.beta=2.5"}, "iterate.beta", out);
+  expect_refused({"iterate", "--no-plots", "--out", out.string(), "--set", "iterate.mode=\"half\""}, "iterate.mode",
+                 out);
 }
 
 }  // namespace

@@ -44,7 +44,7 @@ TEST(Registry, ListsEveryBuiltInWithItsParameters) {
 
 TEST(Registry, UnknownNameListsTheKnownOnes) {
   const ModelParams m = model_with();
-  EXPECT_EQ(error_of("fcc", {}, context(m)), "unknown compensator 'fcc' (known: ffc, notch, dob, rfc, ffc_adaptive, rfc_adaptive)");
+  EXPECT_EQ(error_of("fcc", {}, context(m)), "unknown compensator 'fcc' (known: ffc, notch, dob, rfc, ffc_adaptive, rfc_adaptive, aic)");
 }
 
 TEST(Registry, UnknownParameterListsTheCompensatorsOwn) {

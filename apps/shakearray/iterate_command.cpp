@@ -19,7 +19,8 @@ int run_iterate(const CommandLine& cl) {
   StagedOutput out(cl.out);
   write_text(out.file("config.json"), resolved_config_json(config).dump(2) + "\n");
   write_iterate_outputs(run, out.staging(), cl.plots);
-  if (run.failure.empty()) write_drive_csv(out.file("drive.csv"), run.result.best_drive, run.fs_hz);
+  if (run.failure.empty() && run.result.best_iteration >= 0)
+    write_drive_csv(out.file("drive.csv"), run.result.best_drive, run.fs_hz);
   if (!run.ok()) out.retarget(failed);
   out.commit();
   if (!run.failure.empty()) {
@@ -28,8 +29,8 @@ int run_iterate(const CommandLine& cl) {
     return 3;
   }
   if (!run.ok()) {
-    std::fprintf(stderr, "shakearray: error: drive iteration %s; the best drive (run %d) is in %s\n",
-                 run.result.message.c_str(), run.result.best_iteration, out.target().string().c_str());
+    std::fprintf(stderr, "shakearray: error: drive iteration: %s; what was done is in %s\n", run.result.message.c_str(),
+                 out.target().string().c_str());
     return 3;
   }
   const iterate::IterationStep& best = run.result.steps[static_cast<std::size_t>(run.result.best_iteration)];
