@@ -546,6 +546,41 @@ OnlineSection compute_online_section(const Config& base, const ModelParams& desi
   return os;
 }
 
+double LabRow::worst_j2_pct() const {
+  double w = 0.0;
+  for (const TableMetrics& t : metrics.tables) w = std::max(w, t.acceleration.nrms_error_percent);
+  return w;
+}
+
+LabSection compute_lab_section(const Config& base) {
+  LabSection lab;
+  const auto fail = [](const std::string& what, const IterateRun& r) {
+    if (!r.failure.empty() || r.result.best_iteration < 0)
+      throw std::runtime_error("paper: the drive iteration " + what + " failed: " +
+                               (r.failure.empty() ? r.result.message : r.failure));
+  };
+  lab.tvc = run_drive_iteration(with(base, {"iterate.online=\"aic\""}));
+  fail("under TVC", lab.tvc);
+  lab.diagonal = run_drive_iteration(with(base, {"iterate.online=\"\"", "iterate.mode=\"diagonal\""}));
+  fail("on the diagonal", lab.diagonal);
+  lab.ffc = run_drive_iteration(with(base, {"iterate.online=\"\"", "compensator.name=ffc"}));
+  fail("under TVC + FFC", lab.ffc);
+  auto best = [](const IterateRun& r) { return r.result.steps[static_cast<std::size_t>(r.result.best_iteration)]; };
+  lab.rows.push_back({"TVC", lab.tvc.result.steps[0].metrics, 0});
+  lab.rows.push_back({"TVC + FFC", lab.ffc.result.steps[0].metrics, 0});
+  lab.rows.push_back({"TVC + iteration, diagonal only", best(lab.diagonal).metrics, lab.diagonal.result.best_iteration});
+  lab.rows.push_back({"TVC + iteration, full matrix", best(lab.tvc).metrics, lab.tvc.result.best_iteration});
+  lab.rows.push_back({"TVC + FFC + iteration, full matrix", best(lab.ffc).metrics, lab.ffc.result.best_iteration});
+  if (lab.tvc.online)
+    for (std::size_t p = 0; p < lab.tvc.online->passes.size(); ++p)
+      if (p == 0 || p + 1 == lab.tvc.online->passes.size())
+        lab.rows.push_back({"TVC + online inverse (aic), pass " + std::to_string(p + 1), lab.tvc.online->passes[p],
+                            static_cast<int>(p + 1)});
+  for (std::size_t i = 1; i < lab.rows.size(); ++i)
+    if (lab.rows[i].worst_j2_pct() < lab.rows[lab.best].worst_j2_pct()) lab.best = i;
+  return lab;
+}
+
 Paper compute_paper(const Config& config) {
   // Bad input fails before anything is computed.
   if (const ModelParams p = config.model(); p.n_tables() < 2)
@@ -572,6 +607,7 @@ Paper compute_paper(const Config& config) {
   if (paper.has_compensation) {
     paper.compensation = compute_compensation_section(config, paper.section4);
     paper.online = compute_online_section(config, paper.compensation.fitted);
+    paper.lab = compute_lab_section(config);
   }
   return paper;
 }

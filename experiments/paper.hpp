@@ -30,6 +30,7 @@
 #include "shakearray/core/config.hpp"
 #include "shakearray/core/frf_features.hpp"
 #include "shakearray/core/state_space.hpp"
+#include "shakearray/experiments/iterate_run.hpp"
 #include "shakearray/experiments/online.hpp"
 #include "shakearray/experiments/run.hpp"
 #include "shakearray/identify/identify.hpp"
@@ -196,6 +197,23 @@ struct OnlineSection {
 /// Runs both demonstrations on top of `base`, the compensators designed on `design`.
 [[nodiscard]] OnlineSection compute_online_section(const Config& base, const ModelParams& design);
 
+/// "What a lab would do next": the paper's specimen and El Centro run under TVC, TVC + FFC
+/// (the paper's, as configured by default), TVC + drive iteration (the full matrix and the
+/// diagonal only) and TVC + FFC + iteration (experiments/iterate_run.hpp, the matrix
+/// measured from a noise run with sensor noise), and the online inverse (aic) beside them.
+struct LabRow {
+  std::string label;
+  RunMetrics metrics;
+  int run = 0;  // the iteration's run (0: none), or the online inverse's pass
+  [[nodiscard]] double worst_j2_pct() const;
+};
+struct LabSection {
+  IterateRun tvc, diagonal, ffc;  // TVC + iteration (full; the online inverse beside it), diagonal, TVC + FFC + iteration
+  std::vector<LabRow> rows;
+  std::size_t best = 0;  // the row with the least worst J2
+};
+[[nodiscard]] LabSection compute_lab_section(const Config& base);
+
 /// Everything `shakearray paper` reports.
 struct Paper {
   ModelSummary model;
@@ -204,6 +222,7 @@ struct Paper {
   bool has_compensation = false;  // needs a lumped specimen
   CompensationSection compensation;
   OnlineSection online;  // with the compensation sections
+  LabSection lab;        // with the compensation sections
 };
 
 /// Refuses (std::invalid_argument) fewer than two tables, a preset compensator or a plant

@@ -5,6 +5,7 @@
 #include <numbers>
 
 #include "shakearray/experiments/figures.hpp"
+#include "shakearray/experiments/iterate_report.hpp"
 
 namespace shakearray::paper {
 
@@ -738,6 +739,112 @@ std::string headline_markdown(const Headline& h) {
   return md;
 }
 
+std::string write_lab_section(const LabSection& lab, const StagedOutput& out, bool plots) {
+  std::string md = "## What a lab would do next: drive iteration and the online inverse\n\n";
+  const IterateRun& it = lab.tvc;
+  const Config::IterateSection& s = it.settings;
+  md +=
+      "No lab runs a test at 30 % tracking error. Seismic controllers close the gap with feedforward from a measured "
+      "FRF: offline drive iteration (time waveform replication) and online adaptive inverse control. On a table array "
+      "the FRF is an N x N matrix whose off-diagonal terms are the specimen's interaction; iterating on the full "
+      "matrix corrects the interaction with no model of it. Here the matrix is measured as a lab measures it "
+      "(iterate/, experiments/iterate_run.hpp): every table driven at once by its own seeded noise at the test's RMS ("
+      + num(it.identification_rms_m_s2, "%.3g") + " m/s^2), " + num(s.identification_s, "%g") +
+      " s with sensor noise, the H1 estimate of the 2 x 2 matrix from the drives to the measured accelerations "
+      "(the sensor's calibrated dynamics divided out). Then d1 = H^+ r and d(k+1) = d(k) + " + num(s.beta, "%g") +
+      " H^+ (r - y(k)) in " + num(s.band_lo_hz, "%g") + "-" + num(s.band_hi_hz, "%g") +
+      " Hz, each run a full time-view run; it stops at " + num(s.target_nrms_pct, "%g") +
+      " % measured error, after " + std::to_string(s.max_iterations) +
+      " corrected runs, or when the error grows. The worst condition number of the measured matrix in the band is " +
+      num(it.conditioning.worst, "%.3g") + " (at " + num(it.conditioning.at_hz, "%.3g") +
+      " Hz, the specimen mode). J2 is of the true table motion against El Centro's reference.\n\n";
+  md += "| case | run | J2 table 1 | J2 table 2 | J3 worst | J1 table 1 | sync | peak drive |\n|---|---|---|---|---|---|---|---|\n";
+  for (std::size_t i = 0; i < lab.rows.size(); ++i) {
+    const LabRow& r = lab.rows[i];
+    double j3 = 0.0, drive = 0.0;
+    for (const TableMetrics& t : r.metrics.tables) {
+      j3 = std::max(j3, t.acceleration.normalized_peak_error_percent);
+      drive = std::max(drive, t.peak_drive);
+    }
+    const std::string b = i == lab.best ? "**" : "";
+    md += "| " + b + r.label + b + " | " + (r.run ? std::to_string(r.run) : std::string("-")) + " | " +
+          num(r.metrics.tables[0].acceleration.nrms_error_percent, "%.2f") + " % | " +
+          num(r.metrics.tables[1].acceleration.nrms_error_percent, "%.2f") + " % | " + num(j3, "%.2f") + " % | " +
+          num(1e3 * r.metrics.tables[0].acceleration.time_delay_s, "%.2f") + " ms | " +
+          num(table_sync_percent(r.metrics, 0), "%.2f") + " % | " + num(drive, "%.3f") + " |\n";
+  }
+  const LabRow& best = lab.rows[lab.best];
+  // A runner-up within 10 % of the best is a tie, and said so.
+  std::size_t second = lab.best == 0 ? 1 : 0;
+  for (std::size_t i = 0; i < lab.rows.size(); ++i)
+    if (i != lab.best && lab.rows[i].worst_j2_pct() < lab.rows[second].worst_j2_pct()) second = i;
+  const LabRow& next = lab.rows[second];
+  if (next.worst_j2_pct() <= 1.1 * best.worst_j2_pct())
+    md += "\n**" + best.label + "** and **" + next.label + "** track best, alike (worst J2 " +
+          num(best.worst_j2_pct(), "%.2f") + " % and " + num(next.worst_j2_pct(), "%.2f") + " %, a difference within "
+          "the iteration's stopping tolerance), against ";
+  else
+    md += "\n**" + best.label + "** tracks best: worst J2 " + num(best.worst_j2_pct(), "%.2f") + " % against ";
+  md += num(lab.rows[0].worst_j2_pct(), "%.1f") + " % under TVC and " + num(lab.rows[1].worst_j2_pct(), "%.1f") +
+        " % under TVC + FFC. The diagonal iteration, which leaves the interaction to each table's own loop, is at " +
+        num(lab.rows[2].worst_j2_pct(), "%.2f") + " % after " + std::to_string(lab.rows[2].run) +
+        " runs: the interaction is what it leaves. FFC in the loop under the iteration changes the matrix the "
+        "iteration inverts, not what it can reach. ";
+  if (it.noisy_replay) {
+    double w = 0.0;
+    for (const TableMetrics& t : it.noisy_replay->tables) w = std::max(w, t.acceleration.nrms_error_percent);
+    md += "These test runs have no sensor noise, as every other run in this report; the full iteration's drive played "
+          "with it gives " +
+          num(w, "%.2f") +
+          " %: the tables' own response to the noise fed back through TVC, which no drive removes, sets that floor. ";
+  }
+  md += "The online inverse adapts a FIR filter per table pair during the run (modified filtered-x LMS, "
+        "compensators/aic.hpp) with no measured matrix; it learns within a pass and keeps learning over passes that "
+        "start from the weights the last one left.\n\n";
+  if (plots) {
+    std::vector<std::string> names{"run"};
+    std::vector<std::vector<double>> cols(1);
+    std::size_t n = 0;
+    const std::vector<std::pair<std::string, const IterateRun*>> cases{
+        {"full", &lab.tvc}, {"diagonal", &lab.diagonal}, {"ffc_full", &lab.ffc}};
+    for (const auto& c : cases) n = std::max(n, c.second->result.steps.size());
+    for (std::size_t k = 0; k < n; ++k) cols[0].push_back(static_cast<double>(k));
+    LineFigure fig;
+    fig.csv = out.file("fig_lab_iterations.csv");
+    fig.png = out.file("fig_lab_iterations.png");
+    fig.x_column = "run";
+    fig.x_label = "run (0: the loop as it is)";
+    fig.title = "El Centro with the 12000 kg specimen: worst J2 against the drive iteration's run";
+    fig.log_y = true;
+    const std::vector<std::string> labels{"TVC + iteration, full matrix", "TVC + iteration, diagonal only",
+                                          "TVC + FFC + iteration, full matrix"};
+    for (std::size_t c = 0; c < cases.size(); ++c) {
+      names.push_back(cases[c].first);
+      cols.emplace_back(n, NAN);
+      const auto& steps = cases[c].second->result.steps;
+      for (std::size_t k = 0; k < steps.size(); ++k) {
+        double w = 0.0;
+        for (const TableMetrics& t : steps[k].metrics.tables) w = std::max(w, t.acceleration.nrms_error_percent);
+        if (steps[k].problem.empty()) cols.back()[k] = w;
+      }
+      fig.series.push_back({0, cases[c].first, labels[c]});
+    }
+    fig.panel_labels = {"worst J2 [%]"};
+    write_real_csv(fig.csv, names, cols);
+    draw_lines(fig);
+    md += "![worst J2 against run](fig_lab_iterations.png)\n\n";
+  }
+  // The full iteration's own report, figures and drive, in a folder of its own.
+  const std::filesystem::path dir = out.staging() / "iterate";
+  std::filesystem::create_directories(dir);
+  write_iterate_outputs(it, dir, plots);
+  write_drive_csv(dir / "drive.csv", it.result.best_drive, it.fs_hz);
+  md += "The full iteration's report, with its drive and response per run and the measured matrix's magnitude and "
+        "coherence, is in [iterate/report.md](iterate/report.md); its drive is `iterate/drive.csv` (`shakearray "
+        "simulate --set simulate.drive=...` plays it back).\n\n";
+  return md;
+}
+
 void write_paper(const Paper& paper, const nlohmann::json& config_json, const StagedOutput& out, bool plots) {
   std::string md = "# ShakeArray: reproduction of the seed paper\n\n";
   md +=
@@ -747,13 +854,15 @@ void write_paper(const Paper& paper, const nlohmann::json& config_json, const St
   md +=
       "Contents: the model and its TVC; Section 2 (Figures 3-8); Section 4 under TVC (Figures 10, 13, 15); "
       "Sections 3-5, force feedback compensation (Figures 11, 12, 14, 16-20), the headline numbers beside the "
-      "paper's, and the three baselines.\n\n";
+      "paper's, and the three baselines; online identification; what a lab would do next (drive iteration and the "
+      "online inverse).\n\n";
   md += write_model(paper.model);
   md += write_section2(paper.section2, out, plots);
   md += write_time_section(paper.section4, out, plots);
   if (paper.has_compensation) {
     md += write_compensation_section(paper.compensation, paper.section4, out, plots);
     md += write_online_section(paper.online, out, plots);
+    md += write_lab_section(paper.lab, out, plots);
   }
   write_text(out.file("report.md"), md);
   write_text(out.file("config.json"), config_json.dump(2) + "\n");
