@@ -102,7 +102,7 @@ if(SHAKEARRAY_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
 
-# The package: find_package(ShakeArray) gives ShakeArray::core, ::compensators, ::identify, ::experiments.
+# The package: find_package(ShakeArray) gives ShakeArray::core, ::compensators, ::identify, ::iterate, ::experiments.
 include(CMakePackageConfigHelpers)
 install(TARGETS shakearray_core shakearray_compensators shakearray_identify shakearray_iterate shakearray_experiments EXPORT ShakeArrayTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})

@@ -7,6 +7,7 @@
 
 #include "shakearray/experiments/figures.hpp"
 #include "shakearray/experiments/output.hpp"
+#include "shakearray/iterate/drive_file.hpp"
 
 namespace shakearray {
 
@@ -91,7 +92,7 @@ void write_matrix_csv(const fs::path& path, const iterate::TransferMatrix& m, st
 }  // namespace
 
 void write_drive_csv(const fs::path& path, const iterate::Drive& drive, double fs_hz) {
-  const std::vector<std::string> cols = drive_columns(static_cast<int>(drive.a.size()));
+  const std::vector<std::string> cols = iterate::drive_columns(static_cast<int>(drive.a.size()));
   std::string text = "t_s";
   for (const std::string& c : cols) text += "," + c;
   text += "\n";

@@ -8,8 +8,8 @@
 
 #include "shakearray/compensators/aic.hpp"
 #include "shakearray/core/signal.hpp"
-#include "shakearray/core/validate.hpp"
 #include "shakearray/experiments/run.hpp"
+#include "shakearray/iterate/drive_file.hpp"
 
 namespace shakearray {
 
@@ -101,66 +101,12 @@ std::vector<Reference> drive_references(const iterate::Drive& drive, double fs) 
   return out;
 }
 
-std::vector<std::string> drive_columns(int n_tables) {
-  std::vector<std::string> c;
-  for (int i = 0; i < n_tables; ++i)
-    for (const char* s : {"drive_acceleration_m_s2", "drive_velocity_m_s", "drive_displacement_m"})
-      c.push_back("table" + std::to_string(i + 1) + "." + s);
-  return c;
-}
-
 std::vector<Reference> load_drive_file(const std::filesystem::path& path, int n_tables, double fs) {
-  std::ifstream in(path);
+  std::ifstream in(path, std::ios::binary);
   if (!in) throw std::runtime_error("simulate.drive: cannot read " + path.string());
-  const std::vector<std::string> want = drive_columns(n_tables);
-  std::string line;
-  std::size_t line_no = 1;
-  auto fail = [&](const std::string& what) {
-    throw std::runtime_error("simulate.drive: " + path.string() + " line " + std::to_string(line_no) + ": " + what);
-  };
-  if (!std::getline(in, line)) fail("empty file");
-  if (!line.empty() && line.back() == '\r') line.pop_back();
-  std::vector<std::string> head;
-  {
-    std::stringstream ss(line);
-    std::string cell;
-    while (std::getline(ss, cell, ',')) head.push_back(cell);
-  }
-  if (head.empty() || head[0] != "t_s" || std::vector<std::string>(head.begin() + 1, head.end()) != want)
-    fail("the header must be t_s then " + std::to_string(want.size()) + " drive columns (" + want.front() +
-         ", ...) of " + std::to_string(n_tables) + " table(s), as `shakearray iterate` writes them");
-  std::vector<Reference> out(static_cast<std::size_t>(n_tables));
-  for (Reference& r : out) r.fs_hz = fs;
-  double t_prev = 0.0;
-  while (std::getline(in, line)) {
-    ++line_no;
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    if (line.empty()) continue;
-    const char* p = line.c_str();
-    std::vector<double> v;
-    while (*p) {
-      char* end = nullptr;
-      const double x = std::strtod(p, &end);
-      if (end == p || !std::isfinite(x)) fail("a value that is not a finite number");
-      v.push_back(x);
-      p = end;
-      if (*p == ',') ++p;
-      else if (*p) fail("values must be separated by commas");
-    }
-    if (v.size() != head.size())
-      fail(std::to_string(v.size()) + " values, the header has " + std::to_string(head.size()));
-    const std::size_t k = out[0].size();
-    if (k > 0 && std::abs((v[0] - t_prev) * fs - 1.0) > 1e-3)
-      fail("the time step is not 1 / " + check::format_value(fs) + " Hz (simulate.sample_rate_hz)");
-    t_prev = v[0];
-    for (std::size_t i = 0; i < out.size(); ++i) {
-      out[i].acceleration_m_s2.push_back(v[1 + 3 * i]);
-      out[i].velocity_m_s.push_back(v[2 + 3 * i]);
-      out[i].displacement_m.push_back(v[3 + 3 * i]);
-    }
-  }
-  if (out[0].size() < 2) fail("fewer than 2 samples");
-  return out;
+  std::stringstream text;
+  text << in.rdbuf();
+  return iterate::parse_drive(text.str(), path.string(), n_tables, fs);
 }
 
 MeasuredMatrix measure_transfer_matrix(const Config& config, double target_rms) {

@@ -86,12 +86,8 @@ struct MeasuredMatrix {
 /// Per-table references from a drive (a, v, d each per table) at fs.
 [[nodiscard]] std::vector<Reference> drive_references(const iterate::Drive& drive, double fs_hz);
 
-/// The drive file of `simulate.drive` (drive.csv of `shakearray iterate`): t_s then, per
-/// table, drive_acceleration_m_s2, drive_velocity_m_s, drive_displacement_m, at fs_hz.
-/// Throws std::runtime_error naming the file and line for a malformed file, a table count
-/// other than n_tables, or a time step other than 1 / fs.
+/// The drive file of `simulate.drive` (iterate/drive_file.hpp) read from `path`. Throws
+/// std::runtime_error naming the file (and line).
 [[nodiscard]] std::vector<Reference> load_drive_file(const std::filesystem::path& path, int n_tables, double fs_hz);
-/// The header of that file's columns after t_s.
-[[nodiscard]] std::vector<std::string> drive_columns(int n_tables);
 
 }  // namespace shakearray

@@ -10,6 +10,7 @@
 
 #include "shakearray/core/config.hpp"
 #include "shakearray/core/motion.hpp"
+#include "shakearray/iterate/drive_file.hpp"
 #include "shakearray/core/record.hpp"
 #include "shakearray/identify/lab_data.hpp"
 
@@ -61,6 +62,16 @@ void config(const std::uint8_t* data, std::size_t size) {
   } catch (const ConfigError&) {
   } catch (const std::invalid_argument&) {
   } catch (const std::runtime_error&) {
+  }
+}
+
+void drive(const std::uint8_t* data, std::size_t size) {
+  const std::string_view text(reinterpret_cast<const char*>(data), size);
+  for (int n : {1, 2}) {
+    try {
+      (void)iterate::parse_drive(text, "fuzz-input", n, 4.0);
+    } catch (const std::runtime_error&) {
+    }
   }
 }
 

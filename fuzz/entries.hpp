@@ -21,6 +21,9 @@ void config(const std::uint8_t* data, std::size_t size);
 /// and without, then the excitation check on its first channel.
 void lab_text(const std::uint8_t* data, std::size_t size);
 
+/// The bytes as a drive file (iterate/drive_file.hpp) of 1 and of 2 tables.
+void drive(const std::uint8_t* data, std::size_t size);
+
 /// The bytes as a .mat file (libmatio), plain variables and the dSPACE layout.
 void lab_mat(const std::uint8_t* data, std::size_t size);
 

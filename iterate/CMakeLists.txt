@@ -2,6 +2,7 @@
 # inverse, and the offline inverse-FRF iteration of the drive. Links core only; the runs
 # it iterates on are the caller's (experiments/iterate_run.hpp).
 add_library(shakearray_iterate STATIC
+  drive_file.cpp
   drive_iteration.cpp
   transfer_matrix.cpp)
 shakearray_library(shakearray_iterate iterate)

@@ -42,6 +42,7 @@ void replay(const std::string& target, void (*entry)(const std::uint8_t*, std::s
 TEST(FuzzReplay, RecordParserTakesEveryKeptInput) { replay("record", &fuzz::record); }
 TEST(FuzzReplay, ConfigParserTakesEveryKeptInput) { replay("config", &fuzz::config); }
 TEST(FuzzReplay, LabTextReaderTakesEveryKeptInput) { replay("lab_text", &fuzz::lab_text); }
+TEST(FuzzReplay, DriveFileParserTakesEveryKeptInput) { replay("drive", &fuzz::drive); }
 TEST(FuzzReplay, LabMatReaderTakesEveryKeptInput) { replay("lab_mat", &fuzz::lab_mat); }
 
 }  // namespace

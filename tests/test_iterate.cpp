@@ -14,6 +14,7 @@
 #include "shakearray/experiments/iterate_report.hpp"
 #include "shakearray/experiments/iterate_run.hpp"
 #include "shakearray/experiments/run.hpp"
+#include "shakearray/iterate/drive_file.hpp"
 #include "shakearray/iterate/drive_iteration.hpp"
 #include "temp_folder.hpp"
 #include "test_support.hpp"
@@ -316,7 +317,7 @@ TEST_F(IterateGoal, TracksTheDefaultRunWithinFivePercentAndPlaysTheDriveBack) {
   const SimulationRun r = run_simulation(play);
   ASSERT_EQ(r.metrics.tables.size(), 2u);
   for (std::size_t i = 0; i < 2; ++i)
-    EXPECT_DOUBLE_EQ(r.metrics.tables[i].acceleration.nrms_error_percent,
+    EXPECT_EQ(r.metrics.tables[i].acceleration.nrms_error_percent,
                      best.metrics.tables[i].acceleration.nrms_error_percent);
 }
 
@@ -357,6 +358,30 @@ TEST(AdaptiveInverse, StepsWithoutAllocatingAndCutsTheDefaultRunsError) {
   AicParams bad;
   bad.tap_spacing_s = 1e-5;
   EXPECT_THROW(AdaptiveInverseControl(m, bad, 4096.0), std::invalid_argument);
+}
+
+// The drive file refuses, naming the line, what it cannot play back as written.
+TEST(DriveFile, RefusesWhatItCannotPlayNamingTheLine) {
+  const std::string head = "t_s,table1.drive_acceleration_m_s2,table1.drive_velocity_m_s,table1.drive_displacement_m\n";
+  auto error = [](const std::string& text, int n) {
+    try {
+      (void)iterate::parse_drive(text, "d.csv", n, 4.0);
+    } catch (const std::runtime_error& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  const std::vector<Reference> ok = iterate::parse_drive(head + "0,1,2,3\n0.25,4,5,6\n", "d.csv", 1, 4.0);
+  ASSERT_EQ(ok.size(), 1u);
+  EXPECT_EQ(ok[0].acceleration_m_s2, (std::vector<double>{1.0, 4.0}));
+  EXPECT_EQ(ok[0].displacement_m, (std::vector<double>{3.0, 6.0}));
+  EXPECT_NE(error(head + "0,1,2,3\n0.3,4,5,6\n", 1).find("d.csv line 3: the time step is not 1 / 4 Hz"), std::string::npos);
+  EXPECT_NE(error(head + "0,1,2,3\n0.25,inf,5,6\n", 1).find("line 3: a value that is not a finite number"),
+            std::string::npos);
+  EXPECT_NE(error(head + "0,1,2\n", 1).find("line 2: 3 values, the header has 4"), std::string::npos);
+  EXPECT_NE(error(head + "0,1,2,3\n", 1).find("fewer than 2 samples"), std::string::npos);
+  EXPECT_NE(error(head + "0,1,2,3\n0.25,4,5,6\n", 2).find("line 1: the header must be"), std::string::npos);
+  EXPECT_NE(error("", 1).find("empty file"), std::string::npos);
 }
 
 }  // namespace
