@@ -26,6 +26,7 @@
 #include <vector>
 
 #include "shakearray/compensators/adaptive_ffc.hpp"
+#include "shakearray/compensators/aic.hpp"
 #include "shakearray/compensators/adaptive_rfc.hpp"
 #include "shakearray/compensators/ffc.hpp"
 #include "shakearray/core/config.hpp"
@@ -91,6 +92,7 @@ TickStats run(Compensator& c, std::size_t n) {
       values[loop_signal_index(i, LoopSignal::kMeasuredAcceleration)] = -1e-3 * w * w * s;
       values[loop_signal_index(i, LoopSignal::kMeasuredDeltaP)] = 1e6 * s + 2e5 * co;
       values[loop_signal_index(i, LoopSignal::kTvcDrive)] = 0.05 * co;
+      values[loop_signal_index(i, LoopSignal::kReferenceAcceleration)] = -1.1e-3 * w * w * s;
     }
     const LoopSignals in{N, static_cast<double>(k) * T, T, values};
     c.step(in, out);
@@ -129,4 +131,16 @@ TEST_CASE("control tick: FFC fixed and adaptive, RFC adaptive, 2 tables at 4096 
   print("rfc_adaptive, real-time hand-over", r, n, extra);
   CHECK(a.own_worst_ns < 1000.0);
   CHECK(r.own_worst_ns < 1000.0);
+}
+
+// The online adaptive inverse (issue 11): N^2 + 1 steps of the loop model's state space
+// (26 states with the specimen) and 2 N^3 x 64 taps a tick. No target in the issue; the
+// 4096 Hz tick is 244 us, and this reports how much of it aic takes.
+TEST_CASE("control tick: aic (online adaptive inverse), 2 tables at 4096 Hz", "[tick][aic]") {
+  const std::size_t n = 228312;
+  const ModelParams m = Config().model();
+  AdaptiveInverseControl aic(m, AicParams{}, 4096.0);
+  const TickStats t = run(aic, n);
+  print("aic, 64 taps per table pair", t, n);
+  CHECK(t.own_worst_ns < 0.1 * 1e9 / 4096.0);  // a tenth of the tick
 }

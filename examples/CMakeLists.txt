@@ -18,3 +18,9 @@ target_link_libraries(example_01_own_compensator PRIVATE ShakeArray::experiments
 if(SHAKEARRAY_BUILD_TESTS)
   add_test(NAME example_01_own_compensator COMMAND example_01_own_compensator)
 endif()
+
+add_executable(example_02_drive_iteration 02_drive_iteration.cpp)
+target_link_libraries(example_02_drive_iteration PRIVATE ShakeArray::experiments)
+if(SHAKEARRAY_BUILD_TESTS)
+  add_test(NAME example_02_drive_iteration COMMAND example_02_drive_iteration)
+endif()

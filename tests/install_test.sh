@@ -10,7 +10,8 @@ tmp=$(mktemp -d "${TMPDIR:-/tmp}/shakearray-install-test.XXXXXX")
 trap 'rm -rf "$tmp"' EXIT
 prefix="$tmp/prefix"
 cmake --install "$build" --prefix "$prefix" >/dev/null
-for f in include/shakearray/version.hpp include/shakearray/core/compensator.hpp lib/cmake/ShakeArray/ShakeArrayConfig.cmake \
+for f in include/shakearray/version.hpp include/shakearray/core/compensator.hpp include/shakearray/iterate/drive_iteration.hpp \
+         lib/cmake/ShakeArray/ShakeArrayConfig.cmake \
          share/shakearray/datasets/SOURCES.md share/shakearray/tools/bode.py bin/shakearray; do
   [ -e "$prefix/$f" ] || { echo "install_test: $f was not installed"; exit 1; }
 done
@@ -24,6 +25,7 @@ cmake -S "$src/examples" -B "$tmp/examples" -DCMAKE_PREFIX_PATH="$prefix" >/dev/
 cmake --build "$tmp/examples" -j2 >/dev/null
 # A program of one's own finds the shipped data where the prefix holds it.
 SHAKEARRAY_DATA_DIR="$prefix/share/shakearray" "$tmp/examples/example_01_own_compensator" | tail -1
+SHAKEARRAY_DATA_DIR="$prefix/share/shakearray" "$tmp/examples/example_02_drive_iteration" | tail -1
 # The installed tool finds its data beside itself (bin/../share/shakearray).
 (cd "$tmp" && "$prefix/bin/shakearray" simulate --no-plots --set simulate.pad_s=0.5 --out "$tmp/run" | tail -1)
 [ -s "$tmp/run/metrics.json" ] || { echo "install_test: the installed tool wrote no metrics.json"; exit 1; }
