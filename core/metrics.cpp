@@ -272,4 +272,10 @@ RunMetrics compute_metrics(const TimeHistory& log, double lo, double hi) {
   return acc.metrics();
 }
 
+double worst_acceleration_nrms_percent(const RunMetrics& m) noexcept {
+  double w = 0.0;
+  for (const TableMetrics& t : m.tables) w = std::max(w, t.acceleration.nrms_error_percent);
+  return w;
+}
+
 }  // namespace shakearray

@@ -70,6 +70,8 @@ struct RunMetrics {
                                              double max_lag_s);
 [[nodiscard]] double fas_error_percent(const std::vector<double>& x, const std::vector<double>& r, double fs_hz,
                                        double f_lo_hz, double f_hi_hz);
+/// The largest acceleration NRMS error (J2) over the tables [%] (0 for none).
+[[nodiscard]] double worst_acceleration_nrms_percent(const RunMetrics& m) noexcept;
 [[nodiscard]] RunMetrics compute_metrics(const TimeHistory& log, double band_lo_hz = 0.4, double band_hi_hz = 50.0);
 
 /// The sums and peaks of the RMS, normalized RMS and peak errors above, as samples come.

@@ -17,11 +17,7 @@
 namespace sa = shakearray;
 
 namespace {
-double worst_j2(const sa::RunMetrics& m) {
-  double w = 0.0;
-  for (const sa::TableMetrics& t : m.tables) w = std::max(w, t.acceleration.nrms_error_percent);
-  return w;
-}
+double worst_j2(const sa::RunMetrics& m) { return sa::worst_acceleration_nrms_percent(m); }
 }  // namespace
 
 int main() {

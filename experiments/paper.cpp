@@ -546,11 +546,7 @@ OnlineSection compute_online_section(const Config& base, const ModelParams& desi
   return os;
 }
 
-double LabRow::worst_j2_pct() const {
-  double w = 0.0;
-  for (const TableMetrics& t : metrics.tables) w = std::max(w, t.acceleration.nrms_error_percent);
-  return w;
-}
+double LabRow::worst_j2_pct() const { return worst_acceleration_nrms_percent(metrics); }
 
 LabSection compute_lab_section(const Config& base) {
   LabSection lab;
@@ -565,12 +561,20 @@ LabSection compute_lab_section(const Config& base) {
   fail("on the diagonal", lab.diagonal);
   lab.ffc = run_drive_iteration(with(base, {"iterate.online=\"\"", "compensator.name=ffc"}));
   fail("under TVC + FFC", lab.ffc);
+  lab.low_level = run_drive_iteration(with(
+      base, {"iterate.online=\"\"", "iterate.identification_level=0.1", "simulate.valve_flow_nonlinearity=true"}));
+  fail("with the valve-flow nonlinearity", lab.low_level);
+  lab.low_level_linear = run_drive_iteration(with(base, {"iterate.online=\"\"", "iterate.identification_level=0.1"}));
+  fail("at a tenth of the level", lab.low_level_linear);
   auto best = [](const IterateRun& r) { return r.result.steps[static_cast<std::size_t>(r.result.best_iteration)]; };
   lab.rows.push_back({"TVC", lab.tvc.result.steps[0].metrics, 0});
   lab.rows.push_back({"TVC + FFC", lab.ffc.result.steps[0].metrics, 0});
   lab.rows.push_back({"TVC + iteration, diagonal only", best(lab.diagonal).metrics, lab.diagonal.result.best_iteration});
   lab.rows.push_back({"TVC + iteration, full matrix", best(lab.tvc).metrics, lab.tvc.result.best_iteration});
   lab.rows.push_back({"TVC + FFC + iteration, full matrix", best(lab.ffc).metrics, lab.ffc.result.best_iteration});
+  lab.rows.push_back({"TVC, valve-flow nonlinearity on", lab.low_level.result.steps[0].metrics, 0});
+  lab.rows.push_back({"TVC + iteration, full, nonlinearity on, matrix at a tenth of the level",
+                      best(lab.low_level).metrics, lab.low_level.result.best_iteration});
   if (lab.tvc.online)
     for (std::size_t p = 0; p < lab.tvc.online->passes.size(); ++p)
       if (p == 0 || p + 1 == lab.tvc.online->passes.size())

@@ -200,7 +200,9 @@ struct OnlineSection {
 /// "What a lab would do next": the paper's specimen and El Centro run under TVC, TVC + FFC
 /// (the paper's, as configured by default), TVC + drive iteration (the full matrix and the
 /// diagonal only) and TVC + FFC + iteration (experiments/iterate_run.hpp, the matrix
-/// measured from a noise run with sensor noise), and the online inverse (aic) beside them.
+/// measured from a noise run with sensor noise), and the online inverse (aic) beside them;
+/// and the full iteration with the valve-flow nonlinearity on, its matrix measured at a
+/// tenth of the test's level.
 struct LabRow {
   std::string label;
   RunMetrics metrics;
@@ -209,6 +211,8 @@ struct LabRow {
 };
 struct LabSection {
   IterateRun tvc, diagonal, ffc;  // TVC + iteration (full; the online inverse beside it), diagonal, TVC + FFC + iteration
+  IterateRun low_level;           // full, the matrix measured at a tenth of the level, valve-flow nonlinearity on
+  IterateRun low_level_linear;    // the same with the linear valve: what the level alone does
   std::vector<LabRow> rows;
   std::size_t best = 0;  // the row with the least worst J2
 };

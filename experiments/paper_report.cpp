@@ -1,5 +1,6 @@
 #include "shakearray/experiments/paper_report.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <numbers>
@@ -739,6 +740,22 @@ std::string headline_markdown(const Headline& h) {
   return md;
 }
 
+// The worst J2 of an iteration's best run.
+double worst_best_j2(const IterateRun& r) {
+  return worst_acceleration_nrms_percent(r.result.steps[static_cast<std::size_t>(r.result.best_iteration)].metrics);
+}
+
+// The median over the corrected band of table 1's multiple coherence.
+double median_band_coherence(const IterateRun& r) {
+  std::vector<double> c;
+  for (std::size_t k = 0; k < r.matrix.f_hz.size(); ++k)
+    if (r.matrix.f_hz[k] >= r.settings.band_lo_hz && r.matrix.f_hz[k] <= r.settings.band_hi_hz)
+      c.push_back(r.matrix.coherence[k](0));
+  if (c.empty()) return 0.0;
+  std::nth_element(c.begin(), c.begin() + static_cast<std::ptrdiff_t>(c.size() / 2), c.end());
+  return c[c.size() / 2];
+}
+
 std::string write_lab_section(const LabSection& lab, const StagedOutput& out, bool plots) {
   std::string md = "## What a lab would do next: drive iteration and the online inverse\n\n";
   const IterateRun& it = lab.tvc;
@@ -789,10 +806,21 @@ std::string write_lab_section(const LabSection& lab, const StagedOutput& out, bo
         " % under TVC + FFC. The diagonal iteration, which leaves the interaction to each table's own loop, is at " +
         num(lab.rows[2].worst_j2_pct(), "%.2f") + " % after " + std::to_string(lab.rows[2].run) +
         " runs: the interaction is what it leaves. FFC in the loop under the iteration changes the matrix the "
-        "iteration inverts, not what it can reach. ";
+        "iteration inverts, not what it can reach. With the valve's square-root flow law on (it barely matters at "
+        "this test's level: " +
+        num(lab.rows[5].worst_j2_pct(), "%.2f") + " % under TVC against " + num(lab.rows[0].worst_j2_pct(), "%.2f") +
+        " %) and the matrix measured at a tenth of the test's level (" +
+        num(lab.low_level.identification_rms_m_s2, "%.3g") +
+        " m/s^2), the full iteration reaches " + num(lab.rows[6].worst_j2_pct(), "%.2f") + " % in " +
+        std::to_string(lab.rows[6].run) +
+        " runs. The level, not the valve, is what slows it (the linear valve with the same low-level matrix reaches " +
+        num(worst_best_j2(lab.low_level_linear), "%.2f") +
+        " %): the sensor noise is 20 dB closer to the identification signal, the median coherence in the band falls "
+        "from " + num(median_band_coherence(lab.tvc), "%.3f") + " to " + num(median_band_coherence(lab.low_level), "%.3f") +
+        ", and " + std::to_string(lab.low_level.conditioning.truncated_bins) + " of " +
+        std::to_string(lab.low_level.conditioning.band_bins) + " bins fall below the threshold and are left out. ";
   if (it.noisy_replay) {
-    double w = 0.0;
-    for (const TableMetrics& t : it.noisy_replay->tables) w = std::max(w, t.acceleration.nrms_error_percent);
+    const double w = worst_acceleration_nrms_percent(*it.noisy_replay);
     md += "These test runs have no sensor noise, as every other run in this report; the full iteration's drive played "
           "with it gives " +
           num(w, "%.2f") +
@@ -823,9 +851,7 @@ std::string write_lab_section(const LabSection& lab, const StagedOutput& out, bo
       cols.emplace_back(n, NAN);
       const auto& steps = cases[c].second->result.steps;
       for (std::size_t k = 0; k < steps.size(); ++k) {
-        double w = 0.0;
-        for (const TableMetrics& t : steps[k].metrics.tables) w = std::max(w, t.acceleration.nrms_error_percent);
-        if (steps[k].problem.empty()) cols.back()[k] = w;
+        if (steps[k].problem.empty()) cols.back()[k] = worst_acceleration_nrms_percent(steps[k].metrics);
       }
       fig.series.push_back({0, cases[c].first, labels[c]});
     }

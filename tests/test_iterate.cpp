@@ -281,11 +281,7 @@ TEST(MeasuredMatrix, AgreesWithTheDigitalFrequencyView) {
 class IterateGoal : public TempFolderTest {
  protected:
   IterateGoal() : TempFolderTest("iterate") {}
-  static double worst_j2(const iterate::IterationStep& s) {
-    double w = 0.0;
-    for (const TableMetrics& t : s.metrics.tables) w = std::max(w, t.acceleration.nrms_error_percent);
-    return w;
-  }
+  static double worst_j2(const iterate::IterationStep& s) { return worst_acceleration_nrms_percent(s.metrics); }
 };
 
 TEST_F(IterateGoal, TracksTheDefaultRunWithinFivePercentAndPlaysTheDriveBack) {

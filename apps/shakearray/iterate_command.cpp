@@ -34,10 +34,8 @@ int run_iterate(const CommandLine& cl) {
     return 3;
   }
   const iterate::IterationStep& best = run.result.steps[static_cast<std::size_t>(run.result.best_iteration)];
-  double worst = 0.0;
-  for (const TableMetrics& t : best.metrics.tables) worst = std::max(worst, t.acceleration.nrms_error_percent);
   std::printf("iterate: %s; best run %d, worst J2 %.2f %% -> %s\n", run.result.message.c_str(),
-              run.result.best_iteration, worst, out.target().string().c_str());
+              run.result.best_iteration, worst_acceleration_nrms_percent(best.metrics), out.target().string().c_str());
   return 0;
 }
 
