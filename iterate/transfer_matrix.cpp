@@ -158,7 +158,10 @@ RegularizedInverse::Filtered RegularizedInverse::apply(std::span<const std::vect
   const std::size_t n = x[0].size();
   for (const auto& s : x)
     if (s.size() != n) throw std::invalid_argument("iterate: the signals differ in length");
-  const std::size_t L = fft_length_for(n);
+  // Zeros after the signal, as long as the inverse's impulse response can be (1 / df of the
+  // matrix), so that neither its tail nor its anticipation wraps around onto the signal.
+  const auto guard = static_cast<std::size_t>(std::ceil(fs / (f_hz_[1] - f_hz_[0])));
+  const std::size_t L = fft_length_for(n + guard);
   Eigen::FFT<double> fft;
   const auto N = static_cast<Eigen::Index>(n_);
   std::vector<std::vector<cd>> X(x.size()), Y(x.size(), std::vector<cd>(L, cd(0.0)));
@@ -198,6 +201,15 @@ RegularizedInverse::Filtered RegularizedInverse::apply(std::span<const std::vect
     if (integrals) {
       back(Y[i], 1, &out.v);
       back(Y[i], 2, &out.d);
+      // The spectra's integrals are the zero-mean periodic ones; v - v(0) and
+      // d - d(0) - v(0) t are integrals of the same y that start at rest.
+      std::vector<double>& v = out.v.back();
+      std::vector<double>& d = out.d.back();
+      const double v0 = v[0], d0 = d[0];
+      for (std::size_t k = 0; k < n; ++k) {
+        v[k] -= v0;
+        d[k] -= d0 + v0 * static_cast<double>(k) / fs;
+      }
     }
   }
   return out;

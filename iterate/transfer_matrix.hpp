@@ -104,10 +104,12 @@ class RegularizedInverse {
   [[nodiscard]] const InverseOptions& options() const noexcept { return opt_; }
   [[nodiscard]] int n() const noexcept { return n_; }
 
-  /// y = H^+ x per frequency for N signals of one length n at rate fs (FFT of a length
-  /// padded with zeros to a fast one, then cut back to n): band-limited by construction.
+  /// y = H^+ x per frequency for N signals of one length n at rate fs (FFT of x padded with
+  /// zeros by 1 / df of the matrix, the longest impulse response its bins can describe, so
+  /// that nothing wraps around, then cut back to n): band-limited by construction.
   /// With `integrals`, also the velocity and displacement of y, divided by j w and (j w)^2
-  /// in the same spectra (y has no content at 0 Hz). With `minus_identity`, y = (H^+ - I) x
+  /// in the same spectra (y has no content at 0 Hz), less the constant and ramp that make
+  /// them start at rest (v(0) = d(0) = 0; at the end they stay as they come, small). With `minus_identity`, y = (H^+ - I) x
   /// in the band (what turns x into H^+ x there, x left as it is outside).
   struct Filtered {
     std::vector<std::vector<double>> a, v, d;
