@@ -813,10 +813,11 @@ std::string write_lab_section(const LabSection& lab, const StagedOutput& out, bo
         num(lab.low_level.identification_rms_m_s2, "%.3g") +
         " m/s^2), the full iteration reaches " + num(lab.rows[6].worst_j2_pct(), "%.2f") + " % in " +
         std::to_string(lab.rows[6].run) +
-        " runs. The level, not the valve, is what slows it (the linear valve with the same low-level matrix reaches " +
+        " runs. Most of the gap to the full-level " + num(worst_best_j2(lab.tvc), "%.2f") +
+        " % is the level, not the valve: the linear valve with the same low-level matrix reaches " +
         num(worst_best_j2(lab.low_level_linear), "%.2f") +
-        " %): the sensor noise is 20 dB closer to the identification signal, the median coherence in the band falls "
-        "from " + num(median_band_coherence(lab.tvc), "%.3f") + " to " + num(median_band_coherence(lab.low_level), "%.3f") +
+        " %. At that level the sensor noise is 20 dB closer to the identification signal: the median coherence in the "
+        "band falls from " + num(median_band_coherence(lab.tvc), "%.3f") + " to " + num(median_band_coherence(lab.low_level), "%.3f") +
         ", and " + std::to_string(lab.low_level.conditioning.truncated_bins) + " of " +
         std::to_string(lab.low_level.conditioning.band_bins) + " bins fall below the threshold and are left out. ";
   if (it.noisy_replay) {

@@ -8,8 +8,9 @@
 // per frequency, H^+ the regularized inverse of transfer_matrix.hpp (zero outside the
 // band, so the band limits every correction), r the target acceleration of every table,
 // y_k the measured (sensor) accelerations of run k: what a lab has. The drive is the
-// acceleration command fed to TVC with its velocity and displacement; a correction's are
-// its spectrum divided by j w and (j w)^2, so the drive stays consistent.
+// acceleration command fed to TVC with its velocity and displacement; each correction is
+// made to end at rest and integrated as the simulator's references are
+// (at_rest_reference), so the drive stays consistent and starts and ends at rest.
 //
 // After each run, the measured error in the band, e_k = 100 % |P (r - y_k)| / |r| per
 // table (P the band's projection, by Parseval on the FFT; the sensor noise outside the band

@@ -6,6 +6,7 @@
 #include <unsupported/Eigen/FFT>
 
 #include "shakearray/core/signal.hpp"
+#include "shakearray/core/motion.hpp"
 
 namespace shakearray::iterate {
 
@@ -40,6 +41,32 @@ std::vector<double> divide_out(const std::vector<double>& y, double fs, double f
   fft.inv(buf, Y);
   buf.resize(y.size());
   return buf;
+}
+
+Reference at_rest_reference(std::vector<double> a, double fs) {
+  const std::size_t n = a.size();
+  if (n < 3) return integrate_reference(std::move(a), fs);
+  // The final velocity and displacement of integrate_reference are linear in a: those of
+  // a, of 1 and of t / t_end give c0, c1 with a - (c0 + c1 t / t_end) ending at rest.
+  const double T = 1.0 / fs, t_end = static_cast<double>(n - 1) * T;
+  auto final_state = [&](auto&& value) {
+    double v = 0.0, d = 0.0;
+    for (std::size_t k = 0; k + 1 < n; ++k) {
+      const double a0 = value(k), a1 = value(k + 1);
+      d += T * v + T * T * (2.0 * a0 + a1) / 6.0;
+      v += T * (a0 + a1) / 2.0;
+    }
+    return std::pair<double, double>(v, d);
+  };
+  const auto [va, da] = final_state([&](std::size_t k) { return a[k]; });
+  const auto [v0, d0] = final_state([](std::size_t) { return 1.0; });
+  const auto [v1, d1] = final_state([&](std::size_t k) { return static_cast<double>(k) * T / t_end; });
+  const double det = v0 * d1 - v1 * d0;
+  if (det != 0.0) {
+    const double c0 = (va * d1 - v1 * da) / det, c1 = (v0 * da - va * d0) / det;
+    for (std::size_t k = 0; k < n; ++k) a[k] -= c0 + c1 * static_cast<double>(k) * T / t_end;
+  }
+  return integrate_reference(std::move(a), fs);
 }
 
 std::vector<std::vector<double>> uncorrelated_noise(int n_tables, std::size_t samples, double fs, double f_lo,
@@ -185,32 +212,17 @@ RegularizedInverse::Filtered RegularizedInverse::apply(std::span<const std::vect
   }
   Filtered out;
   std::vector<double> t;
-  auto back = [&](std::vector<cd> spec, int power, std::vector<std::vector<double>>* dst) {
-    if (power > 0)
-      for (std::size_t k = 1; k < L; ++k) {
-        const double kk = k <= L / 2 ? static_cast<double>(k) : static_cast<double>(k) - static_cast<double>(L);
-        const cd jw(0.0, kTwoPi * kk * fs / static_cast<double>(L));
-        spec[k] /= std::pow(jw, power);
-      }
-    fft.inv(t, spec);
-    t.resize(n);
-    dst->push_back(t);
-  };
   for (std::size_t i = 0; i < x.size(); ++i) {
-    back(Y[i], 0, &out.a);
-    if (integrals) {
-      back(Y[i], 1, &out.v);
-      back(Y[i], 2, &out.d);
-      // The spectra's integrals are the zero-mean periodic ones; v - v(0) and
-      // d - d(0) - v(0) t are integrals of the same y that start at rest.
-      std::vector<double>& v = out.v.back();
-      std::vector<double>& d = out.d.back();
-      const double v0 = v[0], d0 = d[0];
-      for (std::size_t k = 0; k < n; ++k) {
-        v[k] -= v0;
-        d[k] -= d0 + v0 * static_cast<double>(k) / fs;
-      }
+    fft.inv(t, Y[i]);
+    t.resize(n);
+    if (!integrals) {
+      out.a.push_back(t);
+      continue;
     }
+    Reference r = at_rest_reference(t, fs);
+    out.a.push_back(std::move(r.acceleration_m_s2));
+    out.v.push_back(std::move(r.velocity_m_s));
+    out.d.push_back(std::move(r.displacement_m));
   }
   return out;
 }

@@ -25,7 +25,15 @@
 #include <string>
 #include <vector>
 
+#include "shakearray/core/motion.hpp"
+
 namespace shakearray::iterate {
+
+/// An acceleration at fs made to start and end at rest: a - (c0 + c1 t / t_end), c0 and c1
+/// such that its integrals (integrate_reference, core/motion.hpp: exact for an acceleration
+/// linear between samples, from rest) end at zero velocity and displacement. The term
+/// taken off is a line over the whole record, far below any band the iteration corrects.
+[[nodiscard]] Reference at_rest_reference(std::vector<double> a, double fs_hz);
 
 /// The FFT length every spectral operation here uses for n samples (fast, >= n).
 [[nodiscard]] std::size_t fft_length_for(std::size_t n);
@@ -107,9 +115,8 @@ class RegularizedInverse {
   /// y = H^+ x per frequency for N signals of one length n at rate fs (FFT of x padded with
   /// zeros by 1 / df of the matrix, the longest impulse response its bins can describe, so
   /// that nothing wraps around, then cut back to n): band-limited by construction.
-  /// With `integrals`, also the velocity and displacement of y, divided by j w and (j w)^2
-  /// in the same spectra (y has no content at 0 Hz), less the constant and ramp that make
-  /// them start at rest (v(0) = d(0) = 0; at the end they stay as they come, small). With `minus_identity`, y = (H^+ - I) x
+  /// With `integrals`, y is made to end at rest (at_rest_reference) and its velocity and
+  /// displacement are its integrals, as the simulator's references are. With `minus_identity`, y = (H^+ - I) x
   /// in the band (what turns x into H^+ x there, x left as it is outside).
   struct Filtered {
     std::vector<std::vector<double>> a, v, d;

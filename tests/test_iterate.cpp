@@ -301,6 +301,19 @@ TEST_F(IterateGoal, TracksTheDefaultRunWithinFivePercentAndPlaysTheDriveBack) {
   EXPECT_GT(worst_j2(dbest), 3.0 * worst_j2(best));
   EXPECT_GT(worst_j2(diag.result.steps[1]), 15.0);  // run 1: the interaction left in
 
+  // Every table's drive starts and ends at rest, and stays consistent (its displacement
+  // the integral of its velocity).
+  for (std::size_t i = 0; i < 2; ++i) {
+    const auto& v = full.result.best_drive.v[i];
+    const auto& d = full.result.best_drive.d[i];
+    EXPECT_EQ(v.front(), 0.0);
+    EXPECT_EQ(d.front(), 0.0);
+    EXPECT_LT(std::abs(v.back()), 1e-12);
+    EXPECT_LT(std::abs(d.back()), 1e-12);
+    const Reference again = integrate_reference(full.result.best_drive.a[i], full.fs_hz);
+    EXPECT_LT(std::abs(again.displacement_m[d.size() / 2] - d[d.size() / 2]), 1e-12);
+  }
+
   // The drive file played back.
   const std::filesystem::path drive = dir_ / "drive.csv";
   write_drive_csv(drive, full.result.best_drive, full.fs_hz);
