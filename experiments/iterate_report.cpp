@@ -202,7 +202,7 @@ void write_iterate_outputs(const IterateRun& run, const fs::path& dir, bool plot
         "J3 the peak error, J1 the delay; *measured* is the in-band error of the sensor signal, the one the iteration "
         "decides on.\n\n| run |";
   for (int i = 0; i < shown; ++i) md += " J2 table " + std::to_string(i + 1) + " [%] |";
-  md += " worst J3 [%] | sync [%] | peak drive | measured worst [%] |\n|---|";
+  md += " worst J3 [%] | sync [%] | peak drive (limit " + format_number(run.drive_limit, "%g") + ") | measured worst [%] |\n|---|";
   for (int i = 0; i < shown; ++i) md += "---|";
   md += "---|---|---|---|\n";
   for (const iterate::IterationStep& st : run.result.steps) {

@@ -163,6 +163,7 @@ IterateRun run_drive_iteration(const Config& config) {
   const ModelParams params = config.model();
   const SimulationOptions options = config.simulation_options();
   const double fs = run.fs_hz = options.sample_rate_hz;
+  run.drive_limit = options.drive_limit;
   const int N = params.n_tables();
   if (config.plant_change())
     throw std::invalid_argument("iterate: simulate.change_at_s is set; drive iteration is of one plant (set it to -1)");

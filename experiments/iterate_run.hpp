@@ -51,6 +51,7 @@ struct OnlineInverseRun {
 struct IterateRun {
   Config::IterateSection settings;
   double fs_hz = 0.0;
+  double drive_limit = 1.0;  // simulate.drive_limit, which a run's valve drive must stay within
   double target_rms_m_s2 = 0.0, identification_rms_m_s2 = 0.0;
   RunReport identification_report;
   iterate::TransferMatrix matrix;
