@@ -243,10 +243,16 @@ IterateRun run_drive_iteration(const Config& config) {
       r.problem = std::string(to_string(report.status)) + ": " + report.message;
       return r;
     }
+    char buf[200];
+    if (report.saturated_samples > 0) {
+      std::snprintf(buf, sizeof buf, "the valve drive saturates at simulate.drive_limit = %g for %zu samples",
+                    options.drive_limit, report.saturated_samples);
+      r.problem = buf;
+      return r;
+    }
     for (int i = 0; i < N; ++i) {
       const double peak = r.metrics.tables[static_cast<std::size_t>(i)].peak_drive;
-      if (report.saturated_samples > 0 || peak > options.drive_limit) {
-        char buf[200];
+      if (peak > options.drive_limit) {
         std::snprintf(buf, sizeof buf, "the valve drive of table %d reaches %.3g, beyond simulate.drive_limit = %g",
                       i + 1, peak, options.drive_limit);
         r.problem = buf;
