@@ -159,7 +159,7 @@ nlohmann::json iterate_json(const IterateRun& run) {
     for (std::size_t p = 0; p < run.online->passes.size(); ++p) {
       std::vector<double> j2;
       for (const TableMetrics& t : run.online->passes[p].tables) j2.push_back(t.acceleration.nrms_error_percent);
-      passes.push_back({{"pass", p}, {"status", to_string(run.online->reports[p].status)}, {"nrms_error_pct", j2}});
+      passes.push_back({{"pass", p + 1}, {"status", to_string(run.online->reports[p].status)}, {"nrms_error_pct", j2}});
     }
     j["online"] = {{"compensator", run.online->compensator}, {"passes", passes}};
   }
@@ -236,7 +236,7 @@ void write_iterate_outputs(const IterateRun& run, const fs::path& dir, bool plot
     for (int i = 0; i < shown; ++i) md += "---|";
     md += "---|\n";
     for (std::size_t p = 0; p < run.online->passes.size(); ++p) {
-      md += "| " + std::to_string(p) + " |";
+      md += "| " + std::to_string(p + 1) + " |";
       for (std::size_t i = 0; i < run.online->passes[p].tables.size() && static_cast<int>(i) < shown; ++i)
         md += " " + pct(run.online->passes[p].tables[i].acceleration.nrms_error_percent) + " |";
       md += " " + std::string(to_string(run.online->reports[p].status)) + " |\n";
