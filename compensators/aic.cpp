@@ -31,7 +31,8 @@ const ParamTable<AicParams>& AicParams::table() {
 
 void AicParams::validate(double fs) const {
   check_params(table(), *this, "compensator");
-  if (taps != std::floor(taps)) throw std::invalid_argument("compensator.taps = " + check::format_value(taps) + " must be a whole number");
+  if (taps != std::floor(taps))
+    throw std::invalid_argument("compensator.taps = " + check::format_value(taps) + " must be a whole number");
   if (std::round(tap_spacing_s * fs) < 1.0)
     throw std::invalid_argument("compensator.tap_spacing_s = " + check::format_value(tap_spacing_s) +
                                 " s is less than half a controller tick (1 / " + check::format_value(fs) + " Hz)");

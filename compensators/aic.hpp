@@ -47,12 +47,12 @@
 namespace shakearray {
 
 struct AicParams {
-  double taps = 64.0;             // FIR taps per table pair
-  double tap_spacing_s = 0.008;   // between taps, rounded to whole ticks
-  double step_size = 0.01;        // mu, normalized
-  bool cross = true;              // filters between tables (the interaction)
-  bool sensor_reference = true;   // the error against G_sen(a_r)
-  std::string model;              // a fit.toml for the loop model; "" = the configured one
+  double taps = 64.0;            // FIR taps per table pair
+  double tap_spacing_s = 0.008;  // between taps, rounded to whole ticks
+  double step_size = 0.01;       // mu, normalized
+  bool cross = true;             // filters between tables (the interaction)
+  bool sensor_reference = true;  // the error against G_sen(a_r)
+  std::string model;             // a fit.toml for the loop model; "" = the configured one
   [[nodiscard]] static const ParamTable<AicParams>& table();
   void validate(double sample_rate_hz) const;
 };
@@ -74,13 +74,13 @@ class AdaptiveInverseControl final : public Compensator {
   AicParams p_;
   int N_ = 0;
   std::size_t L_ = 0, D_ = 1, span_ = 1;  // taps, spacing, history length (L - 1) D + 1
-  double ka_ref_ = 0.0;          // TVC's acceleration reference gain
-  Eigen::MatrixXd A_, B_, C_;   // the correction path S, one tick a step
-  Eigen::MatrixXd Z_, Zn_;      // its state per (i, j) pair: nz x N^2
-  Eigen::MatrixXd F_;           // this tick's filtered regressors: N x N^2, (k, i N + j)
+  double ka_ref_ = 0.0;                   // TVC's acceleration reference gain
+  Eigen::MatrixXd A_, B_, C_;             // the correction path S, one tick a step
+  Eigen::MatrixXd Z_, Zn_;                // its state per (i, j) pair: nz x N^2
+  Eigen::MatrixXd F_;                     // this tick's filtered regressors: N x N^2, (k, i N + j)
   Eigen::VectorXd zc_, zcn_, yc_, cvec_;  // the path's state under the corrections applied, its output
-  std::vector<double> phi_;     // span x N ring of phi_j
-  std::vector<double> x_;       // span x (N N^2) ring of the filtered regressors
+  std::vector<double> phi_;               // span x N ring of phi_j
+  std::vector<double> x_;                 // span x (N N^2) ring of the filtered regressors
   std::size_t head_ = 0;
   std::vector<double> w_, w0_;
   std::vector<TustinFilter> sensor_;  // G_sen per table, for the error

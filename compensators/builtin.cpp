@@ -1,6 +1,6 @@
 #include "shakearray/compensators/adaptive_ffc.hpp"
-#include "shakearray/compensators/aic.hpp"
 #include "shakearray/compensators/adaptive_rfc.hpp"
+#include "shakearray/compensators/aic.hpp"
 #include "shakearray/compensators/dob.hpp"
 #include "shakearray/compensators/ffc.hpp"
 #include "shakearray/compensators/notch.hpp"

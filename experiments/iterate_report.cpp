@@ -45,8 +45,7 @@ void write_iterations_csv(const fs::path& path, const IterateRun& run) {
                     t.acceleration.nrms_error_percent, t.acceleration.normalized_peak_error_percent,
                     1e3 * t.acceleration.time_delay_s, table_sync_percent(s.metrics, static_cast<int>(i)), t.peak_drive,
                     t.fas_error_percent, t.displacement.nrms_error_percent,
-                    i < s.measured_nrms_pct.size() ? s.measured_nrms_pct[i] : NAN,
-                    s.problem.empty() ? "ok" : "failed");
+                    i < s.measured_nrms_pct.size() ? s.measured_nrms_pct[i] : NAN, s.problem.empty() ? "ok" : "failed");
       text += buf;
     }
   }
@@ -117,12 +116,9 @@ nlohmann::json iterate_json(const IterateRun& run) {
   j["mode"] = mode_name(run);
   j["beta"] = s.beta;
   j["band_hz"] = {s.band_lo_hz, s.band_hi_hz};
-  j["identification"] = {{"level", s.identification_level},
-                         {"rms_m_s2", run.identification_rms_m_s2},
-                         {"duration_s", s.identification_s},
-                         {"segments", run.matrix.segments},
-                         {"sensor_noise", s.sensor_noise},
-                         {"status", to_string(run.identification_report.status)}};
+  j["identification"] = {{"level", s.identification_level},  {"rms_m_s2", run.identification_rms_m_s2},
+                         {"duration_s", s.identification_s}, {"segments", run.matrix.segments},
+                         {"sensor_noise", s.sensor_noise},   {"status", to_string(run.identification_report.status)}};
   j["conditioning"] = {{"worst", run.conditioning.worst},
                        {"at_hz", run.conditioning.at_hz},
                        {"truncated_bins", run.conditioning.truncated_bins},
@@ -183,8 +179,8 @@ void write_iterate_outputs(const IterateRun& run, const fs::path& dir, bool plot
         " s, every table driven by its own seeded noise (" + format_number(s.identification_lo_hz, "%g") + "-" +
         format_number(s.identification_hi_hz, "%g") + " Hz) at " + format_number(run.identification_rms_m_s2, "%.3g") +
         " m/s^2 RMS (" + format_number(s.identification_level, "%g") + " x the target's " +
-        format_number(run.target_rms_m_s2, "%.3g") + " m/s^2), sensor noise " + (s.sensor_noise ? "on" : "off") +
-        ", " + std::to_string(run.matrix.segments) + " Welch segments of " + format_number(s.segment_s, "%g") +
+        format_number(run.target_rms_m_s2, "%.3g") + " m/s^2), sensor noise " + (s.sensor_noise ? "on" : "off") + ", " +
+        std::to_string(run.matrix.segments) + " Welch segments of " + format_number(s.segment_s, "%g") +
         " s. Worst condition number in the band: " + format_number(run.conditioning.worst, "%.3g") + " at " +
         format_number(run.conditioning.at_hz, "%.3g") + " Hz; " + std::to_string(run.conditioning.truncated_bins) +
         " of " + std::to_string(run.conditioning.band_bins) + " band bins below the coherence threshold.\n\n";
@@ -195,14 +191,17 @@ void write_iterate_outputs(const IterateRun& run, const fs::path& dir, bool plot
   }
   write_iterations_csv(dir / "iterations.csv", run);
   md += "**Stopped:** " + run.result.message + "." +
-        (run.result.best_iteration >= 0 ? " The drive in `drive.csv` is run " + std::to_string(run.result.best_iteration) + "'s."
-                                        : std::string()) +
+        (run.result.best_iteration >= 0
+             ? " The drive in `drive.csv` is run " + std::to_string(run.result.best_iteration) + "'s."
+             : std::string()) +
         "\n\n";
-  md += "J2 is the NRMS acceleration error of the true table motion against the target (the record's reference), "
-        "J3 the peak error, J1 the delay; *measured* is the in-band error of the sensor signal, the one the iteration "
-        "decides on.\n\n| run |";
+  md +=
+      "J2 is the NRMS acceleration error of the true table motion against the target (the record's reference), "
+      "J3 the peak error, J1 the delay; *measured* is the in-band error of the sensor signal, the one the iteration "
+      "decides on.\n\n| run |";
   for (int i = 0; i < shown; ++i) md += " J2 table " + std::to_string(i + 1) + " [%] |";
-  md += " worst J3 [%] | sync [%] | peak drive (limit " + format_number(run.drive_limit, "%g") + ") | measured worst [%] |\n|---|";
+  md += " worst J3 [%] | sync [%] | peak drive (limit " + format_number(run.drive_limit, "%g") +
+        ") | measured worst [%] |\n|---|";
   for (int i = 0; i < shown; ++i) md += "---|";
   md += "---|---|---|---|\n";
   for (const iterate::IterationStep& st : run.result.steps) {
@@ -221,8 +220,9 @@ void write_iterate_outputs(const IterateRun& run, const fs::path& dir, bool plot
           (st.problem.empty() ? pct(st.worst_measured_nrms_pct) : "failed: " + st.problem) + " |\n";
   }
   if (run.noisy_replay) {
-    md += "\nThe test runs above have no sensor noise (simulate.sensor_noise = false, as every other run of "
-          "ShakeArray's); the best drive played again with it: J2";
+    md +=
+        "\nThe test runs above have no sensor noise (simulate.sensor_noise = false, as every other run of "
+        "ShakeArray's); the best drive played again with it: J2";
     for (std::size_t i = 0; i < run.noisy_replay->tables.size() && static_cast<int>(i) < shown; ++i)
       md += (i ? ", " : " ") + pct(run.noisy_replay->tables[i].acceleration.nrms_error_percent) + " %";
     md += " (the table's own response to the noise fed back through TVC adds to the error; no drive removes it).\n";
@@ -268,7 +268,8 @@ void write_iterate_outputs(const IterateRun& run, const fs::path& dir, bool plot
     err.title = "Tracking error against iteration (" + mode_name(run) + " matrix)";
     err.log_y = true;
     for (int i = 0; i < shown; ++i) {
-      err.series.push_back({0, "j2_table" + std::to_string(i + 1), "J2 table " + std::to_string(i + 1) + " (true motion)"});
+      err.series.push_back(
+          {0, "j2_table" + std::to_string(i + 1), "J2 table " + std::to_string(i + 1) + " (true motion)"});
       err.series.push_back(
           {0, "measured_table" + std::to_string(i + 1), "measured, in band, table " + std::to_string(i + 1)});
     }
@@ -346,8 +347,9 @@ void write_iterate_outputs(const IterateRun& run, const fs::path& dir, bool plot
     mag.panel_labels = {"magnitude [dB]", "multiple coherence"};
     write_real_csv(mag.csv, mn, mc);
     draw_lines(mag);
-    md += "\n![error against iteration](fig_iterate_error.png)\n\n![drive and response per run](fig_iterate_runs.png)\n\n"
-          "![the measured matrix](fig_iterate_matrix.png)\n";
+    md +=
+        "\n![error against iteration](fig_iterate_error.png)\n\n![drive and response per run](fig_iterate_runs.png)\n\n"
+        "![the measured matrix](fig_iterate_matrix.png)\n";
   }
   write_text(dir / "report.md", md);
 }

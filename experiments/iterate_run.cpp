@@ -136,11 +136,11 @@ MeasuredMatrix measure_transfer_matrix(const Config& config, double target_rms) 
       check_table_limits(r, t.stroke_m, t.max_velocity_m_s());
     } catch (const LimitError& e) {
       throw LimitError(std::string("iterate: the identification noise needs more than the table has (lower "
-                                   "iterate.identification_level): ") + e.what());
+                                   "iterate.identification_level): ") +
+                       e.what());
     }
   }
-  const std::unique_ptr<Simulator> sim =
-      stable_simulator(params, options, make_compensator(config, params, fs));
+  const std::unique_ptr<Simulator> sim = stable_simulator(params, options, make_compensator(config, params, fs));
   IterationSink keep(1u << 30);
   out.report = sim->run(refs, keep);
   if (out.report.status == RunStatus::kDiverged || out.report.status == RunStatus::kInterlock)

@@ -58,7 +58,7 @@ struct IterateRun {
   iterate::Conditioning conditioning;
   std::string failure;  // set when the matrix was refused: then no iteration ran
   iterate::IterationResult result;
-  Reference target;                  // the record's references (every table's)
+  Reference target;                    // the record's references (every table's)
   std::vector<IterationTrace> traces;  // one per run
   std::optional<OnlineInverseRun> online;
   /// The best drive played again with sensor noise on (when the test runs had none): what
@@ -66,8 +66,8 @@ struct IterateRun {
   std::optional<RunMetrics> noisy_replay;
   /// Finished with the target reached or the iterations used up.
   [[nodiscard]] bool ok() const noexcept {
-    return failure.empty() && (result.stop == iterate::StopReason::kTarget ||
-                               result.stop == iterate::StopReason::kMaxIterations);
+    return failure.empty() &&
+           (result.stop == iterate::StopReason::kTarget || result.stop == iterate::StopReason::kMaxIterations);
   }
 };
 

@@ -10,9 +10,9 @@
 
 #include "shakearray/core/config.hpp"
 #include "shakearray/core/motion.hpp"
-#include "shakearray/iterate/drive_file.hpp"
 #include "shakearray/core/record.hpp"
 #include "shakearray/identify/lab_data.hpp"
+#include "shakearray/iterate/drive_file.hpp"
 
 namespace shakearray::fuzz {
 
@@ -119,7 +119,8 @@ void lab_mat(const std::uint8_t* data, std::size_t size) {
     identify::LabDataSpec spec = lab_spec(path, with_time);
     spec.format = "mat";
     spec.time_column = with_time ? "time" : "";
-    spec.channels = {{"u", "drive", identify::Role::kDrive, "V", 1.0}, {"a", "acc", identify::Role::kAcceleration, "g", 1.0}};
+    spec.channels = {{"u", "drive", identify::Role::kDrive, "V", 1.0},
+                     {"a", "acc", identify::Role::kAcceleration, "g", 1.0}};
     try {
       after_read(identify::read_lab_data(spec));
     } catch (const std::runtime_error&) {

@@ -66,7 +66,8 @@ std::vector<Reference> parse_drive(std::string_view text, const std::string& nam
       else if (*p)
         fail("values must be separated by commas");
     }
-    if (v.size() != want.size()) fail(std::to_string(v.size()) + " values, the header has " + std::to_string(want.size()));
+    if (v.size() != want.size())
+      fail(std::to_string(v.size()) + " values, the header has " + std::to_string(want.size()));
     if (!out[0].acceleration_m_s2.empty() && !(std::abs((v[0] - t_prev) * fs - 1.0) <= 1e-3))
       fail("the time step is not 1 / " + check::format_value(fs) + " Hz (simulate.sample_rate_hz)");
     t_prev = v[0];

@@ -11,10 +11,14 @@ namespace shakearray::iterate {
 
 const char* to_string(StopReason s) noexcept {
   switch (s) {
-    case StopReason::kTarget: return "target";
-    case StopReason::kMaxIterations: return "max_iterations";
-    case StopReason::kDiverged: return "diverged";
-    case StopReason::kRunFailed: return "run_failed";
+    case StopReason::kTarget:
+      return "target";
+    case StopReason::kMaxIterations:
+      return "max_iterations";
+    case StopReason::kDiverged:
+      return "diverged";
+    case StopReason::kRunFailed:
+      return "run_failed";
   }
   return "?";
 }
@@ -103,9 +107,10 @@ IterationResult iterate_drive(const Drive& target, const RegularizedInverse& inv
     }
     if (k > 0 && e > (1.0 + opt.divergence_growth) * best) {
       out.stop = StopReason::kDiverged;
-      std::snprintf(msg, sizeof msg,
-                    "diverged at run %d: worst in-band error %.3g %%, up from %.3g %% at run %d (beta = %g); kept run %d",
-                    k, e, best, out.best_iteration, opt.beta, out.best_iteration);
+      std::snprintf(
+          msg, sizeof msg,
+          "diverged at run %d: worst in-band error %.3g %%, up from %.3g %% at run %d (beta = %g); kept run %d", k, e,
+          best, out.best_iteration, opt.beta, out.best_iteration);
       out.message = msg;
       return out;
     }

@@ -5,8 +5,8 @@
 #include <cstdio>
 #include <unsupported/Eigen/FFT>
 
-#include "shakearray/core/signal.hpp"
 #include "shakearray/core/motion.hpp"
+#include "shakearray/core/signal.hpp"
 
 namespace shakearray::iterate {
 
@@ -121,9 +121,10 @@ RegularizedInverse::RegularizedInverse(const TransferMatrix& h, const InverseOpt
   opt_.validate();
   if (n_ == 0 || h.f_hz.size() < 2) throw std::invalid_argument("iterate: the transfer matrix is empty");
   if (h.f_hz.back() < opt_.f_hi_hz)
-    throw std::invalid_argument(fmt("iterate: the transfer matrix reaches %.4g Hz, below the band's top %.4g Hz "
-                                    "(iterate.band_hz)",
-                                    h.f_hz.back(), opt_.f_hi_hz, 0.0));
+    throw std::invalid_argument(
+        fmt("iterate: the transfer matrix reaches %.4g Hz, below the band's top %.4g Hz "
+            "(iterate.band_hz)",
+            h.f_hz.back(), opt_.f_hi_hz, 0.0));
   const auto N = static_cast<Eigen::Index>(n_);
   inv_.assign(f_hz_.size(), Eigen::MatrixXcd::Zero(N, N));
   // The bins whose neighbours reach into the band are inverted (for the interpolation).
@@ -160,12 +161,13 @@ RegularizedInverse::RegularizedInverse(const TransferMatrix& h, const InverseOpt
     }
   }
   if (!(cond_.worst <= opt_.max_condition))
-    throw IllConditionedError(fmt(std::isfinite(cond_.worst)
-                                      ? "iterate: the transfer matrix is badly conditioned at %.4g Hz (condition number "
-                                        "%.3g, above iterate.max_condition = %.3g); narrow iterate.band_hz or measure again"
-                                      : "iterate: the transfer matrix is singular at %.4g Hz (condition number %.3g, "
-                                        "iterate.max_condition = %.3g); narrow iterate.band_hz or measure again",
-                                  cond_.at_hz, cond_.worst, opt_.max_condition));
+    throw IllConditionedError(
+        fmt(std::isfinite(cond_.worst)
+                ? "iterate: the transfer matrix is badly conditioned at %.4g Hz (condition number "
+                  "%.3g, above iterate.max_condition = %.3g); narrow iterate.band_hz or measure again"
+                : "iterate: the transfer matrix is singular at %.4g Hz (condition number %.3g, "
+                  "iterate.max_condition = %.3g); narrow iterate.band_hz or measure again",
+            cond_.at_hz, cond_.worst, opt_.max_condition));
 }
 
 Eigen::MatrixXcd RegularizedInverse::at(double f) const {

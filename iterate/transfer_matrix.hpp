@@ -59,8 +59,8 @@ struct TransferMatrix {
                                                       std::span<const std::vector<double>> responses, double fs_hz,
                                                       std::size_t segment_length);
 
-/// The model's matrix on a grid uniform from 0 Hz (as an estimate's), e.g. from Simulator::digital_frf (for tests and for
-/// comparing the estimate with the truth); coherence 1.
+/// The model's matrix on a grid uniform from 0 Hz (as an estimate's), e.g. from Simulator::digital_frf (for tests and
+/// for comparing the estimate with the truth); coherence 1.
 template <class Frf>
 [[nodiscard]] TransferMatrix model_transfer_matrix(const std::vector<double>& f_hz, Frf&& frf) {
   TransferMatrix m;

@@ -62,7 +62,8 @@ TEST(CorrectionPath, TheStateSpaceIsTheTimeViewsResponse) {
     (void)sim.run(std::span<const Reference>(&rest, 1), &log);
     Eigen::VectorXd z = Eigen::VectorXd::Zero(S.A.rows());
     double worst = 0.0, peak = 0.0;
-    const auto a1 = log.channel("table1.measured_acceleration_m_s2"), a2 = log.channel("table2.measured_acceleration_m_s2");
+    const auto a1 = log.channel("table1.measured_acceleration_m_s2"),
+               a2 = log.channel("table2.measured_acceleration_m_s2");
     for (std::size_t k = 0; k < n; ++k) {
       const Eigen::VectorXd y = S.C * z;
       worst = std::max({worst, std::abs(y(0) - a1[k]), std::abs(y(1) - a2[k])});
@@ -124,7 +125,8 @@ struct SmallLoop {
       TimeHistory log;
       (void)sim.run(refs, &log);
       iterate::LoopRun r;
-      for (int i = 0; i < model.n_tables(); ++i) r.measured.push_back(log.channel(channel_name(i, Channel::kAcceleration)));
+      for (int i = 0; i < model.n_tables(); ++i)
+        r.measured.push_back(log.channel(channel_name(i, Channel::kAcceleration)));
       return r;
     };
   }
@@ -140,7 +142,8 @@ TEST(DriveIteration, ConvergesAsTheFrfErrorSaysOnALinearPlant) {
   o.beta = 0.8;
   o.max_iterations = 4;
   o.target_nrms_pct = 0.0;
-  const iterate::IterationResult r = iterate::iterate_drive(s.target_drive(), inv, s.options.sample_rate_hz, o, s.loop());
+  const iterate::IterationResult r =
+      iterate::iterate_drive(s.target_drive(), inv, s.options.sample_rate_hz, o, s.loop());
   ASSERT_EQ(r.steps.size(), 5u) << r.message;
   EXPECT_EQ(r.stop, iterate::StopReason::kMaxIterations);
   EXPECT_GT(r.steps[0].worst_measured_nrms_pct, 10.0);  // the loop as it is
@@ -164,15 +167,16 @@ TEST(DriveIteration, DetectsDivergenceWhenBetaIsTooLargeAndKeepsTheBest) {
   o.max_iterations = 4;
   o.target_nrms_pct = 0.0;
   o.beta = 0.5;
-  const iterate::IterationResult ok = iterate::iterate_drive(s.target_drive(), inv, s.options.sample_rate_hz, o, s.loop());
+  const iterate::IterationResult ok =
+      iterate::iterate_drive(s.target_drive(), inv, s.options.sample_rate_hz, o, s.loop());
   EXPECT_EQ(ok.stop, iterate::StopReason::kMaxIterations) << ok.message;
   EXPECT_LT(ok.steps.back().worst_measured_nrms_pct, ok.steps[1].worst_measured_nrms_pct / 5.0);
   o.beta = 1.9;
   iterate::Drive kept;
   int runs = 0;
   const iterate::RunLoop loop = s.loop();
-  const iterate::IterationResult bad = iterate::iterate_drive(
-      s.target_drive(), inv, s.options.sample_rate_hz, o, [&](int k, const iterate::Drive& d) {
+  const iterate::IterationResult bad =
+      iterate::iterate_drive(s.target_drive(), inv, s.options.sample_rate_hz, o, [&](int k, const iterate::Drive& d) {
         ++runs;
         if (k == 1) kept = d;
         return loop(k, d);
@@ -327,7 +331,7 @@ TEST_F(IterateGoal, TracksTheDefaultRunWithinFivePercentAndPlaysTheDriveBack) {
   ASSERT_EQ(r.metrics.tables.size(), 2u);
   for (std::size_t i = 0; i < 2; ++i)
     EXPECT_EQ(r.metrics.tables[i].acceleration.nrms_error_percent,
-                     best.metrics.tables[i].acceleration.nrms_error_percent);
+              best.metrics.tables[i].acceleration.nrms_error_percent);
 }
 
 TEST_F(IterateGoal, TracksWithinTenPercentFromATenthLevelMatrixWithTheValveNonlinearity) {
@@ -384,7 +388,8 @@ TEST(DriveFile, RefusesWhatItCannotPlayNamingTheLine) {
   ASSERT_EQ(ok.size(), 1u);
   EXPECT_EQ(ok[0].acceleration_m_s2, (std::vector<double>{1.0, 4.0}));
   EXPECT_EQ(ok[0].displacement_m, (std::vector<double>{3.0, 6.0}));
-  EXPECT_NE(error(head + "0,1,2,3\n0.3,4,5,6\n", 1).find("d.csv line 3: the time step is not 1 / 4 Hz"), std::string::npos);
+  EXPECT_NE(error(head + "0,1,2,3\n0.3,4,5,6\n", 1).find("d.csv line 3: the time step is not 1 / 4 Hz"),
+            std::string::npos);
   EXPECT_NE(error(head + "0,1,2,3\n0.25,inf,5,6\n", 1).find("line 3: a value that is not a finite number"),
             std::string::npos);
   EXPECT_NE(error(head + "0,1,2\n", 1).find("line 2: 3 values, the header has 4"), std::string::npos);
