@@ -38,6 +38,13 @@ void write_iterations_csv(const fs::path& path, const IterateRun& run) {
       "displacement_nrms_pct,measured_band_nrms_pct,status\n";
   char buf[320];
   for (const iterate::IterationStep& s : run.result.steps) {
+    if (s.metrics.tables.empty()) {  // a run refused before it ran (a drive beyond the table's limits)
+      for (int i = 0; i < run.matrix.n(); ++i) {
+        std::snprintf(buf, sizeof buf, "%d,%d,nan,nan,nan,nan,nan,nan,nan,nan,failed\n", s.iteration, i + 1);
+        text += buf;
+      }
+      continue;
+    }
     const std::size_t N = s.metrics.tables.size();
     for (std::size_t i = 0; i < N; ++i) {
       const TableMetrics& t = s.metrics.tables[i];

@@ -519,6 +519,15 @@ TEST_F(Cli, IterateReportsAnIllConditionedMatrixASaturatingDriveAndTheStroke) {
   EXPECT_TRUE(fs::exists(failed / "iterations.csv"));
   EXPECT_FALSE(fs::exists(out));
 
+  // The target fits the stroke (0.0919 m) and the corrected drive of run 1 does not (0.0926 m): the
+  // iteration stops there and keeps run 0.
+  const RunResult stroke = run({"iterate", "--no-plots", "--out", out.string(), "--set", "iterate.online=\"\"", "--set",
+                                "table.stroke_m=0.0921"});
+  EXPECT_EQ(stroke.rc, 3);
+  EXPECT_NE(stroke.err.find("run 1 failed (table 2's drive: the record needs"), std::string::npos) << stroke.err;
+  EXPECT_NE(stroke.err.find("kept run 0"), std::string::npos) << stroke.err;
+  EXPECT_NE(slurp(failed / "iterations.csv").find("\n1,2,nan,nan,nan,nan,nan,nan,nan,nan,failed"), std::string::npos);
+  EXPECT_TRUE(fs::exists(failed / "drive.csv"));
   expect_refused({"iterate", "--no-plots", "--out", out.string(), "--set", "table.stroke_m=0.005"}, "stroke", out);
   expect_refused({"iterate", "--no-plots", "--out", out.string(), "--set", "iterate.beta=2.5"}, "iterate.beta", out);
   expect_refused({"iterate", "--no-plots", "--out", out.string(), "--set", "iterate.mode=\"half\""}, "iterate.mode",
