@@ -13,7 +13,9 @@ int run_paper(const CommandLine& cl) {
   StagedOutput out(cl.out);
   paper::write_paper(result, resolved_config_json(config), out, cl.plots);
   out.commit();
-  std::cout << "paper: Figures 3-8, 10-20, the baselines, the fit-built FFC and the online demonstrations -> " << (out.target() / "report.md").string() << "\n";
+  std::cout << "paper: Figures 3-8, 10-20, the baselines, the fit-built FFC, the online demonstrations and the drive "
+               "iteration -> "
+            << (out.target() / "report.md").string() << "\n";
   return 0;
 }
 
