@@ -12,7 +12,6 @@ namespace {
 constexpr double kTwoPi = 2.0 * std::numbers::pi;
 constexpr std::size_t kWidth = 3;  // per table and sample: u, p_m, v_m
 
-StateSpace low_pass(double w, double z) { return second_order(0.0, 0.0, w * w, 2.0 * z * w, w * w); }
 }  // namespace
 
 const ParamTable<AdaptiveFfcParams>& AdaptiveFfcParams::table() {
@@ -77,8 +76,7 @@ AdaptiveForceFeedback::AdaptiveForceFeedback(const ModelParams& model, const Ada
 
     auto e = std::make_unique<Estimator>();
     const StateSpace drive =
-        series(series(low_pass(kTwoPi * t.valve.natural_frequency_hz, t.valve.damping_ratio),
-                      low_pass(kTwoPi * t.sensor.natural_frequency_hz, t.sensor.damping_ratio)),
+        series(series(second_order(t.valve), second_order(t.sensor)),
                state_variable_filter(wf, 1));
     const DiscreteSystem d = discretize_zoh(drive, T);
     e->Phi = d.Phi;

@@ -7,10 +7,6 @@
 
 namespace shakearray {
 
-namespace {
-constexpr double kTwoPi = 6.28318530717958647692;
-}
-
 const ParamTable<AicParams>& AicParams::table() {
   static const ParamTable<AicParams> t{
       number("taps", &AicParams::taps, "1", Range::closed(1.0, 512.0), "FIR taps per table pair"),
@@ -64,11 +60,7 @@ AdaptiveInverseControl::AdaptiveInverseControl(const ModelParams& model, const A
   phi_.assign(span_ * static_cast<std::size_t>(N_), 0.0);
   x_.assign(span_ * static_cast<std::size_t>(N_ * N_ * N_), 0.0);
   w_.assign(static_cast<std::size_t>(N_ * N_) * L_, 0.0);
-  for (int i = 0; i < N_; ++i) {
-    const SecondOrderParams& g = model.tables[static_cast<std::size_t>(i)].sensor;
-    const double wn = kTwoPi * g.natural_frequency_hz;
-    sensor_.emplace_back(second_order(0.0, 0.0, wn * wn, 2.0 * g.damping_ratio * wn, wn * wn), fs);
-  }
+  for (int i = 0; i < N_; ++i) sensor_.emplace_back(second_order(model.tables[static_cast<std::size_t>(i)].sensor), fs);
   one_ = Eigen::VectorXd::Zero(1);
   e_.assign(static_cast<std::size_t>(N_), 0.0);
   eps_ = static_cast<double>(L_) * static_cast<double>(N_ * N_) * 1e-6;

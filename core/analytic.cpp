@@ -1,28 +1,22 @@
 #include "shakearray/core/analytic.hpp"
 
-#include <numbers>
 #include <stdexcept>
 
 namespace shakearray::analytic {
 
 namespace {
 using cd = std::complex<double>;
-constexpr double kTwoPi = 2.0 * std::numbers::pi;
 
-cd second_order(const SecondOrderParams& p, cd s) {
-  const double w = kTwoPi * p.natural_frequency_hz;
-  return w * w / (s * s + 2.0 * p.damping_ratio * w * s + w * w);
-}
 cd g2(const TableParams& t, cd s) {
   return (t.oil_volume_m3 * s / (4.0 * t.bulk_modulus_pa) + t.total_flow_pressure_coefficient()) /
          (t.piston_area_m2 * t.piston_area_m2);
 }
 cd g3(const TvcGains& g, cd s) { return g.ka_ref_s2_per_m + g.kv_ref_s_per_m / s + g.kd_ref_per_m / (s * s); }
 cd g4(const TableParams& t, const TvcGains& g, cd s) {
-  return second_order(t.sensor, s) * (g.ka_fb_s2_per_m + g.kv_fb_s_per_m / s + g.kd_fb_per_m / (s * s));
+  return t.sensor.at(s) * (g.ka_fb_s2_per_m + g.kv_fb_s_per_m / s + g.kd_fb_per_m / (s * s));
 }
 cd valve_factor(const TableParams& t, cd s) {
-  return t.flow_gain_m3_per_s * second_order(t.valve, s) / t.piston_area_m2;
+  return t.flow_gain_m3_per_s * t.valve.at(s) / t.piston_area_m2;
 }
 }  // namespace
 
@@ -65,7 +59,7 @@ Eigen::MatrixXcd lumped_transfer_matrix(const ModelParams& params, cd s, const F
     cd diag = 1.0 / s + G2 * t.mass_kg + kv * g4(t, params.tvc, s);
     cd pull = G2;
     if (ffc) {
-      const cd f = kv * ffc->compensator * second_order(t.sensor, s);
+      const cd f = kv * ffc->compensator * t.sensor.at(s);
       diag += f * (ffc->force_error - ffc->acceleration_error) * t.mass_kg;
       pull -= f * (1.0 - ffc->force_error);
     }

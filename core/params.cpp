@@ -6,6 +6,11 @@
 
 namespace shakearray {
 
+std::complex<double> SecondOrderParams::at(std::complex<double> s) const noexcept {
+  const double w = 2.0 * 3.14159265358979323846 * natural_frequency_hz;
+  return w * w / (s * s + 2.0 * damping_ratio * w * s + w * w);
+}
+
 double TableParams::oil_column_frequency_rad_s() const noexcept {
   return std::sqrt(4.0 * bulk_modulus_pa * piston_area_m2 * piston_area_m2 / (oil_volume_m3 * mass_kg));
 }

@@ -16,6 +16,7 @@
 // opening), so k_q is the flow at full opening in m^3/s. Only k_q times a gain enters the
 // linear loop.
 
+#include <complex>
 #include <string>
 
 namespace shakearray {
@@ -24,6 +25,8 @@ namespace shakearray {
 struct SecondOrderParams {
   double natural_frequency_hz = 100.0;
   double damping_ratio = 0.7;
+  /// Its transfer function at s [rad/s].
+  [[nodiscard]] std::complex<double> at(std::complex<double> s) const noexcept;
 };
 
 struct TableParams {

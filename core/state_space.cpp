@@ -235,6 +235,11 @@ StateSpace second_order(double b2, double b1, double b0, double a1, double a0) {
   return siso(A, B, C, b2);
 }
 
+StateSpace second_order(const SecondOrderParams& p) {
+  const double w = 2.0 * 3.14159265358979323846 * p.natural_frequency_hz;
+  return second_order(0.0, 0.0, w * w, 2.0 * p.damping_ratio * w, w * w);
+}
+
 StateSpace gain(double k) { return siso(Eigen::MatrixXd(0, 0), Eigen::MatrixXd(0, 1), Eigen::MatrixXd(1, 0), k); }
 
 StateSpace append(const std::vector<StateSpace>& systems) {

@@ -12,6 +12,8 @@
 #include <string>
 #include <vector>
 
+#include "shakearray/core/params.hpp"
+
 namespace shakearray {
 
 struct Signal {
@@ -44,6 +46,8 @@ struct StateSpace {
 [[nodiscard]] StateSpace first_order(double b1, double b0, double a0);
 [[nodiscard]] StateSpace second_order(double b2, double b1, double b0, double a1, double a0);
 [[nodiscard]] StateSpace gain(double k);
+/// A valve's or a sensor's low pass, SecondOrderParams::at, as a state space.
+[[nodiscard]] StateSpace second_order(const SecondOrderParams& p);
 /// Block diagonal: each system on its own inputs and outputs.
 [[nodiscard]] StateSpace append(const std::vector<StateSpace>& systems);
 /// Renames the inputs and outputs (sizes must match).

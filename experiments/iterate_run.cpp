@@ -16,7 +16,7 @@ namespace shakearray {
 namespace {
 
 // Keeps what the iteration needs of a run: every table's measured acceleration, and a
-// decimated trace of the true acceleration for the figures.
+// trace of the true acceleration for the figures, every `decimation`-th row (0: none).
 class IterationSink final : public RunSink {
  public:
   explicit IterationSink(std::size_t decimation) : dec_(decimation) {}
@@ -37,7 +37,7 @@ class IterationSink final : public RunSink {
     for (std::size_t r = 0; r < n; ++r, ++row_)
       for (std::size_t i = 0; i < meas_col_.size(); ++i) {
         measured[i].push_back(rows[r * width_ + meas_col_[i]]);
-        if (row_ % dec_ == 0) trace[i].push_back(rows[r * width_ + acc_col_[i]]);
+        if (dec_ > 0 && row_ % dec_ == 0) trace[i].push_back(rows[r * width_ + acc_col_[i]]);
       }
   }
   std::vector<std::vector<double>> measured, trace;
@@ -66,14 +66,10 @@ double rms(const std::vector<double>& x) {
 std::vector<std::vector<double>> corrected(std::vector<std::vector<double>> y, const ModelParams& params, double fs,
                                            const Config::IterateSection& s) {
   if (!s.sensor_correction) return y;
-  for (std::size_t i = 0; i < y.size(); ++i) {
-    const SecondOrderParams& g = params.tables[i].sensor;
-    const double wn = 2.0 * 3.14159265358979323846 * g.natural_frequency_hz;
+  for (std::size_t i = 0; i < y.size(); ++i)
     y[i] = iterate::divide_out(y[i], fs, s.identification_hi_hz, [&](double f) {
-      const double w = 2.0 * 3.14159265358979323846 * f;
-      return std::complex<double>(wn * wn) / std::complex<double>(wn * wn - w * w, 2.0 * g.damping_ratio * wn * w);
+      return params.tables[i].sensor.at({0.0, 2.0 * 3.14159265358979323846 * f});
     });
-  }
   return y;
 }
 
@@ -141,7 +137,7 @@ MeasuredMatrix measure_transfer_matrix(const Config& config, double target_rms) 
     }
   }
   const std::unique_ptr<Simulator> sim = stable_simulator(params, options, make_compensator(config, params, fs));
-  IterationSink keep(1u << 30);
+  IterationSink keep(0);
   out.report = sim->run(refs, keep);
   if (out.report.status == RunStatus::kDiverged || out.report.status == RunStatus::kInterlock)
     throw std::runtime_error("iterate: the identification run stopped: " + out.report.message);
@@ -186,8 +182,6 @@ IterateRun run_drive_iteration(const Config& config) {
   const TableParams& t = params.tables[0];
   check_table_limits(run.target, t.stroke_m, t.max_velocity_m_s());
   run.target_rms_m_s2 = rms(run.target.acceleration_m_s2);
-  // Refused before the noise run if unstable.
-  (void)stable_simulator(params, options, make_compensator(config, params, fs));
 
   // 1. The matrix, 2. its inverse.
   MeasuredMatrix m = measure_transfer_matrix(config, run.target_rms_m_s2);
