@@ -89,6 +89,7 @@ add_subdirectory(core)
 add_subdirectory(compensators)
 add_subdirectory(identify)
 add_subdirectory(iterate)
+add_subdirectory(tune)
 add_subdirectory(experiments)
 add_subdirectory(apps)
 add_subdirectory(fuzz)
@@ -104,10 +105,10 @@ endif()
 
 # The package: find_package(ShakeArray) gives ShakeArray::core, ::compensators, ::identify, ::iterate, ::experiments.
 include(CMakePackageConfigHelpers)
-install(TARGETS shakearray_core shakearray_compensators shakearray_identify shakearray_iterate shakearray_experiments EXPORT ShakeArrayTargets
+install(TARGETS shakearray_core shakearray_compensators shakearray_identify shakearray_iterate shakearray_tune shakearray_experiments EXPORT ShakeArrayTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(TARGETS shakearray RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-foreach(layer core compensators identify iterate experiments)
+foreach(layer core compensators identify iterate tune experiments)
   install(DIRECTORY ${layer}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/shakearray/${layer} FILES_MATCHING PATTERN "*.hpp")
 endforeach()
 install(FILES "${PROJECT_BINARY_DIR}/generated/shakearray/version.hpp" DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/shakearray)

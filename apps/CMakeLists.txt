@@ -4,6 +4,7 @@ add_executable(shakearray
   shakearray/freq_command.cpp
   shakearray/identify_command.cpp
   shakearray/iterate_command.cpp
+  shakearray/tune_command.cpp
   shakearray/paper_command.cpp
   shakearray/simulate_command.cpp)
 target_link_libraries(shakearray PRIVATE shakearray_experiments shakearray_warnings)

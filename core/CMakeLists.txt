@@ -24,6 +24,7 @@ add_library(shakearray_core STATIC
   simulator.cpp
   specimen.cpp
   state_space.cpp
+  suggest.cpp
   time_history.cpp
   tvc.cpp
   zoh_step.cpp

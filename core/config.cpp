@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "shakearray/core/resources.hpp"
+#include "shakearray/core/suggest.hpp"
 #include "shakearray/core/validate.hpp"
 
 namespace shakearray {
@@ -127,21 +128,6 @@ const std::map<std::string, Value::Kind>& optional_keys() {
   return keys;
 }
 
-std::size_t edit_distance(std::string_view a, std::string_view b) {
-  std::vector<std::size_t> row(b.size() + 1);
-  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
-  for (std::size_t i = 1; i <= a.size(); ++i) {
-    std::size_t diag = row[0];
-    row[0] = i;
-    for (std::size_t j = 1; j <= b.size(); ++j) {
-      const std::size_t up = row[j];
-      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diag + (a[i - 1] == b[j - 1] ? 0 : 1)});
-      diag = up;
-    }
-  }
-  return row[b.size()];
-}
-
 // A data file's path: as given if it exists or is absolute, else inside the shipped
 // datasets/ folder (resources.hpp) if it is there; otherwise as given, so that reading it
 // names it.
@@ -180,16 +166,10 @@ struct Config::Impl {
   }
 
   [[noreturn]] void unknown_key(const std::string& key, const Value& v) const {
-    std::string best;
-    std::size_t best_d = 4;
-    auto consider = [&](const std::string& k) {
-      const std::size_t d = edit_distance(k, key);
-      if (d < best_d) best_d = d, best = k;
-    };
-    for (const auto& [k, _] : defaults) consider(k);
-    for (const auto& [k, _] : optional_keys()) consider(k);
-    throw ConfigError("unknown config key '" + key + "' (" + v.origin + ")" +
-                      (best.empty() ? std::string() : ", did you mean '" + best + "'?"));
+    std::vector<std::string> known;
+    for (const auto& [k, _] : defaults) known.push_back(k);
+    for (const auto& [k, _] : optional_keys()) known.push_back(k);
+    throw ConfigError("unknown config key '" + key + "' (" + v.origin + ")" + did_you_mean(key, known));
   }
 
   void merge(const std::map<std::string, Value>& overlay) {
@@ -634,6 +614,103 @@ Config::IterateSection Config::iterate_section() const {
   if (passes < 1 || passes > 20)
     throw ConfigError("iterate.online_passes = " + std::to_string(passes) + " must be 1 to 20");
   s.online_passes = static_cast<int>(passes);
+  return s;
+}
+
+Config::TuneSection Config::tune_section() const {
+  const Impl& c = *impl_;
+  TuneSection s;
+  auto numbers = [&](const std::string& key) {
+    const Value& v = c.get(key);
+    std::vector<double> out;
+    for (const Value& x : v.items) {
+      if ((x.kind != Value::Kind::kFloat && x.kind != Value::Kind::kInt) || !std::isfinite(x.number))
+        throw ConfigError("config key '" + key + "' = " + show(v) + " must be a list of finite numbers");
+      out.push_back(x.number);
+    }
+    return out;
+  };
+  s.parameters = c.string_list("tune.parameters");
+  if (s.parameters.empty()) throw ConfigError("tune.parameters is empty: name at least one parameter to tune");
+  s.lower = numbers("tune.lower");
+  s.upper = numbers("tune.upper");
+  s.initial = numbers("tune.initial");
+  const std::size_t n = s.parameters.size();
+  auto same_size = [&](const char* key, std::size_t size, bool may_be_empty) {
+    if (size != n && !(may_be_empty && size == 0))
+      throw ConfigError(std::string(key) + " has " + std::to_string(size) + " entries but tune.parameters has " +
+                        std::to_string(n) + (may_be_empty ? " (or give none)" : ""));
+  };
+  same_size("tune.lower", s.lower.size(), false);
+  same_size("tune.upper", s.upper.size(), false);
+  same_size("tune.initial", s.initial.size(), true);
+  for (std::size_t i = 0; i < n; ++i)
+    if (!(s.lower[i] < s.upper[i]))
+      throw ConfigError("tune bounds of " + s.parameters[i] + ": lower = " + check::format_value(s.lower[i]) +
+                        " must be < upper = " + check::format_value(s.upper[i]));
+  s.objectives = c.string_list("tune.objectives");
+  s.weights = numbers("tune.weights");
+  if (s.objectives.empty()) throw ConfigError("tune.objectives is empty: give flat, interaction or tracking");
+  if (s.weights.size() != s.objectives.size())
+    throw ConfigError("tune.weights has " + std::to_string(s.weights.size()) + " entries but tune.objectives has " +
+                      std::to_string(s.objectives.size()));
+  for (std::size_t i = 0; i < s.objectives.size(); ++i) {
+    const std::string& o = s.objectives[i];
+    if (o != "flat" && o != "interaction" && o != "tracking")
+      throw ConfigError("tune.objectives: unknown objective '" + o + "'" +
+                        did_you_mean(o, {"flat", "interaction", "tracking"}) + " (known: flat, interaction, tracking)");
+    if (!(s.weights[i] >= 0.0))
+      throw ConfigError("tune.weights: the weight of " + o + " = " + check::format_value(s.weights[i]) + " must be >= 0");
+  }
+  const std::vector<double> band = numbers("tune.band_hz");
+  if (band.size() != 2 || !(band[0] > 0.0) || !(band[1] > band[0]))
+    throw ConfigError("tune.band_hz = " + show(c.get("tune.band_hz")) + " must be [lo, hi] in Hz with 0 < lo < hi");
+  s.band_lo_hz = band[0];
+  s.band_hi_hz = band[1];
+  const long points = c.integer("tune.band_points");
+  if (points < 2 || points > 100000)
+    throw ConfigError("tune.band_points = " + std::to_string(points) + " must be 2 to 100000");
+  s.band_points = static_cast<int>(points);
+  s.tracking_weights = numbers("tune.tracking_weights");
+  if (s.tracking_weights.size() != 3 || s.tracking_weights[0] < 0.0 || s.tracking_weights[1] < 0.0 ||
+      s.tracking_weights[2] < 0.0)
+    throw ConfigError("tune.tracking_weights = " + show(c.get("tune.tracking_weights")) +
+                      " must be three weights >= 0 (J1 in ms, J2 in %, J3 in %)");
+  s.records = c.string_list("tune.records");
+  s.validation_records = c.string_list("tune.validation_records");
+  s.validation_specimens = c.string_list("tune.validation_specimens");
+  s.min_damping_ratio = c.number("tune.min_damping_ratio");
+  s.min_gain_margin_db = c.number("tune.min_gain_margin_db");
+  s.min_phase_margin_deg = c.number("tune.min_phase_margin_deg");
+  s.max_peak_drive = c.number("tune.max_peak_drive");
+  s.max_stroke_fraction = c.number("tune.max_stroke_fraction");
+  for (const char* key : {"tune.min_damping_ratio", "tune.min_gain_margin_db", "tune.min_phase_margin_deg",
+                          "tune.max_peak_drive", "tune.max_stroke_fraction"})
+    if (!std::isfinite(c.number(key))) throw ConfigError(std::string(key) + " must be a finite number (0: off)");
+  if (s.min_damping_ratio >= 1.0)
+    throw ConfigError("tune.min_damping_ratio = " + check::format_value(s.min_damping_ratio) + " must be < 1");
+  if (s.min_phase_margin_deg >= 180.0)
+    throw ConfigError("tune.min_phase_margin_deg = " + check::format_value(s.min_phase_margin_deg) + " must be < 180");
+  s.algorithm = c.text("tune.algorithm");
+  s.local_algorithm = c.text("tune.local_algorithm");
+  const long evals = c.integer("tune.max_evaluations");
+  if (evals < 1 || evals > 10000000)
+    throw ConfigError("tune.max_evaluations = " + std::to_string(evals) +
+                      " must be 1 to 10000000 (a budget of zero tunes nothing)");
+  s.max_evaluations = static_cast<int>(evals);
+  s.max_time_s = c.number("tune.max_time_s");
+  if (!(s.max_time_s >= 0.0) || !std::isfinite(s.max_time_s))
+    throw ConfigError("tune.max_time_s = " + check::format_value(s.max_time_s) + " must be >= 0 (0: no time budget)");
+  s.rel_tol = c.number("tune.rel_tol");
+  if (!(s.rel_tol > 0.0 && s.rel_tol < 1.0))
+    throw ConfigError("tune.rel_tol = " + check::format_value(s.rel_tol) + " must be in (0, 1)");
+  s.random_start = c.flag("tune.random_start");
+  const long seed = c.integer("tune.seed");
+  if (seed < 0) throw ConfigError("tune.seed = " + std::to_string(seed) + " must be >= 0");
+  s.seed = static_cast<std::uint64_t>(seed);
+  s.penalty_weight = c.number("tune.penalty_weight");
+  if (!(s.penalty_weight >= 0.0) || !std::isfinite(s.penalty_weight))
+    throw ConfigError("tune.penalty_weight = " + check::format_value(s.penalty_weight) + " must be >= 0");
   return s;
 }
 

@@ -121,6 +121,26 @@ class Config {
     std::string online;
   };
   [[nodiscard]] IterateSection iterate_section() const;
+  /// [tune], checked for types, sizes and ranges here; parameter names, algorithms and
+  /// the assignments of the cases are checked by the tune run (experiments/tune_run.hpp).
+  struct TuneSection {
+    std::vector<std::string> parameters;
+    std::vector<double> lower, upper, initial;  // initial empty: the configuration's values
+    std::vector<std::string> objectives;
+    std::vector<double> weights;
+    double band_lo_hz = 0.4, band_hi_hz = 50.0;
+    int band_points = 200;
+    std::vector<double> tracking_weights;  // J1 [ms], J2 [%], J3 [%]
+    std::vector<std::string> records, validation_records, validation_specimens;  // assignment lists
+    double min_damping_ratio = 0.05, min_gain_margin_db = 6.0, min_phase_margin_deg = 30.0, max_peak_drive = 0.9,
+           max_stroke_fraction = 0.9;
+    std::string algorithm, local_algorithm;
+    int max_evaluations = 300;
+    double max_time_s = 0.0, rel_tol = 1e-4, penalty_weight = 10.0;
+    bool random_start = false;
+    std::uint64_t seed = 1;
+  };
+  [[nodiscard]] TuneSection tune_section() const;
   /// simulate.drive, resolved as simulate.record is (empty: none).
   [[nodiscard]] std::filesystem::path drive_file() const;
 

@@ -77,6 +77,25 @@ ClosedLoop build_closed_loop(const ModelParams& params, const StateSpace* compen
   return loop;
 }
 
+StateSpace valve_return_ratio(const ModelParams& params, const StateSpace* compensator) {
+  params.validate();
+  const int N = params.n_tables();
+  const StateSpace plant = plant_state_space(params);
+  const LoopSignalLayout layout = loop_signal_layout(N, params.tvc);
+  const StateSpace c = controller_with(layout, plant, compensator);
+  // The controller's measurement inputs only (the references are at zero).
+  const Eigen::Index nr = layout.from_reference.cols(), nm = layout.from_measurement.cols();
+  StateSpace feedback;
+  feedback.A = c.A;
+  feedback.B = c.B.rightCols(nm);
+  feedback.C = c.C;
+  feedback.D = c.D.rightCols(nm);
+  feedback.states = c.states;
+  feedback.inputs.assign(c.inputs.begin() + nr, c.inputs.end());
+  for (int i = 0; i < N; ++i) feedback.outputs.push_back({"table" + std::to_string(i + 1) + ".valve_drive_return", "1"});
+  return series(select_outputs(plant, layout.measured_outputs), feedback);
+}
+
 std::vector<std::complex<double>> ClosedLoop::unstable_poles() const {
   std::vector<std::complex<double>> bad;
   for (const auto& p : loop_poles)

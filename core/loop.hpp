@@ -49,6 +49,15 @@ class UnstableLoopError : public std::runtime_error {
 /// "table{i}.{loop signal}", outputs "table{i}.drive_correction"), added to the TVC drive.
 [[nodiscard]] ClosedLoop build_closed_loop(const ModelParams& params, const StateSpace* compensator = nullptr);
 
+/// The loop broken at every valve input: the N x N return ratio L(s) from the valve drives
+/// u_v to the drive the controller sends back (TVC's feedback law, and the LTI compensator
+/// if given) through the plant and its sensors, with the references at zero. The closed
+/// loop is u_v = d + L u_v for a drive disturbance d, so the negative-feedback loop gain of
+/// the usual margins is -L; the loop-at-a-time gain of table i with the other loops closed
+/// is 1 - 1/S_ii with S = (I - L)^-1. Inputs table{i}.valve_drive, outputs
+/// table{i}.valve_drive_return. `params` is validated first.
+[[nodiscard]] StateSpace valve_return_ratio(const ModelParams& params, const StateSpace* compensator = nullptr);
+
 /// Throws UnstableLoopError with a one-line message naming every unstable pole.
 void require_stable(const ClosedLoop& loop);
 

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# Layers point one way (README, "Layout"): core <- compensators <- identify, iterate <- experiments <- apps
-# (identify and iterate are siblings: neither includes the other; iterate links core only).
+# Layers point one way (README, "Layout"): core <- compensators <- identify, iterate, tune <- experiments <- apps
+# (identify, iterate and tune are siblings: none includes another; iterate and tune link core only).
 # Fails naming every include that points upward. Usage: layers_test.sh SOURCE_DIR
 set -uo pipefail
 src=$1
@@ -18,10 +18,11 @@ check() {
     done
   done
 }
-check core compensators identify iterate experiments apps
-check compensators identify iterate experiments apps
-check identify iterate experiments apps
-check iterate compensators identify experiments apps
+check core compensators identify iterate tune experiments apps
+check compensators identify iterate tune experiments apps
+check identify iterate tune experiments apps
+check iterate compensators identify tune experiments apps
+check tune compensators identify iterate experiments apps
 check experiments apps
 [ $fail -eq 0 ] && echo "layers_test: ok"
 exit $fail

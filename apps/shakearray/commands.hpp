@@ -37,5 +37,6 @@ int run_paper(const CommandLine& cl);
 int run_simulate(const CommandLine& cl);
 int run_identify(const CommandLine& cl);
 int run_iterate(const CommandLine& cl);
+int run_tune(const CommandLine& cl);
 
 }  // namespace shakearray::app

@@ -27,6 +27,9 @@ constexpr const char* kUsage =
     "  iterate   drive iteration on the measured N x N matrix ([iterate]): DIR/iterations.csv,\n"
     "            drive.csv, matrix.csv, iterate.json, report.md, PNGs (default DIR: iterate_out);\n"
     "            exit 3 if it diverged, a run failed or the matrix was refused (into DIR.failed)\n"
+    "  tune      NLopt tuning of TVC and compensator parameters ([tune]): DIR/tuned.toml,\n"
+    "            tune.json, trajectory.csv, report.md, PNGs (default DIR: tune_out); exit 3 if no\n"
+    "            feasible point was found (into DIR.failed)\n"
     "  compensators  list every registered compensator with its parameters, units, defaults\n"
     "\n"
     "options:\n"
@@ -113,8 +116,12 @@ int main(int argc, char** argv) {
       if (cl.out.empty()) cl.out = "iterate_out";
       return shakearray::app::run_iterate(cl);
     }
+    if (cl.subcommand == "tune") {
+      if (cl.out.empty()) cl.out = "tune_out";
+      return shakearray::app::run_tune(cl);
+    }
     throw UsageError("unknown subcommand '" + cl.subcommand +
-                     "' (known: compensators, freq, identify, iterate, paper, simulate)");
+                     "' (known: compensators, freq, identify, iterate, paper, simulate, tune)");
   } catch (const UsageError& e) {
     std::fprintf(stderr, "shakearray: error: %s (shakearray --help)\n", e.what());
     return 2;

@@ -1,0 +1,142 @@
+#include "shakearray/tune/loop_measures.hpp"
+
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+
+#include "shakearray/core/validate.hpp"
+
+namespace shakearray::tune {
+
+void Band::validate(const std::string& where) const {
+  check::positive(where, "band_lo_hz", lo_hz);
+  check::finite(where, "band_hi_hz", hi_hz);
+  if (!(hi_hz > lo_hz)) check::fail(where, "band_hi_hz", hi_hz, "must be > band_lo_hz = " + check::format_value(lo_hz));
+  if (points < 2 || points > 100000)
+    throw std::invalid_argument(check::qualified(where, "band_points") + " = " + std::to_string(points) +
+                                " must be 2 to 100000");
+}
+
+namespace {
+double db(std::complex<double> h) { return 20.0 * std::log10(std::abs(h)); }
+}  // namespace
+
+Flatness flatness(const ClosedLoop& bare, const Band& band) {
+  Flatness out;
+  double sum2 = 0.0;
+  int n = 0;
+  for (double f : log_frequencies(band.lo_hz, band.hi_hz, band.points)) {
+    const Eigen::MatrixXcd H = bare.acceleration_frf(f);
+    for (int i = 0; i < bare.n_tables; ++i) {
+      const double d = db(H(i, i));
+      sum2 += d * d;
+      ++n;
+      // A NaN deviation (a singular loop) is the worst there is.
+      if (!(std::abs(d) <= out.worst_db)) {
+        out.worst_db = std::isnan(d) ? std::numeric_limits<double>::infinity() : std::abs(d);
+        out.worst_f_hz = f;
+        out.worst_table = i;
+      }
+    }
+  }
+  out.rms_db = std::sqrt(sum2 / n);
+  if (std::isnan(out.rms_db)) out.rms_db = std::numeric_limits<double>::infinity();
+  return out;
+}
+
+Interaction interaction(const ClosedLoop& loaded, const ClosedLoop& bare, const Band& band) {
+  if (loaded.n_tables != bare.n_tables)
+    throw std::invalid_argument("interaction: the loaded and bare loops have different numbers of tables");
+  Interaction out;
+  for (double f : log_frequencies(band.lo_hz, band.hi_hz, band.points)) {
+    const Eigen::MatrixXcd H = loaded.acceleration_frf(f), H0 = bare.acceleration_frf(f);
+    for (int i = 0; i < loaded.n_tables; ++i)
+      for (int j = 0; j < loaded.n_tables; ++j) {
+        if (i == j) {
+          const double d = std::abs(db(H(i, i)) - db(H0(i, i)));
+          if (!(d <= out.h11_deviation_db)) {
+            out.h11_deviation_db = std::isnan(d) ? std::numeric_limits<double>::infinity() : d;
+            out.h11_deviation_f_hz = f;
+          }
+        } else {
+          const double p = db(H(i, j));
+          if (!(p <= out.h12_peak_db)) {
+            out.h12_peak_db = std::isnan(p) ? std::numeric_limits<double>::infinity() : p;
+            out.h12_peak_f_hz = f;
+          }
+        }
+      }
+  }
+  return out;
+}
+
+Damping least_damping(const Eigen::VectorXcd& poles) {
+  Damping out;
+  for (const auto& p : poles) {
+    const double r = std::abs(p) > 0.0 ? -p.real() / std::abs(p) : 0.0;  // a pole at 0 is marginal
+    const double z = std::isfinite(r) ? r : -std::numeric_limits<double>::infinity();
+    if (z < out.least_ratio) out.least_ratio = z, out.pole = p;
+  }
+  return out;
+}
+
+namespace {
+
+// The loop-at-a-time gains T_i(f) = -(1 - 1/S_ii), S = (I - L)^-1.
+Eigen::VectorXcd loop_gains(const FrequencyEvaluator& L, double f) {
+  const Eigen::MatrixXcd l = L(f);
+  const Eigen::Index n = l.rows();
+  const Eigen::MatrixXcd S = (Eigen::MatrixXcd::Identity(n, n) - l).partialPivLu().inverse();
+  Eigen::VectorXcd T(n);
+  for (Eigen::Index i = 0; i < n; ++i) T(i) = -(1.0 - 1.0 / S(i, i));
+  return T;
+}
+
+// Bisection on log f between fa and fb for the root of g(T_i(f)), g changing sign there.
+template <class G>
+double refine(const FrequencyEvaluator& L, Eigen::Index i, double fa, double fb, G g) {
+  double ga = g(loop_gains(L, fa)(i));
+  for (int k = 0; k < 30; ++k) {
+    const double fm = std::sqrt(fa * fb);
+    const double gm = g(loop_gains(L, fm)(i));
+    if ((gm > 0.0) == (ga > 0.0))
+      fa = fm, ga = gm;
+    else
+      fb = fm;
+  }
+  return std::sqrt(fa * fb);
+}
+
+}  // namespace
+
+Margins valve_margins(const StateSpace& sys, double f_lo_hz, double f_hi_hz, int points) {
+  const FrequencyEvaluator L(sys);
+  const std::vector<double> f = log_frequencies(f_lo_hz, f_hi_hz, points);
+  std::vector<Eigen::VectorXcd> T;
+  T.reserve(f.size());
+  for (double fk : f) T.push_back(loop_gains(L, fk));
+  Margins m;
+  auto magnitude_minus_one = [](std::complex<double> t) { return std::log(std::abs(t)); };
+  auto imag_part = [](std::complex<double> t) { return t.imag(); };
+  for (Eigen::Index i = 0; i < L.nu(); ++i)
+    for (std::size_t k = 0; k + 1 < f.size(); ++k) {
+      const std::complex<double> a = T[k](i), b = T[k + 1](i);
+      // Gain crossover: |T| passes 1.
+      if ((std::abs(a) - 1.0) * (std::abs(b) - 1.0) <= 0.0 && std::abs(a) != std::abs(b)) {
+        const double fc = refine(L, i, f[k], f[k + 1], magnitude_minus_one);
+        const double pm = 180.0 - std::abs(std::arg(loop_gains(L, fc)(i))) * 180.0 / std::numbers::pi;
+        if (pm < m.phase_margin_deg) m.phase_margin_deg = pm, m.phase_margin_f_hz = fc, m.phase_margin_table = static_cast<int>(i);
+      }
+      // Phase crossover: T crosses the negative real axis.
+      if (a.imag() * b.imag() <= 0.0 && a.imag() != b.imag() && (a.real() < 0.0 || b.real() < 0.0)) {
+        const double fc = refine(L, i, f[k], f[k + 1], imag_part);
+        const std::complex<double> t = loop_gains(L, fc)(i);
+        if (t.real() >= 0.0) continue;
+        const double gm = std::abs(20.0 * std::log10(std::abs(t)));
+        if (gm < m.gain_margin_db) m.gain_margin_db = gm, m.gain_margin_f_hz = fc, m.gain_margin_table = static_cast<int>(i);
+      }
+    }
+  return m;
+}
+
+}  // namespace shakearray::tune

@@ -1,0 +1,68 @@
+#pragma once
+// What a tuning measures on the loop in the frequency view (objectives and constraints of
+// tune/optimizer.hpp's problems): the bare table's flatness, the specimen's interaction,
+// the least damped closed-loop pole and the stability margins at the valve inputs. Every
+// measure is on a log-spaced grid of the band (grid-point resolution; margins refined).
+//
+//   flatness      20 log10 |H_ii| of the bare tables (no specimen) against 0 dB, over every
+//                 table i: the RMS over the grid and tables, and the worst |deviation|
+//   interaction   with the specimen: the worst |20 log10 |H_ii| - 20 log10 |H_ii,bare||
+//                 over tables i, and the peak of 20 log10 |H_ij|, i != j (the paper's H12)
+//   damping       zeta = -Re(p) / |p| of every closed-loop pole p; the least (negative for
+//                 an unstable loop, so that it is a continuous constraint across the
+//                 stability boundary)
+//   margins       at each valve input, loop at a time with the other loops closed
+//                 (loop.hpp, valve_return_ratio): T_i = -(1 - 1/S_ii). The gain margin is
+//                 the smallest |20 log10 |T_i|| over the phase crossovers (T_i real and
+//                 negative): the gain change, up or down, that puts T_i on -1. The phase
+//                 margin is the smallest 180 deg - |arg T_i| over the gain crossovers
+//                 (|T_i| = 1). Both are over the tables; a loop without a crossover has
+//                 an infinite margin. Stability itself is the poles', not the margins'.
+
+#include <complex>
+#include <limits>
+
+#include "shakearray/core/loop.hpp"
+
+namespace shakearray::tune {
+
+struct Band {
+  double lo_hz = 0.4, hi_hz = 50.0;
+  int points = 200;  // log-spaced
+  void validate(const std::string& where) const;
+};
+
+struct Flatness {
+  double rms_db = 0.0, worst_db = 0.0;
+  double worst_f_hz = 0.0;
+  int worst_table = 0;  // 0-based
+};
+/// `bare` is the loop without a specimen.
+[[nodiscard]] Flatness flatness(const ClosedLoop& bare, const Band& band);
+
+struct Interaction {
+  double h11_deviation_db = 0.0, h11_deviation_f_hz = 0.0;
+  double h12_peak_db = -std::numeric_limits<double>::infinity(), h12_peak_f_hz = 0.0;
+};
+/// `loaded` with the specimen, `bare` the same tables without it (same number of tables).
+[[nodiscard]] Interaction interaction(const ClosedLoop& loaded, const ClosedLoop& bare, const Band& band);
+
+struct Damping {
+  double least_ratio = std::numeric_limits<double>::infinity();
+  std::complex<double> pole;  // the least damped one [rad/s]
+};
+[[nodiscard]] Damping least_damping(const Eigen::VectorXcd& poles);
+
+struct Margins {
+  double gain_margin_db = std::numeric_limits<double>::infinity();
+  double gain_margin_f_hz = std::numeric_limits<double>::quiet_NaN();
+  double phase_margin_deg = std::numeric_limits<double>::infinity();
+  double phase_margin_f_hz = std::numeric_limits<double>::quiet_NaN();
+  int gain_margin_table = 0, phase_margin_table = 0;  // 0-based
+};
+/// Margins of the return ratio `L` of valve_return_ratio, crossovers searched on `points`
+/// log-spaced frequencies from f_lo to f_hi and refined by bisection on log f.
+[[nodiscard]] Margins valve_margins(const StateSpace& L, double f_lo_hz = 0.01, double f_hi_hz = 2000.0,
+                                    int points = 400);
+
+}  // namespace shakearray::tune
