@@ -59,14 +59,18 @@ StateSpace controller_with(const LoopSignalLayout& L, const StateSpace& plant, c
 
 }  // namespace
 
-ClosedLoop build_closed_loop(const ModelParams& params, const StateSpace* compensator) {
+StateSpace feedback_loop(const ModelParams& params, const StateSpace* compensator) {
   params.validate();
-  const int N = params.n_tables();
   const StateSpace plant = plant_state_space(params);
-  const LoopSignalLayout layout = loop_signal_layout(N, params.tvc);
+  const LoopSignalLayout layout = loop_signal_layout(params.n_tables(), params.tvc);
+  return close_loop(plant, controller_with(layout, plant, compensator), layout.measured_outputs);
+}
+
+ClosedLoop build_closed_loop(const ModelParams& params, const StateSpace* compensator) {
+  const int N = params.n_tables();
   ClosedLoop loop;
   loop.n_tables = N;
-  loop.feedback_loop = close_loop(plant, controller_with(layout, plant, compensator), layout.measured_outputs);
+  loop.feedback_loop = feedback_loop(params, compensator);
   loop.system = series(reference_generator(N), loop.feedback_loop);
   if (!loop.feedback_loop.A.allFinite())
     throw UnstableLoopError("the closed loop's matrices are not finite: a parameter is far outside any physical range");

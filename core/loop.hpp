@@ -44,6 +44,10 @@ class UnstableLoopError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// ClosedLoop::feedback_loop alone (no poles, no evaluator): the plant closed by the TVC law
+/// and the compensator, inputs the 3N references. `params` is validated first.
+[[nodiscard]] StateSpace feedback_loop(const ModelParams& params, const StateSpace* compensator = nullptr);
+
 /// Builds the loop; `params` is validated first (std::invalid_argument on bad input).
 /// `compensator`, if given, is an LTI compensator's continuous realization (inputs
 /// "table{i}.{loop signal}", outputs "table{i}.drive_correction"), added to the TVC drive.

@@ -2,6 +2,7 @@
 
 #include <lapacke.h>
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/SparseLU>
 #include <cmath>
 #include <limits>
@@ -149,6 +150,78 @@ Eigen::VectorXcd poles(const StateSpace& sys) {
   Eigen::VectorXcd p(A.rows());
   for (Eigen::Index i = 0; i < A.rows(); ++i) p(i) = {wr(i), wi(i)};
   return p;
+}
+
+ModalEvaluator::ModalEvaluator(const StateSpace& sys) {
+  sys.check_dimensions();
+  D_ = sys.D.cast<std::complex<double>>();
+  const Eigen::Index n = sys.nx();
+  if (n == 0) {
+    CV_.resize(sys.ny(), 0);
+    VB_.resize(0, sys.nu());
+    return;
+  }
+  const Eigen::VectorXd scale = balancing_scale(sys.A);
+  A_ = scale.cwiseInverse().asDiagonal() * sys.A * scale.asDiagonal();
+  B_ = scale.cwiseInverse().asDiagonal() * sys.B;
+  C_ = sys.C * scale.asDiagonal();
+  // Eigen's real Schur-based solver on the balanced matrix: about three times faster here
+  // than the system's LAPACK dgeev with vectors; agrees() checks the result either way.
+  const Eigen::EigenSolver<Eigen::MatrixXd> eig(A_);
+  if (eig.info() != Eigen::Success) throw std::runtime_error("the eigendecomposition of the loop matrix did not converge");
+  lambda_ = eig.eigenvalues();
+  const Eigen::MatrixXcd V = eig.eigenvectors();
+  const Eigen::PartialPivLU<Eigen::MatrixXcd> lu(V);
+  rcond_ = lu.rcond();
+  CV_ = C_.cast<std::complex<double>>() * V;
+  VB_ = lu.solve(B_.cast<std::complex<double>>());
+}
+
+void ModalEvaluator::response(double f_hz, Eigen::MatrixXcd& H) const {
+  const std::complex<double> s(0.0, 2.0 * std::numbers::pi * f_hz);
+  H = D_;
+  for (Eigen::Index k = 0; k < lambda_.size(); ++k) {
+    // 1 / (s - lambda) written out: std::complex division guards against infinities
+    // (__divdc3) at several times the cost; s - lambda is finite and nonzero here.
+    const double re = -lambda_(k).real(), im = s.imag() - lambda_(k).imag(), d = re * re + im * im;
+    const std::complex<double> g(re / d, -im / d);
+    for (Eigen::Index j = 0; j < H.cols(); ++j) {
+      const std::complex<double> b = g * VB_(k, j);
+      for (Eigen::Index i = 0; i < H.rows(); ++i) H(i, j) += CV_(i, k) * b;
+    }
+  }
+}
+
+Eigen::MatrixXcd ModalEvaluator::direct(double f_hz) const {
+  if (A_.rows() == 0) return D_;
+  const std::complex<double> s(0.0, 2.0 * std::numbers::pi * f_hz);
+  Eigen::MatrixXcd M = -A_.cast<std::complex<double>>();
+  M.diagonal().array() += s;
+  return C_.cast<std::complex<double>>() * M.partialPivLu().solve(B_.cast<std::complex<double>>()) + D_;
+}
+
+bool ModalEvaluator::agrees(std::span<const double> f_hz, double tol) const {
+  double scale = 0.0, err = 0.0;
+  for (double f : f_hz) {
+    const Eigen::MatrixXcd a = direct(f), b = (*this)(f);
+    scale = std::max(scale, a.cwiseAbs().maxCoeff());
+    err = std::max(err, (a - b).cwiseAbs().maxCoeff());
+  }
+  return scale > 0.0 && err <= tol * scale;  // false for NaN
+}
+
+Eigen::MatrixXcd ModalEvaluator::operator()(double f_hz) const {
+  Eigen::MatrixXcd H;
+  response(f_hz, H);
+  return H;
+}
+
+Eigen::MatrixXcd ModalEvaluator::weighted(double f_hz, const Eigen::MatrixXcd& W) const {
+  const std::complex<double> s(0.0, 2.0 * std::numbers::pi * f_hz);
+  const Eigen::VectorXcd g = (s - lambda_.array()).inverse().matrix();
+  Eigen::MatrixXcd H = D_ * W;
+  H.noalias() += CV_ * (g.asDiagonal() * (VB_ * W));
+  return H;
 }
 
 std::vector<double> log_frequencies(double f_lo_hz, double f_hi_hz, int n) {

@@ -87,6 +87,44 @@ class FrequencyEvaluator {
   Eigen::SparseMatrix<std::complex<double>> B_, C_, D_;  // inv(T) B, C T, D
 };
 
+/// H(j 2 pi f) from the eigendecomposition of the balanced A (Eigen::EigenSolver): with
+/// A = V diag(lambda) V^-1, H = (C T V) diag(1 / (s - lambda)) (V^-1 inv(T) B) + D, so a
+/// frequency costs O(n nu ny) after one O(n^3) decomposition: the fast evaluator of a
+/// tuning's objectives (hundreds of frequencies per candidate). Its rounding grows with the
+/// condition number of V, which is large near repeated (defective) poles; FrequencyEvaluator
+/// is the accurate one, and a caller that needs digits checks the two against each other
+/// (tune/loop_measures.hpp does, at three frequencies, and falls back).
+class ModalEvaluator {
+ public:
+  ModalEvaluator() = default;
+  explicit ModalEvaluator(const StateSpace& sys);
+  [[nodiscard]] Eigen::MatrixXcd operator()(double f_hz) const;
+  /// H(j 2 pi f) W, as FrequencyEvaluator::weighted.
+  [[nodiscard]] Eigen::MatrixXcd weighted(double f_hz, const Eigen::MatrixXcd& W) const;
+  /// operator() into H (resized if it is not ny x nu; no allocation when it is).
+  void response(double f_hz, Eigen::MatrixXcd& H) const;
+  /// The modal factors: H = left() diag(1 / (s - poles())) right() + D.
+  [[nodiscard]] const Eigen::MatrixXcd& left() const noexcept { return CV_; }
+  [[nodiscard]] const Eigen::MatrixXcd& right() const noexcept { return VB_; }
+  /// The eigenvalues [rad/s].
+  [[nodiscard]] const Eigen::VectorXcd& poles() const noexcept { return lambda_; }
+  /// The reciprocal condition number of V (LU estimate): near 0, the decomposition is unreliable.
+  [[nodiscard]] double rcond() const noexcept { return rcond_; }
+  /// H(j 2 pi f) by a dense LU with partial pivoting of (sI - A) on the balanced system
+  /// (what FrequencyEvaluator agrees with to 1e-12 on the Table 1 loop): the check.
+  [[nodiscard]] Eigen::MatrixXcd direct(double f_hz) const;
+  /// Whether the modal form agrees with direct() at every f, to `tol` times the largest
+  /// |H_ij| seen at those frequencies (so that a response that falls to 1e-7 of its
+  /// low-frequency size, where its modal terms cancel, is judged on the scale that matters).
+  [[nodiscard]] bool agrees(std::span<const double> f_hz, double tol = 1e-6) const;
+
+ private:
+  Eigen::VectorXcd lambda_;
+  Eigen::MatrixXcd CV_, VB_, D_;
+  Eigen::MatrixXd A_, B_, C_;  // balanced, for direct()
+  double rcond_ = 1.0;
+};
+
 /// Diagonal similarity T = diag(scale) that balances A (LAPACK dgebal, job 'S'):
 /// inv(T) A T has rows and columns of comparable norm.
 [[nodiscard]] Eigen::VectorXd balancing_scale(const Eigen::MatrixXd& A);

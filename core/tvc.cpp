@@ -37,15 +37,20 @@ StateSpace reference_generator(int n_tables) {
   return s;
 }
 
+std::array<Eigen::MatrixXd, 3> reference_generator_coefficients(int n_tables) {
+  std::array<Eigen::MatrixXd, 3> W;
+  for (int k = 0; k < 3; ++k) {
+    W[k] = Eigen::MatrixXd::Zero(3 * n_tables, n_tables);
+    for (Eigen::Index j = 0; j < n_tables; ++j) W[k](3 * j + k, j) = 1.0;
+  }
+  return W;
+}
+
 Eigen::MatrixXcd reference_generator_response(int n_tables, double f_hz) {
   const std::complex<double> s(0.0, 2.0 * std::numbers::pi * f_hz);
-  Eigen::MatrixXcd R = Eigen::MatrixXcd::Zero(3 * n_tables, n_tables);
-  for (Eigen::Index j = 0; j < n_tables; ++j) {
-    R(3 * j, j) = 1.0;
-    R(3 * j + 1, j) = 1.0 / s;
-    R(3 * j + 2, j) = 1.0 / (s * s);
-  }
-  return R;
+  const auto W = reference_generator_coefficients(n_tables);
+  return W[0].cast<std::complex<double>>() + W[1].cast<std::complex<double>>() / s +
+         W[2].cast<std::complex<double>>() / (s * s);
 }
 
 StateSpace tvc_feedback(int n_tables, const TvcGains& g) {

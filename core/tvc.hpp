@@ -28,6 +28,7 @@
 // The reference gains invert the rigid-table dynamics so that a = u at low frequency:
 //   kd_ref = kd_fb,  kv_ref = kv_fb + A_p/k_q,  ka_ref = ka_fb + K_ce M_T / (A_p k_q).
 
+#include <array>
 #include <complex>
 
 #include "shakearray/core/params.hpp"
@@ -41,6 +42,8 @@ namespace shakearray {
 /// Its transfer matrix at f > 0 [Hz], exactly: 3N x N, column j holding 1, 1/s and 1/s^2
 /// (s = j 2 pi f) in the rows of table j's a_r, v_r and d_r.
 [[nodiscard]] Eigen::MatrixXcd reference_generator_response(int n_tables, double f_hz);
+/// The same as W0 + W1/s + W2/s^2: the three constant 3N x N matrices {W0, W1, W2}.
+[[nodiscard]] std::array<Eigen::MatrixXd, 3> reference_generator_coefficients(int n_tables);
 [[nodiscard]] StateSpace tvc_feedback(int n_tables, const TvcGains& gains);
 
 /// Target closed-loop poles of the bare table (see the header comment).

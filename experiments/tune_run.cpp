@@ -297,14 +297,15 @@ tune::Evaluation TuneProblem::evaluate(const Config& base, std::span<const doubl
     const auto comp = make_compensator(c, model, c.simulation_options().sample_rate_hz);
     const StateSpace* realization = comp ? comp->realization() : nullptr;
     const tune::Band band{s.band_lo_hz, s.band_hi_hz, s.band_points};
-    const ClosedLoop bare_loop = build_closed_loop(bare, realization);
-    const ClosedLoop loop = build_closed_loop(model, realization);
-    m.flat = tune::flatness(bare_loop, band);
-    m.interaction = tune::interaction(loop, bare_loop, band);
-    m.damping = tune::least_damping(loop.loop_poles);
+    const int N = model.n_tables();
+    const tune::BandResponse bare_h = tune::band_response(feedback_loop(bare, realization), N, band, true);
+    const tune::BandResponse loaded_h = tune::band_response(feedback_loop(model, realization), N, band);
+    m.flat = tune::flatness(bare_h);
+    m.interaction = tune::interaction(loaded_h, bare_h);
+    m.damping = tune::least_damping(loaded_h.poles);
     if (margins) m.margins = tune::valve_margins(valve_return_ratio(model, realization));
     m.flat_term = 0.5 * (m.flat.rms_db + m.flat.worst_db);
-    m.interaction_term = m.interaction.h11_deviation_db + (loop.n_tables > 1 ? m.interaction.h12_peak_db : 0.0);
+    m.interaction_term = m.interaction.h11_deviation_db + (N > 1 ? m.interaction.h12_peak_db : 0.0);
   } catch (const std::exception& ex) {
     // A candidate whose loop cannot be built (gains design_tvc refuses, non-finite matrices).
     m.failure = ex.what();

@@ -23,7 +23,8 @@ add_executable(shakearray_tests
   test_lab_data.cpp
   test_fit_built.cpp
   test_online.cpp
-  test_iterate.cpp)
+  test_iterate.cpp
+  test_tune.cpp)
 target_link_libraries(shakearray_tests PRIVATE shakearray_experiments shakearray_fuzz_entries GTest::gtest_main shakearray_warnings
   PkgConfig::MATIO)
 target_compile_definitions(shakearray_tests PRIVATE SHAKEARRAY_BIN="$<TARGET_FILE:shakearray>"

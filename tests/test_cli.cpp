@@ -536,3 +536,59 @@ TEST_F(Cli, IterateReportsAnIllConditionedMatrixASaturatingDriveAndTheStroke) {
 
 }  // namespace
 }  // namespace shakearray
+
+namespace shakearray {
+namespace {
+
+TEST_F(Cli, TuneWritesItsFilesAndEverySubcommandTakesTheFragment) {
+  const fs::path out = dir_ / "tu";
+  const RunResult r = run({"tune", "--no-plots", "--out", out.string()});
+  ASSERT_EQ(r.rc, 0) << r.err;
+  for (const char* f : {"tuned.toml", "tune.json", "trajectory.csv", "report.md", "config.json"})
+    EXPECT_TRUE(fs::exists(out / f)) << f;
+  const std::string json = slurp(out / "tune.json");
+  for (const char* key : {"\"algorithm\": \"LN_COBYLA\"", "\"evaluations\"", "\"objective_initial\"", "\"objective_final\"",
+                          "\"stopped\"", "\"constraints\"", "\"satisfied\"", "\"parameters\"", "\"lower\"",
+                          "\"upper\"", "\"trajectory\"", "\"validation\""})
+    EXPECT_NE(json.find(key), std::string::npos) << key;
+  const std::string md = slurp(out / "report.md");
+  EXPECT_NE(md.find("## Validation"), std::string::npos);
+  EXPECT_NE(md.find("record: simulate.record=\"kobe_1995_jma_fn_fp.txt\""), std::string::npos);
+  for (const char* sub : {"freq", "simulate"}) {
+    const RunResult s = run({sub, "--no-plots", "--config", (out / "tuned.toml").string(), "--out",
+                             (dir_ / sub).string()});
+    EXPECT_EQ(s.rc, 0) << sub << ": " << s.err;
+  }
+  EXPECT_NE(slurp(dir_ / "freq" / "config.json").find("kd_fb_per_m"), std::string::npos);
+}
+
+TEST_F(Cli, TuneRefusesBadInputAndReportsAnInfeasibleSearch) {
+  const fs::path out = dir_ / "tu";
+  const RunResult unknown = run({"tune", "--no-plots", "--out", out.string(), "--set",
+                                 "tune.parameters=[\"tvc_design.pair_frequncy_hz\", \"tvc_design.pair_damping_ratio\", "
+                                 "\"tvc_design.displacement_pole_hz\"]"});
+  EXPECT_NE(unknown.rc, 0);
+  EXPECT_NE(unknown.err.find("did you mean 'tvc_design.pair_frequency_hz'?"), std::string::npos) << unknown.err;
+  EXPECT_EQ(std::count(unknown.err.begin(), unknown.err.end(), '\n'), 1) << unknown.err;
+  const RunResult budget = run({"tune", "--no-plots", "--out", out.string(), "--set", "tune.max_evaluations=0"});
+  EXPECT_NE(budget.rc, 0);
+  EXPECT_NE(budget.err.find("tune.max_evaluations = 0"), std::string::npos) << budget.err;
+  const RunResult algo = run({"tune", "--no-plots", "--out", out.string(), "--set", "tune.algorithm=\"LN_NEWTON\""});
+  EXPECT_NE(algo.rc, 0);
+  EXPECT_NE(algo.err.find("is not an NLopt algorithm"), std::string::npos) << algo.err;
+  expect_no_output_left(out);
+  const RunResult never = run({"tune", "--no-plots", "--out", out.string(), "--set", "tune.parameters=[\"tvc.kd_fb_per_m\"]",
+                               "--set", "tune.lower=[-20.0]", "--set", "tune.upper=[-1.0]", "--set", "tune.initial=[-5.0]",
+                               "--set", "tune.max_evaluations=30", "--set", "tune.validation_records=[]", "--set",
+                               "tune.validation_specimens=[]"});
+  EXPECT_EQ(never.rc, 3);
+  EXPECT_NE(never.err.find("no feasible point"), std::string::npos) << never.err;
+  EXPECT_NE(never.err.find("least_damping_ratio"), std::string::npos) << never.err;
+  EXPECT_EQ(std::count(never.err.begin(), never.err.end(), '\n'), 1) << never.err;
+  EXPECT_FALSE(fs::exists(out));
+  EXPECT_TRUE(fs::exists(dir_ / "tu.failed" / "tune.json"));
+  EXPECT_NE(slurp(dir_ / "tu.failed" / "tuned.toml").find("INFEASIBLE"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace shakearray

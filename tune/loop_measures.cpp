@@ -4,6 +4,8 @@
 #include <numbers>
 #include <stdexcept>
 
+#include "shakearray/core/plant.hpp"
+#include "shakearray/core/tvc.hpp"
 #include "shakearray/core/validate.hpp"
 
 namespace shakearray::tune {
@@ -19,14 +21,76 @@ void Band::validate(const std::string& where) const {
 
 namespace {
 double db(std::complex<double> h) { return 20.0 * std::log10(std::abs(h)); }
+
+std::vector<Eigen::Index> acceleration_rows(int n_tables) {
+  std::vector<Eigen::Index> acc;
+  for (int i = 0; i < n_tables; ++i) acc.push_back(plant_output(i, PlantOutput::kAcceleration));
+  return acc;
+}
 }  // namespace
 
-Flatness flatness(const ClosedLoop& bare, const Band& band) {
+BandResponse band_response(const StateSpace& feedback_loop, int n_tables, const Band& band, bool diagonal_only) {
+  BandResponse out;
+  const int N = n_tables;
+  out.n_tables = N;
+  out.f_hz = log_frequencies(band.lo_hz, band.hi_hz, band.points);
+  // The loop's 3N reference inputs weighted by the reference generator W0 + W1/s + W2/s^2:
+  // one system with the 3 N weighted inputs side by side, recombined per frequency.
+  const StateSpace acc = select_outputs(feedback_loop, acceleration_rows(N));
+  StateSpace sys = acc;
+  const auto W = reference_generator_coefficients(N);
+  Eigen::MatrixXd B(sys.nx(), 3 * N), D(sys.ny(), 3 * N);
+  B << sys.B * W[0], sys.B * W[1], sys.B * W[2];
+  D << sys.D * W[0], sys.D * W[1], sys.D * W[2];
+  sys.B = B;
+  sys.D = D;
+  sys.inputs.resize(static_cast<std::size_t>(3 * N));
+  const ModalEvaluator modal(sys);
+  const double checks[] = {band.lo_hz, std::sqrt(band.lo_hz * band.hi_hz), band.hi_hz};
+  out.modal = modal.agrees(checks);
+  out.h.reserve(out.f_hz.size());
+  if (!out.modal) {
+    const FrequencyEvaluator exact(acc);
+    for (double f : out.f_hz) out.h.push_back(exact.weighted(f, reference_generator_response(N, f)));
+    out.poles = poles(acc);
+    return out;
+  }
+  out.poles = modal.poles();
+  // H(s) = CV diag(1 / (s - lambda)) (VB0 + VB1 / s + VB2 / s^2), VBk the columns of input
+  // group k: the weights combined first, then one product over the modes.
+  const Eigen::MatrixXcd& CV = modal.left();
+  const Eigen::MatrixXcd& VB = modal.right();
+  const Eigen::Index n = CV.cols();
+  Eigen::MatrixXcd G(n, N);
+  for (double f : out.f_hz) {
+    const double w = 2.0 * std::numbers::pi * f;
+    const std::complex<double> inv_s(0.0, -1.0 / w), inv_s2(-1.0 / (w * w), 0.0);
+    for (Eigen::Index k = 0; k < n; ++k) {
+      const std::complex<double> lam = out.poles(k);
+      const double re = -lam.real(), im = w - lam.imag(), d = re * re + im * im;
+      const std::complex<double> g(re / d, -im / d);
+      for (Eigen::Index j = 0; j < N; ++j) G(k, j) = g * (VB(k, j) + VB(k, N + j) * inv_s + VB(k, 2 * N + j) * inv_s2);
+    }
+    Eigen::MatrixXcd H = Eigen::MatrixXcd::Zero(N, N);
+    for (Eigen::Index i = 0; i < N; ++i)
+      for (Eigen::Index j = 0; j < N; ++j) {
+        if (diagonal_only && i != j) continue;
+        std::complex<double> h = D(i, j) + D(i, N + j) * inv_s + D(i, 2 * N + j) * inv_s2;
+        for (Eigen::Index k = 0; k < n; ++k) h += CV(i, k) * G(k, j);
+        H(i, j) = h;
+      }
+    out.h.push_back(std::move(H));
+  }
+  return out;
+}
+
+Flatness flatness(const BandResponse& bare) {
   Flatness out;
   double sum2 = 0.0;
   int n = 0;
-  for (double f : log_frequencies(band.lo_hz, band.hi_hz, band.points)) {
-    const Eigen::MatrixXcd H = bare.acceleration_frf(f);
+  for (std::size_t k = 0; k < bare.f_hz.size(); ++k) {
+    const double f = bare.f_hz[k];
+    const Eigen::MatrixXcd& H = bare.h[k];
     for (int i = 0; i < bare.n_tables; ++i) {
       const double d = db(H(i, i));
       sum2 += d * d;
@@ -44,12 +108,13 @@ Flatness flatness(const ClosedLoop& bare, const Band& band) {
   return out;
 }
 
-Interaction interaction(const ClosedLoop& loaded, const ClosedLoop& bare, const Band& band) {
-  if (loaded.n_tables != bare.n_tables)
-    throw std::invalid_argument("interaction: the loaded and bare loops have different numbers of tables");
+Interaction interaction(const BandResponse& loaded, const BandResponse& bare) {
+  if (loaded.n_tables != bare.n_tables || loaded.f_hz != bare.f_hz)
+    throw std::invalid_argument("interaction: the loaded and bare responses differ in tables or grid");
   Interaction out;
-  for (double f : log_frequencies(band.lo_hz, band.hi_hz, band.points)) {
-    const Eigen::MatrixXcd H = loaded.acceleration_frf(f), H0 = bare.acceleration_frf(f);
+  for (std::size_t k = 0; k < loaded.f_hz.size(); ++k) {
+    const double f = loaded.f_hz[k];
+    const Eigen::MatrixXcd &H = loaded.h[k], &H0 = bare.h[k];
     for (int i = 0; i < loaded.n_tables; ++i)
       for (int j = 0; j < loaded.n_tables; ++j) {
         if (i == j) {
@@ -82,9 +147,23 @@ Damping least_damping(const Eigen::VectorXcd& poles) {
 
 namespace {
 
+// The return ratio, modal where it agrees with the exact evaluator.
+struct ReturnRatio {
+  ModalEvaluator modal;
+  FrequencyEvaluator exact;  // built only if the modal form does not agree
+  bool use_modal = false;
+  void operator()(double f, Eigen::MatrixXcd& l) const {
+    if (use_modal)
+      modal.response(f, l);
+    else
+      l = exact(f);
+  }
+};
+
 // The loop-at-a-time gains T_i(f) = -(1 - 1/S_ii), S = (I - L)^-1.
-Eigen::VectorXcd loop_gains(const FrequencyEvaluator& L, double f) {
-  const Eigen::MatrixXcd l = L(f);
+Eigen::VectorXcd loop_gains(const ReturnRatio& L, double f) {
+  Eigen::MatrixXcd l;
+  L(f, l);
   const Eigen::Index n = l.rows();
   const Eigen::MatrixXcd S = (Eigen::MatrixXcd::Identity(n, n) - l).partialPivLu().inverse();
   Eigen::VectorXcd T(n);
@@ -94,9 +173,9 @@ Eigen::VectorXcd loop_gains(const FrequencyEvaluator& L, double f) {
 
 // Bisection on log f between fa and fb for the root of g(T_i(f)), g changing sign there.
 template <class G>
-double refine(const FrequencyEvaluator& L, Eigen::Index i, double fa, double fb, G g) {
+double refine(const ReturnRatio& L, Eigen::Index i, double fa, double fb, G g) {
   double ga = g(loop_gains(L, fa)(i));
-  for (int k = 0; k < 30; ++k) {
+  for (int k = 0; k < 20; ++k) {
     const double fm = std::sqrt(fa * fb);
     const double gm = g(loop_gains(L, fm)(i));
     if ((gm > 0.0) == (ga > 0.0))
@@ -110,7 +189,10 @@ double refine(const FrequencyEvaluator& L, Eigen::Index i, double fa, double fb,
 }  // namespace
 
 Margins valve_margins(const StateSpace& sys, double f_lo_hz, double f_hi_hz, int points) {
-  const FrequencyEvaluator L(sys);
+  ReturnRatio L{ModalEvaluator(sys), FrequencyEvaluator(), false};
+  const double checks[] = {f_lo_hz, std::sqrt(f_lo_hz * f_hi_hz), f_hi_hz};
+  L.use_modal = L.modal.agrees(checks);
+  if (!L.use_modal) L.exact = FrequencyEvaluator(sys);
   const std::vector<double> f = log_frequencies(f_lo_hz, f_hi_hz, points);
   std::vector<Eigen::VectorXcd> T;
   T.reserve(f.size());
@@ -118,7 +200,7 @@ Margins valve_margins(const StateSpace& sys, double f_lo_hz, double f_hi_hz, int
   Margins m;
   auto magnitude_minus_one = [](std::complex<double> t) { return std::log(std::abs(t)); };
   auto imag_part = [](std::complex<double> t) { return t.imag(); };
-  for (Eigen::Index i = 0; i < L.nu(); ++i)
+  for (Eigen::Index i = 0; i < sys.nu(); ++i)
     for (std::size_t k = 0; k + 1 < f.size(); ++k) {
       const std::complex<double> a = T[k](i), b = T[k + 1](i);
       // Gain crossover: |T| passes 1.

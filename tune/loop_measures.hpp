@@ -32,20 +32,38 @@ struct Band {
   void validate(const std::string& where) const;
 };
 
+/// A loop's N x N transfer matrix H_ij(f) (as ClosedLoop::acceleration_frf) on a band's
+/// grid, from its feedback loop (core feedback_loop): in the modal form (core
+/// ModalEvaluator) where that agrees with a direct solve to 1e-6 of the largest entry at
+/// three checks (f_lo, sqrt(f_lo f_hi), f_hi); by the exact FrequencyEvaluator otherwise.
+/// The loop's poles come with it (the modal form's eigenvalues, or LAPACK's in the
+/// fallback).
+struct BandResponse {
+  std::vector<double> f_hz;
+  std::vector<Eigen::MatrixXcd> h;
+  Eigen::VectorXcd poles;
+  int n_tables = 0;
+  bool modal = false;
+};
+/// `diagonal_only`: only H_ii is computed (the off-diagonal entries are left 0), as a bare
+/// loop's flatness needs.
+[[nodiscard]] BandResponse band_response(const StateSpace& feedback_loop, int n_tables, const Band& band,
+                                         bool diagonal_only = false);
+
 struct Flatness {
   double rms_db = 0.0, worst_db = 0.0;
   double worst_f_hz = 0.0;
   int worst_table = 0;  // 0-based
 };
 /// `bare` is the loop without a specimen.
-[[nodiscard]] Flatness flatness(const ClosedLoop& bare, const Band& band);
+[[nodiscard]] Flatness flatness(const BandResponse& bare);
 
 struct Interaction {
   double h11_deviation_db = 0.0, h11_deviation_f_hz = 0.0;
   double h12_peak_db = -std::numeric_limits<double>::infinity(), h12_peak_f_hz = 0.0;
 };
-/// `loaded` with the specimen, `bare` the same tables without it (same number of tables).
-[[nodiscard]] Interaction interaction(const ClosedLoop& loaded, const ClosedLoop& bare, const Band& band);
+/// `loaded` with the specimen, `bare` the same tables without it (the same grid and tables).
+[[nodiscard]] Interaction interaction(const BandResponse& loaded, const BandResponse& bare);
 
 struct Damping {
   double least_ratio = std::numeric_limits<double>::infinity();
@@ -61,8 +79,9 @@ struct Margins {
   int gain_margin_table = 0, phase_margin_table = 0;  // 0-based
 };
 /// Margins of the return ratio `L` of valve_return_ratio, crossovers searched on `points`
-/// log-spaced frequencies from f_lo to f_hi and refined by bisection on log f.
+/// log-spaced frequencies from f_lo to f_hi and refined by bisection on log f (in the modal
+/// form, checked as band_response checks it).
 [[nodiscard]] Margins valve_margins(const StateSpace& L, double f_lo_hz = 0.01, double f_hi_hz = 2000.0,
-                                    int points = 400);
+                                    int points = 200);
 
 }  // namespace shakearray::tune

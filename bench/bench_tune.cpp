@@ -1,0 +1,71 @@
+// Speed of tuning (issue 12 targets, 2 cores):
+//   one frequency-view evaluation of the objective well under 1 ms;
+//   a flat tuning of TVC converged in under 2 s;
+//   a tracking tuning of one compensator on one record in under 30 s.
+// The evaluation is TuneProblem::evaluate as the search calls it: the candidate set into
+// the configuration, the model and compensator built, the bare and loaded loops (poles,
+// 200-point band) and, where margins are constrained, the valve-input margins (400 points).
+// The tunings are tune::minimize on those evaluations (the search alone; run_tune's
+// report runs after it are outside).
+#define CATCH_CONFIG_ENABLE_BENCHMARKING
+#include <catch2/catch.hpp>
+
+#include <chrono>
+#include <cstdio>
+
+#include "shakearray/experiments/tune_run.hpp"
+
+namespace {
+
+using namespace shakearray;
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+TEST_CASE("tune: one frequency-view evaluation", "[tune]") {
+  Config flat;  // the default [tune]: flat, TVC design targets, margins constrained
+  const TuneProblem p(flat);
+  const std::vector<double> x{2.0, 40.0, 0.9};
+  Config no_margins = flat;
+  no_margins.set("tune.min_gain_margin_db=0.0");
+  no_margins.set("tune.min_phase_margin_deg=0.0");
+  const TuneProblem q(no_margins);
+  BENCHMARK("flat objective, margins constrained") { return p.evaluate(flat, x, false).objective; };
+  BENCHMARK("flat objective, no margins") { return q.evaluate(no_margins, x, false).objective; };
+}
+
+TEST_CASE("tune: a flat tuning of TVC and a tracking tuning of the DOB", "[tune][tune_search]") {
+  {
+    Config c;
+    const TuneProblem p(c);
+    const auto t0 = std::chrono::steady_clock::now();
+    const tune::OptimizerResult r = tune::minimize(
+        p.variables(), [&](std::span<const double> x) { return p.evaluate(c, x, false); },
+        optimizer_options(p.section()));
+    const double s = seconds_since(t0);
+    std::printf("flat TVC tuning (LN_COBYLA, 3 design targets): %d evaluations, %.3f s, %.2f ms each, %s\n",
+                r.evaluations, s, 1e3 * s / r.evaluations, r.stopped.c_str());
+    CHECK(r.feasible());
+  }
+  {
+    Config c;
+    c.set("compensator.name=\"dob\"");
+    c.set("tune.parameters=[\"compensator.cutoff_hz\"]");
+    c.set("tune.lower=[1.0]");
+    c.set("tune.upper=[100.0]");
+    c.set("tune.objectives=[\"tracking\"]");
+    c.set("tune.weights=[1.0]");
+    const TuneProblem p(c);
+    const auto t0 = std::chrono::steady_clock::now();
+    const tune::OptimizerResult r = tune::minimize(
+        p.variables(), [&](std::span<const double> x) { return p.evaluate(c, x, true); },
+        optimizer_options(p.section()));
+    const double s = seconds_since(t0);
+    std::printf("tracking DOB tuning (LN_COBYLA, cutoff_hz, El Centro): %d evaluations, %.2f s, %.0f ms each, %s\n",
+                r.evaluations, s, 1e3 * s / r.evaluations, r.stopped.c_str());
+    CHECK(r.feasible());
+  }
+}
+
+}  // namespace

@@ -1,0 +1,338 @@
+// Tuning (issue 12): the optimizer on problems with analytic optima, the loop measures
+// against independent answers, the tuning of TVC and of a compensator, and bad input.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "shakearray/core/loop.hpp"
+#include "shakearray/core/tvc.hpp"
+#include "shakearray/experiments/tune_run.hpp"
+#include "shakearray/tune/loop_measures.hpp"
+#include "shakearray/tune/optimizer.hpp"
+
+namespace shakearray {
+namespace {
+
+std::string error_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const std::exception& e) {
+    return e.what();
+  }
+  return "";
+}
+
+// min (x - 1)^2 + (y - 2)^2 subject to x + y <= 2: the optimum is the projection of (1, 2)
+// on the line, (0.5, 1.5), with objective 0.5.
+tune::Evaluation projection_problem(std::span<const double> x) {
+  tune::Evaluation e;
+  e.objective = (x[0] - 1.0) * (x[0] - 1.0) + (x[1] - 2.0) * (x[1] - 2.0);
+  e.constraints.push_back({"sum", x[0] + x[1], 2.0, true});
+  return e;
+}
+
+const std::vector<tune::Variable> kBox{{"x", 0.0, -3.0, 3.0, false}, {"y", 0.0, -3.0, 3.0, false}};
+
+TEST(Optimizer, ConstrainedAlgorithmsReachTheAnalyticOptimum) {
+  for (const char* algorithm : {"LN_COBYLA", "AUGLAG"}) {
+    tune::OptimizerOptions o;
+    o.algorithm = algorithm;
+    o.max_evaluations = 3000;
+    o.rel_tol = 1e-8;
+    const tune::OptimizerResult r = tune::minimize(kBox, projection_problem, o);
+    EXPECT_TRUE(r.constrained) << algorithm;
+    ASSERT_TRUE(r.feasible()) << algorithm;
+    EXPECT_NEAR(r.x[0], 0.5, 2e-3) << algorithm;
+    EXPECT_NEAR(r.x[1], 1.5, 2e-3) << algorithm;
+    EXPECT_NEAR(r.optimum.objective, 0.5, 2e-3) << algorithm;
+    EXPECT_EQ(r.evaluations, static_cast<int>(r.trajectory.size()));
+    EXPECT_LE(r.evaluations, o.max_evaluations);
+  }
+}
+
+TEST(Optimizer, AlgorithmsWithoutConstraintsGetThePenaltyAndStayFeasible) {
+  for (const char* algorithm : {"LN_BOBYQA", "LN_SBPLX"}) {
+    tune::OptimizerOptions o;
+    o.algorithm = algorithm;
+    o.max_evaluations = 3000;
+    o.rel_tol = 1e-8;
+    const tune::OptimizerResult r = tune::minimize(kBox, projection_problem, o);
+    EXPECT_FALSE(r.constrained) << algorithm;
+    // The penalty is exact (linear in the violation, its weight above the multiplier 1):
+    // the best feasible point is the optimum.
+    ASSERT_TRUE(r.feasible()) << algorithm;
+    EXPECT_NEAR(r.x[0] + r.x[1], 2.0, 1e-2) << algorithm;
+    EXPECT_NEAR(r.optimum.objective, 0.5, 1e-2) << algorithm;
+  }
+}
+
+TEST(Optimizer, TheBudgetAndTheLogScaleAreKept) {
+  tune::OptimizerOptions o;
+  o.max_evaluations = 7;
+  const tune::OptimizerResult r = tune::minimize(kBox, projection_problem, o);
+  EXPECT_EQ(r.evaluations, 7);
+  EXPECT_EQ(r.stopped, "MAXEVAL_REACHED");
+  // A log-scaled variable: the minimum of (log10 x - 1)^2 on [0.1, 1000] is at x = 10.
+  tune::OptimizerOptions l;
+  l.algorithm = "LN_BOBYQA";
+  l.rel_tol = 1e-10;
+  const tune::OptimizerResult g = tune::minimize(
+      {{"gain", 1.0, 0.1, 1000.0, true}},
+      [](std::span<const double> x) {
+        tune::Evaluation e;
+        e.objective = std::pow(std::log10(x[0]) - 1.0, 2);
+        return e;
+      },
+      l);
+  EXPECT_NEAR(g.x[0], 10.0, 1e-3);
+}
+
+TEST(Optimizer, AFixedSeedReproducesTheRunExactly) {
+  tune::OptimizerOptions o;
+  o.algorithm = "GN_ISRES";
+  o.random_start = true;
+  o.seed = 7;
+  o.max_evaluations = 300;
+  const tune::OptimizerResult a = tune::minimize(kBox, projection_problem, o);
+  const tune::OptimizerResult b = tune::minimize(kBox, projection_problem, o);
+  ASSERT_EQ(a.trajectory.size(), b.trajectory.size());
+  for (std::size_t k = 0; k < a.trajectory.size(); ++k) EXPECT_EQ(a.trajectory[k].objective, b.trajectory[k].objective);
+  EXPECT_EQ(a.x, b.x);
+  EXPECT_EQ(a.x_initial, b.x_initial);
+  o.seed = 8;
+  const tune::OptimizerResult c = tune::minimize(kBox, projection_problem, o);
+  EXPECT_NE(a.x_initial, c.x_initial);
+  // The start is inside the box.
+  for (double x : a.x_initial) EXPECT_TRUE(x >= -3.0 && x <= 3.0);
+}
+
+TEST(Optimizer, AFailedCandidateIsInfeasibleNotAnException) {
+  tune::OptimizerOptions o;
+  o.max_evaluations = 200;
+  // Points with x > 0 "cannot be run"; the optimum of (x - 1)^2 is then at the boundary.
+  const tune::OptimizerResult r = tune::minimize(
+      {{"x", -2.0, -3.0, 3.0, false}},
+      [](std::span<const double> x) {
+        tune::Evaluation e;
+        if (x[0] > 0.0)
+          e.failure = "cannot run";
+        else
+          e.objective = (x[0] - 1.0) * (x[0] - 1.0);
+        return e;
+      },
+      o);
+  ASSERT_TRUE(r.feasible());
+  EXPECT_LE(r.x[0], 0.0);
+  EXPECT_NEAR(r.x[0], 0.0, 0.05);
+}
+
+TEST(Optimizer, BadOptionsAreRefusedNamingTheField) {
+  tune::OptimizerOptions o;
+  o.algorithm = "LN_COBYLLA";
+  std::string msg = error_of([&] { o.validate("tune"); });
+  EXPECT_NE(msg.find("tune.algorithm = \"LN_COBYLLA\" is not an NLopt algorithm"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("did you mean 'LN_COBYLA'?"), std::string::npos) << msg;
+  o.algorithm = "LN_COBYLA";
+  o.max_evaluations = 0;
+  msg = error_of([&] { o.validate("tune"); });
+  EXPECT_NE(msg.find("tune.max_evaluations = 0 must be >= 1"), std::string::npos) << msg;
+  o.max_evaluations = 10;
+  msg = error_of([&] { (void)tune::minimize({{"x", 5.0, 0.0, 1.0, false}}, projection_problem, o); });
+  EXPECT_NE(msg.find("outside its bounds"), std::string::npos) << msg;
+}
+
+// The loop measures against independent answers.
+
+TEST(LoopMeasures, TheModalBandResponseEqualsTheExactEvaluator) {
+  const ModelParams model = Config().model();
+  const ClosedLoop loop = build_closed_loop(model);
+  const tune::Band band{0.4, 50.0, 50};
+  const tune::BandResponse r = tune::band_response(loop.feedback_loop, 2, band);
+  EXPECT_TRUE(r.modal);
+  for (std::size_t k = 0; k < r.f_hz.size(); ++k) {
+    const Eigen::MatrixXcd exact = loop.acceleration_frf(r.f_hz[k]);
+    EXPECT_LT((exact - r.h[k]).cwiseAbs().maxCoeff(), 1e-8 * exact.cwiseAbs().maxCoeff()) << r.f_hz[k];
+  }
+  // Its poles are the loop's.
+  const tune::Damping a = tune::least_damping(r.poles), b = tune::least_damping(loop.loop_poles);
+  EXPECT_NEAR(a.least_ratio, b.least_ratio, 1e-9);
+}
+
+TEST(LoopMeasures, LeastDampingIsThatOfTheWorstPole) {
+  Eigen::VectorXcd p(3);
+  const double w = 10.0;
+  p << std::complex<double>(-0.05 * w, w * std::sqrt(1 - 0.0025)), std::complex<double>(-3.0, 0.0),
+      std::complex<double>(0.2, 5.0);
+  EXPECT_NEAR(tune::least_damping(p.head(2)).least_ratio, 0.05, 1e-12);
+  EXPECT_NEAR(tune::least_damping(p).least_ratio, -0.2 / std::abs(p(2)), 1e-12);  // unstable: negative
+}
+
+TEST(LoopMeasures, MarginsOfAThirdOrderLoopAreTheTextbookOnes) {
+  // T(s) = K / (s (s + 1) (s + 2)): the phase crosses -180 deg at w = sqrt 2, where
+  // |T| = K / 6, so the gain margin is 20 log10(6 / K). valve_margins takes the return
+  // ratio L = -T of a one-table loop (u = d + L u).
+  const double K = 1.5;
+  const StateSpace L = series(series(first_order(0.0, -K, 0.0), first_order(0.0, 1.0, 1.0)), first_order(0.0, 1.0, 2.0));
+  const tune::Margins m = tune::valve_margins(L, 0.001, 100.0, 300);
+  EXPECT_NEAR(m.gain_margin_db, 20.0 * std::log10(6.0 / K), 1e-6);
+  EXPECT_NEAR(m.gain_margin_f_hz, std::sqrt(2.0) / (2.0 * std::numbers::pi), 1e-6);
+  // The gain crossover |T(jw)| = 1 solved independently by bisection on w.
+  double lo = 0.01, hi = 10.0;
+  auto mag = [&](double w) { return K / (w * std::sqrt(w * w + 1.0) * std::sqrt(w * w + 4.0)); };
+  for (int i = 0; i < 200; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (mag(mid) > 1.0 ? lo : hi) = mid;
+  }
+  const double wc = 0.5 * (lo + hi);
+  const double phase = -90.0 - (std::atan(wc) + std::atan(wc / 2.0)) * 180.0 / std::numbers::pi;
+  EXPECT_NEAR(m.phase_margin_deg, 180.0 + phase, 1e-4);
+  EXPECT_NEAR(m.phase_margin_f_hz, wc / (2.0 * std::numbers::pi), 1e-6);
+}
+
+// Tuning the loop.
+
+// The default [tune] with the six gains in place of the design targets, each 50 % off the
+// designed default (below it), bounds from a fifth to twice the design.
+Config six_gains_poor_start() {
+  Config c;
+  const TvcGains g = c.model().tvc;
+  const double d[] = {g.ka_ref_s2_per_m, g.kv_ref_s_per_m, g.kd_ref_per_m, g.ka_fb_s2_per_m, g.kv_fb_s_per_m, g.kd_fb_per_m};
+  std::string lo = "tune.lower=[", hi = "tune.upper=[", start = "tune.initial=[";
+  for (int i = 0; i < 6; ++i) {
+    const double a = 0.2 * d[i], b = 2.0 * d[i];
+    lo += (i ? ", " : "") + toml_float(std::min(a, b));
+    hi += (i ? ", " : "") + toml_float(std::max(a, b));
+    start += (i ? ", " : "") + toml_float(0.5 * d[i]);
+  }
+  c.set("tune.parameters=[\"tvc.ka_ref_s2_per_m\", \"tvc.kv_ref_s_per_m\", \"tvc.kd_ref_per_m\", "
+        "\"tvc.ka_fb_s2_per_m\", \"tvc.kv_fb_s_per_m\", \"tvc.kd_fb_per_m\"]");
+  c.set(lo + "]");
+  c.set(hi + "]");
+  c.set(start + "]");
+  c.set("tune.max_evaluations=3000");
+  return c;
+}
+
+TEST(Tune, FlatFromAPoorStartReachesTheDesignedFlatnessWithEveryConstraintHeld) {
+  const Config c = six_gains_poor_start();
+  const TuneProblem p(c);
+  TuneMeasures designed;
+  const TvcGains g = c.model().tvc;
+  const std::vector<double> x_design{g.ka_ref_s2_per_m, g.kv_ref_s_per_m, g.kd_ref_per_m,
+                                     g.ka_fb_s2_per_m,  g.kv_fb_s_per_m,  g.kd_fb_per_m};
+  ASSERT_TRUE(p.evaluate(c, x_design, false, &designed).feasible());
+  const tune::OptimizerResult r = tune::minimize(
+      p.variables(), [&](std::span<const double> x) { return p.evaluate(c, x, false); },
+      optimizer_options(p.section()));
+  TuneMeasures start, tuned;
+  (void)p.evaluate(c, r.x_initial, false, &start);
+  const tune::Evaluation e = p.evaluate(c, r.x, false, &tuned);
+  ASSERT_TRUE(e.feasible()) << e.failure;
+  for (const tune::ConstraintValue& k : e.constraints) EXPECT_TRUE(k.satisfied()) << k.name << " = " << k.value;
+  EXPECT_GT(start.flat.worst_db, designed.flat.worst_db + 1.0);  // the start is poor
+  EXPECT_LE(tuned.flat.worst_db, designed.flat.worst_db + 1.0)
+      << "designed " << designed.flat.worst_db << " dB, start " << start.flat.worst_db << " dB";
+}
+
+TEST(Tune, ATunedDobCutoffLowersJ2BelowTheDefaultDobs) {
+  Config c;
+  c.set("compensator.name=\"dob\"");
+  c.set("tune.parameters=[\"compensator.cutoff_hz\"]");
+  c.set("tune.lower=[1.0]");
+  c.set("tune.upper=[100.0]");
+  c.set("tune.objectives=[\"tracking\"]");
+  c.set("tune.weights=[1.0]");
+  const TuneProblem p(c);
+  EXPECT_TRUE(p.variables()[0].log_scale);
+  EXPECT_EQ(p.variables()[0].initial, 5.0);  // the DOB's default, from its parameter table
+  const tune::OptimizerResult r = tune::minimize(
+      p.variables(), [&](std::span<const double> x) { return p.evaluate(c, x, true); },
+      optimizer_options(p.section()));
+  ASSERT_TRUE(r.feasible()) << r.optimum.failure;
+  TuneMeasures def, tuned;
+  (void)p.evaluate(c, std::vector<double>{5.0}, true, &def);
+  (void)p.evaluate(c, r.x, true, &tuned);
+  EXPECT_LT(tuned.mean_j2_pct(), def.mean_j2_pct()) << "cutoff " << r.x[0] << " Hz";
+  EXPECT_NE(r.x[0], 5.0);
+}
+
+TEST(Tune, BadSectionsAreRefusedWithAClearMessage) {
+  auto msg = [](const std::vector<std::string>& sets) {
+    Config c;
+    for (const std::string& s : sets) c.set(s);
+    return error_of([&] { const TuneProblem p(c); });
+  };
+  std::string m = msg({"compensator.name=\"dob\"", "tune.parameters=[\"compensator.cutof_hz\"]", "tune.lower=[1.0]",
+                       "tune.upper=[10.0]"});
+  EXPECT_NE(m.find("unknown parameter 'compensator.cutof_hz', did you mean 'compensator.cutoff_hz'?"), std::string::npos)
+      << m;
+  m = msg({"tune.parameters=[\"tvc.kd_fb_perm\"]", "tune.lower=[1.0]", "tune.upper=[10.0]"});
+  EXPECT_NE(m.find("did you mean 'tvc.kd_fb_per_m'?"), std::string::npos) << m;
+  m = msg({"tune.max_evaluations=0"});
+  EXPECT_NE(m.find("tune.max_evaluations = 0 must be 1 to"), std::string::npos) << m;
+  m = msg({"tune.algorithm=\"GN_MAGIC\""});
+  EXPECT_NE(m.find("tune.algorithm = \"GN_MAGIC\" is not an NLopt algorithm"), std::string::npos) << m;
+  EXPECT_NE(m.find("GN_DIRECT_L"), std::string::npos) << m;  // the known ones listed
+  m = msg({"tune.lower=[0.5, 10.0]"});
+  EXPECT_NE(m.find("tune.lower has 2 entries but tune.parameters has 3"), std::string::npos) << m;
+  m = msg({"compensator.name=\"dob\"", "tune.parameters=[\"compensator.cutoff_hz\"]", "tune.lower=[-1.0]",
+           "tune.upper=[10.0]"});
+  EXPECT_NE(m.find("must lie within the parameter's limits"), std::string::npos) << m;
+  m = msg({"compensator.name=\"notch\"", "tune.parameters=[\"compensator.gain_s2_per_m\"]", "tune.lower=[0.001]",
+           "tune.upper=[0.1]"});
+  EXPECT_NE(m.find("compensator 'notch' is adaptive"), std::string::npos) << m;
+  m = msg({"tune.parameters=[\"tvc.kd_fb_per_m\", \"tvc_design.pair_frequency_hz\"]", "tune.lower=[1.0, 10.0]",
+           "tune.upper=[20.0, 80.0]"});
+  EXPECT_NE(m.find("mixes tvc gains and tvc_design targets"), std::string::npos) << m;
+  m = msg({"tune.validation_specimens=[\"simulate.seed=3\"]"});
+  EXPECT_NE(m.find("sets a key outside [specimen]"), std::string::npos) << m;
+}
+
+TEST(Tune, BoundsThatExcludeEveryStableDesignAreReportedNamingTheConstraint) {
+  // A negative displacement feedback pushes the table away from zero: never stable.
+  Config c;
+  c.set("tune.parameters=[\"tvc.kd_fb_per_m\"]");
+  c.set("tune.lower=[-20.0]");
+  c.set("tune.upper=[-1.0]");
+  c.set("tune.initial=[-5.0]");
+  c.set("tune.max_evaluations=40");
+  c.set("tune.validation_records=[]");
+  c.set("tune.validation_specimens=[]");
+  const TuneRun run = run_tune(c);
+  EXPECT_FALSE(run.ok());
+  EXPECT_GT(run.result.evaluations, 1);
+  EXPECT_LE(run.result.evaluations, 40);
+  bool named = false;
+  for (const tune::ConstraintValue& k : run.result.optimum.constraints)
+    named = named || (k.name == "least_damping_ratio" && !k.satisfied());
+  EXPECT_TRUE(named);
+}
+
+TEST(Tune, TheRunValidatesOnHeldOutCasesAndItsFragmentReadsBack) {
+  Config c;  // the default: flat, the design targets
+  const TuneRun run = run_tune(c);
+  ASSERT_TRUE(run.ok());
+  EXPECT_LE(run.tuned.objective, run.initial.objective);
+  ASSERT_EQ(run.validation.size(), 5u);  // training, two records, two specimens
+  EXPECT_EQ(run.validation[0].kind, "training");
+  EXPECT_EQ(run.validation[1].kind, "record");
+  EXPECT_EQ(run.validation[3].kind, "specimen");
+  for (const TuneValidationCase& v : run.validation) {
+    EXPECT_TRUE(v.failure.empty()) << v.name << ": " << v.failure;
+    EXPECT_TRUE(std::isfinite(v.j2_initial_pct) && std::isfinite(v.j2_tuned_pct)) << v.name;
+  }
+  // A held-out record gives other J2 than the training record (it is another record).
+  EXPECT_NE(run.validation[1].j2_initial_pct, run.validation[0].j2_initial_pct);
+  // tuned.toml sets the six gains that the tuned design has.
+  Config back;
+  back.merge_text(run.tuned_toml, "tuned.toml");
+  const TvcGains a = back.model().tvc, b = run.tuned_config.model().tvc;
+  EXPECT_EQ(a.kd_fb_per_m, b.kd_fb_per_m);
+  EXPECT_EQ(a.ka_ref_s2_per_m, b.ka_ref_s2_per_m);
+  const TvcDesignTargets t{run.result.x[0], run.result.x[1], run.result.x[2]};
+  EXPECT_EQ(design_tvc(c.model().tables.front(), t).kv_fb_s_per_m, a.kv_fb_s_per_m);
+}
+
+}  // namespace
+}  // namespace shakearray
