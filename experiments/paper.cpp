@@ -1,6 +1,8 @@
 #include "shakearray/experiments/paper.hpp"
 
+#include <chrono>
 #include <cmath>
+#include <optional>
 #include <numbers>
 #include <stdexcept>
 
@@ -12,6 +14,7 @@
 #include "shakearray/core/loop.hpp"
 #include "shakearray/experiments/identify_run.hpp"
 #include "shakearray/experiments/output.hpp"
+#include "shakearray/core/validate.hpp"
 #include "shakearray/identify/synthetic.hpp"
 
 namespace shakearray::paper {
@@ -546,6 +549,63 @@ OnlineSection compute_online_section(const Config& base, const ModelParams& desi
   return os;
 }
 
+namespace {
+
+TunedTvcRow tuned_tvc_row(const Config& c, double fp_hz) {
+  TunedTvcRow r;
+  r.gains = c.model().tvc;
+  const std::vector<double> f = log_frequencies(0.1, 100.0, 2000);  // the compensation section's grid
+  const Config ffc = with(c, {"compensator.name=ffc"});
+  const Curve bare = state_space_curve("bare", "", c.without_specimen(), f);
+  const Curve tvc = state_space_curve("tvc", "", c, f);
+  const Curve realized = state_space_curve("ffc", "", ffc, f);
+  const Curve g15 = state_space_curve("g15", "", with(ffc, {"compensator.force_error=0.15"}), f);
+  for (std::size_t k = 0; k < f.size(); ++k)
+    if (f[k] >= 0.4 && f[k] <= 50.0) r.bare_worst_db = std::max(r.bare_worst_db, std::abs(db(bare.h11[k])));
+  r.h12_tvc_at_fp_db = db_at(f, tvc.h12, fp_hz);
+  r.h12_ffc_at_fp_db = db_at(f, realized.h12, fp_hz);
+  r.h12_gamma15_peak_db = g15.features.h12_peak.db;
+  double least = std::numeric_limits<double>::infinity();
+  for (const auto& p : build_closed_loop(c.model()).loop_poles) least = std::min(least, -p.real() / std::abs(p));
+  r.least_damping_ratio = least;
+  r.j2_tvc_pct = run_simulation(c).metrics.tables[0].acceleration.nrms_error_percent;
+  r.j2_ffc_pct = run_simulation(ffc).metrics.tables[0].acceleration.nrms_error_percent;
+  return r;
+}
+
+}  // namespace
+
+TunedTvcSection compute_tuned_tvc_section(const Config& base) {
+  TunedTvcSection ts;
+  const double fp = base.model().lumped->natural_frequency_hz;
+  std::optional<TuneProblem> problem;
+  try {
+    problem.emplace(base);
+  } catch (const std::exception& e) {
+    ts.failure = e.what();
+    return ts;
+  }
+  const Config::TuneSection& s = problem->section();
+  for (std::size_t i = 0; i < s.objectives.size(); ++i)
+    ts.objective += (i ? " + " : "") + check::format_value(s.weights[i]) + " " + s.objectives[i];
+  ts.algorithm = s.algorithm;
+  ts.parameters = problem->parameters();
+  const auto t0 = std::chrono::steady_clock::now();
+  const tune::OptimizerResult r = tune::minimize(
+      problem->variables(),
+      [&](std::span<const double> x) { return problem->evaluate(base, x, problem->runs_records()); },
+      optimizer_options(s));
+  ts.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  ts.evaluations = r.evaluations;
+  ts.stopped = r.stopped;
+  ts.feasible = r.feasible();
+  ts.x_initial = r.x_initial;
+  ts.x = r.x;
+  ts.designed = tuned_tvc_row(base, fp);
+  ts.tuned = tuned_tvc_row(problem->apply(base, r.x), fp);
+  return ts;
+}
+
 double LabRow::worst_j2_pct() const { return worst_acceleration_nrms_percent(metrics); }
 
 LabSection compute_lab_section(const Config& base) {
@@ -612,6 +672,7 @@ Paper compute_paper(const Config& config) {
     paper.compensation = compute_compensation_section(config, paper.section4);
     paper.online = compute_online_section(config, paper.compensation.fitted);
     paper.lab = compute_lab_section(config);
+    paper.tuned_tvc = compute_tuned_tvc_section(config);
   }
   return paper;
 }

@@ -33,6 +33,7 @@
 #include "shakearray/experiments/iterate_run.hpp"
 #include "shakearray/experiments/online.hpp"
 #include "shakearray/experiments/run.hpp"
+#include "shakearray/experiments/tune_run.hpp"
 #include "shakearray/identify/identify.hpp"
 
 namespace shakearray::paper {
@@ -218,6 +219,30 @@ struct LabSection {
 };
 [[nodiscard]] LabSection compute_lab_section(const Config& base);
 
+/// What a tuned TVC would change in the headline table: `shakearray tune`'s search with
+/// the configuration's [tune] section (by default the flat objective over design_tvc's
+/// three targets), without its validation runs, then the headline's numbers (same grid and
+/// definitions as Headline) and El Centro J2 at the designed and at the tuned TVC. The
+/// designed TVC stays the report's default.
+struct TunedTvcRow {
+  TvcGains gains;
+  double bare_worst_db = 0.0;  // max |20 log10 |H11|| of the bare table, 0.4-50 Hz
+  double h12_tvc_at_fp_db = 0.0, h12_ffc_at_fp_db = 0.0, h12_gamma15_peak_db = 0.0;
+  double least_damping_ratio = 0.0;
+  double j2_tvc_pct = 0.0, j2_ffc_pct = 0.0;  // El Centro, table 1
+};
+struct TunedTvcSection {
+  std::string failure;  // the [tune] section could not be tuned: why (the rows are then empty)
+  std::string algorithm, stopped, objective;
+  int evaluations = 0;
+  double seconds = 0.0;
+  bool feasible = false;
+  std::vector<TuneParameter> parameters;
+  std::vector<double> x_initial, x;
+  TunedTvcRow designed, tuned;
+};
+[[nodiscard]] TunedTvcSection compute_tuned_tvc_section(const Config& base);
+
 /// Everything `shakearray paper` reports.
 struct Paper {
   ModelSummary model;
@@ -227,6 +252,7 @@ struct Paper {
   CompensationSection compensation;
   OnlineSection online;  // with the compensation sections
   LabSection lab;        // with the compensation sections
+  TunedTvcSection tuned_tvc;  // with the compensation sections
 };
 
 /// Refuses (std::invalid_argument) fewer than two tables, a preset compensator or a plant

@@ -756,6 +756,35 @@ double median_band_coherence(const IterateRun& r) {
   return c[c.size() / 2];
 }
 
+std::string write_tuned_tvc_section(const TunedTvcSection& t) {
+  std::string md = "## What a tuned TVC would change\n\n";
+  if (!t.failure.empty()) return md + "Not computed: the configuration's [tune] section was refused (" + t.failure + ").\n\n";
+  md += "The paper gives no TVC gains; ours are designed by pole placement (The model). `shakearray tune` with the "
+        "configuration's [tune] section (objective " + t.objective + ", " + t.algorithm + ", " +
+        std::to_string(t.evaluations) + " evaluations in " + num(t.seconds, "%.2f") + " s, stopped: " + t.stopped +
+        (t.feasible ? "" : ", **no feasible point**") + ") moves";
+  for (std::size_t i = 0; i < t.parameters.size(); ++i)
+    md += std::string(i ? "," : "") + " " + t.parameters[i].name + " from " + num(t.x_initial[i], "%.4g") + " to " +
+          num(t.x[i], "%.4g") + (t.parameters[i].unit.empty() || t.parameters[i].unit == "1" ? "" : " " + t.parameters[i].unit);
+  md += ". The headline's numbers at both (computed as in the headline table; the designed TVC stays the report's "
+        "default):\n\n| | designed TVC | tuned TVC |\n|---|---|---|\n";
+  const TunedTvcRow &a = t.designed, &b = t.tuned;
+  auto row = [&](const std::string& name, double x, double y, const char* unit, const char* fmt) {
+    md += "| " + name + " | " + num(x, fmt) + unit + " | " + num(y, fmt) + unit + " |\n";
+  };
+  row("bare table, worst \\|H11\\| deviation in 0.4-50 Hz", a.bare_worst_db, b.bare_worst_db, " dB", "%.2f");
+  row("H12 at f_p under TVC", a.h12_tvc_at_fp_db, b.h12_tvc_at_fp_db, " dB", "%.2f");
+  row("H12 at f_p under TVC + FFC (realized)", a.h12_ffc_at_fp_db, b.h12_ffc_at_fp_db, " dB", "%.2f");
+  row("H12 peak at gamma = 15 %", a.h12_gamma15_peak_db, b.h12_gamma15_peak_db, " dB", "%.2f");
+  row("least damping ratio of the loop", a.least_damping_ratio, b.least_damping_ratio, "", "%.3f");
+  row("El Centro J2 table 1, TVC", a.j2_tvc_pct, b.j2_tvc_pct, " %", "%.2f");
+  row("El Centro J2 table 1, TVC + FFC", a.j2_ffc_pct, b.j2_ffc_pct, " %", "%.2f");
+  md += "\nFlatness of the bare table is what this tuning asks for; the interaction under TVC, and what FFC removes "
+        "of it, follow from the gains it settles on. `shakearray tune` writes the same search with its validation "
+        "on held-out records and specimens, its convergence and before/after figures.\n\n";
+  return md;
+}
+
 std::string write_lab_section(const LabSection& lab, const StagedOutput& out, bool plots) {
   std::string md = "## What a lab would do next: drive iteration and the online inverse\n\n";
   const IterateRun& it = lab.tvc;
@@ -882,7 +911,7 @@ void write_paper(const Paper& paper, const nlohmann::json& config_json, const St
       "Contents: the model and its TVC; Section 2 (Figures 3-8); Section 4 under TVC (Figures 10, 13, 15); "
       "Sections 3-5, force feedback compensation (Figures 11, 12, 14, 16-20), the headline numbers beside the "
       "paper's, and the three baselines; online identification; what a lab would do next (drive iteration and the "
-      "online inverse).\n\n";
+      "online inverse); what a tuned TVC would change.\n\n";
   md += write_model(paper.model);
   md += write_section2(paper.section2, out, plots);
   md += write_time_section(paper.section4, out, plots);
@@ -890,6 +919,7 @@ void write_paper(const Paper& paper, const nlohmann::json& config_json, const St
     md += write_compensation_section(paper.compensation, paper.section4, out, plots);
     md += write_online_section(paper.online, out, plots);
     md += write_lab_section(paper.lab, out, plots);
+    md += write_tuned_tvc_section(paper.tuned_tvc);
   }
   write_text(out.file("report.md"), md);
   write_text(out.file("config.json"), config_json.dump(2) + "\n");

@@ -5,8 +5,10 @@
 #include <cmath>
 #include <numbers>
 
+#include "shakearray/core/analytic.hpp"
 #include "shakearray/core/loop.hpp"
 #include "shakearray/core/tvc.hpp"
+#include "shakearray/experiments/paper.hpp"
 #include "shakearray/experiments/tune_run.hpp"
 #include "shakearray/tune/loop_measures.hpp"
 #include "shakearray/tune/optimizer.hpp"
@@ -332,6 +334,32 @@ TEST(Tune, TheRunValidatesOnHeldOutCasesAndItsFragmentReadsBack) {
   EXPECT_EQ(a.ka_ref_s2_per_m, b.ka_ref_s2_per_m);
   const TvcDesignTargets t{run.result.x[0], run.result.x[1], run.result.x[2]};
   EXPECT_EQ(design_tvc(c.model().tables.front(), t).kv_fb_s_per_m, a.kv_fb_s_per_m);
+}
+
+}  // namespace
+}  // namespace shakearray
+
+namespace shakearray {
+namespace {
+
+TEST(TunedTvcSection, TheDesignedRowIsTheAnalyticLoopAndTheTunedOneIsWhatTheSearchFound) {
+  const Config c;
+  const paper::TunedTvcSection t = paper::compute_tuned_tvc_section(c);
+  ASSERT_TRUE(t.failure.empty()) << t.failure;
+  ASSERT_TRUE(t.feasible);
+  // H12 at f_p under TVC, at the grid point nearest f_p, against the analytic matrix (eq. 10-11).
+  const std::vector<double> f = log_frequencies(0.1, 100.0, 2000);
+  const double fp = c.model().lumped->natural_frequency_hz;
+  double nearest = f[0];
+  for (double x : f)
+    if (std::abs(x - fp) < std::abs(nearest - fp)) nearest = x;
+  const auto H = analytic::lumped_transfer_matrix(c.model(), {0.0, 2.0 * std::numbers::pi * nearest});
+  EXPECT_NEAR(t.designed.h12_tvc_at_fp_db, 20.0 * std::log10(std::abs(H(1, 0))), 1e-6);
+  // The tuned row holds the gains design_tvc gives for the tuned targets.
+  const TvcDesignTargets targets{t.x[0], t.x[1], t.x[2]};
+  EXPECT_EQ(t.tuned.gains.kd_fb_per_m, design_tvc(c.model().tables.front(), targets).kd_fb_per_m);
+  // What the search asked for: a flatter bare table.
+  EXPECT_LT(t.tuned.bare_worst_db, t.designed.bare_worst_db);
 }
 
 }  // namespace
