@@ -24,3 +24,9 @@ target_link_libraries(example_02_drive_iteration PRIVATE ShakeArray::experiments
 if(SHAKEARRAY_BUILD_TESTS)
   add_test(NAME example_02_drive_iteration COMMAND example_02_drive_iteration)
 endif()
+
+add_executable(example_03_tune 03_tune.cpp)
+target_link_libraries(example_03_tune PRIVATE ShakeArray::experiments)
+if(SHAKEARRAY_BUILD_TESTS)
+  add_test(NAME example_03_tune COMMAND example_03_tune)
+endif()

@@ -26,6 +26,7 @@ cmake --build "$tmp/examples" -j2 >/dev/null
 # A program of one's own finds the shipped data where the prefix holds it.
 SHAKEARRAY_DATA_DIR="$prefix/share/shakearray" "$tmp/examples/example_01_own_compensator" | tail -1
 SHAKEARRAY_DATA_DIR="$prefix/share/shakearray" "$tmp/examples/example_02_drive_iteration" | tail -1
+SHAKEARRAY_DATA_DIR="$prefix/share/shakearray" "$tmp/examples/example_03_tune" | tail -1
 # The installed tool finds its data beside itself (bin/../share/shakearray).
 (cd "$tmp" && "$prefix/bin/shakearray" simulate --no-plots --set simulate.pad_s=0.5 --out "$tmp/run" | tail -1)
 [ -s "$tmp/run/metrics.json" ] || { echo "install_test: the installed tool wrote no metrics.json"; exit 1; }
