@@ -19,8 +19,7 @@ std::size_t edit_distance(std::string_view a, std::string_view b) {
   return row[b.size()];
 }
 
-std::string closest_name(std::string_view name, const std::vector<std::string>& candidates,
-                         std::size_t max_distance) {
+std::string closest_name(std::string_view name, const std::vector<std::string>& candidates, std::size_t max_distance) {
   std::string best;
   std::size_t best_d = max_distance;
   for (const std::string& c : candidates) {

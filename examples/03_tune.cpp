@@ -44,7 +44,8 @@ int main() {
   const sa::Config d;
   const sa::TuneProblem p(d);
   const sa::tune::OptimizerResult t = sa::tune::minimize(
-      p.variables(), [&](std::span<const double> x) { return p.evaluate(d, x, false); }, sa::optimizer_options(p.section()));
+      p.variables(), [&](std::span<const double> x) { return p.evaluate(d, x, false); },
+      sa::optimizer_options(p.section()));
   std::printf("TVC design targets, flat: objective %.4f -> %.4f dB (%d evaluations)\n", t.initial.objective,
               t.optimum.objective, t.evaluations);
 

@@ -150,38 +150,40 @@ void write_tune_outputs(const TuneRun& run, const fs::path& dir, bool plots) {
   md += "| parameter | unit | lower | upper | start | tuned |\n|---|---|---|---|---|---|\n";
   for (std::size_t i = 0; i < run.parameters.size(); ++i) {
     const TuneParameter& p = run.parameters[i];
-    md += "| " + p.name + (p.log_scale ? " (log)" : "") + " | " + p.unit + " | " + num(p.lower) + " | " +
-          num(p.upper) + " | " + num(run.result.x_initial[i], "%.5g") + " | " + num(run.result.x[i], "%.5g") +
-          " |\n";
+    md += "| " + p.name + (p.log_scale ? " (log)" : "") + " | " + p.unit + " | " + num(p.lower) + " | " + num(p.upper) +
+          " | " + num(run.result.x_initial[i], "%.5g") + " | " + num(run.result.x[i], "%.5g") + " |\n";
   }
   const TuneMeasures &a = run.initial, &b = run.tuned;
   md += "\n| measure | start | tuned |\n|---|---|---|\n";
   md += "| objective | " + num(a.objective) + " | " + num(b.objective) + " |\n";
-  md += "| bare \\|H11\\|, RMS deviation [dB] | " + num(a.flat.rms_db, "%.3f") + " | " + num(b.flat.rms_db, "%.3f") + " |\n";
-  md += "| bare \\|H11\\|, worst deviation [dB] | " + num(a.flat.worst_db, "%.3f") + " | " + num(b.flat.worst_db, "%.3f") +
+  md += "| bare \\|H11\\|, RMS deviation [dB] | " + num(a.flat.rms_db, "%.3f") + " | " + num(b.flat.rms_db, "%.3f") +
         " |\n";
+  md += "| bare \\|H11\\|, worst deviation [dB] | " + num(a.flat.worst_db, "%.3f") + " | " +
+        num(b.flat.worst_db, "%.3f") + " |\n";
   md += "| \\|H11\\| with the specimen, worst deviation from the bare table [dB] | " +
         num(a.interaction.h11_deviation_db, "%.2f") + " | " + num(b.interaction.h11_deviation_db, "%.2f") + " |\n";
   md += "| H12 peak [dB] | " + num(a.interaction.h12_peak_db, "%.2f") + " | " + num(b.interaction.h12_peak_db, "%.2f") +
         " |\n";
   md += "| least damping ratio | " + num(a.damping.least_ratio, "%.3f") + " | " + num(b.damping.least_ratio, "%.3f") +
         " |\n";
-  md += "| gain margin [dB] | " + num(a.margins.gain_margin_db, "%.2f") + " | " + num(b.margins.gain_margin_db, "%.2f") +
-        " |\n";
+  md += "| gain margin [dB] | " + num(a.margins.gain_margin_db, "%.2f") + " | " +
+        num(b.margins.gain_margin_db, "%.2f") + " |\n";
   md += "| phase margin [deg] | " + num(a.margins.phase_margin_deg, "%.1f") + " | " +
         num(b.margins.phase_margin_deg, "%.1f") + " |\n";
   md += "| mean worst-table J2 on the training records [%] | " + num(a.mean_j2_pct(), "%.2f") + " | " +
         num(b.mean_j2_pct(), "%.2f") + " |\n";
-  md += "\nConstraints at the optimum:\n\n| constraint | value | limit | satisfied | enforced in the search |\n"
-        "|---|---|---|---|---|\n";
+  md +=
+      "\nConstraints at the optimum:\n\n| constraint | value | limit | satisfied | enforced in the search |\n"
+      "|---|---|---|---|---|\n";
   for (const tune::ConstraintValue& c : run.tuned_checked.constraints)
     md += "| " + c.name + " | " + num(c.value) + " | " + (c.upper ? "<= " : ">= ") + num(c.limit) + " | " +
           (c.satisfied() ? "yes" : "**no**") + " | " +
           (enforced(run, c.name) ? "yes" : "no (the objective runs no records; checked here)") + " |\n";
-  md += "\n## Validation\n\nThe start and the tuned design on the training setup and on cases held out of the "
-        "tuning: a held-out record replaces the training records, a held-out specimen changes the specimen. "
-        "*Overfit* marks a case that got worse while the training objective improved.\n\n"
-        "| case | objective start | objective tuned | J2 start [%] | J2 tuned [%] | |\n|---|---|---|---|---|---|\n";
+  md +=
+      "\n## Validation\n\nThe start and the tuned design on the training setup and on cases held out of the "
+      "tuning: a held-out record replaces the training records, a held-out specimen changes the specimen. "
+      "*Overfit* marks a case that got worse while the training objective improved.\n\n"
+      "| case | objective start | objective tuned | J2 start [%] | J2 tuned [%] | |\n|---|---|---|---|---|---|\n";
   for (const TuneValidationCase& v : run.validation)
     md += "| " + v.name + " | " + num(v.objective_initial) + " | " + num(v.objective_tuned) + " | " +
           num(v.j2_initial_pct, "%.2f") + " | " + num(v.j2_tuned_pct, "%.2f") + " | " +
@@ -215,7 +217,9 @@ void write_tune_outputs(const TuneRun& run, const fs::path& dir, bool plots) {
                                 "H12 before and after tuning (with the specimen)", false, -60.0);
     h12.curves = {{"h12_start", "start"}, {"h12_tuned", "tuned"}};
     draw_bode(h12);
-    md += "\n## Figures\n\n![convergence](fig_tune_convergence.png)\n\n![H11](fig_tune_h11.png)\n\n![H12](fig_tune_h12.png)\n";
+    md +=
+        "\n## "
+        "Figures\n\n![convergence](fig_tune_convergence.png)\n\n![H11](fig_tune_h11.png)\n\n![H12](fig_tune_h12.png)\n";
     if (!c.error_initial.empty()) {
       write_real_csv(dir / "fig_tune_tracking.csv", {"t_s", "error_start", "error_tuned"},
                      {c.t_s, c.error_initial, c.error_tuned});

@@ -193,8 +193,7 @@ TuneProblem::TuneProblem(const Config& config) : config_(config), section_(confi
       design_targets_ = true;
       p.initial = *target_field(targets_now, field);
       p.unit = unit_of(field);
-    } else if (section == "compensator" && entry &&
-               std::find(known.begin(), known.end(), name) != known.end()) {
+    } else if (section == "compensator" && entry && std::find(known.begin(), known.end(), name) != known.end()) {
       compensator_params = true;
       const ParamSpec* ps = nullptr;
       for (const ParamSpec& s : entry->params)
@@ -213,8 +212,9 @@ TuneProblem::TuneProblem(const Config& config) : config_(config), section_(confi
       if (section == "compensator" && !entry)
         msg += " (compensator.name = \"none\": configure the compensator whose parameters are tuned)";
       else
-        msg += " (tunable: tvc.GAIN, tvc_design.TARGET, or a number parameter of the configured compensator; "
-               "`shakearray compensators` lists them)";
+        msg +=
+            " (tunable: tvc.GAIN, tvc_design.TARGET, or a number parameter of the configured compensator; "
+            "`shakearray compensators` lists them)";
       throw ConfigError(msg);
     }
     if (!section_.initial.empty()) p.initial = section_.initial[i];
@@ -227,8 +227,9 @@ TuneProblem::TuneProblem(const Config& config) : config_(config), section_(confi
     params_.push_back(p);
   }
   if (gains && design_targets_)
-    throw ConfigError("tune.parameters mixes tvc gains and tvc_design targets: the targets give all six gains, so "
-                      "tune one or the other");
+    throw ConfigError(
+        "tune.parameters mixes tvc gains and tvc_design targets: the targets give all six gains, so "
+        "tune one or the other");
   // An adaptive compensator is not in the frequency view.
   if (compensator_params && (weight("flat") > 0.0 || weight("interaction") > 0.0)) {
     const auto comp = make_compensator(config, model, config.simulation_options().sample_rate_hz);
@@ -313,11 +314,11 @@ tune::Evaluation TuneProblem::evaluate(const Config& base, std::span<const doubl
   e.constraints.push_back({"least_damping_ratio", m.failure.empty() ? m.damping.least_ratio : kNan,
                            std::max(s.min_damping_ratio, 0.0), false});
   if (s.min_gain_margin_db > 0.0)
-    e.constraints.push_back({"gain_margin_db", m.failure.empty() ? m.margins.gain_margin_db : kNan,
-                             s.min_gain_margin_db, false});
+    e.constraints.push_back(
+        {"gain_margin_db", m.failure.empty() ? m.margins.gain_margin_db : kNan, s.min_gain_margin_db, false});
   if (s.min_phase_margin_deg > 0.0)
-    e.constraints.push_back({"phase_margin_deg", m.failure.empty() ? m.margins.phase_margin_deg : kNan,
-                             s.min_phase_margin_deg, false});
+    e.constraints.push_back(
+        {"phase_margin_deg", m.failure.empty() ? m.margins.phase_margin_deg : kNan, s.min_phase_margin_deg, false});
   if (with_runs && m.failure.empty()) {
     if (!(m.damping.least_ratio > 0.0)) {
       m.failure = "the loop with the specimen is unstable; its runs cannot be made";
@@ -357,7 +358,8 @@ tune::Evaluation TuneProblem::evaluate(const Config& base, std::span<const doubl
     double drive = kNan, stroke = kNan;
     if (m.ran) {
       drive = stroke = 0.0;
-      for (const auto& r : m.records) drive = std::max(drive, r.peak_drive), stroke = std::max(stroke, r.stroke_fraction);
+      for (const auto& r : m.records)
+        drive = std::max(drive, r.peak_drive), stroke = std::max(stroke, r.stroke_fraction);
     }
     if (s.max_peak_drive > 0.0) e.constraints.push_back({"peak_drive", drive, s.max_peak_drive, true});
     if (s.max_stroke_fraction > 0.0) e.constraints.push_back({"stroke_fraction", stroke, s.max_stroke_fraction, true});
@@ -424,8 +426,8 @@ TuneRun run_tune(const Config& config) {
   responses(run.tuned_config, run.curves.f_hz, run.curves.bare_tuned, run.curves.h11_tuned, run.curves.h12_tuned);
   if (run.initial.ran && run.tuned.ran) {
     const auto training = problem.training_cases(config);
-    run.curves.error_initial = acceleration_error(problem.apply(training.front().second, run.result.x_initial),
-                                                  &run.curves.t_s);
+    run.curves.error_initial =
+        acceleration_error(problem.apply(training.front().second, run.result.x_initial), &run.curves.t_s);
     run.curves.error_tuned = acceleration_error(problem.apply(training.front().second, run.result.x), nullptr);
   }
 

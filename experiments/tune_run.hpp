@@ -127,9 +127,9 @@ struct TuneRun {
   Config::TuneSection section;
   std::vector<TuneParameter> parameters;
   tune::OptimizerResult result;
-  TuneMeasures initial, tuned;                   // at the start and the optimum, with the runs
+  TuneMeasures initial, tuned;                      // at the start and the optimum, with the runs
   tune::Evaluation initial_checked, tuned_checked;  // every constraint, the runs' included
-  bool records_in_search = false;                // peak drive and stroke enforced in the search
+  bool records_in_search = false;                   // peak drive and stroke enforced in the search
   std::vector<TuneValidationCase> validation;
   std::string tuned_toml;  // the fragment: [tvc] gains and/or [compensator] keys
   Config initial_config, tuned_config;

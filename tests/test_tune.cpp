@@ -2,8 +2,10 @@
 // against independent answers, the tuning of TVC and of a compensator, and bad input.
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cmath>
 #include <numbers>
+#include <thread>
 
 #include "shakearray/core/analytic.hpp"
 #include "shakearray/core/loop.hpp"
@@ -54,7 +56,7 @@ TEST(Optimizer, ConstrainedAlgorithmsReachTheAnalyticOptimum) {
 }
 
 TEST(Optimizer, AlgorithmsWithoutConstraintsGetThePenaltyAndStayFeasible) {
-  for (const char* algorithm : {"LN_BOBYQA", "LN_SBPLX"}) {
+  for (const char* algorithm : {"LN_BOBYQA", "LN_SBPLX", "GN_DIRECT_L"}) {
     tune::OptimizerOptions o;
     o.algorithm = algorithm;
     o.max_evaluations = 3000;
@@ -88,6 +90,25 @@ TEST(Optimizer, TheBudgetAndTheLogScaleAreKept) {
       },
       l);
   EXPECT_NEAR(g.x[0], 10.0, 1e-3);
+}
+
+TEST(Optimizer, TheTimeBudgetStopsTheSearch) {
+  tune::OptimizerOptions o;
+  o.max_evaluations = 100000;
+  o.max_time_s = 0.05;
+  o.rel_tol = 1e-15;
+  const auto t0 = std::chrono::steady_clock::now();
+  const tune::OptimizerResult r = tune::minimize(
+      kBox,
+      [](std::span<const double> x) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(2));
+        return projection_problem(x);
+      },
+      o);
+  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_EQ(r.stopped, "MAXTIME_REACHED");
+  EXPECT_LT(s, 1.0);
+  EXPECT_LT(r.evaluations, 100);
 }
 
 TEST(Optimizer, AFixedSeedReproducesTheRunExactly) {
@@ -175,7 +196,8 @@ TEST(LoopMeasures, MarginsOfAThirdOrderLoopAreTheTextbookOnes) {
   // |T| = K / 6, so the gain margin is 20 log10(6 / K). valve_margins takes the return
   // ratio L = -T of a one-table loop (u = d + L u).
   const double K = 1.5;
-  const StateSpace L = series(series(first_order(0.0, -K, 0.0), first_order(0.0, 1.0, 1.0)), first_order(0.0, 1.0, 2.0));
+  const StateSpace L =
+      series(series(first_order(0.0, -K, 0.0), first_order(0.0, 1.0, 1.0)), first_order(0.0, 1.0, 2.0));
   const tune::Margins m = tune::valve_margins(L, 0.001, 100.0, 300);
   EXPECT_NEAR(m.gain_margin_db, 20.0 * std::log10(6.0 / K), 1e-6);
   EXPECT_NEAR(m.gain_margin_f_hz, std::sqrt(2.0) / (2.0 * std::numbers::pi), 1e-6);
@@ -199,7 +221,8 @@ TEST(LoopMeasures, MarginsOfAThirdOrderLoopAreTheTextbookOnes) {
 Config six_gains_poor_start() {
   Config c;
   const TvcGains g = c.model().tvc;
-  const double d[] = {g.ka_ref_s2_per_m, g.kv_ref_s_per_m, g.kd_ref_per_m, g.ka_fb_s2_per_m, g.kv_fb_s_per_m, g.kd_fb_per_m};
+  const double d[] = {g.ka_ref_s2_per_m, g.kv_ref_s_per_m, g.kd_ref_per_m,
+                      g.ka_fb_s2_per_m,  g.kv_fb_s_per_m,  g.kd_fb_per_m};
   std::string lo = "tune.lower=[", hi = "tune.upper=[", start = "tune.initial=[";
   for (int i = 0; i < 6; ++i) {
     const double a = 0.2 * d[i], b = 2.0 * d[i];
@@ -207,8 +230,9 @@ Config six_gains_poor_start() {
     hi += (i ? ", " : "") + toml_float(std::max(a, b));
     start += (i ? ", " : "") + toml_float(0.5 * d[i]);
   }
-  c.set("tune.parameters=[\"tvc.ka_ref_s2_per_m\", \"tvc.kv_ref_s_per_m\", \"tvc.kd_ref_per_m\", "
-        "\"tvc.ka_fb_s2_per_m\", \"tvc.kv_fb_s_per_m\", \"tvc.kd_fb_per_m\"]");
+  c.set(
+      "tune.parameters=[\"tvc.ka_ref_s2_per_m\", \"tvc.kv_ref_s_per_m\", \"tvc.kd_ref_per_m\", "
+      "\"tvc.ka_fb_s2_per_m\", \"tvc.kv_fb_s_per_m\", \"tvc.kd_fb_per_m\"]");
   c.set(lo + "]");
   c.set(hi + "]");
   c.set(start + "]");
@@ -249,8 +273,7 @@ TEST(Tune, ATunedDobCutoffLowersJ2BelowTheDefaultDobs) {
   EXPECT_TRUE(p.variables()[0].log_scale);
   EXPECT_EQ(p.variables()[0].initial, 5.0);  // the DOB's default, from its parameter table
   const tune::OptimizerResult r = tune::minimize(
-      p.variables(), [&](std::span<const double> x) { return p.evaluate(c, x, true); },
-      optimizer_options(p.section()));
+      p.variables(), [&](std::span<const double> x) { return p.evaluate(c, x, true); }, optimizer_options(p.section()));
   ASSERT_TRUE(r.feasible()) << r.optimum.failure;
   TuneMeasures def, tuned;
   (void)p.evaluate(c, std::vector<double>{5.0}, true, &def);
@@ -267,7 +290,8 @@ TEST(Tune, BadSectionsAreRefusedWithAClearMessage) {
   };
   std::string m = msg({"compensator.name=\"dob\"", "tune.parameters=[\"compensator.cutof_hz\"]", "tune.lower=[1.0]",
                        "tune.upper=[10.0]"});
-  EXPECT_NE(m.find("unknown parameter 'compensator.cutof_hz', did you mean 'compensator.cutoff_hz'?"), std::string::npos)
+  EXPECT_NE(m.find("unknown parameter 'compensator.cutof_hz', did you mean 'compensator.cutoff_hz'?"),
+            std::string::npos)
       << m;
   m = msg({"tune.parameters=[\"tvc.kd_fb_perm\"]", "tune.lower=[1.0]", "tune.upper=[10.0]"});
   EXPECT_NE(m.find("did you mean 'tvc.kd_fb_per_m'?"), std::string::npos) << m;

@@ -207,7 +207,8 @@ Margins valve_margins(const StateSpace& sys, double f_lo_hz, double f_hi_hz, int
       if ((std::abs(a) - 1.0) * (std::abs(b) - 1.0) <= 0.0 && std::abs(a) != std::abs(b)) {
         const double fc = refine(L, i, f[k], f[k + 1], magnitude_minus_one);
         const double pm = 180.0 - std::abs(std::arg(loop_gains(L, fc)(i))) * 180.0 / std::numbers::pi;
-        if (pm < m.phase_margin_deg) m.phase_margin_deg = pm, m.phase_margin_f_hz = fc, m.phase_margin_table = static_cast<int>(i);
+        if (pm < m.phase_margin_deg)
+          m.phase_margin_deg = pm, m.phase_margin_f_hz = fc, m.phase_margin_table = static_cast<int>(i);
       }
       // Phase crossover: T crosses the negative real axis.
       if (a.imag() * b.imag() <= 0.0 && a.imag() != b.imag() && (a.real() < 0.0 || b.real() < 0.0)) {
@@ -215,7 +216,8 @@ Margins valve_margins(const StateSpace& sys, double f_lo_hz, double f_hi_hz, int
         const std::complex<double> t = loop_gains(L, fc)(i);
         if (t.real() >= 0.0) continue;
         const double gm = std::abs(20.0 * std::log10(std::abs(t)));
-        if (gm < m.gain_margin_db) m.gain_margin_db = gm, m.gain_margin_f_hz = fc, m.gain_margin_table = static_cast<int>(i);
+        if (gm < m.gain_margin_db)
+          m.gain_margin_db = gm, m.gain_margin_f_hz = fc, m.gain_margin_table = static_cast<int>(i);
       }
     }
   return m;

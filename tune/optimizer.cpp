@@ -168,8 +168,8 @@ void OptimizerOptions::validate(const std::string& where) const {
                                   "\" must be a local derivative-free algorithm (LN_...) for AUGLAG");
   }
   if (max_evaluations < 1)
-    throw std::invalid_argument(check::qualified(where, "max_evaluations") + " = " +
-                                std::to_string(max_evaluations) + " must be >= 1 (a budget of zero tunes nothing)");
+    throw std::invalid_argument(check::qualified(where, "max_evaluations") + " = " + std::to_string(max_evaluations) +
+                                " must be >= 1 (a budget of zero tunes nothing)");
   check::non_negative(where, "max_time_s", max_time_s);
   if (!(rel_tol > 0.0 && rel_tol < 1.0)) check::fail(where, "rel_tol", rel_tol, "must be in (0, 1)");
   check::non_negative(where, "penalty_weight", penalty_weight);

@@ -68,9 +68,9 @@ using Objective = std::function<Evaluation(std::span<const double> x)>;
 struct OptimizerOptions {
   std::string algorithm = "LN_COBYLA";
   std::string local_algorithm = "LN_BOBYQA";  // AUGLAG's subproblems
-  int max_evaluations = 200;                   // >= 1
-  double max_time_s = 0.0;                     // 0: none
-  double rel_tol = 1e-4;                       // on u and on f, > 0
+  int max_evaluations = 200;                  // >= 1
+  double max_time_s = 0.0;                    // 0: none
+  double rel_tol = 1e-4;                      // on u and on f, > 0
   bool random_start = false;
   std::uint64_t seed = 1;
   double penalty_weight = 10.0;  // algorithms without constraints
@@ -80,7 +80,7 @@ struct OptimizerOptions {
 };
 
 struct TrajectoryPoint {
-  int evaluation = 0;  // 1-based
+  int evaluation = 0;      // 1-based
   double objective = 0.0;  // as evaluated (NaN for a failure)
   double best = 0.0;       // best feasible objective so far (NaN before the first)
   bool feasible = false;
@@ -91,7 +91,7 @@ struct OptimizerResult {
   Evaluation initial, optimum;  // at the start and at x
   int evaluations = 0;
   std::vector<TrajectoryPoint> trajectory;
-  std::string stopped;    // NLopt's result: "XTOL_REACHED", "MAXEVAL_REACHED", ...
+  std::string stopped;       // NLopt's result: "XTOL_REACHED", "MAXEVAL_REACHED", ...
   bool constrained = false;  // the algorithm took the constraints (else the penalty)
   [[nodiscard]] bool feasible() const noexcept { return optimum.feasible(); }
 };

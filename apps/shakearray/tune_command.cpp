@@ -23,8 +23,7 @@ int run_tune(const CommandLine& cl) {
     std::string violated;
     for (const tune::ConstraintValue& c : run.result.optimum.constraints)
       if (!c.satisfied()) violated += (violated.empty() ? "" : ", ") + c.name;
-    if (!run.result.optimum.failure.empty())
-      violated += (violated.empty() ? "" : "; ") + run.result.optimum.failure;
+    if (!run.result.optimum.failure.empty()) violated += (violated.empty() ? "" : "; ") + run.result.optimum.failure;
     std::fprintf(stderr,
                  "shakearray: error: tune: no feasible point in %d evaluations (violated: %s); the closest is in %s\n",
                  run.result.evaluations, violated.c_str(), out.target().string().c_str());
