@@ -311,6 +311,7 @@ tune::Evaluation TuneProblem::evaluate(const Config& base, std::span<const doubl
     // A candidate whose loop cannot be built (gains design_tvc refuses, non-finite matrices).
     m.failure = ex.what();
   }
+  const bool frequency_failed = !m.failure.empty();
   e.constraints.push_back({"least_damping_ratio", m.failure.empty() ? m.damping.least_ratio : kNan,
                            std::max(s.min_damping_ratio, 0.0), false});
   if (s.min_gain_margin_db > 0.0)
@@ -369,6 +370,9 @@ tune::Evaluation TuneProblem::evaluate(const Config& base, std::span<const doubl
   }
   m.objective = weight("flat") * m.flat_term + weight("interaction") * m.interaction_term +
                 (weight("tracking") > 0.0 ? weight("tracking") * m.tracking_term : 0.0);
+  // Without its runs a tracking objective has no value (the frequency terms alone would
+  // pass for it); a frequency objective keeps its value when only the runs failed.
+  if (frequency_failed || (!m.ran && weight("tracking") > 0.0)) m.objective = kNan;
   e.failure = m.failure;
   e.objective = m.failure.empty() ? m.objective : kNan;
   if (e.failure.empty() && !std::isfinite(e.objective)) e.failure = "the objective is not finite";
