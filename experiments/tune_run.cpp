@@ -208,6 +208,12 @@ TuneProblem::TuneProblem(const Config& config) : config_(config), section_(confi
                           check::format_value(p.upper) + "] must lie within the parameter's limits (" +
                           ps->range.text() + ")");
     } else {
+      if (section == "compensator" && entry)
+        for (const ParamSpec& ps : entry->params)
+          if (ps.name == field)
+            throw ConfigError("tune.parameters: " + name + " is not a number parameter of compensator '" +
+                              spec.name + "' (" + (ps.limits_text().empty() ? "a word or a flag" : ps.limits_text()) +
+                              "): only numbers are tuned");
       std::string msg = "tune.parameters: unknown parameter '" + name + "'" + did_you_mean(name, known);
       if (section == "compensator" && !entry)
         msg += " (compensator.name = \"none\": configure the compensator whose parameters are tuned)";

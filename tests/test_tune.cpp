@@ -295,6 +295,9 @@ TEST(Tune, BadSectionsAreRefusedWithAClearMessage) {
       << m;
   m = msg({"tune.parameters=[\"tvc.kd_fb_perm\"]", "tune.lower=[1.0]", "tune.upper=[10.0]"});
   EXPECT_NE(m.find("did you mean 'tvc.kd_fb_per_m'?"), std::string::npos) << m;
+  m = msg({"compensator.name=\"ffc\"", "tune.parameters=[\"compensator.inverse\"]", "tune.lower=[0.0]",
+           "tune.upper=[1.0]"});
+  EXPECT_NE(m.find("compensator.inverse is not a number parameter of compensator 'ffc'"), std::string::npos) << m;
   m = msg({"tune.max_evaluations=0"});
   EXPECT_NE(m.find("tune.max_evaluations = 0 must be 1 to"), std::string::npos) << m;
   m = msg({"tune.algorithm=\"GN_MAGIC\""});
