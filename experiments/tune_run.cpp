@@ -318,7 +318,7 @@ tune::Evaluation TuneProblem::evaluate(const Config& base, std::span<const doubl
     m.failure = ex.what();
   }
   const bool frequency_failed = !m.failure.empty();
-  e.constraints.push_back({"least_damping_ratio", m.failure.empty() ? m.damping.least_ratio : kNan,
+  e.constraints.push_back({"least_damping_ratio", m.failure.empty() ? m.damping.constraint_value() : kNan,
                            std::max(s.min_damping_ratio, 0.0), false});
   if (s.min_gain_margin_db > 0.0)
     e.constraints.push_back(

@@ -30,7 +30,8 @@
 //   peak_drive, stroke_fraction       <= their maximum, on the training records: only when the
 //                        objective runs them (tracking); else they are evaluated at the start and
 //                        at the optimum and reported, not enforced, and the report says so.
-// An unstable loop has a negative least damping ratio (a continuous constraint); a candidate
+// An unstable loop has a negative least damping ratio, continued below -1 for unstable real
+// poles (tune::Damping::constraint_value): a continuous constraint; a candidate
 // whose runs cannot be made (unstable, diverged, interlock) is a failed, infeasible point.
 
 #include <complex>

@@ -191,6 +191,37 @@ TEST(LoopMeasures, LeastDampingIsThatOfTheWorstPole) {
   EXPECT_NEAR(tune::least_damping(p).least_ratio, -0.2 / std::abs(p(2)), 1e-12);  // unstable: negative
 }
 
+TEST(LoopMeasures, TheStabilityConstraintKeepsFallingPastAnUnstableRealPole) {
+  Eigen::VectorXcd p(2);
+  p << std::complex<double>(-1.0, 10.0), std::complex<double>(0.5, 0.0);
+  const tune::Damping a = tune::least_damping(p);
+  EXPECT_EQ(a.least_ratio, -1.0);
+  EXPECT_NEAR(a.constraint_value(), -1.0 - std::log1p(0.5 / (2.0 * std::numbers::pi)), 1e-15);
+  p(1) = 5.0;
+  EXPECT_LT(tune::least_damping(p).constraint_value(), a.constraint_value());
+  p(1) = -5.0;  // stable: the damping ratio itself
+  EXPECT_NEAR(tune::least_damping(p).constraint_value(), 1.0 / std::sqrt(101.0), 1e-15);
+}
+
+TEST(Tune, ASearchStartedUnstableFindsTheStableDesigns) {
+  // A negative displacement feedback leaves an unstable real pole; the bounds reach the
+  // stable (positive) side.
+  Config c;
+  c.set("tune.parameters=[\"tvc.kd_fb_per_m\"]");
+  c.set("tune.lower=[-10.0]");
+  c.set("tune.upper=[30.0]");
+  c.set("tune.initial=[-5.0]");
+  const TuneProblem p(c);
+  const tune::Evaluation start = p.evaluate(c, std::vector<double>{-5.0}, false);
+  ASSERT_FALSE(start.feasible());
+  EXPECT_LT(start.constraints[0].value, -1.0);
+  const tune::OptimizerResult r = tune::minimize(
+      p.variables(), [&](std::span<const double> x) { return p.evaluate(c, x, false); },
+      optimizer_options(p.section()));
+  EXPECT_TRUE(r.feasible()) << r.optimum.constraints[0].value;
+  EXPECT_GT(r.x[0], 0.0);
+}
+
 TEST(LoopMeasures, MarginsOfAThirdOrderLoopAreTheTextbookOnes) {
   // T(s) = K / (s (s + 1) (s + 2)): the phase crosses -180 deg at w = sqrt 2, where
   // |T| = K / 6, so the gain margin is 20 log10(6 / K). valve_margins takes the return

@@ -135,9 +135,15 @@ Interaction interaction(const BandResponse& loaded, const BandResponse& bare) {
   return out;
 }
 
+double Damping::constraint_value() const noexcept {
+  if (least_ratio > -1.0 || !(spectral_abscissa > 0.0)) return least_ratio;
+  return -1.0 - std::log1p(spectral_abscissa / (2.0 * std::numbers::pi));
+}
+
 Damping least_damping(const Eigen::VectorXcd& poles) {
   Damping out;
   for (const auto& p : poles) {
+    out.spectral_abscissa = std::max(out.spectral_abscissa, std::isfinite(p.real()) ? p.real() : HUGE_VAL);
     const double r = std::abs(p) > 0.0 ? -p.real() / std::abs(p) : 0.0;  // a pole at 0 is marginal
     const double z = std::isfinite(r) ? r : -std::numeric_limits<double>::infinity();
     if (z < out.least_ratio) out.least_ratio = z, out.pole = p;

@@ -68,6 +68,12 @@ struct Interaction {
 struct Damping {
   double least_ratio = std::numeric_limits<double>::infinity();
   std::complex<double> pole;  // the least damped one [rad/s]
+  double spectral_abscissa = -std::numeric_limits<double>::infinity();  // max Re(p) [rad/s]
+  /// What the stability constraint reads: least_ratio, except that every unstable real
+  /// pole has a ratio of -1 whatever its size, so from there on it continues as
+  /// -1 - ln(1 + sigma / (2 pi rad/s)), sigma the largest real part: continuous, and
+  /// lower the more unstable the loop, so that a search started unstable finds its way back.
+  [[nodiscard]] double constraint_value() const noexcept;
 };
 [[nodiscard]] Damping least_damping(const Eigen::VectorXcd& poles);
 
