@@ -172,7 +172,6 @@ ModalEvaluator::ModalEvaluator(const StateSpace& sys) {
   lambda_ = eig.eigenvalues();
   const Eigen::MatrixXcd V = eig.eigenvectors();
   const Eigen::PartialPivLU<Eigen::MatrixXcd> lu(V);
-  rcond_ = lu.rcond();
   CV_ = C_.cast<std::complex<double>>() * V;
   VB_ = lu.solve(B_.cast<std::complex<double>>());
 }
@@ -213,14 +212,6 @@ bool ModalEvaluator::agrees(std::span<const double> f_hz, double tol) const {
 Eigen::MatrixXcd ModalEvaluator::operator()(double f_hz) const {
   Eigen::MatrixXcd H;
   response(f_hz, H);
-  return H;
-}
-
-Eigen::MatrixXcd ModalEvaluator::weighted(double f_hz, const Eigen::MatrixXcd& W) const {
-  const std::complex<double> s(0.0, 2.0 * std::numbers::pi * f_hz);
-  const Eigen::VectorXcd g = (s - lambda_.array()).inverse().matrix();
-  Eigen::MatrixXcd H = D_ * W;
-  H.noalias() += CV_ * (g.asDiagonal() * (VB_ * W));
   return H;
 }
 

@@ -99,8 +99,6 @@ class ModalEvaluator {
   ModalEvaluator() = default;
   explicit ModalEvaluator(const StateSpace& sys);
   [[nodiscard]] Eigen::MatrixXcd operator()(double f_hz) const;
-  /// H(j 2 pi f) W, as FrequencyEvaluator::weighted.
-  [[nodiscard]] Eigen::MatrixXcd weighted(double f_hz, const Eigen::MatrixXcd& W) const;
   /// operator() into H (resized if it is not ny x nu; no allocation when it is).
   void response(double f_hz, Eigen::MatrixXcd& H) const;
   /// The modal factors: H = left() diag(1 / (s - poles())) right() + D.
@@ -108,8 +106,6 @@ class ModalEvaluator {
   [[nodiscard]] const Eigen::MatrixXcd& right() const noexcept { return VB_; }
   /// The eigenvalues [rad/s].
   [[nodiscard]] const Eigen::VectorXcd& poles() const noexcept { return lambda_; }
-  /// The reciprocal condition number of V (LU estimate): near 0, the decomposition is unreliable.
-  [[nodiscard]] double rcond() const noexcept { return rcond_; }
   /// H(j 2 pi f) by a dense LU with partial pivoting of (sI - A) on the balanced system
   /// (what FrequencyEvaluator agrees with to 1e-12 on the Table 1 loop): the check.
   [[nodiscard]] Eigen::MatrixXcd direct(double f_hz) const;
@@ -122,7 +118,6 @@ class ModalEvaluator {
   Eigen::VectorXcd lambda_;
   Eigen::MatrixXcd CV_, VB_, D_;
   Eigen::MatrixXd A_, B_, C_;  // balanced, for direct()
-  double rcond_ = 1.0;
 };
 
 /// Diagonal similarity T = diag(scale) that balances A (LAPACK dgebal, job 'S'):

@@ -67,7 +67,7 @@ struct Interaction {
 
 struct Damping {
   double least_ratio = std::numeric_limits<double>::infinity();
-  std::complex<double> pole;  // the least damped one [rad/s]
+  std::complex<double> pole;                                            // the least damped one [rad/s]
   double spectral_abscissa = -std::numeric_limits<double>::infinity();  // max Re(p) [rad/s]
   /// What the stability constraint reads: least_ratio, except that every unstable real
   /// pole has a ratio of -1 whatever its size, so from there on it continues as

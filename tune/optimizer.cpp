@@ -14,7 +14,7 @@ namespace shakearray::tune {
 double ConstraintValue::violation() const noexcept {
   if (!std::isfinite(value)) return 1.0;
   const double s = limit != 0.0 ? std::abs(limit) : 1.0;
-  return upper ? (value - limit) / s : (limit - value) / s;
+  return std::clamp(upper ? (value - limit) / s : (limit - value) / s, -1e6, 1e6);
 }
 
 bool Evaluation::feasible() const noexcept {

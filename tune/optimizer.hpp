@@ -18,8 +18,10 @@
 //   - algorithms that take inequality constraints (LN_COBYLA, GN_ISRES, AUGLAG) get them
 //     as such; the others (LN_BOBYQA, LN_SBPLX, GN_DIRECT_L, ...) minimize the penalized
 //     f + penalty_weight (1 + |f_0|) sum max(v, 0), f_0 the start's objective;
-//   - a failed candidate's objective is twice the largest finite objective seen so far
-//     (1 + |f_0| if none): finite, worse than anything seen, and the same in every run.
+//   - a failed candidate's objective is 2 |f_max| + 1 + |f_0|, f_max the largest finite
+//     objective seen so far (1 + |f_0| if none): finite, worse than anything seen, and the
+//     same in every run; a violation is held within +-1e6 (an infinite value would stall
+//     the algorithm's model).
 // The result is the best point evaluated, whatever NLopt returns: the feasible point of
 // least objective, or, if none was feasible, the one of least total violation.
 //
