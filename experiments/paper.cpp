@@ -16,6 +16,7 @@
 #include "shakearray/experiments/output.hpp"
 #include "shakearray/core/validate.hpp"
 #include "shakearray/identify/synthetic.hpp"
+#include "shakearray/tune/loop_measures.hpp"
 
 namespace shakearray::paper {
 
@@ -565,9 +566,7 @@ TunedTvcRow tuned_tvc_row(const Config& c, double fp_hz) {
   r.h12_tvc_at_fp_db = db_at(f, tvc.h12, fp_hz);
   r.h12_ffc_at_fp_db = db_at(f, realized.h12, fp_hz);
   r.h12_gamma15_peak_db = g15.features.h12_peak.db;
-  double least = std::numeric_limits<double>::infinity();
-  for (const auto& p : build_closed_loop(c.model()).loop_poles) least = std::min(least, -p.real() / std::abs(p));
-  r.least_damping_ratio = least;
+  r.least_damping_ratio = tune::least_damping(build_closed_loop(c.model()).loop_poles).least_ratio;
   r.j2_tvc_pct = run_simulation(c).metrics.tables[0].acceleration.nrms_error_percent;
   r.j2_ffc_pct = run_simulation(ffc).metrics.tables[0].acceleration.nrms_error_percent;
   return r;

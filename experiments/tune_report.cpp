@@ -1,6 +1,7 @@
 #include "shakearray/experiments/tune_report.hpp"
 
 #include <cmath>
+#include <numbers>
 
 #include "shakearray/experiments/figures.hpp"
 #include "shakearray/experiments/output.hpp"
@@ -36,7 +37,7 @@ nlohmann::json measures_json(const TuneMeasures& m) {
                       {"h12_peak_f_hz", number(m.interaction.h12_peak_f_hz)},
                       {"term", number(m.interaction_term)}};
   j["least_damping_ratio"] = number(m.damping.least_ratio);
-  j["least_damped_pole_hz"] = number(std::abs(m.damping.pole) / (2.0 * 3.141592653589793));
+  j["least_damped_pole_hz"] = number(std::abs(m.damping.pole) / (2.0 * std::numbers::pi));
   j["gain_margin_db"] = number(m.margins.gain_margin_db);
   j["gain_margin_f_hz"] = number(m.margins.gain_margin_f_hz);
   j["phase_margin_deg"] = number(m.margins.phase_margin_deg);

@@ -160,7 +160,7 @@ double TuneProblem::weight(const std::string& objective) const noexcept {
   return w;
 }
 
-TuneProblem::TuneProblem(const Config& config) : config_(config), section_(config.tune_section()) {
+TuneProblem::TuneProblem(const Config& config) : section_(config.tune_section()) {
   optimizer_options(section_).validate("tune");
   const Config::CompensatorSpec spec = config.compensator_spec();
   const ModelParams model = config.model();
@@ -211,8 +211,8 @@ TuneProblem::TuneProblem(const Config& config) : config_(config), section_(confi
       if (section == "compensator" && entry)
         for (const ParamSpec& ps : entry->params)
           if (ps.name == field)
-            throw ConfigError("tune.parameters: " + name + " is not a number parameter of compensator '" +
-                              spec.name + "' (" + (ps.limits_text().empty() ? "a word or a flag" : ps.limits_text()) +
+            throw ConfigError("tune.parameters: " + name + " is not a number parameter of compensator '" + spec.name +
+                              "' (" + (ps.limits_text().empty() ? "a word or a flag" : ps.limits_text()) +
                               "): only numbers are tuned");
       std::string msg = "tune.parameters: unknown parameter '" + name + "'" + did_you_mean(name, known);
       if (section == "compensator" && !entry)
@@ -401,32 +401,39 @@ TuneRun run_tune(const Config& config) {
   run.initial_config = problem.apply(config, run.result.x_initial);
   run.tuned_config = problem.apply(config, run.result.x);
 
-  // Validation: the training setup, each held-out record alone, each held-out specimen.
-  std::vector<std::tuple<std::string, std::string, Config>> cases;
-  cases.emplace_back("training", "training", config);
-  for (const std::string& r : run.section.validation_records) {
-    Config c = config;
-    c.set("tune.records=[]");
-    cases.emplace_back("record: " + r, "record", with_case(c, r, "tune.validation_records", {"simulate"}));
-  }
-  for (const std::string& sp : run.section.validation_specimens)
-    cases.emplace_back("specimen: " + sp, "specimen", with_case(config, sp, "tune.validation_specimens", {"specimen"}));
+  // Validation: the training setup (the start and optimum evaluations above), each
+  // held-out record alone, each held-out specimen.
   const bool training_improved = run.tuned.objective < run.initial.objective;
-  for (const auto& [name, kind, base] : cases) {
+  auto add_case = [&](std::string name, std::string kind, const TuneMeasures& m0, const tune::Evaluation& e0,
+                      const TuneMeasures& m1, const tune::Evaluation& e1) {
     TuneValidationCase v;
-    v.name = name;
-    v.kind = kind;
-    TuneMeasures m0, m1;
-    const tune::Evaluation e0 = problem.evaluate(base, run.result.x_initial, true, &m0);
-    const tune::Evaluation e1 = problem.evaluate(base, run.result.x, true, &m1);
+    v.name = std::move(name);
+    v.kind = std::move(kind);
     v.objective_initial = m0.objective;
     v.objective_tuned = m1.objective;
     v.j2_initial_pct = m0.mean_j2_pct();
     v.j2_tuned_pct = m1.mean_j2_pct();
     if (!e0.failure.empty()) v.failure = "initial: " + e0.failure;
     if (!e1.failure.empty()) v.failure += (v.failure.empty() ? "" : "; ") + std::string("tuned: ") + e1.failure;
-    v.overfit = kind != "training" && training_improved && v.failure.empty() && v.objective_tuned > v.objective_initial;
+    v.overfit =
+        v.kind != "training" && training_improved && v.failure.empty() && v.objective_tuned > v.objective_initial;
     run.validation.push_back(v);
+  };
+  add_case("training", "training", run.initial, run.initial_checked, run.tuned, run.tuned_checked);
+  std::vector<std::tuple<std::string, std::string, Config>> held_out;
+  for (const std::string& r : run.section.validation_records) {
+    Config c = config;
+    c.set("tune.records=[]");
+    held_out.emplace_back("record: " + r, "record", with_case(c, r, "tune.validation_records", {"simulate"}));
+  }
+  for (const std::string& sp : run.section.validation_specimens)
+    held_out.emplace_back("specimen: " + sp, "specimen",
+                          with_case(config, sp, "tune.validation_specimens", {"specimen"}));
+  for (const auto& [name, kind, base] : held_out) {
+    TuneMeasures m0, m1;
+    const tune::Evaluation e0 = problem.evaluate(base, run.result.x_initial, true, &m0);
+    const tune::Evaluation e1 = problem.evaluate(base, run.result.x, true, &m1);
+    add_case(name, kind, m0, e0, m1, e1);
   }
 
   // The figures' data.

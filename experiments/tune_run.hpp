@@ -93,13 +93,11 @@ class TuneProblem {
   /// the tracking objective), as the search does when the objective tracks.
   [[nodiscard]] tune::Evaluation evaluate(const Config& base, std::span<const double> x, bool with_runs,
                                           TuneMeasures* measures = nullptr) const;
-  [[nodiscard]] const Config& config() const noexcept { return config_; }
   /// The training records: the configuration with each tune.records entry's assignments
   /// (one for the configured simulate.record if none).
   [[nodiscard]] std::vector<std::pair<std::string, Config>> training_cases(const Config& base) const;
 
  private:
-  Config config_;
   Config::TuneSection section_;
   std::vector<TuneParameter> params_;
   bool design_targets_ = false;

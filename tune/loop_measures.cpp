@@ -6,18 +6,8 @@
 
 #include "shakearray/core/plant.hpp"
 #include "shakearray/core/tvc.hpp"
-#include "shakearray/core/validate.hpp"
 
 namespace shakearray::tune {
-
-void Band::validate(const std::string& where) const {
-  check::positive(where, "band_lo_hz", lo_hz);
-  check::finite(where, "band_hi_hz", hi_hz);
-  if (!(hi_hz > lo_hz)) check::fail(where, "band_hi_hz", hi_hz, "must be > band_lo_hz = " + check::format_value(lo_hz));
-  if (points < 2 || points > 100000)
-    throw std::invalid_argument(check::qualified(where, "band_points") + " = " + std::to_string(points) +
-                                " must be 2 to 100000");
-}
 
 namespace {
 double db(std::complex<double> h) { return 20.0 * std::log10(std::abs(h)); }
