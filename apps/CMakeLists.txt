@@ -1,6 +1,7 @@
 # The command-line tool: it parses, calls the libraries and writes.
 add_executable(shakearray
   shakearray/main.cpp
+  shakearray/bench_command.cpp
   shakearray/freq_command.cpp
   shakearray/identify_command.cpp
   shakearray/iterate_command.cpp

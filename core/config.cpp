@@ -402,6 +402,8 @@ ModelParams Config::model() const {
   p.tvc.ka_fb_s2_per_m = c.number("tvc.ka_fb_s2_per_m");
   p.tvc.kv_fb_s_per_m = c.number("tvc.kv_fb_s_per_m");
   p.tvc.kd_fb_per_m = c.number("tvc.kd_fb_per_m");
+  p.compensator_sensor_errors.acceleration = c.number("sensors.compensator_acceleration_error");
+  p.compensator_sensor_errors.force = c.number("sensors.compensator_force_error");
 
   const std::string model = c.text("specimen.model");
   // Keys of one specimen model set for another would be ignored: refused, naming them.
@@ -995,7 +997,9 @@ nlohmann::json Config::resolved_json() const {
     }
   sim["record_resolved_path"] = record_spec().path.string();
   j["simulate"] = sim;
-  j["sensors"] = {{"measured", measured_signals()}};
+  j["sensors"] = {{"measured", measured_signals()},
+                  {"compensator_acceleration_error", impl_->number("sensors.compensator_acceleration_error")},
+                  {"compensator_force_error", impl_->number("sensors.compensator_force_error")}};
   const CompensatorSpec comp = compensator_spec();
   nlohmann::json cj = {{"name", comp.name}};
   for (const auto& kv : comp.params) std::visit([&](const auto& x) { cj[kv.first] = x; }, kv.second);

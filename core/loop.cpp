@@ -62,7 +62,7 @@ StateSpace controller_with(const LoopSignalLayout& L, const StateSpace& plant, c
 StateSpace feedback_loop(const ModelParams& params, const StateSpace* compensator) {
   params.validate();
   const StateSpace plant = plant_state_space(params);
-  const LoopSignalLayout layout = loop_signal_layout(params.n_tables(), params.tvc);
+  const LoopSignalLayout layout = loop_signal_layout(params.n_tables(), params.tvc, params.compensator_sensor_errors);
   return close_loop(plant, controller_with(layout, plant, compensator), layout.measured_outputs);
 }
 
@@ -85,7 +85,7 @@ StateSpace valve_return_ratio(const ModelParams& params, const StateSpace* compe
   params.validate();
   const int N = params.n_tables();
   const StateSpace plant = plant_state_space(params);
-  const LoopSignalLayout layout = loop_signal_layout(N, params.tvc);
+  const LoopSignalLayout layout = loop_signal_layout(N, params.tvc, params.compensator_sensor_errors);
   const StateSpace c = controller_with(layout, plant, compensator);
   // The controller's measurement inputs only (the references are at zero).
   const Eigen::Index nr = layout.from_reference.cols(), nm = layout.from_measurement.cols();

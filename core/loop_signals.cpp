@@ -28,7 +28,7 @@ Eigen::MatrixXd LoopSignalLayout::measurement_matrix(const StateSpace& plant) co
   return C;
 }
 
-LoopSignalLayout loop_signal_layout(int N, const TvcGains& gains) {
+LoopSignalLayout loop_signal_layout(int N, const TvcGains& gains, const CompensatorSensorErrors& errors) {
   LoopSignalLayout L;
   L.n_tables = N;
   const Eigen::Index nr = kReferencesPerTable * N, nm = kMeasurementsPerTable * N, ns = kLoopSignalsPerTable * N;
@@ -50,7 +50,12 @@ LoopSignalLayout loop_signal_layout(int N, const TvcGains& gains) {
     L.from_reference(row(i, LoopSignal::kReferenceAcceleration), reference_index(i, 0)) = 1.0;
     L.from_reference(row(i, LoopSignal::kReferenceVelocity), reference_index(i, 1)) = 1.0;
     L.from_reference(row(i, LoopSignal::kReferenceDisplacement), reference_index(i, 2)) = 1.0;
-    for (LoopSignal s : kMeasuredSignals) L.from_measurement(row(i, s), measurement_index(i, s)) = 1.0;
+    for (LoopSignal s : kMeasuredSignals) {
+      const double error = s == LoopSignal::kMeasuredAcceleration                                ? errors.acceleration
+                           : s == LoopSignal::kMeasuredDeltaP || s == LoopSignal::kMeasuredForce ? errors.force
+                                                                                                  : 0.0;
+      L.from_measurement(row(i, s), measurement_index(i, s)) = 1.0 - error;
+    }
     L.from_reference.row(row(i, LoopSignal::kTvcDrive)) = L.tvc_reference.row(i);
     L.from_measurement.row(row(i, LoopSignal::kTvcDrive)) = -L.tvc_feedback.row(i);
   }

@@ -49,6 +49,10 @@ struct LoopSignalLayout {
   [[nodiscard]] Eigen::MatrixXd measurement_matrix(const StateSpace& plant) const;
 };
 
-[[nodiscard]] LoopSignalLayout loop_signal_layout(int n_tables, const TvcGains& gains);
+/// The layout of `n_tables` tables under TVC `gains`; a compensator's measured
+/// acceleration reads (1 - errors.acceleration) a_m, its delta-P and force (1 - errors.force)
+/// times theirs (ModelParams::compensator_sensor_errors). TVC's own feedback reads m exact.
+[[nodiscard]] LoopSignalLayout loop_signal_layout(int n_tables, const TvcGains& gains,
+                                                  const CompensatorSensorErrors& errors = {});
 
 }  // namespace shakearray

@@ -18,6 +18,11 @@ struct ModelParams {
   /// `lumped->to_specimen()`); the analytic transfer matrices need it.
   std::optional<LumpedSpecimen> lumped = LumpedSpecimen{};
   TvcGains tvc;
+  /// Gain errors of the signals every compensator reads (not TVC's feedback, which reads
+  /// its sensors exact, as in the paper's eq. 15): a compensator sees (1 - alpha) a_m for
+  /// the measured acceleration and (1 - gamma) times the measured delta-P and force, the
+  /// convention of FFC's own acceleration_error and force_error. 0 by default.
+  CompensatorSensorErrors compensator_sensor_errors;
 
   [[nodiscard]] int n_tables() const noexcept { return static_cast<int>(tables.size()); }
   /// Throws std::invalid_argument naming the first bad parameter.
@@ -27,6 +32,7 @@ struct ModelParams {
     if (lumped) lumped->validate(n_tables());
     specimen.validate(n_tables());
     tvc.validate("tvc");
+    compensator_sensor_errors.validate("sensors");
   }
 };
 

@@ -45,4 +45,9 @@ void TvcGains::validate(const std::string& where) const {
   check::finite(where, "kd_fb_per_m", kd_fb_per_m);
 }
 
+void CompensatorSensorErrors::validate(const std::string& where) const {
+  check::half_open(where, "compensator_acceleration_error", acceleration, -0.99, 0.99);
+  check::half_open(where, "compensator_force_error", force, -0.99, 0.99);
+}
+
 }  // namespace shakearray

@@ -68,4 +68,12 @@ struct TvcGains {
   void validate(const std::string& where) const;
 };
 
+/// Relative gain errors of the measured signals a compensator reads (ModelParams):
+/// alpha of the acceleration, gamma of delta-P and force; each in [-0.99, 0.99).
+struct CompensatorSensorErrors {
+  double acceleration = 0.0;
+  double force = 0.0;
+  void validate(const std::string& where) const;
+};
+
 }  // namespace shakearray

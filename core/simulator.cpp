@@ -36,7 +36,7 @@ Simulator::Simulator(const ModelParams& params, const SimulationOptions& options
   before_ = plant_terms(params_, &C_meas_, &C_log_, &A_, &B_);
   balance_ = balancing_scale(A_);
   const Eigen::Index nx = A_.rows();
-  const LoopSignalLayout layout = loop_signal_layout(N, params_.tvc);
+  const LoopSignalLayout layout = loop_signal_layout(N, params_.tvc, params_.compensator_sensor_errors);
   K_ref_ = layout.tvc_reference;
   K_fb_ = layout.tvc_feedback;
   S_ref_ = layout.from_reference;

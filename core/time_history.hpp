@@ -45,6 +45,14 @@ class TimeHistorySink final : public RunSink {
   TimeHistory* log_;
 };
 
+/// Receives a run's rows and keeps none: for a run whose metrics are all that is wanted
+/// (run_simulation computes them as the rows come).
+class DiscardSink final : public RunSink {
+ public:
+  void begin(const std::vector<std::string>&, double, int, std::size_t) override {}
+  void write(const double*, std::size_t) override {}
+};
+
 /// Passes every call on to each of several sinks, in order.
 class TeeSink final : public RunSink {
  public:

@@ -1,4 +1,9 @@
 # Runs built from a configuration, the paper's sections (computed), and their writers.
+# The built-in benchmark suite is compiled in from configs/suite_default.toml.
+set(suite_toml "${PROJECT_SOURCE_DIR}/configs/suite_default.toml")
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS "${suite_toml}")
+file(READ "${suite_toml}" SHAKEARRAY_SUITE_TOML)
+configure_file(suite_default.cpp.in "${CMAKE_CURRENT_BINARY_DIR}/suite_default.cpp" @ONLY)
 add_library(shakearray_experiments STATIC
   conformance.cpp
   figures.cpp
@@ -10,9 +15,13 @@ add_library(shakearray_experiments STATIC
   paper.cpp
   paper_report.cpp
   run.cpp
+  suite.cpp
+  suite_report.cpp
   tune_report.cpp
-  tune_run.cpp)
+  tune_run.cpp
+  "${CMAKE_CURRENT_BINARY_DIR}/suite_default.cpp")
 shakearray_library(shakearray_experiments experiments)
 find_package(Threads REQUIRED)
-target_link_libraries(shakearray_experiments PUBLIC shakearray_compensators shakearray_identify shakearray_iterate shakearray_tune Threads::Threads)
+target_link_libraries(shakearray_experiments PUBLIC shakearray_compensators shakearray_identify shakearray_iterate shakearray_tune Threads::Threads
+  PRIVATE tomlplusplus::tomlplusplus)
 target_compile_definitions(shakearray_experiments PRIVATE SHAKEARRAY_DEFAULT_PYTHON="${SHAKEARRAY_PYTHON}")

@@ -134,7 +134,44 @@ SimulationRun run_simulation(const Config& config, RunSink* sink) {
                         sink);
 }
 
+namespace {
+SimulationRun run_simulation(const Config& config, std::unique_ptr<Compensator> compensator, RunSink* sink,
+                             ReferenceCache* cache);
+}  // namespace
+
 SimulationRun run_simulation(const Config& config, std::unique_ptr<Compensator> compensator, RunSink* sink) {
+  return run_simulation(config, std::move(compensator), sink, nullptr);
+}
+
+SimulationRun run_simulation(const Config& config, RunSink& sink, ReferenceCache& cache) {
+  if (!config.drive_file().empty())
+    throw std::invalid_argument("simulate.drive: a run with shared references takes no drive file");
+  return run_simulation(config, make_compensator(config, config.model(), config.simulation_options().sample_rate_hz),
+                        &sink, &cache);
+}
+
+std::shared_ptr<const ReferenceCache::Entry> ReferenceCache::get(const RecordSpec& spec,
+                                                                 const MotionProcessing& processing, double fs) {
+  char numbers[160];
+  std::snprintf(numbers, sizeof numbers, "|%.17g|%.17g|%.17g|%.17g|%.17g|%d|%.17g", spec.dt_s,
+                processing.amplitude_scale, processing.time_scale, processing.taper_s, processing.pad_s,
+                processing.baseline_correction ? 1 : 0, fs);
+  const std::string key = spec.path.string() + "|" + spec.format + "|" + spec.unit + "|" +
+                          (spec.unit_from_user ? "1" : "0") + "|" + spec.column + numbers;
+  const std::lock_guard<std::mutex> lock(mutex_);
+  if (const auto it = entries_.find(key); it != entries_.end()) return it->second;
+  auto e = std::make_shared<Entry>();
+  e->record = load_record(spec);
+  check_record_step(e->record, processing);
+  e->reference = prepare_reference(e->record, processing, fs);
+  e->summary = summarize(e->reference);
+  entries_.emplace(key, e);
+  return e;
+}
+
+namespace {
+SimulationRun run_simulation(const Config& config, std::unique_ptr<Compensator> compensator, RunSink* sink,
+                             ReferenceCache* cache) {
   const ModelParams params = config.model();
   const std::optional<Config::PlantChange> change = config.plant_change();
   const SimulationOptions options = config.simulation_options();
@@ -142,8 +179,14 @@ SimulationRun run_simulation(const Config& config, std::unique_ptr<Compensator> 
   const Config::OutputOptions output = config.simulation_output();
   const std::filesystem::path drive_file = config.drive_file();
   SimulationRun run;
-  run.record = load_record(config.record_spec());
-  check_record_step(run.record, processing);
+  std::shared_ptr<const ReferenceCache::Entry> shared;
+  if (cache) {
+    shared = cache->get(config.record_spec(), processing, options.sample_rate_hz);
+    run.record = shared->record;
+  } else {
+    run.record = load_record(config.record_spec());
+    check_record_step(run.record, processing);
+  }
   const std::size_t samples = reference_samples(run.record, processing, options.sample_rate_hz);
   // Budgets before anything is allocated or built.
   if (sink)
@@ -175,6 +218,11 @@ SimulationRun run_simulation(const Config& config, std::unique_ptr<Compensator> 
     TeeSink all({&metrics, sink ? sink : static_cast<RunSink*>(&keep)});
     RetargetSink retarget(std::span<const Reference>(&run.reference, 1), all);
     run.report = sim.run(drive, retarget);
+  } else if (shared) {
+    run.reference_summary = shared->summary;
+    check_table_limits(run.reference_summary, t.stroke_m, t.max_velocity_m_s());
+    TeeSink all({&metrics, sink});
+    run.report = sim.run(std::span<const Reference>(&shared->reference, 1), all);
   } else if (sink) {
     ReferenceStream stream(run.record, processing, options.sample_rate_hz);
     run.reference_summary = stream.summary();
@@ -194,6 +242,7 @@ SimulationRun run_simulation(const Config& config, std::unique_ptr<Compensator> 
   if (const Compensator* c = sim.compensator()) run.estimates = c->estimates();
   return run;
 }
+}  // namespace
 
 void check_stream_budget(std::size_t samples, int n_tables, double sample_rate_hz, int log_decimation) {
   const double work = static_cast<double>(samples) * static_cast<double>(n_tables);

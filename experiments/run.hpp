@@ -4,7 +4,9 @@
 // program (the CLI, tests, examples, the Python module) calls these; none rebuilds them.
 
 #include <cstdint>
+#include <map>
 #include <memory>
+#include <mutex>
 #include <nlohmann/json.hpp>
 #include <string>
 
@@ -97,6 +99,25 @@ void check_run_budget(std::size_t samples, int n_tables, double sample_rate_hz, 
 inline constexpr double kRunWorkBudget = 5e9, kCsvBudgetBytes = 16.0 * 1073741824.0;
 void check_stream_budget(std::size_t samples, int n_tables, double sample_rate_hz, int log_decimation);
 
+/// Records prepared once and shared by the runs of one process that use them (a suite's
+/// runs on a few records): the loaded record and its references (prepare_reference), keyed
+/// by the record, its processing and the rate. Thread-safe; an entry is prepared once, by
+/// the first run that asks for it, while the others wait.
+class ReferenceCache {
+ public:
+  struct Entry {
+    GroundMotion record;
+    Reference reference;
+    ReferenceSummary summary;
+  };
+  [[nodiscard]] std::shared_ptr<const Entry> get(const RecordSpec& spec, const MotionProcessing& processing,
+                                                 double sample_rate_hz);
+
+ private:
+  std::mutex mutex_;
+  std::map<std::string, std::shared_ptr<const Entry>> entries_;
+};
+
 /// Loads and prepares the record, checks it against the table's stroke and velocity
 /// (LimitError), refuses a run beyond the memory budget before allocating it, refuses an
 /// unstable loop (continuous, then digital), runs the loop with the configured compensator
@@ -113,6 +134,10 @@ void check_stream_budget(std::size_t samples, int n_tables, double sample_rate_h
 /// built on a model the configuration does not hold (the paper's fit-built FFC).
 [[nodiscard]] SimulationRun run_simulation(const Config& config, std::unique_ptr<Compensator> compensator,
                                            RunSink* sink = nullptr);
+/// The run to a sink with the record and its references from `cache` (prepared there once
+/// for every run that shares them) rather than streamed: for many runs on a few records.
+/// No drive file (simulate.drive) is taken here.
+[[nodiscard]] SimulationRun run_simulation(const Config& config, RunSink& sink, ReferenceCache& cache);
 
 /// How measure_frf excites the loop.
 struct FrfMeasurementOptions {

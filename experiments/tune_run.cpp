@@ -85,13 +85,6 @@ Config with_case(const Config& base, const std::string& list, const std::string&
   return c;
 }
 
-// Receives a run's rows and keeps none (the metrics are computed by run_simulation).
-class DiscardSink final : public RunSink {
- public:
-  void begin(const std::vector<std::string>&, double, int, std::size_t) override {}
-  void write(const double*, std::size_t) override {}
-};
-
 constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
 
 // H11 bare, H11 and H12 of a configuration on f (TVC alone under an adaptive compensator).

@@ -24,6 +24,8 @@ add_executable(shakearray_tests
   test_fit_built.cpp
   test_online.cpp
   test_iterate.cpp
+  test_suite.cpp
+  test_bench_cli.cpp
   test_tune.cpp)
 target_link_libraries(shakearray_tests PRIVATE shakearray_experiments shakearray_fuzz_entries GTest::gtest_main shakearray_warnings
   PkgConfig::MATIO)

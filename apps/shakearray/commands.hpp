@@ -18,6 +18,11 @@ struct CommandLine {
   std::filesystem::path out;
   std::optional<std::filesystem::path> export_state_space;  // freq only
   bool plots = true;
+  // bench only
+  std::string suite;               // --suite FILE or "default"
+  int jobs = 0;                    // --jobs N (0: every core)
+  std::string shard;               // --shard k/n
+  std::vector<std::string> operands;  // after the subcommand: "merge" and its folders
 };
 
 /// Where a run that did not finish well (diverged, tripped, did not converge) writes what
@@ -38,5 +43,6 @@ int run_simulate(const CommandLine& cl);
 int run_identify(const CommandLine& cl);
 int run_iterate(const CommandLine& cl);
 int run_tune(const CommandLine& cl);
+int run_bench(const CommandLine& cl);
 
 }  // namespace shakearray::app

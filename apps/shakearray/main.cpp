@@ -30,6 +30,9 @@ constexpr const char* kUsage =
     "  tune      NLopt tuning of TVC and compensator parameters ([tune]): DIR/tuned.toml,\n"
     "            tune.json, trajectory.csv, report.md, PNGs (default DIR: tune_out); exit 3 if no\n"
     "            feasible point was found (into DIR.failed)\n"
+    "  bench     the robustness suite (--suite FILE|default): DIR/results.csv, summary.md,\n"
+    "            heatmaps, box plots (default DIR: bench_out); parallel (--jobs), resumable (run\n"
+    "            again), shardable (--shard k/n); `bench merge DIR... --out DIR` joins shards\n"
     "  compensators  list every registered compensator with its parameters, units, defaults\n"
     "\n"
     "options:\n"
@@ -38,6 +41,9 @@ constexpr const char* kUsage =
     "  --out DIR                   output folder; written only when complete\n"
     "  --export-state-space FILE   (freq) write A, B, C, D with named, unit-carrying signals as JSON\n"
     "  --no-plots                  skip the PNG figures (no python needed)\n"
+    "  --suite FILE|default        (bench) the suite to run\n"
+    "  --jobs N                    (bench) worker threads (default: every core)\n"
+    "  --shard k/n                 (bench) run the k-th of n interleaved parts of the suite\n"
     "  --print-default-config      print the built-in default configuration and exit\n";
 
 struct UsageError : std::runtime_error {
@@ -63,10 +69,28 @@ shakearray::app::CommandLine parse(int argc, char** argv) {
       cl.export_state_space = value(a);
     else if (a == "--no-plots")
       cl.plots = false;
+    else if (a == "--suite")
+      cl.suite = value(a);
+    else if (a == "--shard")
+      cl.shard = value(a);
+    else if (a == "--jobs") {
+      const std::string v = value(a);
+      std::size_t used = 0;
+      int n = 0;
+      try {
+        n = std::stoi(v, &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      if (used != v.size() || n < 1 || n > 1024) throw UsageError("--jobs '" + v + "' must be a whole number in [1, 1024]");
+      cl.jobs = n;
+    }
     else if (a.starts_with("--"))
       throw UsageError("unknown option '" + std::string(a) + "'");
     else if (cl.subcommand.empty())
       cl.subcommand = a;
+    else if (cl.subcommand == "bench")
+      cl.operands.emplace_back(a);
     else
       throw UsageError("unexpected argument '" + std::string(a) + "'");
   }
@@ -92,6 +116,8 @@ int main(int argc, char** argv) {
     shakearray::app::CommandLine cl = parse(argc, argv);
     if (cl.subcommand.empty()) throw UsageError("no subcommand given");
     if (cl.export_state_space && cl.subcommand != "freq") throw UsageError("--export-state-space belongs to 'freq'");
+    if (cl.subcommand != "bench" && (!cl.suite.empty() || cl.jobs != 0 || !cl.shard.empty()))
+      throw UsageError("--suite, --jobs and --shard belong to 'bench'");
     if (cl.subcommand == "freq") {
       if (cl.out.empty()) cl.out = "freq_out";
       return shakearray::app::run_freq(cl);
@@ -120,8 +146,20 @@ int main(int argc, char** argv) {
       if (cl.out.empty()) cl.out = "tune_out";
       return shakearray::app::run_tune(cl);
     }
+    if (cl.subcommand == "bench") {
+      if (cl.config_file || !cl.sets.empty())
+        throw UsageError("bench takes its configuration from the suite file ([suite] config and set), not --config or --set");
+      if (!cl.operands.empty() && cl.operands.front() != "merge")
+        throw UsageError("unexpected argument '" + cl.operands.front() + "' (bench merge DIR... --out DIR)");
+      if (cl.operands.empty() && cl.suite.empty()) throw UsageError("bench needs --suite FILE or --suite default");
+      if (!cl.operands.empty() && (!cl.suite.empty() || !cl.shard.empty() || cl.jobs != 0))
+        throw UsageError("bench merge takes shard folders and --out, not --suite, --shard or --jobs");
+      if (!cl.operands.empty() && cl.out.empty()) throw UsageError("bench merge needs --out DIR");
+      if (cl.out.empty()) cl.out = "bench_out";
+      return shakearray::app::run_bench(cl);
+    }
     throw UsageError("unknown subcommand '" + cl.subcommand +
-                     "' (known: compensators, freq, identify, iterate, paper, simulate, tune)");
+                     "' (known: bench, compensators, freq, identify, iterate, paper, simulate, tune)");
   } catch (const UsageError& e) {
     std::fprintf(stderr, "shakearray: error: %s (shakearray --help)\n", e.what());
     return 2;

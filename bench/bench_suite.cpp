@@ -1,0 +1,59 @@
+// Speed of the robustness suite (experiments/suite.hpp, issue 13): one run of a suite
+// (the frequency view of the digital loop, the time-view run with its metrics), and its
+// parts: the run to a sink that keeps nothing, and the same with the metrics computed
+// as the rows come.
+//
+//   ./build/bench/shakearray_bench "[suite]"
+#include <catch2/catch.hpp>
+
+#include <chrono>
+#include <cstdio>
+
+#include "shakearray/core/config.hpp"
+#include "shakearray/core/metrics.hpp"
+#include "shakearray/core/simulator.hpp"
+#include "shakearray/experiments/run.hpp"
+#include "shakearray/experiments/suite.hpp"
+
+namespace {
+
+using namespace shakearray;
+
+template <class F>
+double mean_ms(int repeats, F&& f) {
+  f();  // warm-up
+  const auto t0 = std::chrono::steady_clock::now();
+  for (int i = 0; i < repeats; ++i) f();
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count() / repeats;
+}
+
+}  // namespace
+
+TEST_CASE("suite: one run and its parts, El Centro at 4096 Hz", "[suite]") {
+  const Config c;
+  const ModelParams p = c.model();
+  const Reference ref = prepare_reference(load_record(c.record_spec()), c.motion_processing(), 4096.0);
+  Simulator sim(p, c.simulation_options());
+  DiscardSink discard;
+  const double t_run = mean_ms(10, [&] { (void)sim.run(std::span<const Reference>(&ref, 1), discard); });
+  const double t_metrics = mean_ms(10, [&] {
+    MetricsAccumulator m;
+    (void)sim.run(std::span<const Reference>(&ref, 1), m);
+    (void)m.metrics();
+  });
+  const double t_reference = mean_ms(3, [&] {
+    (void)prepare_reference(load_record(c.record_spec()), c.motion_processing(), 4096.0);
+  });
+  const SuiteSpec spec = SuiteSpec::parse("[axes]\ncompensators = [{ name = \"none\" }, { name = \"ffc\" }]\n",
+                                          "bench", ".");
+  const std::vector<SuiteRun> runs = expand_suite(spec);
+  ReferenceCache cache;
+  const double t_row_tvc = mean_ms(5, [&] { (void)run_suite_row(spec, runs[0], &cache); });
+  const double t_row_ffc = mean_ms(5, [&] { (void)run_suite_row(spec, runs[1], &cache); });
+  std::printf(
+      "suite parts, %zu ticks: the run to a sink that keeps nothing %.1f ms; with the metrics %.1f ms; the "
+      "record's references prepared %.1f ms (once per record and process: ReferenceCache); one suite row, TVC "
+      "%.1f ms, FFC %.1f ms\n",
+      ref.size(), t_run, t_metrics, t_reference, t_row_tvc, t_row_ffc);
+  CHECK(t_row_tvc > 0.0);
+}

@@ -1,0 +1,817 @@
+#include "shakearray/experiments/suite.hpp"
+
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <condition_variable>
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <stdexcept>
+#include <thread>
+#include <toml++/toml.h>
+
+#include "shakearray/core/loop.hpp"
+#include "shakearray/core/suggest.hpp"
+#include "shakearray/experiments/output.hpp"
+#include "shakearray/experiments/run.hpp"
+#include "shakearray/tune/loop_measures.hpp"
+
+namespace fs = std::filesystem;
+
+namespace shakearray {
+
+namespace {
+
+constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
+constexpr int kResultsFormat = 1;  // bumped when results.csv's columns or their meaning change
+
+[[noreturn]] void refuse(const std::string& source, const std::string& what) {
+  throw ConfigError("suite " + source + ": " + what);
+}
+
+// A TOML value as the text Config::set takes.
+std::string assignment_value(const toml::node& n, const std::string& source, const std::string& key) {
+  if (const auto* s = n.as_string()) {
+    std::string out = "\"";
+    for (char ch : s->get()) {
+      if (ch == '"' || ch == '\\') out += '\\';
+      out += ch;
+    }
+    return out + "\"";
+  }
+  if (const auto* i = n.as_integer()) return std::to_string(i->get());
+  if (const auto* f = n.as_floating_point()) return format_number(f->get(), "%.17g");
+  if (const auto* b = n.as_boolean()) return b->get() ? "true" : "false";
+  refuse(source, "'" + key + "' must be a string, a number or a boolean");
+}
+
+std::vector<std::string> string_list(const toml::node* n, const std::string& source, const std::string& key) {
+  std::vector<std::string> out;
+  if (!n) return out;
+  const auto* a = n->as_array();
+  if (!a) refuse(source, "'" + key + "' must be a list of strings");
+  for (const auto& e : *a) {
+    if (!e.is_string()) refuse(source, "'" + key + "' must be a list of strings");
+    out.push_back(e.as_string()->get());
+  }
+  return out;
+}
+
+// did_you_mean, or the axis whose name starts with `key` ("alpha" for "alpha_pct").
+std::string axis_hint(const std::string& key, const std::vector<std::string>& axes) {
+  if (std::string hint = did_you_mean(key, axes); !hint.empty()) return hint;
+  for (const auto& a : axes)
+    if (!key.empty() && a.rfind(key, 0) == 0) return ", did you mean '" + a + "'?";
+  return "";
+}
+
+std::string label_of(double v) { return format_number(v, "%.6g"); }
+
+// A numeric axis: each value v assigns key = v * scale.
+std::vector<SuiteAxisValue> number_axis(const toml::array& a, const std::string& source, const std::string& axis,
+                                        const std::string& key, double scale, bool integer) {
+  std::vector<SuiteAxisValue> out;
+  for (const auto& e : a) {
+    const std::optional<double> v = e.value<double>();
+    if (!v || !std::isfinite(*v)) refuse(source, "axes." + axis + " must be a list of numbers");
+    if (integer && (!e.is_integer() || *v < 0))
+      refuse(source, "axes." + axis + " must be a list of whole numbers >= 0");
+    out.push_back({label_of(*v), {key + "=" + (integer ? std::to_string(static_cast<long>(*v))
+                                                       : format_number(*v * scale, "%.17g"))}});
+  }
+  return out;
+}
+
+// An axis of labelled entries: { label = "...", set = [...] } (specimens, records) or, for
+// compensators, { label = "...", name = "...", PARAM = value ... }.
+std::vector<SuiteAxisValue> entry_axis(const toml::array& a, const std::string& source, const std::string& axis,
+                                       bool compensators) {
+  std::vector<SuiteAxisValue> out;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    const std::string where = "axes." + axis + "[" + std::to_string(i) + "]";
+    const auto* t = a[i].as_table();
+    if (!t) refuse(source, where + " must be an inline table, e.g. { label = \"x\", set = [] }");
+    SuiteAxisValue v;
+    if (const auto* l = t->get("label")) {
+      if (!l->is_string() || l->as_string()->get().empty()) refuse(source, where + ".label must be a non-empty string");
+      v.label = l->as_string()->get();
+    }
+    if (compensators) {
+      const auto* name = t->get("name");
+      if (!name || !name->is_string()) refuse(source, where + " needs name = \"...\" (a compensator, or \"none\")");
+      const std::string n = name->as_string()->get();
+      if (v.label.empty()) v.label = n;
+      v.assignments.push_back("compensator.name=" + assignment_value(*name, source, where + ".name"));
+      for (const auto& [k, node] : *t) {
+        const std::string key(k.str());
+        if (key == "label" || key == "name") continue;
+        v.assignments.push_back("compensator." + key + "=" + assignment_value(node, source, where + "." + key));
+      }
+    } else {
+      if (v.label.empty()) refuse(source, where + " needs label = \"...\"");
+      for (const auto& [k, node] : *t) {
+        const std::string key(k.str());
+        if (key != "label" && key != "set")
+          refuse(source, where + ": unknown key '" + key + "' (an entry has label and set)");
+      }
+      v.assignments = string_list(t->get("set"), source, where + ".set");
+    }
+    if (v.label.find_first_of(",\"\n\r") != std::string::npos)
+      refuse(source, where + ".label '" + v.label + "' must not hold a comma, a quote or a line break");
+    out.push_back(std::move(v));
+  }
+  return out;
+}
+
+std::uint64_t fnv1a(std::string_view text, std::uint64_t h = 1469598103934665603ULL) {
+  for (unsigned char c : text) {
+    h ^= c;
+    h *= 1099511628211ULL;
+  }
+  return h;
+}
+
+std::string read_file_text(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  if (!in) throw std::runtime_error("cannot read '" + p.string() + "'");
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+Config base_config(const SuiteSpec& spec) {
+  Config c;
+  if (!spec.config.empty()) c.merge_file(spec.config);
+  return c;
+}
+
+}  // namespace
+
+std::string_view builtin_default_suite_toml() noexcept;  // suite_default.cpp (generated)
+
+SuiteSpec SuiteSpec::parse(std::string_view text, const std::string& source, const fs::path& base_dir) {
+  toml::table t;
+  try {
+    t = toml::parse(text, std::string_view(source));
+  } catch (const toml::parse_error& e) {
+    refuse(source, "line " + std::to_string(e.source().begin.line) + ": " + std::string(e.description()));
+  }
+  for (const auto& [k, node] : t) {
+    const std::string key(k.str());
+    if (key != "suite" && key != "axes" && key != "study")
+      refuse(source, "unknown section [" + key + "]" + did_you_mean(key, {"suite", "axes", "study"}));
+    (void)node;
+  }
+  SuiteSpec s;
+  s.name = "suite";
+  if (const auto* suite = t.get_as<toml::table>("suite")) {
+    for (const auto& [k, node] : *suite) {
+      const std::string key(k.str());
+      if (key == "name") {
+        if (!node.is_string()) refuse(source, "suite.name must be a string");
+        s.name = node.as_string()->get();
+      } else if (key == "config") {
+        if (!node.is_string()) refuse(source, "suite.config must be a string (a configuration file)");
+        const std::string p = node.as_string()->get();
+        if (!p.empty()) s.config = fs::path(p).is_absolute() ? fs::path(p) : base_dir / p;
+      } else if (key == "set") {
+        s.assignments = string_list(&node, source, "suite.set");
+      } else {
+        refuse(source, "unknown key suite." + key + did_you_mean(key, {"name", "config", "set"}));
+      }
+    }
+  }
+  s.axes.assign(kSuiteAxisCount, {});
+  const std::vector<std::string> axis_names(std::begin(kSuiteAxes), std::end(kSuiteAxes));
+  if (const auto* axes = t.get_as<toml::table>("axes")) {
+    for (const auto& [k, node] : *axes) {
+      const std::string key(k.str());
+      const auto it = std::find(axis_names.begin(), axis_names.end(), key);
+      if (it == axis_names.end()) refuse(source, "unknown axis axes." + key + axis_hint(key, axis_names));
+      const auto* a = node.as_array();
+      if (!a || a->empty()) refuse(source, "axes." + key + " must be a non-empty list");
+      auto& values = s.axes[static_cast<std::size_t>(it - axis_names.begin())];
+      if (key == "compensators") values = entry_axis(*a, source, key, true);
+      else if (key == "alpha_pct") values = number_axis(*a, source, key, "sensors.compensator_acceleration_error", 0.01, false);
+      else if (key == "gamma_pct") values = number_axis(*a, source, key, "sensors.compensator_force_error", 0.01, false);
+      else if (key == "sensor_bandwidth_hz") values = number_axis(*a, source, key, "sensor.natural_frequency_hz", 1.0, false);
+      else if (key == "delay_samples") values = number_axis(*a, source, key, "simulate.delay_samples", 1.0, true);
+      else if (key == "seeds") values = number_axis(*a, source, key, "simulate.seed", 1.0, true);
+      else values = entry_axis(*a, source, key, false);
+      for (std::size_t i = 0; i < values.size(); ++i)
+        for (std::size_t j = 0; j < i; ++j)
+          if (values[i].label == values[j].label)
+            refuse(source, "axes." + key + " has the label '" + values[i].label + "' twice");
+    }
+  }
+  for (auto& values : s.axes)
+    if (values.empty()) values.push_back({"base", {}});
+  if (const auto* studies = t.get("study")) {
+    const auto* a = studies->as_array();
+    if (!a) refuse(source, "[[study]] must be an array of tables");
+    for (std::size_t i = 0; i < a->size(); ++i) {
+      const std::string where = "study[" + std::to_string(i) + "]";
+      const auto* st = (*a)[i].as_table();
+      if (!st) refuse(source, where + " must be a table");
+      SuiteStudy study;
+      for (const auto& [k, node] : *st) {
+        const std::string key(k.str());
+        if (key == "name") {
+          if (!node.is_string() || node.as_string()->get().empty()) refuse(source, where + ".name must be a string");
+          study.name = node.as_string()->get();
+        } else if (key == "vary") {
+          study.vary = string_list(&node, source, where + ".vary");
+        } else if (key == "set") {
+          study.assignments = string_list(&node, source, where + ".set");
+        } else {
+          refuse(source, "unknown key " + where + "." + key + did_you_mean(key, {"name", "vary", "set"}));
+        }
+      }
+      if (study.name.empty()) refuse(source, where + " needs name = \"...\"");
+      if (study.name.find_first_of(",\"\n\r") != std::string::npos)
+        refuse(source, where + ".name must not hold a comma, a quote or a line break");
+      for (const auto& v : study.vary)
+        if (std::find(axis_names.begin(), axis_names.end(), v) == axis_names.end())
+          refuse(source, where + ".vary: unknown axis '" + v + "'" + axis_hint(v, axis_names));
+      for (const auto& other : s.studies)
+        if (other.name == study.name) refuse(source, "two studies are named '" + study.name + "'");
+      s.studies.push_back(std::move(study));
+    }
+  }
+  if (s.studies.empty()) s.studies.push_back({"all", axis_names, {}});
+  return s;
+}
+
+SuiteSpec SuiteSpec::load(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ConfigError("suite '" + path.string() + "': cannot read the file");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return parse(text.str(), path.string(), path.parent_path());
+}
+
+SuiteSpec SuiteSpec::builtin_default() {
+  return parse(builtin_default_suite_toml(), "default (configs/suite_default.toml)", fs::current_path());
+}
+
+std::vector<SuiteRun> expand_suite(const SuiteSpec& spec) {
+  const Config base = [&] {
+    try {
+      return base_config(spec);
+    } catch (const std::exception& e) {
+      throw ConfigError("suite.config: " + std::string(e.what()));
+    }
+  }();
+  std::vector<SuiteRun> runs;
+  for (const SuiteStudy& study : spec.studies) {
+    std::vector<std::size_t> radix(kSuiteAxisCount, 1);
+    for (std::size_t a = 0; a < kSuiteAxisCount; ++a)
+      if (std::find(study.vary.begin(), study.vary.end(), kSuiteAxes[a]) != study.vary.end())
+        radix[a] = spec.axes[a].size();
+    std::vector<std::size_t> digit(kSuiteAxisCount, 0);
+    while (true) {
+      SuiteRun run;
+      run.index = runs.size();
+      run.study = study.name;
+      run.assignments = spec.assignments;
+      run.assignments.insert(run.assignments.end(), study.assignments.begin(), study.assignments.end());
+      for (std::size_t a = 0; a < kSuiteAxisCount; ++a) {
+        const SuiteAxisValue& v = spec.axes[a][digit[a]];
+        run.labels.push_back(v.label);
+        run.assignments.insert(run.assignments.end(), v.assignments.begin(), v.assignments.end());
+      }
+      runs.push_back(std::move(run));
+      // The last axis varies fastest.
+      bool carry = true;
+      for (std::size_t a = kSuiteAxisCount; carry && a > 0;) {
+        --a;
+        if (++digit[a] < radix[a]) carry = false;
+        else digit[a] = 0;
+      }
+      if (carry) break;
+    }
+  }
+  // Every run's configuration checked before any runs.
+  for (const SuiteRun& run : runs) {
+    try {
+      Config c = base;
+      for (const auto& s : run.assignments) c.set(s);
+      const ModelParams model = c.model();
+      const SimulationOptions options = c.simulation_options();
+      (void)c.record_spec();
+      (void)c.motion_processing();
+      const Config::CompensatorSpec comp = c.compensator_spec();
+      if (comp.name != "none") (void)registry().entry(comp.name).resolve(comp.params, options.sample_rate_hz);
+      (void)model;
+    } catch (const std::exception& e) {
+      throw ConfigError("suite run " + std::to_string(run.index) + " (study " + run.study + ", compensator " +
+                        run.labels[0] + ", specimen " + run.labels[5] + ", record " + run.labels[6] + "): " + e.what());
+    }
+  }
+  return runs;
+}
+
+std::string suite_fingerprint(const std::vector<SuiteRun>& runs) {
+  std::uint64_t h = fnv1a("shakearray suite results format " + std::to_string(kResultsFormat) + "\n");
+  for (const SuiteRun& r : runs) {
+    std::string line = std::to_string(r.index) + "|" + r.study;
+    for (const auto& l : r.labels) line += "|" + l;
+    for (const auto& a : r.assignments) line += "|" + a;
+    h = fnv1a(line + "\n", h);
+  }
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
+  return buf;
+}
+
+std::string suite_csv_header() {
+  std::string h = "run,study";
+  const char* columns[] = {"compensator", "alpha_pct", "gamma_pct", "sensor_bandwidth_hz",
+                           "delay_samples", "specimen", "record", "seed"};
+  for (const char* c : columns) h += std::string(",") + c;
+  h += ",status,j1_delay_ms,j2_nrms_pct,j3_peak_pct,fas_pct,disp_nrms_pct,sync_pct,peak_drive,"
+       "h11_dev_db,h12_peak_db,bandwidth_hz,stable,least_damping,note";
+  return h;
+}
+
+namespace {
+
+std::string number_field(double v) { return std::isfinite(v) ? format_number(v, "%.6g") : ""; }
+
+std::string csv_field(const std::string& text) {
+  if (text.find_first_of(",\"\n\r") == std::string::npos) return text;
+  std::string out = "\"";
+  for (char ch : text) {
+    if (ch == '\n' || ch == '\r') ch = ' ';
+    if (ch == '"') out += '"';
+    out += ch;
+  }
+  return out + "\"";
+}
+
+struct FrequencyMeasures {
+  double h11_dev_db = kNan, h12_peak_db = kNan, bandwidth_hz = kNan, least_damping = kNan;
+  int stable = -1;  // -1: not computed (adaptive)
+  std::string unstable;  // the poles, when not stable
+};
+
+std::vector<double> log_grid(double lo, double hi, int n) {
+  std::vector<double> f(static_cast<std::size_t>(n));
+  for (int i = 0; i < n; ++i) f[static_cast<std::size_t>(i)] = lo * std::pow(hi / lo, i / (n - 1.0));
+  return f;
+}
+
+tune::BandResponse digital_band(const Simulator& sim, const std::vector<double>& f) {
+  tune::BandResponse b;
+  b.f_hz = f;
+  b.n_tables = sim.n_tables();
+  for (double fk : f) b.h.push_back(sim.digital_frf(fk));
+  return b;
+}
+
+// The digital loop's frequency view (suite.hpp), for a loop whose compensator is LTI.
+FrequencyMeasures frequency_measures(const Config& c, const ModelParams& model, const SimulationOptions& options,
+                                     std::unique_ptr<Compensator> comp) {
+  FrequencyMeasures m;
+  const Simulator sim(model, options, std::move(comp));
+  const Eigen::VectorXcd z = sim.digital_loop_poles();
+  Eigen::VectorXcd s(z.size());
+  bool stable = true;
+  for (Eigen::Index i = 0; i < z.size(); ++i) {
+    if (!std::isfinite(z(i).real()) || !std::isfinite(z(i).imag()) || std::abs(z(i)) >= 1.0 - 1e-9) stable = false;
+    s(i) = std::log(z(i)) * options.sample_rate_hz;
+  }
+  m.stable = stable ? 1 : 0;
+  m.least_damping = tune::least_damping(s).least_ratio;
+  if (!stable) {
+    try {
+      sim.require_digital_stable();
+    } catch (const UnstableLoopError& e) {
+      m.unstable = e.what();
+    }
+    return m;
+  }
+  const std::vector<double> band = log_grid(0.4, 50.0, 150);
+  const Simulator bare(c.without_specimen().model(), options, nullptr);
+  const tune::Interaction in = tune::interaction(digital_band(sim, band), digital_band(bare, band));
+  m.h11_dev_db = in.h11_deviation_db;
+  m.h12_peak_db = model.n_tables() > 1 ? in.h12_peak_db : kNan;
+  // -3 dB: the lowest crossing over the tables, interpolated on log f.
+  const std::vector<double> wide = log_grid(0.1, std::min(1000.0, 0.45 * options.sample_rate_hz), 240);
+  std::vector<double> previous;
+  for (std::size_t k = 0; k < wide.size() && !std::isfinite(m.bandwidth_hz); ++k) {
+    const Eigen::MatrixXcd H = sim.digital_frf(wide[k]);
+    std::vector<double> now;
+    for (int i = 0; i < sim.n_tables(); ++i) now.push_back(db(H(i, i)));
+    for (std::size_t i = 0; i < now.size() && k > 0; ++i)
+      if (now[i] < -3.0 && previous[i] >= -3.0) {
+        const double t = (previous[i] + 3.0) / (previous[i] - now[i]);
+        const double f = std::exp(std::log(wide[k - 1]) + t * (std::log(wide[k]) - std::log(wide[k - 1])));
+        m.bandwidth_hz = std::isfinite(m.bandwidth_hz) ? std::min(m.bandwidth_hz, f) : f;
+      }
+    previous = std::move(now);
+  }
+  return m;
+}
+
+const char* status_name(RunStatus s) {
+  switch (s) {
+    case RunStatus::kOk:
+      return "ok";
+    case RunStatus::kSaturated:
+      return "saturated";
+    case RunStatus::kInterlock:
+      return "interlock";
+    case RunStatus::kDiverged:
+      return "diverged";
+  }
+  return "diverged";
+}
+
+}  // namespace
+
+std::string run_suite_row(const SuiteSpec& spec, const SuiteRun& run, ReferenceCache* cache) {
+  Config c = base_config(spec);
+  for (const auto& s : run.assignments) c.set(s);
+  const ModelParams model = c.model();
+  const SimulationOptions options = c.simulation_options();
+  std::string status, note;
+  std::unique_ptr<Compensator> comp;
+  try {
+    comp = make_compensator(c, model, options.sample_rate_hz);
+  } catch (const std::invalid_argument& e) {
+    // Its parameters were checked by expand_suite: what is left is a configuration the
+    // compensator does not support (rfc on a matrices specimen).
+    status = "refused";
+    note = e.what();
+  }
+  const bool lti = status.empty() && (!comp || comp->realization() != nullptr);
+  FrequencyMeasures fm;
+  if (lti) fm = frequency_measures(c, model, options, std::move(comp));
+
+  RunMetrics metrics;
+  if (!status.empty()) {
+  } else if (fm.stable == 0) {
+    status = "unstable";
+    note = fm.unstable;
+  } else {
+    try {
+      DiscardSink discard;
+      const SimulationRun r = cache ? run_simulation(c, discard, *cache) : run_simulation(c, &discard);
+      status = status_name(r.report.status);
+      metrics = r.metrics;
+      if (r.stopped()) note = r.report.message;
+    } catch (const UnstableLoopError& e) {
+      status = "unstable";
+      note = e.what();
+    } catch (const LimitError& e) {
+      status = "interlock";
+      note = std::string("refused before the run: ") + e.what();
+    }
+  }
+  double j1 = kNan, j2 = kNan, j3 = kNan, fas = kNan, disp = kNan, sync = kNan, drive = kNan;
+  for (const TableMetrics& t : metrics.tables) {
+    auto worst = [](double& acc, double v) { acc = std::isfinite(acc) ? std::max(acc, v) : v; };
+    worst(j1, 1e3 * t.acceleration.time_delay_s);
+    worst(j2, t.acceleration.nrms_error_percent);
+    worst(j3, t.acceleration.normalized_peak_error_percent);
+    worst(fas, t.fas_error_percent);
+    worst(disp, t.displacement.nrms_error_percent);
+    worst(drive, t.peak_drive);
+  }
+  for (const SyncMetrics& s : metrics.sync) sync = std::isfinite(sync) ? std::max(sync, s.acceleration_percent) : s.acceleration_percent;
+
+  std::string row = std::to_string(run.index) + "," + run.study;
+  for (const auto& l : run.labels) row += "," + l;
+  row += "," + status;
+  for (double v : {j1, j2, j3, fas, disp, sync, drive, fm.h11_dev_db, fm.h12_peak_db, fm.bandwidth_hz})
+    row += "," + number_field(v);
+  row += "," + (fm.stable < 0 ? std::string() : std::to_string(fm.stable));
+  row += "," + number_field(fm.least_damping);
+  row += "," + csv_field(note);
+  return row;
+}
+
+SuiteShard SuiteShard::parse(const std::string& text) {
+  SuiteShard s;
+  const auto slash = text.find('/');
+  try {
+    if (slash == std::string::npos) throw std::invalid_argument("");
+    std::size_t used = 0;
+    s.k = std::stoi(text.substr(0, slash), &used);
+    if (used != slash) throw std::invalid_argument("");
+    s.n = std::stoi(text.substr(slash + 1), &used);
+    if (used != text.size() - slash - 1) throw std::invalid_argument("");
+  } catch (const std::exception&) {
+    throw std::invalid_argument("--shard '" + text + "' must be k/n, e.g. 1/4");
+  }
+  if (s.n < 1 || s.k < 1 || s.k > s.n)
+    throw std::invalid_argument("--shard '" + text + "' must have 1 <= k <= n");
+  return s;
+}
+
+SuiteTable read_suite_table(const std::string& csv) {
+  SuiteTable t;
+  std::size_t pos = 0;
+  bool first = true;
+  while (pos < csv.size()) {
+    std::vector<std::string> fields;
+    std::string field;
+    bool in_quotes = false;
+    for (; pos < csv.size(); ++pos) {
+      const char ch = csv[pos];
+      if (in_quotes) {
+        if (ch == '"' && pos + 1 < csv.size() && csv[pos + 1] == '"') field += '"', ++pos;
+        else if (ch == '"') in_quotes = false;
+        else field += ch;
+      } else if (ch == '"') {
+        in_quotes = true;
+      } else if (ch == ',') {
+        fields.push_back(std::move(field));
+        field.clear();
+      } else if (ch == '\n') {
+        ++pos;
+        break;
+      } else {
+        field += ch;
+      }
+    }
+    fields.push_back(std::move(field));
+    if (first) t.header = std::move(fields);
+    else t.rows.push_back(std::move(fields));
+    first = false;
+  }
+  return t;
+}
+
+int SuiteTable::column(const std::string& name) const {
+  const auto it = std::find(header.begin(), header.end(), name);
+  return it == header.end() ? -1 : static_cast<int>(it - header.begin());
+}
+
+namespace {
+
+nlohmann::json manifest(const SuiteSpec& spec, const std::string& fingerprint, std::size_t total, std::size_t runs,
+                        const SuiteShard& shard, bool complete) {
+  return {{"suite", spec.name},      {"fingerprint", fingerprint},      {"results_format", kResultsFormat},
+          {"total_runs", total},     {"shard", {{"k", shard.k}, {"n", shard.n}}},
+          {"runs", runs},            {"complete", complete}};
+}
+
+void write_atomically(const fs::path& path, const std::string& text) {
+  fs::path tmp = path;
+  tmp += ".tmp-" + std::to_string(::getpid());
+  write_text(tmp, text);
+  std::error_code ec;
+  fs::rename(tmp, path, ec);
+  if (ec) throw std::runtime_error("cannot write '" + path.string() + "': " + ec.message());
+}
+
+// An exclusive lock on DIR/.lock for this process's life in run_suite.
+class FolderLock {
+ public:
+  explicit FolderLock(const fs::path& dir) {
+    const fs::path p = dir / ".lock";
+    fd_ = ::open(p.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+    if (fd_ < 0) throw std::runtime_error("cannot open '" + p.string() + "'");
+    if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+      ::close(fd_);
+      throw std::runtime_error("'" + dir.string() + "' is in use by another shakearray bench");
+    }
+  }
+  ~FolderLock() { ::close(fd_); }
+  FolderLock(const FolderLock&) = delete;
+  FolderLock& operator=(const FolderLock&) = delete;
+
+ private:
+  int fd_ = -1;
+};
+
+// The rows of an earlier call: complete lines only, each the next run of the shard's
+// order; the text after the last complete line (a row cut by a kill) is cut off.
+std::size_t resume_rows(const fs::path& results, const std::vector<std::size_t>& mine) {
+  const std::string text = read_file_text(results);
+  const std::string header = suite_csv_header() + "\n";
+  if (text.compare(0, header.size(), header) != 0)
+    throw std::runtime_error("'" + results.string() + "' does not start with this version's header; not resumed");
+  std::size_t pos = header.size(), rows = 0;
+  while (true) {
+    const std::size_t nl = text.find('\n', pos);
+    if (nl == std::string::npos) break;
+    const std::string line = text.substr(pos, nl - pos);
+    const std::string id = line.substr(0, line.find(','));
+    if (rows >= mine.size() || id != std::to_string(mine[rows]))
+      throw std::runtime_error("'" + results.string() + "': row " + std::to_string(rows + 1) + " is not run " +
+                               (rows < mine.size() ? std::to_string(mine[rows]) : std::string("(none)")) +
+                               " of this suite; not resumed");
+    ++rows;
+    pos = nl + 1;
+  }
+  if (pos < text.size()) fs::resize_file(results, pos);
+  return rows;
+}
+
+}  // namespace
+
+SuiteOutcome run_suite(const SuiteSpec& spec, std::string_view suite_text, const fs::path& dir,
+                       const SuiteOptions& opt) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::vector<SuiteRun> runs = expand_suite(spec);
+  const std::string fingerprint = suite_fingerprint(runs);
+  std::vector<std::size_t> mine;
+  for (const auto& r : runs)
+    if (opt.shard.owns(r.index)) mine.push_back(r.index);
+
+  check_output_target(dir);
+  std::error_code ec;
+  const bool existed = fs::exists(dir, ec);
+  fs::create_directories(dir, ec);
+  if (ec) throw std::runtime_error("cannot create the folder '" + dir.string() + "': " + ec.message());
+  if (!existed) write_text(dir / kOutputMarker, "written by shakearray bench\n");
+  const FolderLock lock(dir);
+  const fs::path manifest_path = dir / "manifest.json", results = dir / "results.csv";
+  if (existed) {
+    if (!fs::exists(manifest_path))
+      throw std::runtime_error("--out '" + dir.string() +
+                               "' holds another ShakeArray result, not a suite's; choose another folder");
+    nlohmann::json m;
+    try {
+      m = nlohmann::json::parse(read_file_text(manifest_path));
+    } catch (const nlohmann::json::exception&) {
+      throw std::runtime_error("'" + manifest_path.string() + "' is not valid JSON; not resumed");
+    }
+    if (m.value("fingerprint", "") != fingerprint)
+      throw std::runtime_error("--out '" + dir.string() + "' holds the results of another suite (" +
+                               m.value("suite", std::string("?")) +
+                               "); choose another folder, or remove it yourself to start again");
+    if (m["shard"].value("k", 0) != opt.shard.k || m["shard"].value("n", 0) != opt.shard.n)
+      throw std::runtime_error("--out '" + dir.string() + "' holds shard " + std::to_string(m["shard"].value("k", 0)) +
+                               "/" + std::to_string(m["shard"].value("n", 0)) + " of this suite, not " +
+                               std::to_string(opt.shard.k) + "/" + std::to_string(opt.shard.n));
+  }
+  std::size_t written = 0;
+  if (fs::exists(results)) written = resume_rows(results, mine);
+  else write_text(results, suite_csv_header() + "\n");
+  write_atomically(manifest_path, manifest(spec, fingerprint, runs.size(), mine.size(), opt.shard, false).dump(2) + "\n");
+  write_atomically(dir / "suite.toml", std::string(suite_text));
+
+  SuiteOutcome out;
+  out.runs = mine.size();
+  out.resumed = written;
+  out.results = results;
+  std::FILE* file = std::fopen(results.c_str(), "ab");
+  if (!file) throw std::runtime_error("cannot append to '" + results.string() + "'");
+
+  int jobs = opt.jobs > 0 ? opt.jobs : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  jobs = static_cast<int>(std::min<std::size_t>(static_cast<std::size_t>(jobs), std::max<std::size_t>(1, mine.size() - written)));
+  std::mutex mu;
+  std::condition_variable cv;
+  std::map<std::size_t, std::string> done;  // position in `mine` -> row
+  std::exception_ptr failure;
+  std::size_t failed_at = 0;
+  std::atomic<std::size_t> next{written};
+  std::atomic<bool> stop{false};
+  ReferenceCache cache;
+  std::vector<std::thread> workers;
+  for (int w = 0; w < jobs; ++w)
+    workers.emplace_back([&] {
+      while (!stop) {
+        const std::size_t j = next++;
+        if (j >= mine.size()) return;
+        std::string row;
+        try {
+          row = run_suite_row(spec, runs[mine[j]], &cache);
+        } catch (...) {
+          const std::lock_guard<std::mutex> g(mu);
+          if (!failure || j < failed_at) failure = std::current_exception(), failed_at = j;
+          stop = true;
+          cv.notify_all();
+          return;
+        }
+        const std::lock_guard<std::mutex> g(mu);
+        done.emplace(j, std::move(row));
+        cv.notify_all();
+      }
+    });
+  SuiteProgress progress;
+  progress.total = mine.size() - written;
+  progress.skipped = written;
+  if (opt.progress) opt.progress(progress);
+  bool write_error = false;
+  while (written < mine.size()) {
+    std::string row;
+    {
+      std::unique_lock<std::mutex> g(mu);
+      cv.wait(g, [&] { return done.count(written) || (failure && failed_at <= written) || write_error; });
+      const auto it = done.find(written);
+      if (it == done.end()) break;
+      row = std::move(it->second);
+      done.erase(it);
+    }
+    row += '\n';
+    if (std::fwrite(row.data(), 1, row.size(), file) != row.size() || std::fflush(file) != 0) {
+      write_error = true;
+      stop = true;
+      break;
+    }
+    ++written;
+    ++out.ran;
+    progress.done = out.ran;
+    progress.elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (opt.progress) opt.progress(progress);
+    if (opt.stop_after > 0 && out.ran >= opt.stop_after) {
+      stop = true;
+      break;
+    }
+  }
+  stop = true;
+  for (auto& w : workers) w.join();
+  std::fclose(file);
+  if (write_error) throw std::runtime_error("cannot write to '" + results.string() + "' (is the disk full?)");
+  if (failure && written < mine.size()) {
+    try {
+      std::rethrow_exception(failure);
+    } catch (const std::exception& e) {
+      throw std::runtime_error("suite run " + std::to_string(mine[written]) + ": " + e.what() + " (the " +
+                               std::to_string(written) + " rows before it are kept; run again to resume)");
+    }
+  }
+  out.complete = written == mine.size();
+  if (out.complete)
+    write_atomically(manifest_path, manifest(spec, fingerprint, runs.size(), mine.size(), opt.shard, true).dump(2) + "\n");
+  out.elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return out;
+}
+
+MergedSuite merge_suites(const std::vector<fs::path>& dirs) {
+  if (dirs.empty()) throw std::runtime_error("bench merge needs at least one shard folder");
+  MergedSuite merged;
+  std::string fingerprint, name;
+  std::size_t total = 0;
+  std::map<std::size_t, std::string> rows;
+  const std::string header = suite_csv_header();
+  for (const fs::path& d : dirs) {
+    nlohmann::json m;
+    try {
+      m = nlohmann::json::parse(read_file_text(d / "manifest.json"));
+    } catch (const std::exception&) {
+      throw std::runtime_error("'" + d.string() + "' is not a suite's folder (no readable manifest.json)");
+    }
+    if (!m.value("complete", false))
+      throw std::runtime_error("'" + d.string() + "' is not complete; run its shard again to finish it first");
+    if (fingerprint.empty()) {
+      fingerprint = m.value("fingerprint", "");
+      name = m.value("suite", "");
+      total = m.value("total_runs", std::size_t{0});
+      merged.suite_toml = read_file_text(d / "suite.toml");
+    } else if (m.value("fingerprint", "") != fingerprint) {
+      throw std::runtime_error("'" + d.string() + "' holds another suite than '" + dirs.front().string() + "'");
+    }
+    const std::string text = read_file_text(d / "results.csv");
+    if (text.compare(0, header.size() + 1, header + "\n") != 0)
+      throw std::runtime_error("'" + (d / "results.csv").string() + "' does not start with this version's header");
+    std::size_t pos = header.size() + 1;
+    while (pos < text.size()) {
+      const std::size_t nl = text.find('\n', pos);
+      if (nl == std::string::npos) throw std::runtime_error("'" + (d / "results.csv").string() + "' ends in a cut row");
+      const std::string line = text.substr(pos, nl - pos);
+      const std::size_t id = std::stoul(line.substr(0, line.find(',')));
+      const auto [it, inserted] = rows.emplace(id, line);
+      if (!inserted && it->second != line)
+        throw std::runtime_error("run " + std::to_string(id) + " differs between the shards");
+      pos = nl + 1;
+    }
+  }
+  if (rows.size() != total) {
+    std::size_t missing = 0, first = total;
+    for (std::size_t i = 0; i < total; ++i)
+      if (!rows.count(i)) ++missing, first = std::min(first, i);
+    throw std::runtime_error("the shards hold " + std::to_string(rows.size()) + " of the suite's " +
+                             std::to_string(total) + " runs (" + std::to_string(missing) + " missing, the first run " +
+                             std::to_string(first) + "): merge every shard");
+  }
+  merged.csv = header + "\n";
+  for (const auto& [id, line] : rows) merged.csv += line + "\n";
+  merged.manifest_json = nlohmann::json{{"suite", name},
+                                        {"fingerprint", fingerprint},
+                                        {"results_format", kResultsFormat},
+                                        {"total_runs", total},
+                                        {"shard", {{"k", 1}, {"n", 1}}},
+                                        {"runs", total},
+                                        {"complete", true},
+                                        {"merged_from", dirs.size()}}
+                             .dump(2) +
+                         "\n";
+  return merged;
+}
+
+}  // namespace shakearray

@@ -1,0 +1,195 @@
+#pragma once
+// `shakearray bench`: the robustness benchmark suite. A suite is a TOML file of axes; each
+// study runs every combination of the axes it varies, the others at their first value.
+//
+//   [suite]
+//   name = "mine"
+//   config = ""                  # a configuration file overlaid on the built-in default
+//   set = ["simulate.drive_saturation=true"]   # assignments every run makes
+//   [axes]                       # each a list; its first value is the one a study not
+//                                # varying it uses
+//   compensators = [{ label = "tvc", name = "none" },
+//                   { label = "ffc", name = "ffc", inverse = "given_motion" }]  # + parameters
+//   alpha_pct = [0, 5, 10, 15]          # sensors.compensator_acceleration_error, in %
+//   gamma_pct = [0, 5, 10, 15]          # sensors.compensator_force_error, in %
+//   sensor_bandwidth_hz = [150, 300]    # sensor.natural_frequency_hz
+//   delay_samples = [0, 1, 2]           # simulate.delay_samples
+//   specimens = [{ label = "section4", set = [] }, { label = "light", set = ["specimen.mass_kg=3000"] }]
+//   records = [{ label = "elcentro", set = [] }]
+//   seeds = [1, 2]                      # simulate.seed (noise, when simulate.sensor_noise is on)
+//   [[study]]
+//   name = "sensor_errors"
+//   vary = ["compensators", "alpha_pct", "gamma_pct"]
+//   set = []                            # assignments of this study's runs
+//
+// An axis left out has one value: the configuration's own (label "base"). No [[study]]
+// means one study, "all", varying every axis. Each run is the built-in default, overlaid
+// by suite.config, suite.set, the study's set and its axis values (in the order above);
+// every run's configuration is checked before any runs, and a bad one is refused naming
+// the run.
+//
+// α and γ are errors of the signals the compensator reads (ModelParams::
+// compensator_sensor_errors): TVC's feedback reads its sensors exact, as in the paper's
+// eq. 15, and a compensator that reads neither signal (DOB) is unaffected by them.
+//
+// Per run (results.csv, one row, in run order): the run, its study and axis labels, a
+// status, then the time-view metrics of the worst table and, where the loop is LTI (the
+// compensator is none or LTI), frequency-view metrics of the digital loop as it runs
+// (sampled, held, delayed: Simulator::digital_frf and digital_loop_poles):
+//   status         ok, saturated (the drive limit was reached; the run completed),
+//                  unstable (refused before it ran: a pole on or outside the unit circle,
+//                  continuous or digital), interlock (the stroke interlock tripped, or the
+//                  record needs more stroke or velocity than the table has and was refused),
+//                  diverged; and refused: the compensator cannot be built for this
+//                  configuration (RFC needs a lumped specimen), the reason in note
+//   j1_delay_ms, j2_nrms_pct, j3_peak_pct, fas_pct, disp_nrms_pct: worst table (metrics.hpp)
+//   sync_pct       the worst normalized acceleration synchronization error between tables
+//   peak_drive     the largest |valve drive|
+//   h11_dev_db     worst |H_ii| deviation from the bare table (TVC alone, no specimen) in
+//                  0.4-50 Hz, on 150 log-spaced points (tune::interaction)
+//   h12_peak_db    the largest |H_ij|, i != j, in 0.4-50 Hz
+//   bandwidth_hz   the lowest frequency at which some |H_ii| falls 3 dB below 0 dB
+//                  (0.1 Hz up to 1000 Hz or 0.45 fs; empty if none)
+//   stable         1 or 0, the digital loop
+//   least_damping  the least damping ratio of its poles, s = fs ln z (negative: unstable)
+//   note           what stopped a run that did not complete
+// An adaptive compensator's loop is not LTI: its frequency columns are empty. Numbers are
+// written with 6 significant digits; the same suite gives byte-identical files.
+//
+// Execution (run_suite): `jobs` worker threads take runs in order; the rows are written in
+// run order as they complete (a row is never rewritten), so a killed suite loses at most
+// the runs in flight, and a second call with the same folder resumes after the last row.
+// A shard k/n runs the runs whose 0-based index i has i mod n = k - 1; merge_suites joins
+// the shards' folders.
+
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "shakearray/core/config.hpp"
+
+namespace shakearray {
+
+/// The axes of a suite, in results.csv's column order.
+inline constexpr const char* kSuiteAxes[] = {"compensators", "alpha_pct", "gamma_pct", "sensor_bandwidth_hz",
+                                            "delay_samples",  "specimens", "records",   "seeds"};
+inline constexpr std::size_t kSuiteAxisCount = std::size(kSuiteAxes);
+
+/// One value of an axis: its label in results.csv and the assignments it makes.
+struct SuiteAxisValue {
+  std::string label;
+  std::vector<std::string> assignments;
+};
+
+struct SuiteStudy {
+  std::string name;
+  std::vector<std::string> vary;  // axis names
+  std::vector<std::string> assignments;
+};
+
+struct SuiteSpec {
+  std::string name;
+  std::filesystem::path config;  // empty: the built-in default alone
+  std::vector<std::string> assignments;
+  std::vector<std::vector<SuiteAxisValue>> axes;  // kSuiteAxisCount lists, none empty
+  std::vector<SuiteStudy> studies;
+  /// Parses a suite; relative paths (suite.config) are taken from `base_dir`. Throws
+  /// ConfigError naming the file and the key.
+  static SuiteSpec parse(std::string_view toml, const std::string& source, const std::filesystem::path& base_dir);
+  static SuiteSpec load(const std::filesystem::path& path);
+  /// The built-in default suite (configs/suite_default.toml).
+  static SuiteSpec builtin_default();
+};
+/// The text of configs/suite_default.toml.
+[[nodiscard]] std::string_view builtin_default_suite_toml() noexcept;
+
+/// One run of a suite.
+struct SuiteRun {
+  std::size_t index = 0;
+  std::string study;
+  std::vector<std::string> labels;       // one per axis
+  std::vector<std::string> assignments;  // in order
+};
+
+/// Every run, in order, each checked (its configuration, model, compensator and options);
+/// throws ConfigError naming the run and what is wrong.
+[[nodiscard]] std::vector<SuiteRun> expand_suite(const SuiteSpec& spec);
+
+/// A fingerprint of the expanded suite (its runs and their assignments), in hex: a resumed
+/// or merged folder must hold the same.
+[[nodiscard]] std::string suite_fingerprint(const std::vector<SuiteRun>& runs);
+
+/// results.csv's header line (no newline) and one run's row (no newline).
+[[nodiscard]] std::string suite_csv_header();
+/// Runs one run: never throws for what a run can do (unstable, diverged, a record beyond
+/// the table's limits, a compensator that cannot be built for the configuration); throws
+/// for anything else (a missing record file). With a cache, the record's references are
+/// prepared once for every run that shares them (ReferenceCache, run.hpp).
+class ReferenceCache;
+[[nodiscard]] std::string run_suite_row(const SuiteSpec& spec, const SuiteRun& run, ReferenceCache* cache = nullptr);
+
+struct SuiteShard {
+  int k = 1, n = 1;  // 1 <= k <= n
+  [[nodiscard]] bool owns(std::size_t index) const noexcept {
+    return index % static_cast<std::size_t>(n) == static_cast<std::size_t>(k - 1);
+  }
+  /// "k/n"; throws std::invalid_argument for anything else.
+  static SuiteShard parse(const std::string& text);
+};
+
+struct SuiteProgress {
+  std::size_t done = 0, total = 0;  // of this call's runs (a resumed suite's earlier rows not counted)
+  std::size_t skipped = 0;          // rows found from an earlier, interrupted call
+  double elapsed_s = 0.0;
+};
+
+struct SuiteOptions {
+  int jobs = 0;  // 0: every core
+  SuiteShard shard;
+  /// Called from the writing thread after each row (and once at the start).
+  std::function<void(const SuiteProgress&)> progress;
+  /// After this many rows of this call, stop as if killed (tests of the resume); 0: never.
+  std::size_t stop_after = 0;
+};
+
+struct SuiteOutcome {
+  std::size_t runs = 0;          // the shard's
+  std::size_t ran = 0, resumed = 0;
+  bool complete = false;
+  double elapsed_s = 0.0;
+  std::filesystem::path results;
+};
+
+/// Runs a suite into `dir`: DIR/results.csv (appended row by row), DIR/manifest.json
+/// (the suite's name, fingerprint, shard, run count and whether it is complete), DIR/suite.toml
+/// (the suite file as given). A folder that exists must be one of ShakeArray's outputs of
+/// the same suite and shard (it is then resumed); anything else is refused before any
+/// run. Another process working in the same folder is refused (a lock). Throws
+/// std::runtime_error for those, and for a run that throws.
+SuiteOutcome run_suite(const SuiteSpec& spec, std::string_view suite_text, const std::filesystem::path& dir,
+                       const SuiteOptions& options);
+
+/// Joins shard folders of one suite into one table, in run order (as one unsharded run
+/// writes it); throws std::runtime_error if they are of different suites, overlap with
+/// different rows, are not complete, or miss runs. Returns the rows (the header first)
+/// and the manifest of the joined suite.
+struct MergedSuite {
+  std::string csv;
+  std::string manifest_json;
+  std::string suite_toml;
+};
+[[nodiscard]] MergedSuite merge_suites(const std::vector<std::filesystem::path>& dirs);
+
+/// results.csv, read back: header and rows as fields.
+struct SuiteTable {
+  std::vector<std::string> header;
+  std::vector<std::vector<std::string>> rows;
+  [[nodiscard]] int column(const std::string& name) const;  // -1 if absent
+};
+[[nodiscard]] SuiteTable read_suite_table(const std::string& csv_text);
+
+}  // namespace shakearray

@@ -1,0 +1,214 @@
+#include "shakearray/experiments/suite_report.hpp"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <stdexcept>
+
+#include "shakearray/experiments/figures.hpp"
+#include "shakearray/experiments/output.hpp"
+
+namespace fs = std::filesystem;
+
+namespace shakearray {
+
+namespace {
+
+struct Metric {
+  const char* column;
+  const char* label;
+  bool higher_better;
+};
+constexpr Metric kMetrics[] = {
+    {"j2_nrms_pct", "J2, acceleration NRMS error [%]", false},
+    {"j1_delay_ms", "J1, delay [ms]", false},
+    {"j3_peak_pct", "J3, normalized peak error [%]", false},
+    {"fas_pct", "Fourier amplitude error, 0.4-50 Hz [%]", false},
+    {"sync_pct", "synchronization error [%]", false},
+    {"peak_drive", "peak valve drive [1]", false},
+    {"h11_dev_db", "worst |H11| deviation from the bare table [dB]", false},
+    {"h12_peak_db", "H12 peak, 0.4-50 Hz [dB]", false},
+    {"bandwidth_hz", "-3 dB bandwidth [Hz]", true},
+    {"least_damping", "least damping ratio of the digital loop [1]", true},
+};
+const char* kStatuses[] = {"ok", "saturated", "unstable", "interlock", "diverged", "refused"};
+
+double parse(const std::string& s) {
+  if (s.empty()) return std::nan("");
+  try {
+    return std::stod(s);
+  } catch (const std::exception&) {
+    return std::nan("");
+  }
+}
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+std::string fmt(double v) { return std::isfinite(v) ? format_number(v, "%.4g") : "-"; }
+
+using Rows = std::vector<const std::vector<std::string>*>;
+
+std::vector<std::string> compensator_order(const SuiteTable& t, const Rows& rows) {
+  const int c = t.column("compensator");
+  std::vector<std::string> order;
+  for (const auto* r : rows)
+    if (std::find(order.begin(), order.end(), (*r)[static_cast<std::size_t>(c)]) == order.end())
+      order.push_back((*r)[static_cast<std::size_t>(c)]);
+  return order;
+}
+
+std::string status_table(const SuiteTable& t, const Rows& rows) {
+  const auto ci = static_cast<std::size_t>(t.column("compensator")), si = static_cast<std::size_t>(t.column("status"));
+  std::string md = "| compensator | runs |";
+  for (const char* s : kStatuses) md += std::string(" ") + s + " |";
+  md += "\n|---|---|";
+  for (std::size_t i = 0; i < std::size(kStatuses); ++i) md += "---|";
+  md += "\n";
+  for (const std::string& comp : compensator_order(t, rows)) {
+    std::map<std::string, int> count;
+    int n = 0;
+    for (const auto* r : rows)
+      if ((*r)[ci] == comp) ++n, ++count[(*r)[si]];
+    md += "| " + comp + " | " + std::to_string(n) + " |";
+    for (const char* s : kStatuses) md += " " + std::to_string(count[s]) + " |";
+    md += "\n";
+  }
+  return md;
+}
+
+std::string ranking(const SuiteTable& t, const Rows& rows, const Metric& m) {
+  const int col = t.column(m.column);
+  if (col < 0) return "";
+  const auto ci = static_cast<std::size_t>(t.column("compensator")), si = static_cast<std::size_t>(t.column("status"));
+  struct Line {
+    std::string comp;
+    double median, worst;
+    std::size_t counted, unstable, failed;
+  };
+  std::vector<Line> lines;
+  for (const std::string& comp : compensator_order(t, rows)) {
+    Line l{comp, std::nan(""), std::nan(""), 0, 0, 0};
+    std::vector<double> v;
+    for (const auto* r : rows) {
+      if ((*r)[ci] != comp) continue;
+      const std::string& s = (*r)[si];
+      if (s == "unstable") ++l.unstable;
+      else if (s != "ok" && s != "saturated") ++l.failed;
+      else if (const double x = parse((*r)[static_cast<std::size_t>(col)]); std::isfinite(x)) v.push_back(x);
+    }
+    l.counted = v.size();
+    if (!v.empty()) {
+      l.median = median(v);
+      l.worst = m.higher_better ? *std::min_element(v.begin(), v.end()) : *std::max_element(v.begin(), v.end());
+    }
+    lines.push_back(l);
+  }
+  if (std::all_of(lines.begin(), lines.end(), [](const Line& l) { return l.counted == 0; })) return "";
+  std::stable_sort(lines.begin(), lines.end(), [&](const Line& a, const Line& b) {
+    if (std::isfinite(a.median) != std::isfinite(b.median)) return std::isfinite(a.median);
+    return m.higher_better ? a.median > b.median : a.median < b.median;
+  });
+  std::string md = std::string("**") + m.label + "** (" + (m.higher_better ? "higher" : "lower") +
+                   " is better)\n\n| rank | compensator | median | worst | runs with a value | unstable | other failures |\n"
+                   "|---|---|---|---|---|---|---|\n";
+  int rank = 0;
+  for (const Line& l : lines)
+    md += "| " + (l.counted ? std::to_string(++rank) : std::string("-")) + " | " + l.comp + " | " + fmt(l.median) +
+          " | " + fmt(l.worst) + " | " + std::to_string(l.counted) + " | " + std::to_string(l.unstable) + " | " +
+          std::to_string(l.failed) + " |\n";
+  return md + "\n";
+}
+
+// The first study that varies both alpha_pct and gamma_pct (more than one value each).
+std::string alpha_gamma_study(const SuiteTable& t) {
+  const int st = t.column("study"), a = t.column("alpha_pct"), g = t.column("gamma_pct");
+  std::map<std::string, std::pair<std::vector<std::string>, std::vector<std::string>>> seen;
+  std::vector<std::string> order;
+  for (const auto& r : t.rows) {
+    auto& [as, gs] = seen[r[static_cast<std::size_t>(st)]];
+    if (as.empty() && gs.empty()) order.push_back(r[static_cast<std::size_t>(st)]);
+    if (std::find(as.begin(), as.end(), r[static_cast<std::size_t>(a)]) == as.end()) as.push_back(r[static_cast<std::size_t>(a)]);
+    if (std::find(gs.begin(), gs.end(), r[static_cast<std::size_t>(g)]) == gs.end()) gs.push_back(r[static_cast<std::size_t>(g)]);
+  }
+  for (const auto& name : order)
+    if (seen[name].first.size() > 1 && seen[name].second.size() > 1) return name;
+  return "";
+}
+
+std::string read_all(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  if (!in) throw std::runtime_error("cannot read '" + p.string() + "'");
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+}  // namespace
+
+std::string suite_summary_markdown(const SuiteTable& t, const std::string& suite_name,
+                                   const std::vector<std::string>& figures) {
+  Rows all;
+  for (const auto& r : t.rows) all.push_back(&r);
+  std::string md = "# Robustness suite \"" + suite_name + "\": " + std::to_string(t.rows.size()) + " runs\n\n";
+  md +=
+      "Every row of `results.csv` is one run (experiments/suite.hpp says what each column means). The "
+      "medians and worst cases are over the runs that completed (ok or saturated) and have a value; the "
+      "frequency-view metrics exist only where the loop is LTI and stable (not under an adaptive "
+      "compensator). α and γ are the errors of the acceleration and force (ΔP) signals as the compensator "
+      "reads them; TVC's feedback reads its sensors exact, as in the paper's eq. 15.\n\n";
+  md += "## Status of every run\n\n" + status_table(t, all) + "\n";
+  for (const auto& f : figures) md += "![" + f + "](" + f + ")\n\n";
+  md += "## Every run\n\n";
+  for (const Metric& m : kMetrics) md += ranking(t, all, m);
+  const int st = t.column("study");
+  std::vector<std::string> studies;
+  for (const auto& r : t.rows)
+    if (std::find(studies.begin(), studies.end(), r[static_cast<std::size_t>(st)]) == studies.end())
+      studies.push_back(r[static_cast<std::size_t>(st)]);
+  if (studies.size() > 1)
+    for (const std::string& s : studies) {
+      Rows rows;
+      for (const auto& r : t.rows)
+        if (r[static_cast<std::size_t>(st)] == s) rows.push_back(&r);
+      md += "## Study \"" + s + "\" (" + std::to_string(rows.size()) + " runs)\n\n" + status_table(t, rows) + "\n";
+      md += ranking(t, rows, kMetrics[0]) + ranking(t, rows, kMetrics[7]);
+    }
+  return md;
+}
+
+void write_suite_report(const fs::path& dir, const std::string& suite_name, bool plots) {
+  const SuiteTable t = read_suite_table(read_all(dir / "results.csv"));
+  std::vector<std::string> figures;
+  if (plots && !t.rows.empty()) {
+    const fs::path csv = dir / "results.csv";
+    auto draw = [&](const std::vector<std::string>& args, const std::string& png) {
+      const fs::path tmp = dir / (png + ".tmp-" + std::to_string(::getpid()) + ".png");
+      std::vector<std::string> a = args;
+      a.push_back("--csv=" + csv.string());
+      a.push_back("--out=" + tmp.string());
+      run_tool("suite_figures.py", a);
+      fs::rename(tmp, dir / png);
+      figures.push_back(png);
+    };
+    if (const std::string study = alpha_gamma_study(t); !study.empty()) {
+      draw({"heatmap", "--metric=j2_nrms_pct", "--label=J2 [%]", "--study=" + study}, "heatmap_j2.png");
+      draw({"heatmap", "--metric=h12_peak_db", "--label=H12 peak [dB]", "--study=" + study}, "heatmap_h12.png");
+    }
+    draw({"box", "--metric=j2_nrms_pct", "--label=J2, acceleration NRMS error [%]"}, "box_j2.png");
+    draw({"box", "--metric=h12_peak_db", "--label=H12 peak, 0.4-50 Hz [dB]"}, "box_h12.png");
+    draw({"box", "--metric=h11_dev_db", "--label=worst |H11| deviation from the bare table [dB]"}, "box_h11.png");
+  }
+  const fs::path tmp = dir / ("summary.md.tmp-" + std::to_string(::getpid()));
+  write_text(tmp, suite_summary_markdown(t, suite_name, figures));
+  fs::rename(tmp, dir / "summary.md");
+}
+
+}  // namespace shakearray

@@ -1,0 +1,229 @@
+// The robustness suite (experiments/suite.hpp): its expansion, a stored results.csv
+// reproduced byte for byte, resume after a kill, shards merged, unstable runs recorded,
+// and the sensor errors every compensator reads against FFC's own.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "shakearray/core/loop.hpp"
+#include "shakearray/experiments/output.hpp"
+#include "shakearray/experiments/run.hpp"
+#include "shakearray/experiments/suite.hpp"
+#include "shakearray/experiments/suite_report.hpp"
+#include "temp_folder.hpp"
+
+namespace shakearray {
+namespace {
+
+namespace fs = std::filesystem;
+
+const fs::path kTiny = fs::path(SHAKEARRAY_SOURCE_DIR) / "tests" / "data" / "suite_tiny.toml";
+const fs::path kTinyResults = fs::path(SHAKEARRAY_SOURCE_DIR) / "tests" / "data" / "suite_tiny_results.csv";
+
+std::string slurp_file(const fs::path& p) {
+  std::ifstream f(p, std::ios::binary);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+class Suite : public TempFolderTest {
+ protected:
+  Suite() : TempFolderTest("suite") {}
+  SuiteOutcome run(const fs::path& out, int jobs, SuiteShard shard = {}, std::size_t stop_after = 0) {
+    SuiteOptions o;
+    o.jobs = jobs;
+    o.shard = shard;
+    o.stop_after = stop_after;
+    return run_suite(SuiteSpec::load(kTiny), slurp_file(kTiny), out, o);
+  }
+};
+
+TEST(SuiteSpecTest, TheDefaultSuiteExpandsToItsStudies) {
+  const SuiteSpec spec = SuiteSpec::builtin_default();
+  const std::vector<SuiteRun> runs = expand_suite(spec);
+  // 9 compensators: 4 x 4 (alpha, gamma) + 4 x 4 (records, gamma) + 3 x 3 x 5 (bandwidth,
+  // delay, specimens) + 5 x 4 (specimens, alpha) + 5 x 4 (seeds, gamma).
+  EXPECT_EQ(runs.size(), 9u * (16 + 16 + 45 + 20 + 20));
+  EXPECT_EQ(runs.front().study, "sensor_errors");
+  EXPECT_EQ(runs.back().study, "noise");
+  for (std::size_t i = 0; i < runs.size(); ++i) ASSERT_EQ(runs[i].index, i);
+  // A study holds the axes it does not vary at their first value.
+  for (const SuiteRun& r : runs)
+    if (r.study == "sensor_errors") {
+      EXPECT_EQ(r.labels[5], "section4");
+      EXPECT_EQ(r.labels[6], "elcentro");
+    }
+  EXPECT_EQ(suite_fingerprint(runs), suite_fingerprint(expand_suite(SuiteSpec::builtin_default())));
+}
+
+TEST(SuiteSpecTest, BadSuitesAreRefusedNamingWhat) {
+  auto message = [](const std::string& toml) {
+    try {
+      (void)expand_suite(SuiteSpec::parse(toml, "t.toml", "."));
+    } catch (const ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string("(no error)");
+  };
+  EXPECT_NE(message("[axes]\nalpha = [0]\n").find("unknown axis axes.alpha, did you mean 'alpha_pct'"), std::string::npos)
+      << message("[axes]\nalpha = [0]\n");
+  EXPECT_NE(message("[axes]\ncompensators = [{ name = \"fcc\" }]\n").find("suite run 0"), std::string::npos);
+  EXPECT_NE(message("[axes]\ncompensators = [{ name = \"ffc\", cutoff_hz = -1 }]\n").find("cutoff_hz"),
+            std::string::npos);
+  EXPECT_NE(message("[axes]\ndelay_samples = [0.5]\n").find("whole numbers"), std::string::npos);
+  EXPECT_NE(message("[axes]\nrecords = [{ label = \"a\" }, { label = \"a\" }]\n").find("twice"), std::string::npos);
+  EXPECT_NE(message("[[study]]\nname = \"s\"\nvary = [\"seed\"]\n").find("unknown axis 'seed'"), std::string::npos);
+  EXPECT_NE(message("[axes]\nalpha_pct = [150]\n").find("compensator_acceleration_error"), std::string::npos);
+  EXPECT_NE(message("[axes\n").find("t.toml: line 1"), std::string::npos);
+  EXPECT_THROW((void)SuiteShard::parse("3/2"), std::invalid_argument);
+  EXPECT_THROW((void)SuiteShard::parse("1/"), std::invalid_argument);
+  EXPECT_EQ(SuiteShard::parse("2/4").k, 2);
+}
+
+TEST_F(Suite, TheTinySuiteReproducesItsStoredResults) {
+  const SuiteOutcome o = run(dir_ / "out", 2);
+  EXPECT_TRUE(o.complete);
+  EXPECT_EQ(o.ran, 24u);
+  const std::string csv = slurp_file(dir_ / "out" / "results.csv");
+  EXPECT_EQ(csv, slurp_file(kTinyResults)) << "regenerate with: shakearray bench --suite tests/data/suite_tiny.toml "
+                                              "and compare before replacing tests/data/suite_tiny_results.csv";
+  // One worker writes the same bytes as two.
+  (void)run(dir_ / "serial", 1);
+  EXPECT_EQ(slurp_file(dir_ / "serial" / "results.csv"), csv);
+}
+
+TEST_F(Suite, AnUnstableCombinationIsRecordedAsUnstable) {
+  (void)run(dir_ / "out", 2);
+  const SuiteTable t = read_suite_table(slurp_file(dir_ / "out" / "results.csv"));
+  const auto comp = static_cast<std::size_t>(t.column("compensator")),
+             status = static_cast<std::size_t>(t.column("status")),
+             stable = static_cast<std::size_t>(t.column("stable")),
+             damping = static_cast<std::size_t>(t.column("least_damping")),
+             j2 = static_cast<std::size_t>(t.column("j2_nrms_pct"));
+  int unstable = 0;
+  for (const auto& r : t.rows) {
+    if (r[comp] == "dob_40hz") {
+      EXPECT_EQ(r[status], "unstable");
+      EXPECT_EQ(r[stable], "0");
+      EXPECT_LT(std::stod(r[damping]), 0.0);
+      EXPECT_EQ(r[j2], "");  // no run was made
+      ++unstable;
+    } else if (r[comp] == "notch" && r[t.column("delay_samples")] == "2") {
+      // The adaptive notch with two samples of delay and sensor noise runs away into the
+      // drive limit; the run completes, saturated.
+      EXPECT_EQ(r[status], "saturated");
+    } else {
+      EXPECT_EQ(r[status], "ok") << r[0];
+      EXPECT_FALSE(r[j2].empty());
+    }
+    // The adaptive notch has no frequency view; the LTI loops have one.
+    EXPECT_EQ(r[stable].empty(), r[comp] == "notch") << r[0];
+  }
+  EXPECT_EQ(unstable, 6);
+  // The unstable loop is never ranked.
+  const std::string md = suite_summary_markdown(t, "tiny", {});
+  EXPECT_NE(md.find("| - | dob_40hz | - | - | 0 | 6 | 0 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| dob_40hz | 6 | 0 | 0 | 6 | 0 | 0 | 0 |"), std::string::npos) << md;
+}
+
+TEST_F(Suite, AKilledSuiteResumesToTheSameResults) {
+  (void)run(dir_ / "whole", 2);
+  const SuiteOutcome first = run(dir_ / "cut", 2, {}, 5);
+  EXPECT_FALSE(first.complete);
+  EXPECT_EQ(first.ran, 5u);
+  // A kill in the middle of a write leaves a cut row; the resume drops it.
+  {
+    std::ofstream f(dir_ / "cut" / "results.csv", std::ios::app | std::ios::binary);
+    f << "5,errors,ffc,0,15,ba";
+  }
+  const std::string before = slurp_file(dir_ / "cut" / "results.csv");
+  const SuiteOutcome second = run(dir_ / "cut", 2);
+  EXPECT_TRUE(second.complete);
+  EXPECT_EQ(second.resumed, 5u);
+  EXPECT_EQ(second.ran, 19u);
+  const std::string after = slurp_file(dir_ / "cut" / "results.csv");
+  EXPECT_EQ(after, slurp_file(dir_ / "whole" / "results.csv"));
+  // The completed rows were kept as they were.
+  const std::size_t kept = before.rfind('\n') + 1;
+  EXPECT_EQ(after.substr(0, kept), before.substr(0, kept));
+  // A complete folder runs nothing more.
+  EXPECT_EQ(run(dir_ / "cut", 2).ran, 0u);
+}
+
+TEST_F(Suite, TwoShardsMergedEqualOneRun) {
+  (void)run(dir_ / "whole", 2);
+  const SuiteOutcome a = run(dir_ / "s1", 1, SuiteShard::parse("1/2"));
+  const SuiteOutcome b = run(dir_ / "s2", 1, SuiteShard::parse("2/2"));
+  EXPECT_EQ(a.runs + b.runs, 24u);
+  EXPECT_THROW((void)merge_suites({dir_ / "s1"}), std::runtime_error);  // runs missing
+  const MergedSuite m = merge_suites({dir_ / "s2", dir_ / "s1"});
+  EXPECT_EQ(m.csv, slurp_file(dir_ / "whole" / "results.csv"));
+  // A shard folder is not resumed as another shard.
+  EXPECT_THROW((void)run(dir_ / "s1", 1, SuiteShard::parse("2/2")), std::runtime_error);
+}
+
+TEST_F(Suite, AFolderNotOfThisSuiteIsRefused) {
+  fs::create_directories(dir_ / "mine");
+  { std::ofstream(dir_ / "mine" / "notes.txt") << "a user's file\n"; }
+  EXPECT_THROW((void)run(dir_ / "mine", 1), std::runtime_error);
+  EXPECT_EQ(slurp_file(dir_ / "mine" / "notes.txt"), "a user's file\n");
+  EXPECT_FALSE(fs::exists(dir_ / "mine" / "results.csv"));
+  // Another suite's folder.
+  SuiteOptions o;
+  o.jobs = 1;
+  o.stop_after = 1;
+  const std::string other = "[suite]\nname = \"other\"\nset = [\"simulate.time_scale=0.25\"]\n";
+  (void)run_suite(SuiteSpec::parse(other, "other.toml", "."), other, dir_ / "other", o);
+  try {
+    (void)run(dir_ / "other", 1);
+    ADD_FAILURE() << "not refused";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("another suite (other)"), std::string::npos) << e.what();
+  }
+}
+
+// alpha and gamma as errors of the signals a compensator reads give FFC what its own
+// acceleration_error and force_error give it (paper eq. 15): the same loop.
+TEST(CompensatorSensorErrors, EqualFfcsOwnSensorErrors) {
+  Config own;
+  own.set("compensator.name=ffc");
+  own.set("compensator.acceleration_error=0.1");
+  own.set("compensator.force_error=0.15");
+  Config sensors;
+  sensors.set("compensator.name=ffc");
+  sensors.set("sensors.compensator_acceleration_error=0.1");
+  sensors.set("sensors.compensator_force_error=0.15");
+  const double fs = 4096.0;
+  const ModelParams mo = own.model(), ms = sensors.model();
+  const auto co = make_compensator(own, mo, fs), cs = make_compensator(sensors, ms, fs);
+  const ClosedLoop lo = build_closed_loop(mo, co->realization()), ls = build_closed_loop(ms, cs->realization());
+  for (double f : {0.5, 3.0, 9.0, 20.0, 60.0}) {
+    const Eigen::MatrixXcd a = lo.acceleration_response(f), b = ls.acceleration_response(f);
+    EXPECT_LT((a - b).norm(), 1e-10 * a.norm()) << f;
+  }
+  // And no error leaves the loop as it was.
+  Config exact;
+  exact.set("compensator.name=ffc");
+  const ModelParams me = exact.model();
+  const auto ce = make_compensator(exact, me, fs);
+  const ClosedLoop le = build_closed_loop(me, ce->realization());
+  EXPECT_GT((le.acceleration_response(9.0) - ls.acceleration_response(9.0)).norm(), 1e-3);
+  // In the time view too.
+  DiscardSink d1, d2;
+  own.set("simulate.time_scale=0.25");
+  sensors.set("simulate.time_scale=0.25");
+  const SimulationRun ro = run_simulation(own, &d1), rs = run_simulation(sensors, &d2);
+  for (std::size_t i = 0; i < 2; ++i)
+    EXPECT_NEAR(ro.metrics.tables[i].acceleration.nrms_error_percent,
+                rs.metrics.tables[i].acceleration.nrms_error_percent,
+                1e-9 * ro.metrics.tables[i].acceleration.nrms_error_percent);
+  Config bad;
+  bad.set("sensors.compensator_force_error=1.0");
+  EXPECT_THROW((void)bad.model(), ConfigError);
+}
+
+}  // namespace
+}  // namespace shakearray
