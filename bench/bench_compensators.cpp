@@ -29,6 +29,7 @@
 #include "shakearray/compensators/aic.hpp"
 #include "shakearray/compensators/adaptive_rfc.hpp"
 #include "shakearray/compensators/ffc.hpp"
+#include "shakearray/compensators/registry.hpp"
 #include "shakearray/core/config.hpp"
 
 namespace {
@@ -143,4 +144,24 @@ TEST_CASE("control tick: aic (online adaptive inverse), 2 tables at 4096 Hz", "[
   const TickStats t = run(aic, n);
   print("aic, 64 taps per table pair", t, n);
   CHECK(t.own_worst_ns < 0.1 * 1e9 / 4096.0);  // a tenth of the tick
+}
+
+// Every registered compensator's step() (issue 13 target: worst <= 1 us), 10^6 calls
+// each, on the same moving signals; built by name from the registry at its defaults, the
+// adaptive ones in their real-time mode (wait_for_estimate = false, as above).
+TEST_CASE("control tick: step() of every registered compensator, 10^6 calls", "[tick][step]") {
+  const std::size_t n = 1000000;
+  const ModelParams m = Config().model();
+  CompensatorContext ctx;
+  ctx.model = &m;
+  const CompensatorRegistry r = builtin_registry();
+  for (const CompensatorEntry& e : r.entries()) {
+    ParamMap given;
+    for (const ParamSpec& p : e.params)
+      if (p.name == "wait_for_estimate") given["wait_for_estimate"] = false;
+    const std::unique_ptr<Compensator> c = r.create(e.name, given, ctx);
+    const TickStats t = run(*c, n);
+    print(e.name.c_str(), t, n);
+    if (e.name != "aic") CHECK(t.own_worst_ns < 1000.0);
+  }
 }

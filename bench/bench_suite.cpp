@@ -10,6 +10,7 @@
 #include <cstdio>
 
 #include "shakearray/core/config.hpp"
+#include "shakearray/core/loop.hpp"
 #include "shakearray/core/metrics.hpp"
 #include "shakearray/core/simulator.hpp"
 #include "shakearray/experiments/run.hpp"
@@ -56,4 +57,44 @@ TEST_CASE("suite: one run and its parts, El Centro at 4096 Hz", "[suite]") {
       "%.1f ms, FFC %.1f ms\n",
       ref.size(), t_run, t_metrics, t_reference, t_row_tvc, t_row_ffc);
   CHECK(t_row_tvc > 0.0);
+}
+
+// One tick of the simulator (the mean over the El Centro run, TVC alone, linear) and a
+// 2000-point frequency response of the dual-table loop (issue 13 target: <= 2 ms), by the
+// exact evaluator (Hessenberg form, frequency_response of state_space.hpp) and by the
+// modal form (one eigendecomposition, then a few hundred operations a point).
+TEST_CASE("simulator tick and a 2000-point frequency response", "[suite][frf]") {
+  const Config c;
+  const ModelParams p = c.model();
+  const Reference ref = prepare_reference(load_record(c.record_spec()), c.motion_processing(), 4096.0);
+  Simulator sim(p, c.simulation_options());
+  DiscardSink discard;
+  const double t_run = mean_ms(20, [&] { (void)sim.run(std::span<const Reference>(&ref, 1), discard); });
+  const std::vector<double> f = log_frequencies(0.1, 200.0, 2000);
+  const ClosedLoop loop = build_closed_loop(p);
+  double sink = 0.0;
+  const double t_exact = mean_ms(10, [&] {
+    for (double fk : f) sink += std::abs(loop.acceleration_response(fk)(0, 0));
+  });
+  // The table accelerations' response to the references (N x 3N), as the report's Bode
+  // figures and the suite read it.
+  std::vector<Eigen::Index> acc;
+  for (int i = 0; i < p.n_tables(); ++i) acc.push_back(plant_output(i, PlantOutput::kAcceleration));
+  const StateSpace accel = select_outputs(loop.feedback_loop, acc);
+  const double t_modal_build = mean_ms(10, [&] { (void)ModalEvaluator(accel); });
+  const ModalEvaluator modal(accel);
+  Eigen::MatrixXcd H;
+  const double t_modal = mean_ms(10, [&] {
+    for (double fk : f) {
+      modal.response(fk, H);
+      sink += std::abs(H(0, 0));
+    }
+  });
+  std::printf(
+      "one simulator tick (TVC, linear, 2 tables): %.1f ns (a run of %zu ticks %.2f ms, real-time factor %.0f); "
+      "2000 frequencies of the dual-table loop (%ld states, table accelerations from the %ld references): exact "
+      "%.2f ms, modal %.2f ms (+ %.2f ms to build it)\n",
+      1e6 * t_run / static_cast<double>(ref.size()), ref.size(), t_run, 1e3 * ref.duration_s() / t_run,
+      static_cast<long>(loop.feedback_loop.nx()), static_cast<long>(accel.nu()), t_exact, t_modal, t_modal_build);
+  CHECK(std::isfinite(sink));
 }

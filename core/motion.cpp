@@ -131,13 +131,20 @@ ReferenceStream::ReferenceStream(const GroundMotion& g, const MotionProcessing& 
   // Step 5: a <- a - w (c0 + c1 t / t_total), c0 and c1 such that the final velocity and
   // displacement are zero; the final state is linear in a, so one pass gives it.
   const std::size_t n = resampler_.size();
+  // A record of up to kKeptResampledSamples is resampled once and kept (its passes below,
+  // in summary() and in the run then read it from memory); a longer one is resampled
+  // block by block at each pass. The values are the same either way.
+  if (n <= kKeptResampledSamples) {
+    resampled_.resize(n);
+    if (n > 0) resampler_.read(0, n, resampled_.data());
+  }
   if (p.baseline_correction && n > 2) {
     const double T = 1.0 / fs;
     FinalState sa, s0, s1;
     std::vector<double> a(kStreamBlock);
     for (std::size_t j0 = 0; j0 < n; j0 += kStreamBlock) {
       const std::size_t m = std::min(kStreamBlock, n - j0);
-      resampler_.read(j0, m, a.data());
+      read_resampled(j0, m, a.data());
       for (std::size_t i = 0; i < m; ++i) {
         const std::size_t k = j0 + i;
         const double w = window(k);
@@ -164,8 +171,13 @@ double ReferenceStream::window(std::size_t k) const noexcept {
   return 0.5 * (1.0 - std::cos(std::numbers::pi * r));
 }
 
+void ReferenceStream::read_resampled(std::size_t j0, std::size_t n, double* a) const {
+  if (resampled_.empty()) resampler_.read(j0, n, a);
+  else std::copy_n(resampled_.begin() + static_cast<std::ptrdiff_t>(j0), n, a);
+}
+
 void ReferenceStream::fill(std::size_t j0, std::size_t n, double* a) const {
-  resampler_.read(j0, n, a);
+  read_resampled(j0, n, a);
   if (c0_ == 0.0 && c1_ == 0.0) return;
   const double T = 1.0 / fs_;
   for (std::size_t i = 0; i < n; ++i) {

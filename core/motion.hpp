@@ -86,6 +86,9 @@ struct ReferenceSummary {
 /// construction, step 6 as it goes. Throws as prepare_reference does.
 class ReferenceStream final : public ReferenceSource {
  public:
+  /// Up to this many output samples (32 MiB; 17 minutes at 4096 Hz) the resampled record
+  /// is computed once and kept, not recomputed at each of the three passes over it.
+  static constexpr std::size_t kKeptResampledSamples = std::size_t{1} << 22;
   ReferenceStream(const GroundMotion& record, const MotionProcessing& processing, double fs_hz);
   ReferenceStream(const ReferenceStream&) = delete;  // the resampler reads scaled_ in place
   ReferenceStream& operator=(const ReferenceStream&) = delete;
@@ -99,8 +102,10 @@ class ReferenceStream final : public ReferenceSource {
  private:
   [[nodiscard]] double window(std::size_t k) const noexcept;  // the taper window w at output k
   void fill(std::size_t j0, std::size_t n, double* a) const;  // steps 4-5 for outputs j0..j0+n-1
+  void read_resampled(std::size_t j0, std::size_t n, double* a) const;  // step 4
   std::vector<double> scaled_;                                // steps 1-3, at the record's rate
   Resampler resampler_;
+  std::vector<double> resampled_;  // step 4 whole, for a record of up to kKeptResampledSamples
   double fs_, pad_s_, taper_s_, t_total_;
   double c0_ = 0.0, c1_ = 0.0;  // step 5
   // Step 6 as it goes: the sample at_ and its a, v, d.

@@ -466,6 +466,12 @@ std::string write_compensation_section(const CompensationSection& cs, const Time
   md += curve_table(cs.alpha.curves, f, fp);
   md += "![Figure 19](fig19_gamma_H11.png)\n\n![Figure 20](fig20_gamma_H12.png)\n\n";
   md += curve_table(cs.gamma.curves, f, fp);
+  md +=
+      "These curves vary one error at a time for FFC alone, as the paper does. The robustness suite asks the same "
+      "of every compensator, over the whole alpha x gamma plane and across records, specimens, sensors, delays "
+      "and noise (1053 runs, about two minutes on two cores, too long to run here): `shakearray bench --suite "
+      "default --out bench_out` writes `bench_out/summary.md` with its rankings, alpha x gamma heatmaps and box "
+      "plots.\n\n";
 
   // Figures 14, 16: El Centro, FFC with the specimen against TVC without it.
   {

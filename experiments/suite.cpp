@@ -263,7 +263,24 @@ SuiteSpec SuiteSpec::builtin_default() {
   return parse(builtin_default_suite_toml(), "default (configs/suite_default.toml)", fs::current_path());
 }
 
+std::size_t suite_run_count(const SuiteSpec& spec) {
+  std::size_t total = 0;
+  for (const SuiteStudy& study : spec.studies) {
+    std::size_t n = 1;
+    for (std::size_t a = 0; a < kSuiteAxisCount; ++a)
+      if (std::find(study.vary.begin(), study.vary.end(), kSuiteAxes[a]) != study.vary.end()) {
+        const std::size_t k = spec.axes[a].size();
+        n = n > kMaxSuiteRuns / k ? kMaxSuiteRuns + 1 : n * k;
+      }
+    total = std::min(total + n, kMaxSuiteRuns + 1);
+  }
+  return total;
+}
+
 std::vector<SuiteRun> expand_suite(const SuiteSpec& spec) {
+  if (const std::size_t n = suite_run_count(spec); n > kMaxSuiteRuns)
+    throw ConfigError("suite " + spec.name + ": more than " + std::to_string(kMaxSuiteRuns) +
+                      " runs; split it into suites, or vary fewer axes per study");
   const Config base = [&] {
     try {
       return base_config(spec);

@@ -115,8 +115,13 @@ struct SuiteRun {
   std::vector<std::string> assignments;  // in order
 };
 
+/// The most runs a suite may have (a study of many long axes multiplies quickly).
+inline constexpr std::size_t kMaxSuiteRuns = 1000000;
+/// How many runs the suite has (at most kMaxSuiteRuns + 1), without making them.
+[[nodiscard]] std::size_t suite_run_count(const SuiteSpec& spec);
+
 /// Every run, in order, each checked (its configuration, model, compensator and options);
-/// throws ConfigError naming the run and what is wrong.
+/// throws ConfigError naming the run and what is wrong, or for more than kMaxSuiteRuns.
 [[nodiscard]] std::vector<SuiteRun> expand_suite(const SuiteSpec& spec);
 
 /// A fingerprint of the expanded suite (its runs and their assignments), in hex: a resumed

@@ -1,9 +1,9 @@
 # The parsers' entry points for fuzzing, in every build (the test suite replays the corpus
 # through them); the libFuzzer programs only with -DSHAKEARRAY_FUZZ=ON and clang.
 add_library(shakearray_fuzz_entries STATIC entries.cpp)
-target_link_libraries(shakearray_fuzz_entries PUBLIC shakearray_core shakearray_identify shakearray_iterate PRIVATE shakearray_warnings)
+target_link_libraries(shakearray_fuzz_entries PUBLIC shakearray_core shakearray_identify shakearray_iterate shakearray_experiments PRIVATE shakearray_warnings)
 if(SHAKEARRAY_FUZZ)
-  foreach(target record config lab_text lab_mat drive)
+  foreach(target record config lab_text lab_mat drive suite)
     add_executable(fuzz_${target} fuzz_${target}.cpp)
     target_link_libraries(fuzz_${target} PRIVATE shakearray_fuzz_entries)
     target_link_options(fuzz_${target} PRIVATE -fsanitize=fuzzer)

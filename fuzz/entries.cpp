@@ -11,6 +11,7 @@
 #include "shakearray/core/config.hpp"
 #include "shakearray/core/motion.hpp"
 #include "shakearray/core/record.hpp"
+#include "shakearray/experiments/suite.hpp"
 #include "shakearray/identify/lab_data.hpp"
 #include "shakearray/iterate/drive_file.hpp"
 
@@ -59,6 +60,17 @@ void config(const std::uint8_t* data, std::size_t size) {
     Config m;
     m.merge_model_text(text, "fuzz-input");
     (void)m.model();
+  } catch (const ConfigError&) {
+  } catch (const std::invalid_argument&) {
+  } catch (const std::runtime_error&) {
+  }
+}
+
+void suite(const std::uint8_t* data, std::size_t size) {
+  const std::string_view text(reinterpret_cast<const char*>(data), size);
+  try {
+    const SuiteSpec spec = SuiteSpec::parse(text, "fuzz-input", ".");
+    if (suite_run_count(spec) <= 200) (void)suite_fingerprint(expand_suite(spec));
   } catch (const ConfigError&) {
   } catch (const std::invalid_argument&) {
   } catch (const std::runtime_error&) {

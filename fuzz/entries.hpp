@@ -24,6 +24,10 @@ void lab_text(const std::uint8_t* data, std::size_t size);
 /// The bytes as a drive file (iterate/drive_file.hpp) of 1 and of 2 tables.
 void drive(const std::uint8_t* data, std::size_t size);
 
+/// The bytes as a benchmark suite (experiments/suite.hpp), expanded and every run checked
+/// when it has at most 200 runs.
+void suite(const std::uint8_t* data, std::size_t size);
+
 /// The bytes as a .mat file (libmatio), plain variables and the dSPACE layout.
 void lab_mat(const std::uint8_t* data, std::size_t size);
 

@@ -15,6 +15,7 @@ packages=(
   liblapacke-dev           # LAPACK balancing and eigenvalues (dgebal, dgeev)
   python3 python3-matplotlib python3-numpy   # figures (tools/*.py)
   clang libclang-rt-14-dev                   # libFuzzer targets (fuzz/, scripts/fuzz.sh)
+  slurm-wlm munge          # a one-node Slurm for the suite's cluster test (tests/slurm_test.sh)
 )
 missing=()
 for p in "${packages[@]}"; do

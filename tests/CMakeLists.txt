@@ -42,5 +42,11 @@ if(NOT SHAKEARRAY_SANITIZE)
   set_tests_properties(install_package_and_build_examples PROPERTIES TIMEOUT 600)
 endif()
 
+# The suite's Slurm job array (bench/slurm/) on a one-node Slurm the test starts; skipped,
+# with its reason, where slurm-wlm and munge are missing or the daemons do not come up.
+add_test(NAME slurm_job_array_equals_one_process
+  COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/slurm_test.sh" "${PROJECT_BINARY_DIR}" "${PROJECT_SOURCE_DIR}")
+set_tests_properties(slurm_job_array_equals_one_process PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+
 # No include points upward through the layers.
 add_test(NAME layers_point_one_way COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/layers_test.sh" "${PROJECT_SOURCE_DIR}")

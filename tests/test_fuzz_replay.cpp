@@ -43,6 +43,7 @@ TEST(FuzzReplay, RecordParserTakesEveryKeptInput) { replay("record", &fuzz::reco
 TEST(FuzzReplay, ConfigParserTakesEveryKeptInput) { replay("config", &fuzz::config); }
 TEST(FuzzReplay, LabTextReaderTakesEveryKeptInput) { replay("lab_text", &fuzz::lab_text); }
 TEST(FuzzReplay, DriveFileParserTakesEveryKeptInput) { replay("drive", &fuzz::drive); }
+TEST(FuzzReplay, SuiteParserTakesEveryKeptInput) { replay("suite", &fuzz::suite); }
 TEST(FuzzReplay, LabMatReaderTakesEveryKeptInput) { replay("lab_mat", &fuzz::lab_mat); }
 
 }  // namespace

@@ -78,6 +78,13 @@ TEST(SuiteSpecTest, BadSuitesAreRefusedNamingWhat) {
   EXPECT_NE(message("[[study]]\nname = \"s\"\nvary = [\"seed\"]\n").find("unknown axis 'seed'"), std::string::npos);
   EXPECT_NE(message("[axes]\nalpha_pct = [150]\n").find("compensator_acceleration_error"), std::string::npos);
   EXPECT_NE(message("[axes\n").find("t.toml: line 1"), std::string::npos);
+  // Two axes of 1001 values in one study: over a million runs, refused before any is made.
+  std::string many = "[axes]\nseeds = [";
+  for (int i = 0; i <= 1000; ++i) many += (i ? ", " : "") + std::to_string(i);
+  many += "]\ndelay_samples = [";
+  for (int i = 0; i <= 1000; ++i) many += (i ? ", " : "") + std::to_string(i);
+  many += "]\n";
+  EXPECT_NE(message(many).find("more than 1000000 runs"), std::string::npos) << message(many);
   EXPECT_THROW((void)SuiteShard::parse("3/2"), std::invalid_argument);
   EXPECT_THROW((void)SuiteShard::parse("1/"), std::invalid_argument);
   EXPECT_EQ(SuiteShard::parse("2/4").k, 2);
