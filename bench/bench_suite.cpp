@@ -28,25 +28,36 @@ double mean_ms(int repeats, F&& f) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count() / repeats;
 }
 
+// The default configuration, its El Centro references at 4096 Hz and a simulator of TVC alone.
+struct ElCentro {
+  Config config;
+  ModelParams model = config.model();
+  Reference reference = prepare_reference(load_record(config.record_spec()), config.motion_processing(), 4096.0);
+  Simulator sim{model, config.simulation_options()};
+  DiscardSink discard;
+  // The mean time of a run to a sink that keeps nothing.
+  double run_ms(int repeats) {
+    return mean_ms(repeats, [&] { (void)sim.run(std::span<const Reference>(&reference, 1), discard); });
+  }
+};
+
 }  // namespace
 
 TEST_CASE("suite: one run and its parts, El Centro at 4096 Hz", "[suite]") {
-  const Config c;
-  const ModelParams p = c.model();
-  const Reference ref = prepare_reference(load_record(c.record_spec()), c.motion_processing(), 4096.0);
-  Simulator sim(p, c.simulation_options());
-  DiscardSink discard;
-  const double t_run = mean_ms(10, [&] { (void)sim.run(std::span<const Reference>(&ref, 1), discard); });
+  ElCentro e;
+  const Config& c = e.config;
+  const Reference& ref = e.reference;
+  Simulator& sim = e.sim;
+  const double t_run = e.run_ms(10);
   const double t_metrics = mean_ms(10, [&] {
     MetricsAccumulator m;
     (void)sim.run(std::span<const Reference>(&ref, 1), m);
     (void)m.metrics();
   });
-  const double t_reference = mean_ms(3, [&] {
-    (void)prepare_reference(load_record(c.record_spec()), c.motion_processing(), 4096.0);
-  });
-  const SuiteSpec spec = SuiteSpec::parse("[axes]\ncompensators = [{ name = \"none\" }, { name = \"ffc\" }]\n",
-                                          "bench", ".");
+  const double t_reference =
+      mean_ms(3, [&] { (void)prepare_reference(load_record(c.record_spec()), c.motion_processing(), 4096.0); });
+  const SuiteSpec spec =
+      SuiteSpec::parse("[axes]\ncompensators = [{ name = \"none\" }, { name = \"ffc\" }]\n", "bench", ".");
   const std::vector<SuiteRun> runs = expand_suite(spec);
   ReferenceCache cache;
   const double t_row_tvc = mean_ms(5, [&] { (void)run_suite_row(spec, runs[0], &cache); });
@@ -64,12 +75,10 @@ TEST_CASE("suite: one run and its parts, El Centro at 4096 Hz", "[suite]") {
 // exact evaluator (Hessenberg form, frequency_response of state_space.hpp) and by the
 // modal form (one eigendecomposition, then a few hundred operations a point).
 TEST_CASE("simulator tick and a 2000-point frequency response", "[suite][frf]") {
-  const Config c;
-  const ModelParams p = c.model();
-  const Reference ref = prepare_reference(load_record(c.record_spec()), c.motion_processing(), 4096.0);
-  Simulator sim(p, c.simulation_options());
-  DiscardSink discard;
-  const double t_run = mean_ms(20, [&] { (void)sim.run(std::span<const Reference>(&ref, 1), discard); });
+  ElCentro e;
+  const ModelParams& p = e.model;
+  const Reference& ref = e.reference;
+  const double t_run = e.run_ms(20);
   const std::vector<double> f = log_frequencies(0.1, 200.0, 2000);
   const ClosedLoop loop = build_closed_loop(p);
   double sink = 0.0;

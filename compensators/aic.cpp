@@ -58,6 +58,7 @@ AdaptiveInverseControl::AdaptiveInverseControl(const ModelParams& model, const A
   Zn_ = Z_;
   F_ = Eigen::MatrixXd::Zero(N, N * N);
   phi_.assign(span_ * static_cast<std::size_t>(N_), 0.0);
+  slot_.assign(L_, 0);
   x_.assign(span_ * static_cast<std::size_t>(N_ * N_ * N_), 0.0);
   w_.assign(static_cast<std::size_t>(N_ * N_) * L_, 0.0);
   for (int i = 0; i < N_; ++i) sensor_.emplace_back(second_order(model.tables[static_cast<std::size_t>(i)].sensor), fs);
@@ -96,6 +97,8 @@ std::vector<std::string> AdaptiveInverseControl::required_signals() const {
 void AdaptiveInverseControl::step(const LoopSignals& in, std::span<double> drive) noexcept {
   const std::size_t N = static_cast<std::size_t>(N_), NN = N * N, X = N * NN;
   // This tick's regressors and the filtered ones (the path's output from the inputs so far).
+  // This tick's ring slot of each tap, (head - l D) mod span (l D < span).
+  for (std::size_t l = 0; l < L_; ++l) slot_[l] = head_ >= l * D_ ? head_ - l * D_ : head_ + span_ - l * D_;
   double* phi = &phi_[head_ * N];
   for (std::size_t j = 0; j < N; ++j) {
     phi[j] = ka_ref_ * in.get(static_cast<int>(j), LoopSignal::kReferenceAcceleration);
@@ -129,7 +132,7 @@ void AdaptiveInverseControl::step(const LoopSignals& in, std::span<double> drive
       const double* w = &w_[(i * N + j) * L_];
       const std::size_t c = i * N + j;
       for (std::size_t l = 0; l < L_; ++l) {
-        const double* xs = &x_[((head_ + span_ - l * D_) % span_) * X + c * N];
+        const double* xs = &x_[slot_[l] * X + c * N];
         for (std::size_t k = 0; k < N; ++k) e_[k] -= w[l] * xs[k];
       }
     }
@@ -140,7 +143,7 @@ void AdaptiveInverseControl::step(const LoopSignals& in, std::span<double> drive
       if (!p_.cross && i != j) continue;
       const std::size_t c = i * N + j;
       for (std::size_t l = 0; l < L_; ++l) {
-        const double* xs = &x_[((head_ + span_ - l * D_) % span_) * X + c * N];
+        const double* xs = &x_[slot_[l] * X + c * N];
         double g = 0.0;
         for (std::size_t k = 0; k < N; ++k) g += e_[k] * xs[k];
         w_[c * L_ + l] += mu * g;
@@ -151,7 +154,7 @@ void AdaptiveInverseControl::step(const LoopSignals& in, std::span<double> drive
     for (std::size_t j = 0; j < N; ++j) {
       if (!p_.cross && i != j) continue;
       const double* w = &w_[(i * N + j) * L_];
-      for (std::size_t l = 0; l < L_; ++l) c += w[l] * phi_[((head_ + span_ - l * D_) % span_) * N + j];
+      for (std::size_t l = 0; l < L_; ++l) c += w[l] * phi_[slot_[l] * N + j];
     }
     drive[i] = c;
     cvec_(static_cast<Eigen::Index>(i)) = c;

@@ -82,6 +82,7 @@ class AdaptiveInverseControl final : public Compensator {
   std::vector<double> phi_;               // span x N ring of phi_j
   std::vector<double> x_;                 // span x (N N^2) ring of the filtered regressors
   std::size_t head_ = 0;
+  std::vector<std::size_t> slot_;  // this tick's ring slot of each tap
   std::vector<double> w_, w0_;
   std::vector<TustinFilter> sensor_;  // G_sen per table, for the error
   Eigen::VectorXd one_;

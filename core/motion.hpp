@@ -86,9 +86,10 @@ struct ReferenceSummary {
 /// construction, step 6 as it goes. Throws as prepare_reference does.
 class ReferenceStream final : public ReferenceSource {
  public:
-  /// Up to this many output samples (32 MiB; 17 minutes at 4096 Hz) the resampled record
-  /// is computed once and kept, not recomputed at each of the three passes over it.
-  static constexpr std::size_t kKeptResampledSamples = std::size_t{1} << 22;
+  /// Up to this many output samples (8 MiB; 4.3 minutes at 4096 Hz) the resampled record
+  /// is computed once and kept, not recomputed at each of the three passes over it; a
+  /// longer one is streamed, so that memory does not grow with the record.
+  static constexpr std::size_t kKeptResampledSamples = std::size_t{1} << 20;
   ReferenceStream(const GroundMotion& record, const MotionProcessing& processing, double fs_hz);
   ReferenceStream(const ReferenceStream&) = delete;  // the resampler reads scaled_ in place
   ReferenceStream& operator=(const ReferenceStream&) = delete;

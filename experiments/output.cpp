@@ -13,6 +13,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
+#include <sstream>
 #include <mutex>
 #include <set>
 #include <stdexcept>
@@ -199,6 +200,15 @@ void write_text(const fs::path& path, const std::string& text) {
   out << text;
   out.close();
   if (!out) throw std::runtime_error("cannot write '" + path.string() + "'");
+}
+
+std::string read_text(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error("cannot read '" + path.string() + "'");
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (in.bad()) throw std::runtime_error("cannot read '" + path.string() + "'");
+  return text.str();
 }
 
 void write_complex_csv(const fs::path& path, const std::vector<double>& f, const std::vector<ComplexColumn>& cols) {

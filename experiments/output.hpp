@@ -67,6 +67,8 @@ class StagedOutput {
 
 /// Writes text to a file, throwing std::runtime_error naming the file on failure.
 void write_text(const std::filesystem::path& path, const std::string& text);
+/// A file's whole text; throws std::runtime_error naming the file if it cannot be read.
+[[nodiscard]] std::string read_text(const std::filesystem::path& path);
 
 /// A named complex curve on a frequency grid; written as PREFIX_re, PREFIX_im.
 struct ComplexColumn {

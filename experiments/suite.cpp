@@ -4,20 +4,18 @@
 #include <sys/file.h>
 #include <unistd.h>
 
+#include <toml++/toml.h>
 #include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
 #include <cstdio>
-#include <fstream>
 #include <map>
 #include <mutex>
 #include <nlohmann/json.hpp>
-#include <sstream>
 #include <stdexcept>
 #include <thread>
-#include <toml++/toml.h>
 
 #include "shakearray/core/loop.hpp"
 #include "shakearray/core/suggest.hpp"
@@ -85,8 +83,9 @@ std::vector<SuiteAxisValue> number_axis(const toml::array& a, const std::string&
     if (!v || !std::isfinite(*v)) refuse(source, "axes." + axis + " must be a list of numbers");
     if (integer && (!e.is_integer() || *v < 0))
       refuse(source, "axes." + axis + " must be a list of whole numbers >= 0");
-    out.push_back({label_of(*v), {key + "=" + (integer ? std::to_string(static_cast<long>(*v))
-                                                       : format_number(*v * scale, "%.17g"))}});
+    out.push_back(
+        {label_of(*v),
+         {key + "=" + (integer ? std::to_string(static_cast<long>(*v)) : format_number(*v * scale, "%.17g"))}});
   }
   return out;
 }
@@ -138,14 +137,6 @@ std::uint64_t fnv1a(std::string_view text, std::uint64_t h = 1469598103934665603
     h *= 1099511628211ULL;
   }
   return h;
-}
-
-std::string read_file_text(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  if (!in) throw std::runtime_error("cannot read '" + p.string() + "'");
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
 }
 
 Config base_config(const SuiteSpec& spec) {
@@ -200,13 +191,20 @@ SuiteSpec SuiteSpec::parse(std::string_view text, const std::string& source, con
       const auto* a = node.as_array();
       if (!a || a->empty()) refuse(source, "axes." + key + " must be a non-empty list");
       auto& values = s.axes[static_cast<std::size_t>(it - axis_names.begin())];
-      if (key == "compensators") values = entry_axis(*a, source, key, true);
-      else if (key == "alpha_pct") values = number_axis(*a, source, key, "sensors.compensator_acceleration_error", 0.01, false);
-      else if (key == "gamma_pct") values = number_axis(*a, source, key, "sensors.compensator_force_error", 0.01, false);
-      else if (key == "sensor_bandwidth_hz") values = number_axis(*a, source, key, "sensor.natural_frequency_hz", 1.0, false);
-      else if (key == "delay_samples") values = number_axis(*a, source, key, "simulate.delay_samples", 1.0, true);
-      else if (key == "seeds") values = number_axis(*a, source, key, "simulate.seed", 1.0, true);
-      else values = entry_axis(*a, source, key, false);
+      if (key == "compensators")
+        values = entry_axis(*a, source, key, true);
+      else if (key == "alpha_pct")
+        values = number_axis(*a, source, key, "sensors.compensator_acceleration_error", 0.01, false);
+      else if (key == "gamma_pct")
+        values = number_axis(*a, source, key, "sensors.compensator_force_error", 0.01, false);
+      else if (key == "sensor_bandwidth_hz")
+        values = number_axis(*a, source, key, "sensor.natural_frequency_hz", 1.0, false);
+      else if (key == "delay_samples")
+        values = number_axis(*a, source, key, "simulate.delay_samples", 1.0, true);
+      else if (key == "seeds")
+        values = number_axis(*a, source, key, "simulate.seed", 1.0, true);
+      else
+        values = entry_axis(*a, source, key, false);
       for (std::size_t i = 0; i < values.size(); ++i)
         for (std::size_t j = 0; j < i; ++j)
           if (values[i].label == values[j].label)
@@ -252,11 +250,13 @@ SuiteSpec SuiteSpec::parse(std::string_view text, const std::string& source, con
 }
 
 SuiteSpec SuiteSpec::load(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw ConfigError("suite '" + path.string() + "': cannot read the file");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return parse(text.str(), path.string(), path.parent_path());
+  std::string text;
+  try {
+    text = read_text(path);
+  } catch (const std::runtime_error&) {
+    throw ConfigError("suite '" + path.string() + "': cannot read the file");
+  }
+  return parse(text, path.string(), path.parent_path());
 }
 
 SuiteSpec SuiteSpec::builtin_default() {
@@ -311,8 +311,10 @@ std::vector<SuiteRun> expand_suite(const SuiteSpec& spec) {
       bool carry = true;
       for (std::size_t a = kSuiteAxisCount; carry && a > 0;) {
         --a;
-        if (++digit[a] < radix[a]) carry = false;
-        else digit[a] = 0;
+        if (++digit[a] < radix[a])
+          carry = false;
+        else
+          digit[a] = 0;
       }
       if (carry) break;
     }
@@ -337,8 +339,9 @@ std::vector<SuiteRun> expand_suite(const SuiteSpec& spec) {
   return runs;
 }
 
-std::string suite_fingerprint(const std::vector<SuiteRun>& runs) {
+std::string suite_fingerprint(const std::vector<SuiteRun>& runs, std::string_view base_config) {
   std::uint64_t h = fnv1a("shakearray suite results format " + std::to_string(kResultsFormat) + "\n");
+  h = fnv1a(base_config, h);
   for (const SuiteRun& r : runs) {
     std::string line = std::to_string(r.index) + "|" + r.study;
     for (const auto& l : r.labels) line += "|" + l;
@@ -352,8 +355,8 @@ std::string suite_fingerprint(const std::vector<SuiteRun>& runs) {
 
 std::string suite_csv_header() {
   std::string h = "run,study";
-  const char* columns[] = {"compensator", "alpha_pct", "gamma_pct", "sensor_bandwidth_hz",
-                           "delay_samples", "specimen", "record", "seed"};
+  const char* columns[] = {"compensator",   "alpha_pct", "gamma_pct", "sensor_bandwidth_hz",
+                           "delay_samples", "specimen",  "record",    "seed"};
   for (const char* c : columns) h += std::string(",") + c;
   h += ",status,j1_delay_ms,j2_nrms_pct,j3_peak_pct,fas_pct,disp_nrms_pct,sync_pct,peak_drive,"
        "h11_dev_db,h12_peak_db,bandwidth_hz,stable,least_damping,note";
@@ -377,7 +380,7 @@ std::string csv_field(const std::string& text) {
 
 struct FrequencyMeasures {
   double h11_dev_db = kNan, h12_peak_db = kNan, bandwidth_hz = kNan, least_damping = kNan;
-  int stable = -1;  // -1: not computed (adaptive)
+  int stable = -1;       // -1: not computed (adaptive)
   std::string unstable;  // the poles, when not stable
 };
 
@@ -440,20 +443,6 @@ FrequencyMeasures frequency_measures(const Config& c, const ModelParams& model, 
   return m;
 }
 
-const char* status_name(RunStatus s) {
-  switch (s) {
-    case RunStatus::kOk:
-      return "ok";
-    case RunStatus::kSaturated:
-      return "saturated";
-    case RunStatus::kInterlock:
-      return "interlock";
-    case RunStatus::kDiverged:
-      return "diverged";
-  }
-  return "diverged";
-}
-
 }  // namespace
 
 std::string run_suite_row(const SuiteSpec& spec, const SuiteRun& run, ReferenceCache* cache) {
@@ -484,7 +473,7 @@ std::string run_suite_row(const SuiteSpec& spec, const SuiteRun& run, ReferenceC
     try {
       DiscardSink discard;
       const SimulationRun r = cache ? run_simulation(c, discard, *cache) : run_simulation(c, &discard);
-      status = status_name(r.report.status);
+      status = r.report.status == RunStatus::kInterlock ? "interlock" : to_string(r.report.status);
       metrics = r.metrics;
       if (r.stopped()) note = r.report.message;
     } catch (const UnstableLoopError& e) {
@@ -505,7 +494,8 @@ std::string run_suite_row(const SuiteSpec& spec, const SuiteRun& run, ReferenceC
     worst(disp, t.displacement.nrms_error_percent);
     worst(drive, t.peak_drive);
   }
-  for (const SyncMetrics& s : metrics.sync) sync = std::isfinite(sync) ? std::max(sync, s.acceleration_percent) : s.acceleration_percent;
+  for (const SyncMetrics& s : metrics.sync)
+    sync = std::isfinite(sync) ? std::max(sync, s.acceleration_percent) : s.acceleration_percent;
 
   std::string row = std::to_string(run.index) + "," + run.study;
   for (const auto& l : run.labels) row += "," + l;
@@ -531,8 +521,7 @@ SuiteShard SuiteShard::parse(const std::string& text) {
   } catch (const std::exception&) {
     throw std::invalid_argument("--shard '" + text + "' must be k/n, e.g. 1/4");
   }
-  if (s.n < 1 || s.k < 1 || s.k > s.n)
-    throw std::invalid_argument("--shard '" + text + "' must have 1 <= k <= n");
+  if (s.n < 1 || s.k < 1 || s.k > s.n) throw std::invalid_argument("--shard '" + text + "' must have 1 <= k <= n");
   return s;
 }
 
@@ -547,9 +536,12 @@ SuiteTable read_suite_table(const std::string& csv) {
     for (; pos < csv.size(); ++pos) {
       const char ch = csv[pos];
       if (in_quotes) {
-        if (ch == '"' && pos + 1 < csv.size() && csv[pos + 1] == '"') field += '"', ++pos;
-        else if (ch == '"') in_quotes = false;
-        else field += ch;
+        if (ch == '"' && pos + 1 < csv.size() && csv[pos + 1] == '"')
+          field += '"', ++pos;
+        else if (ch == '"')
+          in_quotes = false;
+        else
+          field += ch;
       } else if (ch == '"') {
         in_quotes = true;
       } else if (ch == ',') {
@@ -563,8 +555,10 @@ SuiteTable read_suite_table(const std::string& csv) {
       }
     }
     fields.push_back(std::move(field));
-    if (first) t.header = std::move(fields);
-    else t.rows.push_back(std::move(fields));
+    if (first)
+      t.header = std::move(fields);
+    else
+      t.rows.push_back(std::move(fields));
     first = false;
   }
   return t;
@@ -579,9 +573,13 @@ namespace {
 
 nlohmann::json manifest(const SuiteSpec& spec, const std::string& fingerprint, std::size_t total, std::size_t runs,
                         const SuiteShard& shard, bool complete) {
-  return {{"suite", spec.name},      {"fingerprint", fingerprint},      {"results_format", kResultsFormat},
-          {"total_runs", total},     {"shard", {{"k", shard.k}, {"n", shard.n}}},
-          {"runs", runs},            {"complete", complete}};
+  return {{"suite", spec.name},
+          {"fingerprint", fingerprint},
+          {"results_format", kResultsFormat},
+          {"total_runs", total},
+          {"shard", {{"k", shard.k}, {"n", shard.n}}},
+          {"runs", runs},
+          {"complete", complete}};
 }
 
 void write_atomically(const fs::path& path, const std::string& text) {
@@ -616,7 +614,7 @@ class FolderLock {
 // The rows of an earlier call: complete lines only, each the next run of the shard's
 // order; the text after the last complete line (a row cut by a kill) is cut off.
 std::size_t resume_rows(const fs::path& results, const std::vector<std::size_t>& mine) {
-  const std::string text = read_file_text(results);
+  const std::string text = read_text(results);
   const std::string header = suite_csv_header() + "\n";
   if (text.compare(0, header.size(), header) != 0)
     throw std::runtime_error("'" + results.string() + "' does not start with this version's header; not resumed");
@@ -643,7 +641,7 @@ SuiteOutcome run_suite(const SuiteSpec& spec, std::string_view suite_text, const
                        const SuiteOptions& opt) {
   const auto t0 = std::chrono::steady_clock::now();
   const std::vector<SuiteRun> runs = expand_suite(spec);
-  const std::string fingerprint = suite_fingerprint(runs);
+  const std::string fingerprint = suite_fingerprint(runs, spec.config.empty() ? std::string() : read_text(spec.config));
   std::vector<std::size_t> mine;
   for (const auto& r : runs)
     if (opt.shard.owns(r.index)) mine.push_back(r.index);
@@ -662,7 +660,7 @@ SuiteOutcome run_suite(const SuiteSpec& spec, std::string_view suite_text, const
                                "' holds another ShakeArray result, not a suite's; choose another folder");
     nlohmann::json m;
     try {
-      m = nlohmann::json::parse(read_file_text(manifest_path));
+      m = nlohmann::json::parse(read_text(manifest_path));
     } catch (const nlohmann::json::exception&) {
       throw std::runtime_error("'" + manifest_path.string() + "' is not valid JSON; not resumed");
     }
@@ -676,9 +674,12 @@ SuiteOutcome run_suite(const SuiteSpec& spec, std::string_view suite_text, const
                                std::to_string(opt.shard.k) + "/" + std::to_string(opt.shard.n));
   }
   std::size_t written = 0;
-  if (fs::exists(results)) written = resume_rows(results, mine);
-  else write_text(results, suite_csv_header() + "\n");
-  write_atomically(manifest_path, manifest(spec, fingerprint, runs.size(), mine.size(), opt.shard, false).dump(2) + "\n");
+  if (fs::exists(results))
+    written = resume_rows(results, mine);
+  else
+    write_text(results, suite_csv_header() + "\n");
+  write_atomically(manifest_path,
+                   manifest(spec, fingerprint, runs.size(), mine.size(), opt.shard, false).dump(2) + "\n");
   write_atomically(dir / "suite.toml", std::string(suite_text));
 
   SuiteOutcome out;
@@ -689,7 +690,8 @@ SuiteOutcome run_suite(const SuiteSpec& spec, std::string_view suite_text, const
   if (!file) throw std::runtime_error("cannot append to '" + results.string() + "'");
 
   int jobs = opt.jobs > 0 ? opt.jobs : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  jobs = static_cast<int>(std::min<std::size_t>(static_cast<std::size_t>(jobs), std::max<std::size_t>(1, mine.size() - written)));
+  jobs = static_cast<int>(
+      std::min<std::size_t>(static_cast<std::size_t>(jobs), std::max<std::size_t>(1, mine.size() - written)));
   std::mutex mu;
   std::condition_variable cv;
   std::map<std::size_t, std::string> done;  // position in `mine` -> row
@@ -764,7 +766,8 @@ SuiteOutcome run_suite(const SuiteSpec& spec, std::string_view suite_text, const
   }
   out.complete = written == mine.size();
   if (out.complete)
-    write_atomically(manifest_path, manifest(spec, fingerprint, runs.size(), mine.size(), opt.shard, true).dump(2) + "\n");
+    write_atomically(manifest_path,
+                     manifest(spec, fingerprint, runs.size(), mine.size(), opt.shard, true).dump(2) + "\n");
   out.elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return out;
 }
@@ -779,7 +782,7 @@ MergedSuite merge_suites(const std::vector<fs::path>& dirs) {
   for (const fs::path& d : dirs) {
     nlohmann::json m;
     try {
-      m = nlohmann::json::parse(read_file_text(d / "manifest.json"));
+      m = nlohmann::json::parse(read_text(d / "manifest.json"));
     } catch (const std::exception&) {
       throw std::runtime_error("'" + d.string() + "' is not a suite's folder (no readable manifest.json)");
     }
@@ -789,11 +792,11 @@ MergedSuite merge_suites(const std::vector<fs::path>& dirs) {
       fingerprint = m.value("fingerprint", "");
       name = m.value("suite", "");
       total = m.value("total_runs", std::size_t{0});
-      merged.suite_toml = read_file_text(d / "suite.toml");
+      merged.suite_toml = read_text(d / "suite.toml");
     } else if (m.value("fingerprint", "") != fingerprint) {
       throw std::runtime_error("'" + d.string() + "' holds another suite than '" + dirs.front().string() + "'");
     }
-    const std::string text = read_file_text(d / "results.csv");
+    const std::string text = read_text(d / "results.csv");
     if (text.compare(0, header.size() + 1, header + "\n") != 0)
       throw std::runtime_error("'" + (d / "results.csv").string() + "' does not start with this version's header");
     std::size_t pos = header.size() + 1;
@@ -818,16 +821,12 @@ MergedSuite merge_suites(const std::vector<fs::path>& dirs) {
   }
   merged.csv = header + "\n";
   for (const auto& [id, line] : rows) merged.csv += line + "\n";
-  merged.manifest_json = nlohmann::json{{"suite", name},
-                                        {"fingerprint", fingerprint},
-                                        {"results_format", kResultsFormat},
-                                        {"total_runs", total},
-                                        {"shard", {{"k", 1}, {"n", 1}}},
-                                        {"runs", total},
-                                        {"complete", true},
-                                        {"merged_from", dirs.size()}}
-                             .dump(2) +
-                         "\n";
+  merged.manifest_json =
+      nlohmann::json{{"suite", name},       {"fingerprint", fingerprint},    {"results_format", kResultsFormat},
+                     {"total_runs", total}, {"shard", {{"k", 1}, {"n", 1}}}, {"runs", total},
+                     {"complete", true},    {"merged_from", dirs.size()}}
+          .dump(2) +
+      "\n";
   return merged;
 }
 

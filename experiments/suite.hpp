@@ -75,8 +75,8 @@
 namespace shakearray {
 
 /// The axes of a suite, in results.csv's column order.
-inline constexpr const char* kSuiteAxes[] = {"compensators", "alpha_pct", "gamma_pct", "sensor_bandwidth_hz",
-                                            "delay_samples",  "specimens", "records",   "seeds"};
+inline constexpr const char* kSuiteAxes[] = {"compensators",  "alpha_pct", "gamma_pct", "sensor_bandwidth_hz",
+                                             "delay_samples", "specimens", "records",   "seeds"};
 inline constexpr std::size_t kSuiteAxisCount = std::size(kSuiteAxes);
 
 /// One value of an axis: its label in results.csv and the assignments it makes.
@@ -124,9 +124,9 @@ inline constexpr std::size_t kMaxSuiteRuns = 1000000;
 /// throws ConfigError naming the run and what is wrong, or for more than kMaxSuiteRuns.
 [[nodiscard]] std::vector<SuiteRun> expand_suite(const SuiteSpec& spec);
 
-/// A fingerprint of the expanded suite (its runs and their assignments), in hex: a resumed
-/// or merged folder must hold the same.
-[[nodiscard]] std::string suite_fingerprint(const std::vector<SuiteRun>& runs);
+/// A fingerprint of the expanded suite (its runs and their assignments, and the text of
+/// `base_config`, suite.config), in hex: a resumed or merged folder must hold the same.
+[[nodiscard]] std::string suite_fingerprint(const std::vector<SuiteRun>& runs, std::string_view base_config = {});
 
 /// results.csv's header line (no newline) and one run's row (no newline).
 [[nodiscard]] std::string suite_csv_header();
@@ -162,7 +162,7 @@ struct SuiteOptions {
 };
 
 struct SuiteOutcome {
-  std::size_t runs = 0;          // the shard's
+  std::size_t runs = 0;  // the shard's
   std::size_t ran = 0, resumed = 0;
   bool complete = false;
   double elapsed_s = 0.0;

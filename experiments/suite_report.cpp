@@ -4,9 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
 #include <map>
-#include <sstream>
 #include <stdexcept>
 
 #include "shakearray/experiments/figures.hpp"
@@ -100,9 +98,12 @@ std::string ranking(const SuiteTable& t, const Rows& rows, const Metric& m) {
     for (const auto* r : rows) {
       if ((*r)[ci] != comp) continue;
       const std::string& s = (*r)[si];
-      if (s == "unstable") ++l.unstable;
-      else if (s != "ok" && s != "saturated") ++l.failed;
-      else if (const double x = parse((*r)[static_cast<std::size_t>(col)]); std::isfinite(x)) v.push_back(x);
+      if (s == "unstable")
+        ++l.unstable;
+      else if (s != "ok" && s != "saturated")
+        ++l.failed;
+      else if (const double x = parse((*r)[static_cast<std::size_t>(col)]); std::isfinite(x))
+        v.push_back(x);
     }
     l.counted = v.size();
     if (!v.empty()) {
@@ -116,9 +117,10 @@ std::string ranking(const SuiteTable& t, const Rows& rows, const Metric& m) {
     if (std::isfinite(a.median) != std::isfinite(b.median)) return std::isfinite(a.median);
     return m.higher_better ? a.median > b.median : a.median < b.median;
   });
-  std::string md = std::string("**") + m.label + "** (" + (m.higher_better ? "higher" : "lower") +
-                   " is better)\n\n| rank | compensator | median | worst | runs with a value | unstable | other failures |\n"
-                   "|---|---|---|---|---|---|---|\n";
+  std::string md =
+      std::string("**") + m.label + "** (" + (m.higher_better ? "higher" : "lower") +
+      " is better)\n\n| rank | compensator | median | worst | runs with a value | unstable | other failures |\n"
+      "|---|---|---|---|---|---|---|\n";
   int rank = 0;
   for (const Line& l : lines)
     md += "| " + (l.counted ? std::to_string(++rank) : std::string("-")) + " | " + l.comp + " | " + fmt(l.median) +
@@ -135,20 +137,14 @@ std::string alpha_gamma_study(const SuiteTable& t) {
   for (const auto& r : t.rows) {
     auto& [as, gs] = seen[r[static_cast<std::size_t>(st)]];
     if (as.empty() && gs.empty()) order.push_back(r[static_cast<std::size_t>(st)]);
-    if (std::find(as.begin(), as.end(), r[static_cast<std::size_t>(a)]) == as.end()) as.push_back(r[static_cast<std::size_t>(a)]);
-    if (std::find(gs.begin(), gs.end(), r[static_cast<std::size_t>(g)]) == gs.end()) gs.push_back(r[static_cast<std::size_t>(g)]);
+    if (std::find(as.begin(), as.end(), r[static_cast<std::size_t>(a)]) == as.end())
+      as.push_back(r[static_cast<std::size_t>(a)]);
+    if (std::find(gs.begin(), gs.end(), r[static_cast<std::size_t>(g)]) == gs.end())
+      gs.push_back(r[static_cast<std::size_t>(g)]);
   }
   for (const auto& name : order)
     if (seen[name].first.size() > 1 && seen[name].second.size() > 1) return name;
   return "";
-}
-
-std::string read_all(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  if (!in) throw std::runtime_error("cannot read '" + p.string() + "'");
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
 }
 
 }  // namespace
@@ -185,7 +181,7 @@ std::string suite_summary_markdown(const SuiteTable& t, const std::string& suite
 }
 
 void write_suite_report(const fs::path& dir, const std::string& suite_name, bool plots) {
-  const SuiteTable t = read_suite_table(read_all(dir / "results.csv"));
+  const SuiteTable t = read_suite_table(read_text(dir / "results.csv"));
   std::vector<std::string> figures;
   if (plots && !t.rows.empty()) {
     const fs::path csv = dir / "results.csv";

@@ -14,7 +14,9 @@ namespace {
 const fs::path kTiny = fs::path(SHAKEARRAY_SOURCE_DIR) / "tests" / "data" / "suite_tiny.toml";
 const fs::path kTinyResults = fs::path(SHAKEARRAY_SOURCE_DIR) / "tests" / "data" / "suite_tiny_results.csv";
 
-std::size_t lines(const std::string& text) { return static_cast<std::size_t>(std::count(text.begin(), text.end(), '\n')); }
+std::size_t lines(const std::string& text) {
+  return static_cast<std::size_t>(std::count(text.begin(), text.end(), '\n'));
+}
 
 TEST_F(Cli, BenchRunsTheTinySuiteWithItsTableAndSummary) {
   const fs::path out = dir_ / "b";
@@ -51,7 +53,8 @@ TEST_F(Cli, BenchKilledBySigkillResumesToTheSameTable) {
   ASSERT_TRUE(WIFSIGNALED(status)) << "the suite finished before it could be killed";
   const std::string cut = slurp(out / "results.csv");
   ASSERT_LT(lines(cut), 25u);
-  const RunResult resumed = run({"bench", "--suite", kTiny.string(), "--out", out.string(), "--jobs", "2", "--no-plots"});
+  const RunResult resumed =
+      run({"bench", "--suite", kTiny.string(), "--out", out.string(), "--jobs", "2", "--no-plots"});
   ASSERT_EQ(resumed.rc, 0) << resumed.err;
   EXPECT_NE(resumed.out.find("from an earlier call"), std::string::npos);
   const std::string whole = slurp(out / "results.csv");
@@ -75,8 +78,8 @@ TEST_F(Cli, BenchShardsMergeIntoTheWholeTable) {
   EXPECT_EQ(slurp(dir_ / "m" / "results.csv"), slurp(kTinyResults));
   EXPECT_TRUE(fs::exists(dir_ / "m" / "summary.md"));
   // Two of three shards: refused, naming what is missing; nothing written.
-  const RunResult part = run({"bench", "merge", (dir_ / "s1").string(), (dir_ / "s2").string(), "--out",
-                              (dir_ / "p").string(), "--no-plots"});
+  const RunResult part = run(
+      {"bench", "merge", (dir_ / "s1").string(), (dir_ / "s2").string(), "--out", (dir_ / "p").string(), "--no-plots"});
   EXPECT_EQ(part.rc, 1);
   EXPECT_NE(part.err.find("missing"), std::string::npos) << part.err;
   EXPECT_EQ(lines(part.err), 1u) << part.err;

@@ -68,7 +68,8 @@ TEST(SuiteSpecTest, BadSuitesAreRefusedNamingWhat) {
     }
     return std::string("(no error)");
   };
-  EXPECT_NE(message("[axes]\nalpha = [0]\n").find("unknown axis axes.alpha, did you mean 'alpha_pct'"), std::string::npos)
+  EXPECT_NE(message("[axes]\nalpha = [0]\n").find("unknown axis axes.alpha, did you mean 'alpha_pct'"),
+            std::string::npos)
       << message("[axes]\nalpha = [0]\n");
   EXPECT_NE(message("[axes]\ncompensators = [{ name = \"fcc\" }]\n").find("suite run 0"), std::string::npos);
   EXPECT_NE(message("[axes]\ncompensators = [{ name = \"ffc\", cutoff_hz = -1 }]\n").find("cutoff_hz"),
@@ -190,6 +191,13 @@ TEST_F(Suite, AFolderNotOfThisSuiteIsRefused) {
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("another suite (other)"), std::string::npos) << e.what();
   }
+  // The same suite file over a changed base configuration is another suite too.
+  { std::ofstream(dir_ / "base.toml") << "[specimen]\nmass_kg = 8000.0\n"; }
+  const std::string based = "[suite]\nname = \"based\"\nconfig = \"base.toml\"\nset = [\"simulate.time_scale=0.25\"]\n";
+  (void)run_suite(SuiteSpec::parse(based, "based.toml", dir_), based, dir_ / "based", o);
+  { std::ofstream(dir_ / "base.toml") << "[specimen]\nmass_kg = 9000.0\n"; }
+  EXPECT_THROW((void)run_suite(SuiteSpec::parse(based, "based.toml", dir_), based, dir_ / "based", o),
+               std::runtime_error);
 }
 
 // alpha and gamma as errors of the signals a compensator reads give FFC what its own

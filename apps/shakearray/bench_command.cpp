@@ -3,8 +3,6 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
-#include <sstream>
 #include <string>
 
 #include "commands.hpp"
@@ -20,8 +18,10 @@ std::string duration(double s) {
   if (!std::isfinite(s) || s < 0) return "?";
   const long t = std::lround(s);
   char buf[32];
-  if (t >= 60) std::snprintf(buf, sizeof buf, "%ldm%02lds", t / 60, t % 60);
-  else std::snprintf(buf, sizeof buf, "%lds", t);
+  if (t >= 60)
+    std::snprintf(buf, sizeof buf, "%ldm%02lds", t / 60, t % 60);
+  else
+    std::snprintf(buf, sizeof buf, "%lds", t);
   return buf;
 }
 
@@ -59,14 +59,6 @@ class ProgressPrinter {
   std::chrono::steady_clock::time_point drawn_{};
 };
 
-std::string read_text(const std::filesystem::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  if (!in) throw std::runtime_error("suite '" + p.string() + "': cannot read the file");
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 int merge(const CommandLine& cl) {
   std::vector<std::filesystem::path> dirs(cl.operands.begin() + 1, cl.operands.end());
   const MergedSuite m = merge_suites(dirs);
@@ -91,8 +83,8 @@ int run_bench(const CommandLine& cl) {
     text = std::string(builtin_default_suite_toml());
     spec = SuiteSpec::builtin_default();
   } else {
+    spec = SuiteSpec::load(cl.suite);
     text = read_text(cl.suite);
-    spec = SuiteSpec::parse(text, cl.suite, std::filesystem::path(cl.suite).parent_path());
   }
   SuiteOptions opt;
   opt.jobs = cl.jobs;
