@@ -148,7 +148,9 @@ TEST_CASE("control tick: aic (online adaptive inverse), 2 tables at 4096 Hz", "[
 
 // Every registered compensator's step() (issue 13 target: worst <= 1 us), 10^6 calls
 // each, on the same moving signals; built by name from the registry at its defaults, the
-// adaptive ones in their real-time mode (wait_for_estimate = false, as above).
+// adaptive ones in their real-time mode (wait_for_estimate = false, as above). aic, about
+// 2 us a tick (N^2 + 1 steps of its 26-state path model), misses the 1 us target; it is
+// reported, not checked against it (bench/RESULTS.md).
 TEST_CASE("control tick: step() of every registered compensator, 10^6 calls", "[tick][step]") {
   const std::size_t n = 1000000;
   const ModelParams m = Config().model();

@@ -384,12 +384,6 @@ struct FrequencyMeasures {
   std::string unstable;  // the poles, when not stable
 };
 
-std::vector<double> log_grid(double lo, double hi, int n) {
-  std::vector<double> f(static_cast<std::size_t>(n));
-  for (int i = 0; i < n; ++i) f[static_cast<std::size_t>(i)] = lo * std::pow(hi / lo, i / (n - 1.0));
-  return f;
-}
-
 tune::BandResponse digital_band(const Simulator& sim, const std::vector<double>& f) {
   tune::BandResponse b;
   b.f_hz = f;
@@ -420,13 +414,13 @@ FrequencyMeasures frequency_measures(const Config& c, const ModelParams& model, 
     }
     return m;
   }
-  const std::vector<double> band = log_grid(0.4, 50.0, 150);
+  const std::vector<double> band = log_frequencies(0.4, 50.0, 150);
   const Simulator bare(c.without_specimen().model(), options, nullptr);
   const tune::Interaction in = tune::interaction(digital_band(sim, band), digital_band(bare, band));
   m.h11_dev_db = in.h11_deviation_db;
   m.h12_peak_db = model.n_tables() > 1 ? in.h12_peak_db : kNan;
   // -3 dB: the lowest crossing over the tables, interpolated on log f.
-  const std::vector<double> wide = log_grid(0.1, std::min(1000.0, 0.45 * options.sample_rate_hz), 240);
+  const std::vector<double> wide = log_frequencies(0.1, std::min(1000.0, 0.45 * options.sample_rate_hz), 240);
   std::vector<double> previous;
   for (std::size_t k = 0; k < wide.size() && !std::isfinite(m.bandwidth_hz); ++k) {
     const Eigen::MatrixXcd H = sim.digital_frf(wide[k]);
@@ -466,6 +460,7 @@ std::string run_suite_row(const SuiteSpec& spec, const SuiteRun& run, ReferenceC
 
   RunMetrics metrics;
   if (!status.empty()) {
+    // refused: no run
   } else if (fm.stable == 0) {
     status = "unstable";
     note = fm.unstable;
