@@ -96,9 +96,9 @@ std::vector<std::string> AdaptiveInverseControl::required_signals() const {
 
 void AdaptiveInverseControl::step(const LoopSignals& in, std::span<double> drive) noexcept {
   const std::size_t N = static_cast<std::size_t>(N_), NN = N * N, X = N * NN;
-  // This tick's regressors and the filtered ones (the path's output from the inputs so far).
   // This tick's ring slot of each tap, (head - l D) mod span (l D < span).
   for (std::size_t l = 0; l < L_; ++l) slot_[l] = head_ >= l * D_ ? head_ - l * D_ : head_ + span_ - l * D_;
+  // This tick's regressors and the filtered ones (the path's output from the inputs so far).
   double* phi = &phi_[head_ * N];
   for (std::size_t j = 0; j < N; ++j) {
     phi[j] = ka_ref_ * in.get(static_cast<int>(j), LoopSignal::kReferenceAcceleration);

@@ -676,6 +676,13 @@ SuiteOutcome run_suite(const SuiteSpec& spec, std::string_view suite_text, const
   write_atomically(manifest_path,
                    manifest(spec, fingerprint, runs.size(), mine.size(), opt.shard, false).dump(2) + "\n");
   write_atomically(dir / "suite.toml", std::string(suite_text));
+  {
+    // What every run starts from (the built-in default, suite.config and suite.set), resolved;
+    // suite.toml holds what each study and axis value adds.
+    Config base = base_config(spec);
+    for (const auto& a : spec.assignments) base.set(a);
+    write_atomically(dir / "config.json", resolved_config_json(base).dump(2) + "\n");
+  }
 
   SuiteOutcome out;
   out.runs = mine.size();
@@ -788,6 +795,7 @@ MergedSuite merge_suites(const std::vector<fs::path>& dirs) {
       name = m.value("suite", "");
       total = m.value("total_runs", std::size_t{0});
       merged.suite_toml = read_text(d / "suite.toml");
+      merged.config_json = read_text(d / "config.json");
     } else if (m.value("fingerprint", "") != fingerprint) {
       throw std::runtime_error("'" + d.string() + "' holds another suite than '" + dirs.front().string() + "'");
     }

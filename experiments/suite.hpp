@@ -171,7 +171,8 @@ struct SuiteOutcome {
 
 /// Runs a suite into `dir`: DIR/results.csv (appended row by row), DIR/manifest.json
 /// (the suite's name, fingerprint, shard, run count and whether it is complete), DIR/suite.toml
-/// (the suite file as given). A folder that exists must be one of ShakeArray's outputs of
+/// (the suite file as given), DIR/config.json (every run's starting configuration, resolved:
+/// the built-in default, suite.config and suite.set). A folder that exists must be one of ShakeArray's outputs of
 /// the same suite and shard (it is then resumed); anything else is refused before any
 /// run. Another process working in the same folder is refused (a lock). Throws
 /// std::runtime_error for those, and for a run that throws.
@@ -186,6 +187,7 @@ struct MergedSuite {
   std::string csv;
   std::string manifest_json;
   std::string suite_toml;
+  std::string config_json;
 };
 [[nodiscard]] MergedSuite merge_suites(const std::vector<std::filesystem::path>& dirs);
 

@@ -27,6 +27,8 @@ TEST_F(Cli, BenchRunsTheTinySuiteWithItsTableAndSummary) {
   EXPECT_NE(slurp(out / "summary.md").find("# Robustness suite \"tiny\": 24 runs"), std::string::npos);
   EXPECT_NE(slurp(out / "manifest.json").find("\"complete\": true"), std::string::npos);
   EXPECT_TRUE(fs::exists(out / ".shakearray-output"));
+  // Every run's starting point, resolved: the suite's set included.
+  EXPECT_NE(slurp(out / "config.json").find("\"drive_saturation\": true"), std::string::npos);
   // Not on a terminal: plain progress lines, the last at 100 %.
   EXPECT_NE(r.err.find("bench: 24/24 runs (100 %)"), std::string::npos) << r.err;
   EXPECT_EQ(r.err.find('\r'), std::string::npos);
@@ -77,6 +79,7 @@ TEST_F(Cli, BenchShardsMergeIntoTheWholeTable) {
   ASSERT_EQ(m.rc, 0) << m.err;
   EXPECT_EQ(slurp(dir_ / "m" / "results.csv"), slurp(kTinyResults));
   EXPECT_TRUE(fs::exists(dir_ / "m" / "summary.md"));
+  EXPECT_EQ(slurp(dir_ / "m" / "config.json"), slurp(dir_ / "s1" / "config.json"));
   // Two of three shards: refused, naming what is missing; nothing written.
   const RunResult part = run(
       {"bench", "merge", (dir_ / "s1").string(), (dir_ / "s2").string(), "--out", (dir_ / "p").string(), "--no-plots"});

@@ -66,6 +66,7 @@ int merge(const CommandLine& cl) {
   write_text(out.file("results.csv"), m.csv);
   write_text(out.file("manifest.json"), m.manifest_json);
   write_text(out.file("suite.toml"), m.suite_toml);
+  write_text(out.file("config.json"), m.config_json);
   const SuiteSpec spec = SuiteSpec::parse(m.suite_toml, "suite.toml of " + dirs.front().string(), dirs.front());
   write_suite_report(out.staging(), spec.name, cl.plots);
   out.commit();
