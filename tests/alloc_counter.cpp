@@ -31,6 +31,16 @@ void operator delete(void* p) noexcept {
   std::free(p);
 }
 void operator delete(void* p, std::size_t) noexcept { operator delete(p); }
+// The nothrow form (std::get_temporary_buffer, behind std::stable_sort) must come from the
+// same malloc as the delete above frees into; the sanitizer's own would not match it.
+void* operator new(std::size_t n, const std::nothrow_t&) noexcept {
+  try {
+    return operator new(n);
+  } catch (const std::bad_alloc&) {
+    return nullptr;
+  }
+}
+void operator delete(void* p, const std::nothrow_t&) noexcept { operator delete(p); }
 
 namespace shakearray::testing {
 long allocations_during(const std::function<void()>& f) {
