@@ -21,6 +21,7 @@
 #include "shakearray/core/suggest.hpp"
 #include "shakearray/experiments/output.hpp"
 #include "shakearray/experiments/run.hpp"
+#include "shakearray/experiments/tune_run.hpp"
 #include "shakearray/tune/loop_measures.hpp"
 
 namespace fs = std::filesystem;
@@ -47,7 +48,7 @@ std::string assignment_value(const toml::node& n, const std::string& source, con
     return out + "\"";
   }
   if (const auto* i = n.as_integer()) return std::to_string(i->get());
-  if (const auto* f = n.as_floating_point()) return format_number(f->get(), "%.17g");
+  if (const auto* f = n.as_floating_point()) return toml_float(f->get());
   if (const auto* b = n.as_boolean()) return b->get() ? "true" : "false";
   refuse(source, "'" + key + "' must be a string, a number or a boolean");
 }
@@ -84,8 +85,7 @@ std::vector<SuiteAxisValue> number_axis(const toml::array& a, const std::string&
     if (integer && (!e.is_integer() || *v < 0))
       refuse(source, "axes." + axis + " must be a list of whole numbers >= 0");
     out.push_back(
-        {label_of(*v),
-         {key + "=" + (integer ? std::to_string(static_cast<long>(*v)) : format_number(*v * scale, "%.17g"))}});
+        {label_of(*v), {key + "=" + (integer ? std::to_string(static_cast<long>(*v)) : toml_float(*v * scale))}});
   }
   return out;
 }
@@ -566,9 +566,9 @@ int SuiteTable::column(const std::string& name) const {
 
 namespace {
 
-nlohmann::json manifest(const SuiteSpec& spec, const std::string& fingerprint, std::size_t total, std::size_t runs,
+nlohmann::json manifest(const std::string& suite, const std::string& fingerprint, std::size_t total, std::size_t runs,
                         const SuiteShard& shard, bool complete) {
-  return {{"suite", spec.name},
+  return {{"suite", suite},
           {"fingerprint", fingerprint},
           {"results_format", kResultsFormat},
           {"total_runs", total},
@@ -674,7 +674,7 @@ SuiteOutcome run_suite(const SuiteSpec& spec, std::string_view suite_text, const
   else
     write_text(results, suite_csv_header() + "\n");
   write_atomically(manifest_path,
-                   manifest(spec, fingerprint, runs.size(), mine.size(), opt.shard, false).dump(2) + "\n");
+                   manifest(spec.name, fingerprint, runs.size(), mine.size(), opt.shard, false).dump(2) + "\n");
   write_atomically(dir / "suite.toml", std::string(suite_text));
   {
     // What every run starts from (the built-in default, suite.config and suite.set), resolved;
@@ -769,7 +769,7 @@ SuiteOutcome run_suite(const SuiteSpec& spec, std::string_view suite_text, const
   out.complete = written == mine.size();
   if (out.complete)
     write_atomically(manifest_path,
-                     manifest(spec, fingerprint, runs.size(), mine.size(), opt.shard, true).dump(2) + "\n");
+                     manifest(spec.name, fingerprint, runs.size(), mine.size(), opt.shard, true).dump(2) + "\n");
   out.elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return out;
 }
@@ -824,12 +824,9 @@ MergedSuite merge_suites(const std::vector<fs::path>& dirs) {
   }
   merged.csv = header + "\n";
   for (const auto& [id, line] : rows) merged.csv += line + "\n";
-  merged.manifest_json =
-      nlohmann::json{{"suite", name},       {"fingerprint", fingerprint},    {"results_format", kResultsFormat},
-                     {"total_runs", total}, {"shard", {{"k", 1}, {"n", 1}}}, {"runs", total},
-                     {"complete", true},    {"merged_from", dirs.size()}}
-          .dump(2) +
-      "\n";
+  nlohmann::json m = manifest(name, fingerprint, total, total, SuiteShard{}, true);
+  m["merged_from"] = dirs.size();
+  merged.manifest_json = m.dump(2) + "\n";
   return merged;
 }
 
