@@ -5,6 +5,7 @@ add_library(shakearray_compensators STATIC
   builtin.cpp
   dob.cpp
   ffc.cpp
+  guard.cpp
   lti.cpp
   notch.cpp
   online.cpp

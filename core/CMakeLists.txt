@@ -19,6 +19,7 @@ add_library(shakearray_core STATIC
   plant.cpp
   record.cpp
   resources.cpp
+  safety.cpp
   signal.cpp
   simulation_options.cpp
   simulator.cpp

@@ -129,6 +129,16 @@ struct EstimateTrack {
   std::vector<double> t_s, value;  // when each estimate came into use, and its value
 };
 
+/// A compensator's own event during a run: a fallback on an implausible signal
+/// (compensators/guard.hpp), with the rule that fired.
+struct CompensatorEvent {
+  double t_s = 0.0;
+  int table = 0;       // 1-based
+  std::string signal;  // "measured_acceleration"
+  std::string rule;    // "range", "jump", "frozen", "inconsistent with the velocity"
+  double value = 0.0, limit = 0.0;
+};
+
 class Compensator {
  public:
   virtual ~Compensator() = default;
@@ -151,6 +161,8 @@ class Compensator {
   /// Adaptive compensators with an online identification: its estimates since reset(),
   /// after the ticks run so far. Others: none.
   [[nodiscard]] virtual std::vector<EstimateTrack> estimates() const { return {}; }
+  /// Its events since reset() (a fallback), in time order. Most have none.
+  [[nodiscard]] virtual std::vector<CompensatorEvent> events() const { return {}; }
 
  protected:
   Compensator() = default;

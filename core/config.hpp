@@ -70,6 +70,9 @@ class Config {
   [[nodiscard]] RecordSpec record_spec() const;
   [[nodiscard]] MotionProcessing motion_processing() const;
   [[nodiscard]] SimulationOptions simulation_options() const;
+  /// [safety], [interlock.NAME] and [fault.NAME] (safety.hpp), as simulation_options().safety
+  /// holds them: names checked, ranges checked by SafetyOptions::validate.
+  [[nodiscard]] SafetyOptions safety_options() const;
   /// simulate.change_at_s and simulate.change: from that time on, the plant is this
   /// configuration with the change's assignments applied (model keys only). None when
   /// change_at_s < 0. Throws ConfigError for a change without a time (or the reverse), a

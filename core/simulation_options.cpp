@@ -25,6 +25,7 @@ void SimulationOptions::validate() const {
   check::positive(w, "adc_range_velocity_m_s", adc_range_velocity_m_s);
   check::positive(w, "adc_range_acceleration_m_s2", adc_range_acceleration_m_s2);
   if (rk4_substeps < 1 || rk4_substeps > 64) check::fail(w, "rk4_substeps", rk4_substeps, "must be in [1, 64]");
+  safety.fallback.validate(sample_rate_hz);
 }
 
 }  // namespace shakearray

@@ -5,6 +5,8 @@
 
 #include <cstdint>
 
+#include "shakearray/core/safety.hpp"
+
 namespace shakearray {
 
 struct SimulationOptions {
@@ -28,6 +30,7 @@ struct SimulationOptions {
   double adc_range_acceleration_m_s2 = 20.0;
   double adc_range_delta_p_pa = 21.0e6;
   int rk4_substeps = 4;
+  SafetyOptions safety;  // interlocks and sensor faults (safety.hpp); checked against the tables by Simulator
   void validate() const;
 };
 

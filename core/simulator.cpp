@@ -31,6 +31,17 @@ Simulator::Simulator(const ModelParams& params, const SimulationOptions& options
   params_.validate();
   opt_.validate();
   n_tables_ = params_.n_tables();
+  opt_.safety.validate(n_tables_);
+  faults_ = FaultInjector(opt_.safety.faults, n_tables_, opt_.sample_rate_hz);
+  need_pressure_ = compensator_ != nullptr;
+  for (const InterlockLimit& l : opt_.safety.interlocks)
+    need_pressure_ |= l.signal == InterlockSignal::kForce || l.signal == InterlockSignal::kDeltaP;
+  for (const SensorFault& f : opt_.safety.faults)
+    need_pressure_ |= f.sensor == LoopSignal::kMeasuredDeltaP || f.sensor == LoopSignal::kMeasuredForce;
+  tripped_.assign(opt_.safety.interlocks.size() * static_cast<std::size_t>(n_tables_), 0);
+  trips_.reserve(tripped_.size());
+  ramp_ticks_ = std::max(1LL, std::llround(opt_.safety.stop_ramp_s * opt_.sample_rate_hz));
+  after_ticks_ = std::llround(opt_.safety.after_stop_s * opt_.sample_rate_hz);
   const int N = n_tables_;
   T_ = 1.0 / opt_.sample_rate_hz;
   before_ = plant_terms(params_, &C_meas_, &C_log_, &A_, &B_);
@@ -112,7 +123,119 @@ void Simulator::reset() noexcept {
   delay_head_ = 0;
   rng_.seed(opt_.seed);
   normal_.reset();
+  faults_.reset();
+  std::fill(tripped_.begin(), tripped_.end(), 0);
+  trips_.clear();
+  stop_ = Stop::kNone;
   if (compensator_) compensator_->reset();
+}
+
+double Simulator::stop_gain(long long k) const noexcept {
+  switch (stop_) {
+    case Stop::kNone:
+      return 1.0;
+    case Stop::kImmediate:
+      return 0.0;
+    case Stop::kControlled:
+      return std::max(0.0, 1.0 - static_cast<double>(k - stop_tick_ + 1) / static_cast<double>(ramp_ticks_));
+  }
+  return 0.0;
+}
+
+void Simulator::check_interlocks(long long k) noexcept {
+  const auto& limits = opt_.safety.interlocks;
+  for (std::size_t l = 0; l < limits.size(); ++l) {
+    const InterlockLimit& lim = limits[l];
+    for (int i = 0; i < n_tables_; ++i) {
+      if (lim.table != 0 && lim.table != i + 1) continue;
+      char& seen = tripped_[l * static_cast<std::size_t>(n_tables_) + static_cast<std::size_t>(i)];
+      if (seen) continue;
+      double v = 0.0;
+      switch (lim.signal) {
+        case InterlockSignal::kStroke:
+          v = y_(measurement_index(i, LoopSignal::kMeasuredDisplacement));
+          break;
+        case InterlockSignal::kVelocity:
+          v = y_(measurement_index(i, LoopSignal::kMeasuredVelocity));
+          break;
+        case InterlockSignal::kAcceleration:
+          v = y_(measurement_index(i, LoopSignal::kMeasuredAcceleration));
+          break;
+        case InterlockSignal::kForce:
+          v = y_(measurement_index(i, LoopSignal::kMeasuredForce));
+          break;
+        case InterlockSignal::kDeltaP:
+          v = y_(measurement_index(i, LoopSignal::kMeasuredDeltaP));
+          break;
+        case InterlockSignal::kDrive:
+          v = u_(i);
+          break;
+        case InterlockSignal::kTrackingError:
+          v = r_(reference_index(i, 2)) - y_(measurement_index(i, LoopSignal::kMeasuredDisplacement));
+          break;
+      }
+      if (std::abs(v) <= lim.limit) continue;  // a NaN trips
+      seen = 1;
+      if (trips_.size() < trips_.capacity()) trips_.push_back({static_cast<int>(l), i, k, v});
+      if (lim.action == InterlockAction::kIndicate || stop_ == Stop::kImmediate) continue;
+      if (lim.action == InterlockAction::kImmediateStop) {
+        stop_ = Stop::kImmediate;
+        zero_tick_ = k;
+      } else if (stop_ == Stop::kNone) {
+        stop_ = Stop::kControlled;
+        stop_tick_ = k;
+        zero_tick_ = k + ramp_ticks_ - 1;
+      } else {
+        continue;
+      }
+      end_tick_ = zero_tick_ + after_ticks_;
+    }
+  }
+}
+
+std::vector<SafetyEvent> Simulator::describe_events(std::size_t ticks) const {
+  std::vector<SafetyEvent> out;
+  for (std::size_t n = 0; n < faults_.began().size(); ++n) {
+    const long long k = faults_.began()[n];
+    if (k < 0 || static_cast<std::size_t>(k) >= ticks) continue;
+    const SensorFault& f = faults_.fault(n);
+    SafetyEvent e;
+    e.kind = SafetyEvent::Kind::kFault;
+    e.t_s = static_cast<double>(k) * T_;
+    e.table = f.table;
+    e.name = f.name;
+    e.signal = std::string(sensor_name(f.sensor));
+    e.detail = std::string(to_string(f.type));
+    out.push_back(std::move(e));
+  }
+  for (const RawEvent& r : trips_) {
+    const InterlockLimit& lim = opt_.safety.interlocks[static_cast<std::size_t>(r.interlock)];
+    SafetyEvent e;
+    e.kind = SafetyEvent::Kind::kInterlock;
+    e.t_s = static_cast<double>(r.tick) * T_;
+    e.table = r.table + 1;
+    e.name = lim.name;
+    e.signal = std::string(to_string(lim.signal)) + " [" + std::string(unit_of(lim.signal)) + "]";
+    e.value = r.value;
+    e.limit = lim.limit;
+    e.detail = std::string(to_string(lim.action));
+    out.push_back(std::move(e));
+  }
+  if (compensator_)
+    for (const CompensatorEvent& c : compensator_->events()) {
+      SafetyEvent e;
+      e.kind = SafetyEvent::Kind::kFallback;
+      e.t_s = c.t_s;
+      e.table = c.table;
+      e.name = std::string(compensator_->name());
+      e.signal = c.signal;
+      e.value = c.value;
+      e.limit = c.limit;
+      e.detail = c.rule;
+      out.push_back(std::move(e));
+    }
+  std::stable_sort(out.begin(), out.end(), [](const SafetyEvent& a, const SafetyEvent& b) { return a.t_s < b.t_s; });
+  return out;
 }
 
 double Simulator::quantize(double v, double range) const noexcept {
@@ -157,7 +280,7 @@ Simulator::TickResult Simulator::tick(std::size_t k, std::size_t slot, bool shar
     y_(x) = quantize(y_(x), opt_.adc_range_displacement_m);
     y_(v) = quantize(y_(v), opt_.adc_range_velocity_m_s);
     y_(a) = quantize(y_(a), opt_.adc_range_acceleration_m_s2);
-    if (compensator_) {
+    if (need_pressure_) {
       if (opt_.sensor_noise) y_(p) += opt_.noise_delta_p_pa * normal_(rng_);
       y_(p) = quantize(y_(p), opt_.adc_range_delta_p_pa);
       y_(f) = pt.area[static_cast<std::size_t>(i)] * y_(p);
@@ -167,6 +290,8 @@ Simulator::TickResult Simulator::tick(std::size_t k, std::size_t slot, bool shar
     r_(reference_index(i, 1)) = ref_v_[at];
     r_(reference_index(i, 2)) = ref_d_[at];
   }
+  if (!faults_.empty())
+    faults_.apply(k, y_, std::span<const double>(pt.area.data(), pt.area.size()));
   // 2. controller
   u_.noalias() = K_ref_sparse_ * r_;
   u_.noalias() -= K_fb_sparse_ * y_;
@@ -178,6 +303,9 @@ Simulator::TickResult Simulator::tick(std::size_t k, std::size_t slot, bool shar
     compensator_->step(in, correction_);
     for (int i = 0; i < N; ++i) u_(i) += correction_[static_cast<std::size_t>(i)];
   }
+  // interlocks, on what the controller sees, and a stop's drive scaling
+  if (!tripped_.empty()) check_interlocks(static_cast<long long>(k));
+  if (stop_ != Stop::kNone) u_ *= stop_gain(static_cast<long long>(k));
   // 4. drive: saturation, then the computational delay
   if (opt_.drive_saturation)
     for (int i = 0; i < N; ++i)
@@ -418,6 +546,11 @@ RunReport Simulator::run(std::span<ReferenceSource* const> refs, RunSink& sink) 
       in_block = 0;
     }
     if (t.saturated) ++rep.saturated_samples;
+    if (stop_ != Stop::kNone && static_cast<long long>(k) >= end_tick_) {
+      rep.status = RunStatus::kInterlock;
+      rep.stopped_at_s = static_cast<double>(k + 1) * T_;
+      break;
+    }
     // 7. checks on the state at t_{k+1}
     const bool finite = x_.allFinite();
     int beyond = -1;
@@ -440,6 +573,18 @@ RunReport Simulator::run(std::span<ReferenceSource* const> refs, RunSink& sink) 
   }
   if (in_block > 0) sink.write(block_.data(), in_block);
   sink.end();
+  rep.events = describe_events(rep.samples);
+  if (stop_ != Stop::kNone && rep.message.empty()) {
+    // the stop that ended the run: the first trip whose action stops
+    for (const SafetyEvent& e : rep.events)
+      if (e.kind == SafetyEvent::Kind::kInterlock && e.detail != "indicate") {
+        char buf[128];
+        std::snprintf(buf, sizeof buf, "; the drive was zero from t = %.4f s and the run ended at t = %.4f s",
+                      static_cast<double>(zero_tick_) * T_, rep.stopped_at_s);
+        rep.message = e.describe() + buf;
+        break;
+      }
+  }
   if (rep.status == RunStatus::kOk && rep.saturated_samples > 0) rep.status = RunStatus::kSaturated;
   return rep;
 }

@@ -13,8 +13,14 @@
 //        linear model: x <- Phi x + Gamma u   (exact, matrix exponential)
 //        valve-flow nonlinearity: classic Runge-Kutta 4, rk4_substeps per tick
 //   7. check: a non-finite state or a table beyond 100 m means "diverged"; with the
-//      stroke limit on, a table beyond its stroke trips the interlock. Either stops the run
-//      and keeps the samples up to then.
+//      stroke limit on, a table beyond its stroke (the actuator's end of travel, on the
+//      true displacement) trips the interlock. Either stops the run and keeps the samples
+//      up to then.
+// With SimulationOptions::safety (safety.hpp): the sensor faults act on the measurements
+// at the end of step 1 (the controller, the compensator and the log see them); the
+// interlocks check the measurements and the drive after step 3 and, on a stop, scale the
+// drive down before step 4. RunReport::events records every fault onset, trip and
+// compensator fallback.
 //
 // Nonlinear valve flow (option): the linear flow k_q x_v becomes
 //   k_q x_v sqrt(max(0, 1 - sgn(x_v) p_L / P_s)),
@@ -48,6 +54,7 @@ struct RunReport {
   double stopped_at_s = -1.0;  // < 0: ran to the end
   std::size_t saturated_samples = 0;
   std::string message;  // for kInterlock and kDiverged: what and when
+  std::vector<SafetyEvent> events;  // fault onsets, interlock trips, fallbacks, in time order
 };
 
 class Simulator {
@@ -113,6 +120,16 @@ class Simulator {
   struct TickResult {
     bool saturated = false;
   };
+  // An event as the loop records it (no allocation), described after the run.
+  struct RawEvent {
+    int interlock = 0;  // index in opt_.safety.interlocks
+    int table = 0;      // 0-based
+    long long tick = 0;
+    double value = 0.0;
+  };
+  void check_interlocks(long long k) noexcept;
+  [[nodiscard]] double stop_gain(long long k) const noexcept;
+  [[nodiscard]] std::vector<SafetyEvent> describe_events(std::size_t ticks) const;
   void reset() noexcept;
   // Tick k; its references are slot `slot` of the block buffers (of source 0 for every
   // table when `shared`).
@@ -158,6 +175,12 @@ class Simulator {
   Eigen::VectorXd signals_;
   std::vector<double> correction_;
   std::size_t delay_head_ = 0;
+  FaultInjector faults_;
+  bool need_pressure_ = false;       // the delta-P and force sensors are read (compensator, interlock, fault)
+  std::vector<char> tripped_;        // per interlock x table
+  std::vector<RawEvent> trips_;      // capacity reserved: one per interlock x table
+  enum class Stop { kNone, kControlled, kImmediate } stop_ = Stop::kNone;
+  long long stop_tick_ = 0, zero_tick_ = 0, end_tick_ = 0, ramp_ticks_ = 1, after_ticks_ = 0;
   std::mt19937_64 rng_;
   std::normal_distribution<double> normal_{0.0, 1.0};
 };

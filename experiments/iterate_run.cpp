@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "shakearray/compensators/aic.hpp"
+#include "shakearray/compensators/guard.hpp"
 #include "shakearray/core/signal.hpp"
 #include "shakearray/experiments/run.hpp"
 #include "shakearray/iterate/drive_file.hpp"
@@ -280,7 +281,7 @@ IterateRun run_drive_iteration(const Config& config) {
     std::vector<double> weights;
     for (int pass = 0; pass < s.online_passes; ++pass) {
       std::unique_ptr<Compensator> comp = make_compensator(config, spec, params, fs);
-      auto* aic = dynamic_cast<AdaptiveInverseControl*>(comp.get());
+      auto* aic = dynamic_cast<AdaptiveInverseControl*>(unguarded(comp.get()));
       if (aic && !weights.empty()) aic->set_initial_weights(weights);
       const std::unique_ptr<Simulator> sim = stable_simulator(params, options, std::move(comp));
       MetricsAccumulator metrics(output.band_lo_hz, output.band_hi_hz);

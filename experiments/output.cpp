@@ -415,9 +415,21 @@ nlohmann::json metrics_json(const SimulationRun& run) {
                     {"displacement_rms_m", s.displacement_rms_m},
                     {"displacement_percent", s.displacement_percent}});
   const ReferenceSummary& r = run.reference_summary;
+  json events = json::array();
+  for (const SafetyEvent& e : run.report.events)
+    events.push_back({{"kind", std::string(to_string(e.kind))},
+                      {"t_s", e.t_s},
+                      {"table", e.table},
+                      {"name", e.name},
+                      {"signal", e.signal},
+                      {"value", e.kind == SafetyEvent::Kind::kFault ? json(nullptr) : json(e.value)},
+                      {"limit", e.kind == SafetyEvent::Kind::kFault ? json(nullptr) : json(e.limit)},
+                      {"detail", e.detail},
+                      {"text", e.describe()}});
   return {
       {"status", to_string(run.report.status)},
       {"message", run.report.message},
+      {"events", events},
       {"samples", run.report.samples},
       {"stopped_at_s", run.report.stopped_at_s >= 0.0 ? json(run.report.stopped_at_s) : json(nullptr)},
       {"saturated_samples", run.report.saturated_samples},

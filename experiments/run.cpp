@@ -1,5 +1,7 @@
 #include "shakearray/experiments/run.hpp"
 
+#include "shakearray/compensators/guard.hpp"
+
 #include "shakearray/core/loop.hpp"
 #include "shakearray/experiments/iterate_run.hpp"
 
@@ -41,7 +43,12 @@ std::unique_ptr<Compensator> make_compensator(const Config& config, const Config
       ctx.model = &design;
     }
   }
-  return registry().create(spec.name, spec.params, ctx);
+  std::unique_ptr<Compensator> c = registry().create(spec.name, spec.params, ctx);
+  // The fallback (compensators/guard.hpp) around it, on the loop's model and sensors.
+  if (const SimulationOptions opt = config.simulation_options(); opt.safety.fallback.enabled)
+    c = std::make_unique<GuardedCompensator>(std::move(c), opt.safety.fallback, guard_limits(model, opt),
+                                             model.n_tables(), fs);
+  return c;
 }
 
 nlohmann::json resolved_config_json(const Config& config) {

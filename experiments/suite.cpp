@@ -31,7 +31,7 @@ namespace shakearray {
 namespace {
 
 constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
-constexpr int kResultsFormat = 1;  // bumped when results.csv's columns or their meaning change
+constexpr int kResultsFormat = 2;  // bumped when results.csv's columns or their meaning change
 
 [[noreturn]] void refuse(const std::string& source, const std::string& what) {
   throw ConfigError("suite " + source + ": " + what);
@@ -92,8 +92,10 @@ std::vector<SuiteAxisValue> number_axis(const toml::array& a, const std::string&
 
 // An axis of labelled entries: { label = "...", set = [...] } (specimens, records) or, for
 // compensators, { label = "...", name = "...", PARAM = value ... }.
+enum class EntryKind { kSet, kCompensator, kFault };
 std::vector<SuiteAxisValue> entry_axis(const toml::array& a, const std::string& source, const std::string& axis,
-                                       bool compensators) {
+                                       EntryKind kind) {
+  const bool compensators = kind == EntryKind::kCompensator;
   std::vector<SuiteAxisValue> out;
   for (std::size_t i = 0; i < a.size(); ++i) {
     const std::string where = "axes." + axis + "[" + std::to_string(i) + "]";
@@ -114,6 +116,17 @@ std::vector<SuiteAxisValue> entry_axis(const toml::array& a, const std::string& 
         const std::string key(k.str());
         if (key == "label" || key == "name") continue;
         v.assignments.push_back("compensator." + key + "=" + assignment_value(node, source, where + "." + key));
+      }
+    } else if (kind == EntryKind::kFault) {
+      // { label = "acc_dropout", sensor = "acceleration", type = "dropout", ... }: the fault
+      // [fault.suite] (core/safety.hpp); only a label: no fault.
+      if (v.label.empty()) refuse(source, where + " needs label = \"...\"");
+      for (const auto& [k, node] : *t) {
+        const std::string key(k.str());
+        if (key == "label") continue;
+        if (key == "onset_s") refuse(source, where + ".onset_s: the onset is the axis fault_onset_s");
+        v.assignments.push_back(std::string(kSuiteFaultName) + "." + key + "=" +
+                                assignment_value(node, source, where + "." + key));
       }
     } else {
       if (v.label.empty()) refuse(source, where + " needs label = \"...\"");
@@ -192,7 +205,11 @@ SuiteSpec SuiteSpec::parse(std::string_view text, const std::string& source, con
       if (!a || a->empty()) refuse(source, "axes." + key + " must be a non-empty list");
       auto& values = s.axes[static_cast<std::size_t>(it - axis_names.begin())];
       if (key == "compensators")
-        values = entry_axis(*a, source, key, true);
+        values = entry_axis(*a, source, key, EntryKind::kCompensator);
+      else if (key == "faults")
+        values = entry_axis(*a, source, key, EntryKind::kFault);
+      else if (key == "fault_onset_s")
+        values = number_axis(*a, source, key, std::string(kSuiteFaultName) + ".onset_s", 1.0, false);
       else if (key == "alpha_pct")
         values = number_axis(*a, source, key, "sensors.compensator_acceleration_error", 0.01, false);
       else if (key == "gamma_pct")
@@ -204,7 +221,7 @@ SuiteSpec SuiteSpec::parse(std::string_view text, const std::string& source, con
       else if (key == "seeds")
         values = number_axis(*a, source, key, "simulate.seed", 1.0, true);
       else
-        values = entry_axis(*a, source, key, false);
+        values = entry_axis(*a, source, key, EntryKind::kSet);
       for (std::size_t i = 0; i < values.size(); ++i)
         for (std::size_t j = 0; j < i; ++j)
           if (values[i].label == values[j].label)
@@ -301,9 +318,12 @@ std::vector<SuiteRun> expand_suite(const SuiteSpec& spec) {
       run.study = study.name;
       run.assignments = spec.assignments;
       run.assignments.insert(run.assignments.end(), study.assignments.begin(), study.assignments.end());
+      bool fault = false;
       for (std::size_t a = 0; a < kSuiteAxisCount; ++a) {
         const SuiteAxisValue& v = spec.axes[a][digit[a]];
         run.labels.push_back(v.label);
+        if (a == kFaultAxis) fault = !v.assignments.empty();
+        if (a == kFaultOnsetAxis && !fault) continue;  // an onset of no fault
         run.assignments.insert(run.assignments.end(), v.assignments.begin(), v.assignments.end());
       }
       runs.push_back(std::move(run));
@@ -355,11 +375,12 @@ std::string suite_fingerprint(const std::vector<SuiteRun>& runs, std::string_vie
 
 std::string suite_csv_header() {
   std::string h = "run,study";
-  const char* columns[] = {"compensator",   "alpha_pct", "gamma_pct", "sensor_bandwidth_hz",
-                           "delay_samples", "specimen",  "record",    "seed"};
+  const char* columns[] = {"compensator", "alpha_pct", "gamma_pct", "sensor_bandwidth_hz", "delay_samples",
+                           "specimen",    "record",    "seed",      "fault",               "fault_onset_s"};
+  static_assert(std::size(columns) == kSuiteAxisCount);
   for (const char* c : columns) h += std::string(",") + c;
   h += ",status,j1_delay_ms,j2_nrms_pct,j3_peak_pct,fas_pct,disp_nrms_pct,sync_pct,peak_drive,"
-       "h11_dev_db,h12_peak_db,bandwidth_hz,stable,least_damping,note";
+       "h11_dev_db,h12_peak_db,bandwidth_hz,stable,least_damping,fallback_s,detect_s,trip,trip_s,note";
   return h;
 }
 
@@ -459,6 +480,8 @@ std::string run_suite_row(const SuiteSpec& spec, const SuiteRun& run, ReferenceC
   if (lti) fm = frequency_measures(c, model, options, std::move(comp));
 
   RunMetrics metrics;
+  double fallback_s = kNan, detect_s = kNan, trip_s = kNan;
+  std::string trip;
   if (!status.empty()) {
     // refused: no run
   } else if (fm.stable == 0) {
@@ -471,6 +494,16 @@ std::string run_suite_row(const SuiteSpec& spec, const SuiteRun& run, ReferenceC
       status = r.report.status == RunStatus::kInterlock ? "interlock" : to_string(r.report.status);
       metrics = r.metrics;
       if (r.stopped()) note = r.report.message;
+      double onset = kNan;
+      for (const SafetyEvent& e : r.report.events) {
+        if (e.kind == SafetyEvent::Kind::kFault && !std::isfinite(onset)) onset = e.t_s;
+        if (e.kind == SafetyEvent::Kind::kFallback && !std::isfinite(fallback_s)) fallback_s = e.t_s;
+        if (e.kind == SafetyEvent::Kind::kInterlock && trip.empty()) {
+          trip = e.name + "@table" + std::to_string(e.table);
+          trip_s = e.t_s;
+        }
+      }
+      if (std::isfinite(onset) && fallback_s >= onset) detect_s = fallback_s - onset;
     } catch (const UnstableLoopError& e) {
       status = "unstable";
       note = e.what();
@@ -499,6 +532,8 @@ std::string run_suite_row(const SuiteSpec& spec, const SuiteRun& run, ReferenceC
     row += "," + number_field(v);
   row += "," + (fm.stable < 0 ? std::string() : std::to_string(fm.stable));
   row += "," + number_field(fm.least_damping);
+  row += "," + number_field(fallback_s) + "," + number_field(detect_s) + "," + csv_field(trip) + "," +
+         number_field(trip_s);
   row += "," + csv_field(note);
   return row;
 }

@@ -17,6 +17,9 @@
 //   specimens = [{ label = "section4", set = [] }, { label = "light", set = ["specimen.mass_kg=3000"] }]
 //   records = [{ label = "elcentro", set = [] }]
 //   seeds = [1, 2]                      # simulate.seed (noise, when simulate.sensor_noise is on)
+//   faults = [{ label = "none" },       # a sensor fault, [fault.suite] (core/safety.hpp): its fields
+//             { label = "acc_stuck", sensor = "acceleration", type = "stuck", value = 0.0 }]
+//   fault_onset_s = [5.0, 20.0]         # fault.suite.onset_s (a run without a fault ignores it)
 //   [[study]]
 //   name = "sensor_errors"
 //   vary = ["compensators", "alpha_pct", "gamma_pct"]
@@ -52,6 +55,9 @@
 //                  (0.1 Hz up to 1000 Hz or 0.45 fs; empty if none)
 //   stable         1 or 0, the digital loop
 //   least_damping  the least damping ratio of its poles, s = fs ln z (negative: unstable)
+//   fallback_s     when the compensator fell back (compensators/guard.hpp); empty: it did not
+//   detect_s       fallback_s minus the fault's onset, when both exist (how long detection took)
+//   trip, trip_s   the first interlock trip (NAME@tableI) and its time; empty: none
 //   note           what stopped a run that did not complete
 // An adaptive compensator's loop is not LTI: its frequency columns are empty. Numbers are
 // written with 6 significant digits; the same suite gives byte-identical files.
@@ -75,9 +81,13 @@
 namespace shakearray {
 
 /// The axes of a suite, in results.csv's column order.
-inline constexpr const char* kSuiteAxes[] = {"compensators",  "alpha_pct", "gamma_pct", "sensor_bandwidth_hz",
-                                             "delay_samples", "specimens", "records",   "seeds"};
+inline constexpr const char* kSuiteAxes[] = {"compensators", "alpha_pct", "gamma_pct", "sensor_bandwidth_hz",
+                                             "delay_samples", "specimens", "records",   "seeds",
+                                             "faults",        "fault_onset_s"};
 inline constexpr std::size_t kSuiteAxisCount = std::size(kSuiteAxes);
+inline constexpr std::size_t kFaultAxis = 8, kFaultOnsetAxis = 9;
+/// The name of a suite's fault in the configuration: [fault.suite].
+inline constexpr const char* kSuiteFaultName = "fault.suite";
 
 /// One value of an axis: its label in results.csv and the assignments it makes.
 struct SuiteAxisValue {

@@ -24,6 +24,7 @@ add_executable(shakearray_tests
   test_fit_built.cpp
   test_online.cpp
   test_iterate.cpp
+  test_safety.cpp
   test_suite.cpp
   test_bench_cli.cpp
   test_tune.cpp)

@@ -411,8 +411,9 @@ TEST_F(Cli, DivergingSimulationKeepsItsSamplesBesideAnEarlierResult) {
   ASSERT_EQ(run({"simulate", "--no-plots", "--out", out.string()}).rc, 0);
   const std::string good = slurp(out / "metrics.json");
   // (With a trailing slash: the failed run still goes beside DIR, not into it.)
+  // (The fallback, which would catch it, is off.)
   const RunResult r = run({"simulate", "--no-plots", "--out", out.string() + "/", "--set", "compensator.name=notch",
-                           "--set", "compensator.gain_s2_per_m=1"});
+                           "--set", "compensator.gain_s2_per_m=1", "--set", "safety.fallback=false"});
   ASSERT_EQ(r.rc, 3) << r.err;
   EXPECT_NE(r.err.find("simulation diverged at t = "), std::string::npos) << r.err;
   EXPECT_NE(r.err.find(failed.string()), std::string::npos) << r.err;

@@ -205,7 +205,10 @@ TEST_F(FitBuilt, BadModelFilesAreRefusedNamingWhatIsWrong) {
 // Both views of the fit-built loop: the H1 estimate from a time-view noise run equals the
 // digital loop's frequency view.
 TEST_F(FitBuilt, TimeViewAgreesWithTheDigitalFrequencyView) {
-  const Config c = fit_built_config(fit_toml());
+  Config c = fit_built_config(fit_toml());
+  // The noise run takes table 2's delta-P to the supply pressure (the linear model has no
+  // bound there): the fallback would rightly switch FFC off; this compares the two views.
+  c.set("safety.fallback=false");
   const ModelParams m = c.model();
   const SimulationOptions o = c.simulation_options();
   FrfMeasurementOptions how;

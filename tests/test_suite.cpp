@@ -120,10 +120,13 @@ TEST_F(Suite, AnUnstableCombinationIsRecordedAsUnstable) {
       EXPECT_EQ(r[j2], "");  // no run was made
       ++unstable;
     } else if (r[comp] == "notch" && r[t.column("delay_samples")] == "2") {
-      // The adaptive notch with two samples of delay and sensor noise runs away into the
-      // drive limit; the run completes, saturated.
-      EXPECT_EQ(r[status], "saturated");
+      // The adaptive notch with two samples of delay and sensor noise runs away (into the
+      // drive limit, with the fallback off); the fallback (compensators/guard.hpp) sees the
+      // implausible signals and switches it off: the run completes on TVC alone.
+      EXPECT_EQ(r[status], "ok");
+      EXPECT_GT(std::stod(r[static_cast<std::size_t>(t.column("fallback_s"))]), 0.5);
     } else {
+      EXPECT_EQ(r[static_cast<std::size_t>(t.column("fallback_s"))], "") << r[0];
       EXPECT_EQ(r[status], "ok") << r[0];
       EXPECT_FALSE(r[j2].empty());
     }
