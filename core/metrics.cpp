@@ -108,23 +108,31 @@ void FasDecimator::push(double x) {
 
 std::vector<double> FasDecimator::finish() {
   if (D_ > 1) {
-    const std::size_t outputs = (n_ + D_ - 1) / D_;  // y[0] .. y[ceil(n/D) - 1]
+    const std::size_t outputs = (n_ + D_ - 1) / D_ - taken_;  // y[0] .. y[ceil(n/D) - 1], less those taken
     while (out_.size() < outputs) push(0.0);
     out_.resize(outputs);
   }
   return std::move(out_);
 }
 
+std::vector<double> FasDecimator::take(std::size_t n) {
+  n = std::min(n, out_.size());
+  std::vector<double> head(out_.begin(), out_.begin() + static_cast<std::ptrdiff_t>(n));
+  out_.erase(out_.begin(), out_.begin() + static_cast<std::ptrdiff_t>(n));
+  taken_ += n;
+  return head;
+}
+
 namespace {
-double fas_error_of(const std::vector<double>& x, const std::vector<double>& r, double dt, double lo, double hi) {
+// The FAS error's numerator and denominator sums over one record (or segment).
+void fas_sums(const std::vector<double>& x, const std::vector<double>& r, double dt, double lo, double hi, double* se,
+              double* sr) {
   const FourierAmplitude X = fourier_amplitude_spectrum(x, dt), R = fourier_amplitude_spectrum(r, dt);
-  double se = 0.0, sr = 0.0;
   for (std::size_t k = 0; k < X.f_hz.size(); ++k) {
     if (X.f_hz[k] < lo || X.f_hz[k] > hi) continue;
-    se += std::pow(X.amplitude[k] - R.amplitude[k], 2);
-    sr += std::pow(R.amplitude[k], 2);
+    *se += std::pow(X.amplitude[k] - R.amplitude[k], 2);
+    *sr += std::pow(R.amplitude[k], 2);
   }
-  return sr > 0.0 ? 100.0 * std::sqrt(se / sr) : 0.0;
 }
 
 std::size_t lag_samples(double max_lag_s, double fs) {
@@ -169,12 +177,14 @@ SignalTracking tracking(const std::vector<double>& x, const std::vector<double>&
 double fas_error_percent(const std::vector<double>& x, const std::vector<double>& r, double fs, double lo, double hi) {
   FasDecimator dx(fs, hi), dr(fs, hi);
   const std::size_t n = std::min(x.size(), r.size());
+  double se = 0.0, sr = 0.0;
   for (std::size_t k = 0; k < n; ++k) {
     dx.push(x[k]);
     dr.push(r[k]);
+    if (dx.ready() > kFasSegment) fas_sums(dx.take(kFasSegment), dr.take(kFasSegment), dx.dt_s(), lo, hi, &se, &sr);
   }
-  const double dt = dx.dt_s();
-  return fas_error_of(dx.finish(), dr.finish(), dt, lo, hi);
+  fas_sums(dx.finish(), dr.finish(), dx.dt_s(), lo, hi, &se, &sr);
+  return sr > 0.0 ? 100.0 * std::sqrt(se / sr) : 0.0;
 }
 
 void MetricsAccumulator::begin(const std::vector<std::string>& channels, double fs_hz, int n_tables, std::size_t) {
@@ -215,6 +225,11 @@ void MetricsAccumulator::write(const double* rows, std::size_t n_rows) {
       t.disp_lag.push(c[kD], c[kRd]);
       t.fas_x.push(c[kA]);
       t.fas_r.push(c[kRa]);
+      // A full segment (and at least one sample after it, so that a run of exactly one
+      // segment is taken whole at the end): its sums, and it is dropped.
+      if (t.fas_x.ready() > kFasSegment)
+        fas_sums(t.fas_x.take(kFasSegment), t.fas_r.take(kFasSegment), t.fas_x.dt_s(), lo_, hi_, &t.fas_se,
+                 &t.fas_sr);
     }
     std::size_t p = 0;
     for (int i = 0; i < N_; ++i) {
@@ -240,7 +255,8 @@ void MetricsAccumulator::end() {
     tm.acceleration = t.acc.result(t.acc_lag.delay_s(fs_));
     tm.displacement = t.disp.result(t.disp_lag.delay_s(fs_));
     const double dt = t.fas_x.dt_s();
-    tm.fas_error_percent = fas_error_of(t.fas_x.finish(), t.fas_r.finish(), dt, lo_, hi_);
+    fas_sums(t.fas_x.finish(), t.fas_r.finish(), dt, lo_, hi_, &t.fas_se, &t.fas_sr);
+    tm.fas_error_percent = t.fas_sr > 0.0 ? 100.0 * std::sqrt(t.fas_se / t.fas_sr) : 0.0;
     tm.peak_acceleration_m_s2 = t.acc.px;
     tm.peak_displacement_m = t.disp.px;
     tm.peak_drive = t.peak_drive;

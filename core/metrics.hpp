@@ -20,7 +20,11 @@
 // the largest power of two that keeps the rate at or above 4 f_hi (D = 16 at 4096 Hz for
 // the 50 Hz band), through a Kaiser-window FIR low-pass (140 dB stopband from fs/D - f_hi,
 // so nothing aliases into the band; passband ripple 1e-7), zero-padded to a fast length.
-// The FAS keeps 2 numbers per table every D ticks.
+// A run longer than kFasSegment decimated samples (256 s at 4096 Hz) has its spectra taken
+// segment by segment, consecutive and not overlapping, the last one the remainder, and
+// e_fas = 100 % sqrt( sum over segments of the numerators / sum of the denominators ):
+// the same number as one spectrum for a run of one segment, and memory that does not grow
+// with the run (a 30-minute test keeps one segment, 2 x 65536 numbers per table).
 // J1-J3 follow the evaluation criteria of the real-time hybrid simulation benchmark
 // (Silva, Dyke et al., "Benchmark control problem for real-time hybrid simulation",
 // Mechanical Systems and Signal Processing 135, 2020): time delay by cross-correlation,
@@ -110,6 +114,9 @@ class FasDecimator {
  public:
   FasDecimator(double fs_hz, double band_hi_hz);
   void push(double x);
+  /// Decimated samples ready so far, and the first n of them, removed.
+  [[nodiscard]] std::size_t ready() const noexcept { return out_.size(); }
+  [[nodiscard]] std::vector<double> take(std::size_t n);
   /// The decimated record (call once, after the last push) and its sample period.
   [[nodiscard]] std::vector<double> finish();
   [[nodiscard]] double dt_s() const noexcept { return dt_; }
@@ -120,10 +127,13 @@ class FasDecimator {
   double dt_;
   std::vector<double> h_;     // taps, length 2c + 1
   std::vector<double> hist_;  // ring of the last 2c + 1 inputs, each stored twice
-  std::size_t n_ = 0, head_ = 0;
+  std::size_t n_ = 0, head_ = 0, taken_ = 0;
   std::vector<double> out_;
   void emit();  // the next output, once the ring holds the inputs up to its index D + c
 };
+
+/// Decimated samples per FAS segment (above).
+inline constexpr std::size_t kFasSegment = std::size_t{1} << 16;
 
 /// Every metric of this header from the rows of a run (a RunSink).
 class MetricsAccumulator final : public RunSink {
@@ -141,6 +151,7 @@ class MetricsAccumulator final : public RunSink {
     double peak_drive = 0.0;
     LagCorrelator acc_lag, disp_lag;
     FasDecimator fas_x, fas_r;
+    double fas_se = 0.0, fas_sr = 0.0;  // of the segments done
   };
   double lo_, hi_, fs_ = 0.0;
   int N_ = 0;

@@ -64,8 +64,24 @@ bool remove_own(const fs::path& dir) {
   return !ec;
 }
 
+// A staging folder TARGET.partial-PID that holds a time history written as it went
+// (kProgressFile): renamed TARGET.interrupted-PID and kept, with its data up to where the
+// progress file says. False if it holds none (or the name is taken).
+bool keep_interrupted(const fs::path& staging) {
+  std::error_code ec;
+  if (!has_marker(staging) || !fs::is_regular_file(staging / kProgressFile, ec)) return false;
+  const std::string name = staging.filename().string();
+  const std::size_t at = name.rfind(".partial-");
+  if (at == std::string::npos) return false;
+  fs::path kept = staging.parent_path() / (name.substr(0, at) + ".interrupted-" + name.substr(at + 9));
+  if (fs::exists(kept, ec)) return false;
+  fs::rename(staging, kept, ec);
+  return !ec;
+}
+
 // TARGET.partial-PID and TARGET.old-PID left by runs that died (killed, or a power cut):
-// removed if their process is gone and they hold the marker.
+// removed if their process is gone and they hold the marker; a partial folder with a time
+// history written as it went is kept as TARGET.interrupted-PID instead (keep_interrupted).
 void remove_leftovers(const fs::path& target) {
   std::error_code ec;
   const fs::path parent = fs::absolute(target).parent_path();
@@ -77,7 +93,13 @@ void remove_leftovers(const fs::path& target) {
       if (name.size() <= prefix.size() || name.compare(0, prefix.size(), prefix) != 0) continue;
       const std::string digits = name.substr(prefix.size());
       if (digits.find_first_not_of("0123456789") != std::string::npos || digits.size() > 10) continue;
-      if (!process_alive(std::stol(digits))) remove_own(e.path());
+      if (process_alive(std::stol(digits))) continue;
+      if (std::string(kind) == ".partial-" && keep_interrupted(e.path())) {
+        std::fprintf(stderr, "shakearray: note: a run to '%s' was killed while writing; what it wrote is kept in '%s.interrupted-%s' (%s says where its data ends)\n",
+                     target.string().c_str(), target.string().c_str(), digits.c_str(), kProgressFile);
+        continue;
+      }
+      remove_own(e.path());
     }
   }
 }
@@ -166,13 +188,23 @@ void install_interrupt_cleanup() {
     if (sigwait(&set, &sig) != 0) return;
     {
       const std::lock_guard<std::mutex> lock(g_staging_mutex);
+      std::string kept;
       for (const fs::path& p : g_staging) {
+        if (keep_interrupted(p)) {
+          const std::string name = p.string();
+          kept += (kept.empty() ? "" : ", ") + name.substr(0, name.rfind(".partial-")) + ".interrupted-" +
+                  std::to_string(::getpid());
+          continue;
+        }
         std::error_code ec;
         for (int attempt = 0; attempt < 3 && fs::exists(p, ec); ++attempt) fs::remove_all(p, ec);
       }
+      if (kept.empty())
+        std::fprintf(stderr, "shakearray: interrupted; the unfinished output was removed\n");
+      else
+        std::fprintf(stderr, "shakearray: interrupted; the time history written so far is kept in %s (%s says where its data ends)\n",
+                     kept.c_str(), kProgressFile);
     }
-    const char msg[] = "shakearray: interrupted; the unfinished output was removed\n";
-    [[maybe_unused]] const auto n = ::write(2, msg, sizeof msg - 1);
     std::_Exit(128 + sig);
   }).detach();
 }
@@ -268,8 +300,10 @@ void append_time(std::string& out, double v) {
 }
 }  // namespace
 
-CsvHistorySink::CsvHistorySink(fs::path path, int decimation)
-    : path_(std::move(path)), decimation_(static_cast<std::size_t>(std::max(1, decimation))) {}
+CsvHistorySink::CsvHistorySink(fs::path path, int decimation, fs::path progress)
+    : path_(std::move(path)),
+      progress_(std::move(progress)),
+      decimation_(static_cast<std::size_t>(std::max(1, decimation))) {}
 
 CsvHistorySink::~CsvHistorySink() {
   if (file_) std::fclose(file_);
@@ -280,33 +314,64 @@ void CsvHistorySink::begin(const std::vector<std::string>& channels, double fs_h
   if (!file_) throw std::runtime_error("cannot write '" + path_.string() + "': " + std::strerror(errno));
   width_ = channels.size();
   fs_ = fs_hz;
-  row_ = 0;
+  row_ = written_rows_ = bytes_ = last_handed_ = 0;
+  last_t_ = 0.0;
+  // Handed over every (fs - 1024) ticks: with the rows the producer holds back (the
+  // simulator's block of 512) never a second of data is pending.
+  every_ = static_cast<std::size_t>(std::max(1.0, std::floor(fs_hz) - 1024.0));
   buffer_ = "t_s";
   for (const auto& c : channels) buffer_ += "," + c;
   buffer_ += "\n";
+  if (!progress_.empty()) hand_over(false);
 }
 
 void CsvHistorySink::write(const double* rows, std::size_t n_rows) {
   for (std::size_t k = 0; k < n_rows; ++k, ++row_) {
     if (row_ % decimation_ != 0) continue;
-    append_time(buffer_, static_cast<double>(row_) / fs_);
+    last_t_ = static_cast<double>(row_) / fs_;
+    append_time(buffer_, last_t_);
     const double* r = rows + k * width_;
     for (std::size_t c = 0; c < width_; ++c) {
       buffer_ += ',';
       append_sci(buffer_, r[c]);
     }
     buffer_ += '\n';
+    ++written_rows_;
   }
-  if (buffer_.size() > (1u << 20)) flush();
+  if (!progress_.empty() && row_ - last_handed_ >= every_)
+    hand_over(false);
+  else if (buffer_.size() > (1u << 20))
+    flush();
 }
 
 void CsvHistorySink::flush() {
   if (!buffer_.empty() && std::fwrite(buffer_.data(), 1, buffer_.size(), file_) != buffer_.size())
     throw std::runtime_error("cannot write '" + path_.string() + "': " + std::strerror(errno));
+  bytes_ += buffer_.size();
   buffer_.clear();
 }
 
+void CsvHistorySink::hand_over(bool complete) {
+  flush();
+  if (std::fflush(file_) != 0)
+    throw std::runtime_error("cannot write '" + path_.string() + "': " + std::strerror(errno));
+  last_handed_ = row_;
+  const nlohmann::json j = {{"file", path_.filename().string()},
+                            {"complete", complete},
+                            {"rows", written_rows_},
+                            {"t_end_s", written_rows_ > 0 ? nlohmann::json(last_t_) : nlohmann::json(nullptr)},
+                            {"bytes", bytes_},
+                            {"samples", row_}};
+  fs::path tmp = progress_;
+  tmp += ".tmp";
+  write_text(tmp, j.dump(2) + "\n");
+  std::error_code ec;
+  fs::rename(tmp, progress_, ec);
+  if (ec) throw std::runtime_error("cannot write '" + progress_.string() + "': " + ec.message());
+}
+
 void CsvHistorySink::end() {
+  if (!progress_.empty()) hand_over(true);
   flush();
   const int rc = std::fclose(file_);
   file_ = nullptr;

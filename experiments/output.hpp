@@ -97,9 +97,18 @@ void write_time_history_csv(const std::filesystem::path& path, const TimeHistory
 /// The same CSV, written as the run goes (time_history.hpp): a block at a time, so that a
 /// long run is never held in memory. Throws std::runtime_error naming the file if a write
 /// fails (a full disk).
+///
+/// With a progress file (kProgressFile beside it), the rows are handed to the operating
+/// system at least once every second of simulated time, and after each hand-over the
+/// progress file is replaced (written beside and renamed over) by one saying where the data
+/// ends: {"file", "complete": false, "rows" (data rows, the header not counted), "t_end_s"
+/// (the last row's time), "bytes" (the file's length up to the end of that row), "samples"
+/// (ticks run)}. A process killed mid-run so loses at most the last second of data, and a
+/// reader takes the first `bytes` bytes. At end() it says "complete": true.
+inline constexpr const char* kProgressFile = "progress.json";
 class CsvHistorySink final : public RunSink {
  public:
-  CsvHistorySink(std::filesystem::path path, int decimation);
+  CsvHistorySink(std::filesystem::path path, int decimation, std::filesystem::path progress = {});
   ~CsvHistorySink() override;
   CsvHistorySink(const CsvHistorySink&) = delete;
   CsvHistorySink& operator=(const CsvHistorySink&) = delete;
@@ -109,12 +118,13 @@ class CsvHistorySink final : public RunSink {
 
  private:
   void flush();
-  std::filesystem::path path_;
+  void hand_over(bool complete);  // flush, fflush, and the progress file
+  std::filesystem::path path_, progress_;
   std::size_t decimation_;
   std::FILE* file_ = nullptr;
   std::string buffer_;
-  std::size_t width_ = 0, row_ = 0;
-  double fs_ = 0.0;
+  std::size_t width_ = 0, row_ = 0, written_rows_ = 0, bytes_ = 0, last_handed_ = 0, every_ = 0;
+  double fs_ = 0.0, last_t_ = 0.0;
 };
 
 /// A few columns of a run for its figures, at most about `max_rows` rows whatever the

@@ -21,6 +21,7 @@ add_executable(shakearray_tests
   test_identify.cpp
   test_identify_cli.cpp
   test_lab_data.cpp
+  test_long_run.cpp
   test_fit_built.cpp
   test_online.cpp
   test_iterate.cpp

@@ -330,39 +330,7 @@ TEST_F(Cli, AFailedRunLeavesAnEarlierResultUntouched) {
 // (about 8 bytes a tick for two tables, 17 MB measured), less than 24 MB, where holding the
 // references and the log would add 96 bytes a tick, 212 MB. (Skipped under
 // AddressSanitizer, whose quarantine keeps freed memory resident.)
-TEST_F(Cli, LongRecordRunsInFlatMemory) {
-#if defined(__SANITIZE_ADDRESS__)
-  GTEST_SKIP() << "peak RSS is not meaningful under AddressSanitizer";
-#else
-  auto write_record = [&](const std::string& name, double minutes) {
-    const fs::path p = dir_ / name;
-    std::ofstream f(p);
-    const int n = static_cast<int>(minutes * 60.0 * 100.0);
-    for (int k = 0; k < n; ++k) {
-      const double t = 0.01 * k;
-      f << t << " " << 0.03 * std::sin(2.0 * std::numbers::pi * 1.3 * t) * std::sin(std::numbers::pi * t / (n * 0.01))
-        << "\n";
-    }
-    return p;
-  };
-  auto peak_kb = [&](const fs::path& record, const std::string& out) {
-    const RunResult r = run({"simulate", "--no-plots", "--out", (dir_ / out).string(), "--set",
-                             "simulate.record=\"" + record.string() + "\"", "--set", "simulate.record_unit=g", "--set",
-                             "simulate.amplitude_scale=1", "--set", "simulate.log_decimation=256"});
-    EXPECT_EQ(r.rc, 0) << r.err;
-    struct rusage u {};
-    getrusage(RUSAGE_CHILDREN, &u);  // the largest of the children so far
-    return static_cast<long>(u.ru_maxrss);
-  };
-  const long one = peak_kb(write_record("one.txt", 1.0), "one");
-  const long ten = peak_kb(write_record("ten.txt", 10.0), "ten");
-  std::printf("peak RSS: %ld kB for 1 minute, %ld kB for 10 minutes\n", one, ten);
-  EXPECT_LT(ten - one, 24 * 1024);
-  const auto m = nlohmann::json::parse(slurp(dir_ / "ten" / "metrics.json"));
-  EXPECT_EQ(m["samples"].get<std::size_t>(), m["reference"]["samples"].get<std::size_t>());
-  EXPECT_GT(m["samples"].get<std::size_t>(), 600u * 4096u);
-#endif
-}
+// A long run's memory and output: tests/test_long_run.cpp.
 
 TEST_F(Cli, SimulateOnTheDefaultWritesHistoryMetricsAndFigures) {
   const fs::path out = dir_ / "sim";

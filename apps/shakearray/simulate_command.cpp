@@ -49,7 +49,10 @@ int run_simulate(const CommandLine& cl) {
   // The rows go to the CSV and to the figures' data as the run goes: nothing of the run
   // is held in memory, however long.
   StagedOutput out(cl.out);
-  CsvHistorySink csv(out.file("time_history.csv"), output.log_decimation);
+  // Written as it goes, handed to the system every second of simulated time with a
+  // progress file saying where the data ends: a killed run keeps its data in
+  // DIR.interrupted-PID (output.hpp).
+  CsvHistorySink csv(out.file("time_history.csv"), output.log_decimation, out.file(kProgressFile));
   std::vector<std::string> plotted;
   const int N = config.model().n_tables(), shown = std::min(N, kMaxFigureTables);
   for (int i = 0; i < shown; ++i)
