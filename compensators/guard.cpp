@@ -24,7 +24,21 @@ GuardLimits guard_limits(const ModelParams& model, const SimulationOptions& o) {
                            t.piston_area_m2 * dp};
     g.range.insert(g.range.end(), std::begin(range), std::end(range));
     g.jump.insert(g.jump.end(), std::begin(jump), std::end(jump));
+    g.mass.push_back(t.mass_kg);
+    g.area.push_back(t.piston_area_m2);
   }
+  // The specimen's force on each table: rows n + b of K and C at its attachments b.
+  const Specimen& sp = model.specimen;
+  std::vector<double> k_sum(model.tables.size(), 0.0), c_sum(model.tables.size(), 0.0);
+  const Eigen::Index n = sp.interior_dofs();
+  for (int b = 0; b < sp.boundary_dofs(); ++b) {
+    const auto tb = static_cast<std::size_t>(sp.attachment_tables[static_cast<std::size_t>(b)]);
+    k_sum[tb] += sp.stiffness_n_per_m.row(n + b).cwiseAbs().sum();
+    c_sum[tb] += sp.damping_n_s_per_m.row(n + b).cwiseAbs().sum();
+  }
+  for (std::size_t i = 0; i < model.tables.size(); ++i)
+    g.force_jump.push_back(2.0 * T * (k_sum[i] * o.adc_range_velocity_m_s + c_sum[i] * o.adc_range_acceleration_m_s2) +
+                           model.tables[i].mass_kg * 0.5);
   return g;
 }
 
@@ -34,7 +48,9 @@ GuardedCompensator::GuardedCompensator(std::unique_ptr<Compensator> inner, const
   if (!inner_) throw std::invalid_argument("GuardedCompensator: no compensator to guard");
   rule_.validate(fs);
   const auto per = static_cast<std::size_t>(kMeasurementsPerTable) * static_cast<std::size_t>(n_tables);
-  if (limits.range.size() != per || limits.jump.size() != per)
+  const auto tables = static_cast<std::size_t>(n_tables);
+  if (limits.range.size() != per || limits.jump.size() != per || limits.force_jump.size() != tables ||
+      limits.mass.size() != tables || limits.area.size() != tables)
     throw std::invalid_argument("GuardedCompensator: limits for another number of tables");
   frozen_ticks_ = std::max(2LL, std::llround(rule_.frozen_s * fs));
   ramp_ticks_ = std::llround(rule_.ramp_s * fs);
@@ -47,6 +63,15 @@ GuardedCompensator::GuardedCompensator(std::unique_ptr<Compensator> inner, const
       const std::size_t at = static_cast<std::size_t>(i * kMeasurementsPerTable + m);
       watched_.push_back({i, s, limits.range[at], limits.jump[at], 0.0, 0});
       if (s == LoopSignal::kMeasuredAcceleration || s == LoopSignal::kMeasuredVelocity) check_consistency_ = true;
+    }
+  auto reads = [&](LoopSignal s) {
+    return std::find(req.begin(), req.end(), std::string(loop_signal_name(s))) != req.end();
+  };
+  if (reads(LoopSignal::kMeasuredAcceleration) && (reads(LoopSignal::kMeasuredDeltaP) || reads(LoopSignal::kMeasuredForce)))
+    for (int i = 0; i < n_tables; ++i) {
+      const auto ti = static_cast<std::size_t>(i);
+      forces_.push_back({i, !reads(LoopSignal::kMeasuredDeltaP), limits.mass[ti], limits.area[ti],
+                         limits.force_jump[ti], 0.0});
     }
   const auto n = static_cast<std::size_t>(n_tables);
   const auto w = static_cast<std::size_t>(window_);
@@ -67,6 +92,7 @@ void GuardedCompensator::reset() noexcept {
     w.last = 0.0;
     w.unchanged = 0;
   }
+  for (ForceWatch& f : forces_) f.last = 0.0;
   std::fill(ref_last_.begin(), ref_last_.end(), 0.0);
   std::fill(ref_moving_.begin(), ref_moving_.end(), 0);
   for (auto* v : {&vel_ring_, &trap_ring_, &abs_ring_, &trap_sum_, &abs_sum_, &acc_last_, &held_})
@@ -147,6 +173,16 @@ void GuardedCompensator::step(const LoopSignals& in, std::span<double> drive) no
         detect(w.table, w.signal, "frozen", y, static_cast<double>(frozen_ticks_) * T_, in.t_s);
         break;
       }
+    }
+    for (ForceWatch& f : forces_) {
+      if (detected_) break;
+      const double a = in.get(f.table, LoopSignal::kMeasuredAcceleration);
+      const double F = f.mass * a - (f.load_cell ? in.get(f.table, LoopSignal::kMeasuredForce)
+                                                 : f.area * in.get(f.table, LoopSignal::kMeasuredDeltaP));
+      if (tick_ > 0 && !(std::abs(F - f.last) <= f.jump))
+        detect(f.table, f.load_cell ? LoopSignal::kMeasuredForce : LoopSignal::kMeasuredDeltaP,
+               "moved the interaction force faster than the specimen can", F - f.last, f.jump, in.t_s);
+      f.last = F;
     }
     if (!detected_ && check_consistency_) check_consistency(in);
   }

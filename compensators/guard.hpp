@@ -21,6 +21,14 @@
 //   frozen       y is bit for bit unchanged for fallback_frozen_s while the table's reference
 //                acceleration changed at every one of those ticks (a live sensor on a
 //                moving table always changes; a dropped or stuck one does not);
+//   force jump   (a table whose acceleration and delta_p, or force, the compensator reads)
+//                the interaction force they give, F = M_T a - A_p p (or M_T a - F_m), the
+//                specimen's push on the table as FFC estimates it, changes in one tick by
+//                more than 2 T (sum|K| v_fs + sum|C| a_fs) + M_T 0.5 m/s^2: the specimen's
+//                force can change no faster (K, C its stiffness and damping rows at the
+//                table's attachments), the second term a floor for the sensors' noise. The
+//                two sensors share one model, so a healthy pair gives a smooth F; a spike or
+//                a burst of noise on either does not;
 //   inconsistent (acceleration and velocity, when the compensator reads either) over the
 //                last W = fallback_window_s fs ticks,
 //                  r = (v_k - v_(k-W)) - T sum_(j=k-W+1..k) (a_j + a_(j-1)) / 2
@@ -31,7 +39,8 @@
 //                lets a gain error alpha up to rel / (1 + rel) (26 % at 0.35) pass as the
 //                sensor error a compensator is meant to survive.
 // A drift or a slowly growing gain error on delta_p breaks none of these until it nears the
-// supply pressure: the guard does not see it (the fault suite reports which faults it sees).
+// supply pressure (or moves F faster than the specimen can): the guard does not see it
+// (the fault suite reports which faults it sees).
 // Once detected, the compensator is no longer stepped (its inputs are not to be trusted):
 // its last correction is held and multiplied by a ramp from 1 to 0 over fallback_ramp_s,
 // then the correction is zero until reset().
@@ -49,6 +58,7 @@ namespace shakearray {
 /// per table, as the rule above states them.
 struct GuardLimits {
   std::vector<double> range, jump;  // 5 N, table-major
+  std::vector<double> force_jump, mass, area;  // per table: the force-jump bound [N], M_T, A_p
 };
 [[nodiscard]] GuardLimits guard_limits(const ModelParams& model, const SimulationOptions& options);
 
@@ -77,6 +87,11 @@ class GuardedCompensator final : public Compensator {
   [[nodiscard]] double fallback_at_s() const noexcept { return detected_ ? detected_t_ : -1.0; }
 
  private:
+  struct ForceWatch {
+    int table = 0;
+    bool load_cell = false;  // F from the force signal, else from delta_p
+    double mass = 0.0, area = 0.0, jump = 0.0, last = 0.0;
+  };
   struct Watched {
     int table = 0;
     LoopSignal signal{};
@@ -94,6 +109,7 @@ class GuardedCompensator final : public Compensator {
   int window_ = 0;
   bool check_consistency_ = false;
   std::vector<Watched> watched_;
+  std::vector<ForceWatch> forces_;
   std::vector<double> ref_last_;
   std::vector<long long> ref_moving_;  // per table: ticks in a row the reference acceleration changed
   // Per table, rings of the window: velocities (window_ + 1), trapezoids T (a_j + a_(j-1))/2

@@ -1,8 +1,11 @@
 # Runs built from a configuration, the paper's sections (computed), and their writers.
-# The built-in benchmark suite is compiled in from configs/suite_default.toml.
+# The built-in benchmark suites are compiled in from configs/suite_default.toml and
+# configs/suite_faults.toml.
 set(suite_toml "${PROJECT_SOURCE_DIR}/configs/suite_default.toml")
-set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS "${suite_toml}")
+set(fault_suite_toml "${PROJECT_SOURCE_DIR}/configs/suite_faults.toml")
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS "${suite_toml}" "${fault_suite_toml}")
 file(READ "${suite_toml}" SHAKEARRAY_SUITE_TOML)
+file(READ "${fault_suite_toml}" SHAKEARRAY_FAULT_SUITE_TOML)
 configure_file(suite_default.cpp.in "${CMAKE_CURRENT_BINARY_DIR}/suite_default.cpp" @ONLY)
 add_library(shakearray_experiments STATIC
   conformance.cpp

@@ -471,7 +471,14 @@ std::string write_compensation_section(const CompensationSection& cs, const Time
       "of every compensator, over the whole alpha x gamma plane and across records, specimens, sensors, delays "
       "and noise (1053 runs, about two minutes on two cores, too long to run here): `shakearray bench --suite "
       "default --out bench_out` writes `bench_out/summary.md` with its rankings, alpha x gamma heatmaps and box "
-      "plots.\n\n";
+      "plots.\n\n"
+      "The paper's errors are steady gains. A sensor can also fail: drop out, stick, spike, drift, or have its gain "
+      "grow. The fault suite runs every compensator under each of these on table 1's accelerometer and delta-P "
+      "sensor, with a lab's interlocks on and each compensator's fallback (compensators/guard.hpp: FFC ramps its "
+      "correction out when its signals turn implausible). `shakearray bench --suite faults --out faults_out` "
+      "(232 runs, about 25 s on two cores) writes `faults_out/summary.md`. Per compensator and fault, it says "
+      "whether the run stayed stable and within the limits and how long detection took, and draws the grid in "
+      "`faults_out/faults.png`.\n\n";
 
   // Figures 14, 16: El Centro, FFC with the specimen against TVC without it.
   {

@@ -161,6 +161,7 @@ Config base_config(const SuiteSpec& spec) {
 }  // namespace
 
 std::string_view builtin_default_suite_toml() noexcept;  // suite_default.cpp (generated)
+std::string_view builtin_fault_suite_toml() noexcept;
 
 SuiteSpec SuiteSpec::parse(std::string_view text, const std::string& source, const fs::path& base_dir) {
   toml::table t;
@@ -276,19 +277,39 @@ SuiteSpec SuiteSpec::load(const fs::path& path) {
   return parse(text, path.string(), path.parent_path());
 }
 
-SuiteSpec SuiteSpec::builtin_default() {
-  return parse(builtin_default_suite_toml(), "default (configs/suite_default.toml)", fs::current_path());
+SuiteSpec SuiteSpec::builtin_default() { return builtin("default"); }
+
+std::string_view builtin_suite_toml(const std::string& name) noexcept {
+  if (name == "default") return builtin_default_suite_toml();
+  if (name == "faults") return builtin_fault_suite_toml();
+  return {};
+}
+
+SuiteSpec SuiteSpec::builtin(const std::string& name) {
+  const std::string_view text = builtin_suite_toml(name);
+  if (text.empty()) throw ConfigError("no built-in suite '" + name + "' (built in: default, faults)");
+  return parse(text, name + " (configs/suite_" + name + ".toml)", fs::current_path());
 }
 
 std::size_t suite_run_count(const SuiteSpec& spec) {
   std::size_t total = 0;
   for (const SuiteStudy& study : spec.studies) {
+    auto varied = [&](std::size_t a) {
+      return std::find(study.vary.begin(), study.vary.end(), kSuiteAxes[a]) != study.vary.end();
+    };
     std::size_t n = 1;
-    for (std::size_t a = 0; a < kSuiteAxisCount; ++a)
-      if (std::find(study.vary.begin(), study.vary.end(), kSuiteAxes[a]) != study.vary.end()) {
-        const std::size_t k = spec.axes[a].size();
-        n = n > kMaxSuiteRuns / k ? kMaxSuiteRuns + 1 : n * k;
-      }
+    for (std::size_t a = 0; a < kSuiteAxisCount; ++a) {
+      if (!varied(a) || a == kFaultAxis || a == kFaultOnsetAxis) continue;
+      const std::size_t k = spec.axes[a].size();
+      n = n > kMaxSuiteRuns / k ? kMaxSuiteRuns + 1 : n * k;
+    }
+    // Faults and their onsets: a value without a fault is run once, whatever the onsets.
+    std::size_t faults = 0;
+    const auto& fault_values = spec.axes[kFaultAxis];
+    const std::size_t onsets = varied(kFaultOnsetAxis) ? spec.axes[kFaultOnsetAxis].size() : 1;
+    for (std::size_t v = 0; v < (varied(kFaultAxis) ? fault_values.size() : 1); ++v)
+      faults += fault_values[v].assignments.empty() ? 1 : onsets;
+    n = n > kMaxSuiteRuns / faults ? kMaxSuiteRuns + 1 : n * faults;
     total = std::min(total + n, kMaxSuiteRuns + 1);
   }
   return total;
@@ -321,12 +342,18 @@ std::vector<SuiteRun> expand_suite(const SuiteSpec& spec) {
       bool fault = false;
       for (std::size_t a = 0; a < kSuiteAxisCount; ++a) {
         const SuiteAxisValue& v = spec.axes[a][digit[a]];
-        run.labels.push_back(v.label);
         if (a == kFaultAxis) fault = !v.assignments.empty();
-        if (a == kFaultOnsetAxis && !fault) continue;  // an onset of no fault
+        if (a == kFaultOnsetAxis && !fault) {  // an onset of no fault: "-", and one run
+          run.labels.push_back("-");
+          continue;
+        }
+        run.labels.push_back(v.label);
         run.assignments.insert(run.assignments.end(), v.assignments.begin(), v.assignments.end());
       }
-      runs.push_back(std::move(run));
+      if (fault || digit[kFaultOnsetAxis] == 0) {
+        run.index = runs.size();
+        runs.push_back(std::move(run));
+      }
       // The last axis varies fastest.
       bool carry = true;
       for (std::size_t a = kSuiteAxisCount; carry && a > 0;) {

@@ -113,9 +113,16 @@ struct SuiteSpec {
   static SuiteSpec load(const std::filesystem::path& path);
   /// The built-in default suite (configs/suite_default.toml).
   static SuiteSpec builtin_default();
+  /// A built-in suite by name: "default", or "faults" (configs/suite_faults.toml: every
+  /// compensator under every sensor fault type at two onsets). Throws ConfigError for
+  /// another name, listing these.
+  static SuiteSpec builtin(const std::string& name);
 };
-/// The text of configs/suite_default.toml.
+/// The text of configs/suite_default.toml, and of configs/suite_faults.toml.
 [[nodiscard]] std::string_view builtin_default_suite_toml() noexcept;
+[[nodiscard]] std::string_view builtin_fault_suite_toml() noexcept;
+/// The text of a built-in suite by name (empty if there is none of that name).
+[[nodiscard]] std::string_view builtin_suite_toml(const std::string& name) noexcept;
 
 /// One run of a suite.
 struct SuiteRun {

@@ -147,6 +147,87 @@ std::string alpha_gamma_study(const SuiteTable& t) {
   return "";
 }
 
+// Per fault (rows) and compensator (columns): each run's outcome, and how long the
+// fallback took; then per compensator, over its faulted runs. Empty for a suite with no
+// fault axis.
+std::string fault_section(const SuiteTable& t) {
+  const int fc = t.column("fault"), oc = t.column("fault_onset_s"), cc = t.column("compensator"),
+            sc = t.column("status"), dc = t.column("detect_s"), bc = t.column("fallback_s"), tc = t.column("trip");
+  if (fc < 0) return "";
+  auto at = [](const std::vector<std::string>& r, int c) -> const std::string& { return r[static_cast<std::size_t>(c)]; };
+  std::vector<std::string> faults, comps;
+  for (const auto& r : t.rows) {
+    if (std::find(faults.begin(), faults.end(), at(r, fc)) == faults.end()) faults.push_back(at(r, fc));
+    if (std::find(comps.begin(), comps.end(), at(r, cc)) == comps.end()) comps.push_back(at(r, cc));
+  }
+  if (faults.size() < 2) return "";
+  auto mark = [&](const std::vector<std::string>& r) {
+    const std::string& st = at(r, sc);
+    if (st == "unstable" || st == "refused") return std::string("–");
+    if (st == "diverged") return std::string("✗");
+    return std::string(st == "interlock" || !at(r, tc).empty() ? "▲" : "✓");
+  };
+  std::string md =
+      "## Sensor faults\n\n"
+      "Each cell: one mark per run, in the order of the fault's onsets: ✓ stable and within the limits, ▲ an "
+      "interlock tripped (the run was stopped, or a limit only indicated; `trip` says which), ✗ diverged, – not run "
+      "(unstable or refused before the run); then how long after the onset the compensator fell back "
+      "(compensators/guard.hpp states the rule), \"fb t\" a fallback at t without or before the fault, and "
+      "nothing where it did not. TVC alone has no fallback.\n\n";
+  md += "| fault |";
+  for (const auto& c : comps) md += " " + c + " |";
+  md += "\n|---|";
+  for (std::size_t j = 0; j < comps.size(); ++j) md += "---|";
+  md += "\n";
+  for (const auto& f : faults) {
+    md += "| " + f + " |";
+    for (const auto& c : comps) {
+      std::vector<const std::vector<std::string>*> cell;
+      for (const auto& r : t.rows)
+        if (at(r, fc) == f && at(r, cc) == c) cell.push_back(&r);
+      std::stable_sort(cell.begin(), cell.end(),
+                       [&](const auto* a, const auto* b) { return parse(at(*a, oc)) < parse(at(*b, oc)); });
+      std::string text;
+      for (const auto* r : cell) {
+        text += (text.empty() ? "" : "<br>") + mark(*r);
+        if (const double d = parse(at(*r, dc)); std::isfinite(d))
+          text += " " + fmt(d) + " s";
+        else if (const double b = parse(at(*r, bc)); std::isfinite(b))
+          text += " fb " + fmt(b) + " s";
+      }
+      md += " " + text + " |";
+    }
+    md += "\n";
+  }
+  md +=
+      "\n| compensator | faulted runs | stable | within the limits | fell back after the onset | median detection [s] | "
+      "fallbacks without a fault |\n|---|---|---|---|---|---|---|\n";
+  for (const auto& c : comps) {
+    int runs = 0, stable = 0, within = 0, detected = 0, nofault = 0, alarms = 0;
+    std::vector<double> d;
+    for (const auto& r : t.rows) {
+      if (at(r, cc) != c) continue;
+      if (at(r, oc) == "-") {
+        ++nofault;
+        alarms += std::isfinite(parse(at(r, bc))) ? 1 : 0;
+        continue;
+      }
+      ++runs;
+      const std::string m = mark(r);
+      stable += m == "✓" || m == "▲";
+      within += m == "✓";
+      if (const double x = parse(at(r, dc)); std::isfinite(x)) {
+        ++detected;
+        d.push_back(x);
+      }
+    }
+    md += "| " + c + " | " + std::to_string(runs) + " | " + std::to_string(stable) + " | " + std::to_string(within) +
+          " | " + std::to_string(detected) + " | " + fmt(d.empty() ? std::nan("") : median(d)) + " | " +
+          std::to_string(alarms) + " of " + std::to_string(nofault) + " |\n";
+  }
+  return md + "\n";
+}
+
 }  // namespace
 
 std::string suite_summary_markdown(const SuiteTable& t, const std::string& suite_name,
@@ -162,6 +243,7 @@ std::string suite_summary_markdown(const SuiteTable& t, const std::string& suite
       "reads them; TVC's feedback reads its sensors exact, as in the paper's eq. 15.\n\n";
   md += "## Status of every run\n\n" + status_table(t, all) + "\n";
   for (const auto& f : figures) md += "![" + f + "](" + f + ")\n\n";
+  md += fault_section(t);
   md += "## Every run\n\n";
   for (const Metric& m : kMetrics) md += ranking(t, all, m);
   const int st = t.column("study");
@@ -198,6 +280,10 @@ void write_suite_report(const fs::path& dir, const std::string& suite_name, bool
       draw({"heatmap", "--metric=j2_nrms_pct", "--label=J2 [%]", "--study=" + study}, "heatmap_j2.png");
       draw({"heatmap", "--metric=h12_peak_db", "--label=H12 peak [dB]", "--study=" + study}, "heatmap_h12.png");
     }
+    if (const int fc = t.column("fault"); fc >= 0 && std::any_of(t.rows.begin(), t.rows.end(), [&](const auto& r) {
+          return r[static_cast<std::size_t>(fc)] != t.rows.front()[static_cast<std::size_t>(fc)];
+        }))
+      draw({"faults"}, "faults.png");
     draw({"box", "--metric=j2_nrms_pct", "--label=J2, acceleration NRMS error [%]"}, "box_j2.png");
     draw({"box", "--metric=h12_peak_db", "--label=H12 peak, 0.4-50 Hz [dB]"}, "box_h12.png");
     draw({"box", "--metric=h11_dev_db", "--label=worst |H11| deviation from the bare table [dB]"}, "box_h11.png");

@@ -97,7 +97,7 @@ TEST_F(Cli, BenchRefusesBadInputInOneLine) {
     EXPECT_NE(r.err.find(says), std::string::npos) << r.err;
     EXPECT_EQ(lines(r.err), 1u) << r.err;
   };
-  one_line({"bench", "--out", out.string()}, 2, "bench needs --suite FILE or --suite default");
+  one_line({"bench", "--out", out.string()}, 2, "bench needs --suite FILE, --suite default or --suite faults");
   one_line({"bench", "--suite", kTiny.string(), "--jobs", "0"}, 2, "--jobs '0' must be a whole number");
   one_line({"bench", "--suite", kTiny.string(), "--shard", "3/2", "--out", out.string()}, 1, "1 <= k <= n");
   one_line({"simulate", "--suite", "default"}, 2, "belong to 'bench'");

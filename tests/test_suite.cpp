@@ -245,3 +245,86 @@ TEST(CompensatorSensorErrors, EqualFfcsOwnSensorErrors) {
 
 }  // namespace
 }  // namespace shakearray
+
+namespace shakearray {
+namespace {
+
+// The built-in fault suite: every compensator x every fault x both onsets, a run without a
+// fault once; a faulted FFC falls back, TVC alone cannot, and the summary grids them.
+TEST(FaultSuite, ExpandsToEveryCompensatorFaultAndOnsetWithOneRunWithoutAFault) {
+  const SuiteSpec spec = SuiteSpec::builtin("faults");
+  const std::vector<SuiteRun> runs = expand_suite(spec);
+  EXPECT_EQ(runs.size(), 8u * (14 * 2 + 1));
+  EXPECT_EQ(suite_run_count(spec), runs.size());
+  for (std::size_t i = 0; i < runs.size(); ++i) ASSERT_EQ(runs[i].index, i);
+  std::size_t none = 0;
+  for (const SuiteRun& r : runs) {
+    const bool no_fault = r.labels[kFaultAxis] == "none";
+    none += no_fault;
+    EXPECT_EQ(r.labels[kFaultOnsetAxis] == "-", no_fault);
+    const bool has_onset = std::find_if(r.assignments.begin(), r.assignments.end(), [](const std::string& a) {
+                             return a.rfind("fault.suite.onset_s=", 0) == 0;
+                           }) != r.assignments.end();
+    EXPECT_EQ(has_onset, !no_fault);
+  }
+  EXPECT_EQ(none, 8u);
+  EXPECT_THROW((void)SuiteSpec::builtin("nope"), ConfigError);
+}
+
+TEST(FaultSuite, AFaultedFfcFallsBackAndTvcAloneCannot) {
+  const SuiteSpec spec = SuiteSpec::builtin("faults");
+  const std::vector<SuiteRun> runs = expand_suite(spec);
+  auto find = [&](const std::string& comp, const std::string& fault, const std::string& onset) {
+    for (const SuiteRun& r : runs)
+      if (r.labels[0] == comp && r.labels[kFaultAxis] == fault && r.labels[kFaultOnsetAxis] == onset) return r;
+    ADD_FAILURE() << comp << " " << fault << " " << onset;
+    return runs.front();
+  };
+  const std::string header = suite_csv_header();
+  std::string csv = header + "\n";
+  for (const auto& [comp, fault] : std::vector<std::pair<std::string, std::string>>{
+           {"ffc", "acc_stuck"}, {"tvc", "acc_stuck"}, {"ffc", "dp_dropout_zero"}, {"ffc", "none"}})
+    csv += run_suite_row(spec, find(comp, fault, fault == "none" ? "-" : "3")) + "\n";
+  const SuiteTable t = read_suite_table(csv);
+  ASSERT_EQ(t.rows.size(), 4u);
+  auto col = [&](std::size_t row, const char* name) { return t.rows[row][static_cast<std::size_t>(t.column(name))]; };
+  // A stuck accelerometer: FFC's consistency check fires within a few ticks of the onset,
+  // far inside the 20 ms of the frozen rule; TVC has no fallback.
+  EXPECT_EQ(col(0, "status"), "ok");
+  EXPECT_GT(std::stod(col(0, "detect_s")), 0.0);
+  EXPECT_LT(std::stod(col(0, "detect_s")), 0.02);
+  EXPECT_EQ(col(1, "fallback_s"), "");
+  EXPECT_EQ(col(1, "detect_s"), "");
+  // A zeroed delta-P sensor (noise on): frozen, seen fallback_frozen_s = 0.02 s (82 ticks) later.
+  EXPECT_NEAR(std::stod(col(2, "detect_s")), 82.0 / 4096.0, 1.5 / 4096.0);
+  // No fault, no fallback, no trip.
+  EXPECT_EQ(col(3, "fallback_s"), "");
+  EXPECT_EQ(col(3, "trip"), "");
+  const std::string md = suite_summary_markdown(t, "faults", {});
+  EXPECT_NE(md.find("## Sensor faults"), std::string::npos);
+  // Columns in the order the compensators come (ffc, tvc): FFC stable with its detection time, TVC stable.
+  const std::size_t row = md.find("| acc_stuck | ✓ " + col(0, "detect_s").substr(0, 5));
+  ASSERT_NE(row, std::string::npos) << md;
+  const std::string last = "| ✓ |";
+  EXPECT_EQ(md.substr(md.find('\n', row) - last.size(), last.size()), last) << md.substr(row, 80);
+}
+
+TEST(FaultSuite, AFaultEntryIsCheckedLikeTheConfigurationItWrites) {
+  auto refused = [](const std::string& entry, const std::string& says) {
+    const std::string toml = "[axes]\ncompensators = [{ label = \"ffc\", name = \"ffc\" }]\nfaults = [" + entry +
+                             "]\nfault_onset_s = [1.0]\n";
+    try {
+      (void)expand_suite(SuiteSpec::parse(toml, "t.toml", "."));
+      ADD_FAILURE() << "accepted " << entry;
+    } catch (const ConfigError& e) {
+      EXPECT_NE(std::string(e.what()).find(says), std::string::npos) << e.what();
+    }
+  };
+  refused(R"({ label = "x", sensor = "acceleration", type = "stuck", onset_s = 2.0 })", "the axis fault_onset_s");
+  refused(R"({ label = "x", sensor = "acceleration", type = "stuck", valu = 1.0 })", "fault.suite.valu");
+  refused(R"({ label = "x", sensor = "accelerometer", type = "drift", rate = 1.0 })", "is not a known sensor");
+  refused(R"({ sensor = "acceleration", type = "drift", rate = 1.0 })", "needs label");
+}
+
+}  // namespace
+}  // namespace shakearray

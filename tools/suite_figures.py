@@ -6,9 +6,14 @@ heatmap: one panel per compensator, the median of METRIC over the runs of STUDY 
          (unstable, interlock, diverged) are left out and a cell with none is hatched.
 box:     one box per compensator of METRIC over every completed run (ok or saturated)
          with a value; the number of runs left out as unstable is printed under each box.
+faults:  a grid of fault (rows) by compensator (columns), each cell split by the fault's
+         onset: its colour the run's outcome (stable within the limits, an interlock
+         tripped, diverged, refused or unstable before the run), its text how long the
+         compensator's fallback took to detect the fault.
 
 usage: suite_figures.py heatmap --csv FILE --out PNG --metric COL --label TEXT --study NAME
        suite_figures.py box --csv FILE --out PNG --metric COL --label TEXT
+       suite_figures.py faults --csv FILE --out PNG
 """
 import argparse
 import csv
@@ -122,19 +127,76 @@ def box(a, rows):
     fig.savefig(a.out, dpi=110)
 
 
+# Outcome of one run: (colour index, short text).
+OUTCOMES = ["stable, within the limits", "an interlock tripped (indicated or stopped)", "diverged",
+            "not run (unstable or refused)"]
+OUTCOME_COLOURS = ["#4caf50", "#ffb300", "#d32f2f", "#9e9e9e"]
+
+
+def outcome(r):
+    if r["status"] in ("unstable", "refused"):
+        return 3
+    if r["status"] == "diverged":
+        return 2
+    if r["status"] == "interlock" or r["trip"]:
+        return 1
+    return 0
+
+
+def faults(a, rows):
+    from matplotlib.patches import Patch, Rectangle
+    comps = compensators(rows)
+    names, onsets = [], []
+    for r in rows:
+        if r["fault"] not in names:
+            names.append(r["fault"])
+        if r["fault_onset_s"] != "-" and r["fault_onset_s"] not in onsets:
+            onsets.append(r["fault_onset_s"])
+    onsets = sorted(onsets, key=number) or ["-"]
+    fig, ax = plt.subplots(figsize=(1.35 * len(comps) + 2.6, 0.42 * len(names) + 1.9))
+    for i, f in enumerate(names):
+        for j, c in enumerate(comps):
+            cell = [r for r in rows if r["fault"] == f and r["compensator"] == c]
+            width = 1.0 / max(1, len(cell))
+            for k, r in enumerate(sorted(cell, key=lambda r: number(r["fault_onset_s"]))):
+                x0 = j + k * width
+                ax.add_patch(Rectangle((x0, i), width, 1.0, facecolor=OUTCOME_COLOURS[outcome(r)],
+                                       edgecolor="white", linewidth=1.5))
+                d, fb = number(r["detect_s"]), number(r["fallback_s"])
+                text = (f"{1e3 * d:.0f} ms" if d < 1 else f"{d:.1f} s") if not math.isnan(d) else \
+                    ("fb" if not math.isnan(fb) else "")
+                ax.text(x0 + width / 2, i + 0.5, text, ha="center", va="center", fontsize=6.5)
+    ax.set_xlim(0, len(comps))
+    ax.set_ylim(len(names), 0)
+    ax.set_xticks([j + 0.5 for j in range(len(comps))], comps, fontsize=8, rotation=20)
+    ax.set_yticks([i + 0.5 for i in range(len(names))], names, fontsize=8)
+    ax.tick_params(length=0)
+    for s in ax.spines.values():
+        s.set_visible(False)
+    ax.legend(handles=[Patch(color=col, label=lab) for col, lab in zip(OUTCOME_COLOURS, OUTCOMES)],
+              loc="upper center", bbox_to_anchor=(0.5, -0.07), ncol=2, fontsize=7.5, frameon=False)
+    ax.set_title("Sensor faults on table 1: each cell one run per onset (" + ", ".join(f"{o} s" for o in onsets) +
+                 ", left to right);\ntext: the compensator's fallback after the onset (fb: with no fault)",
+                 fontsize=9)
+    fig.tight_layout()
+    fig.savefig(a.out, dpi=110)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("kind", choices=["heatmap", "box"])
+    ap.add_argument("kind", choices=["heatmap", "box", "faults"])
     ap.add_argument("--csv", required=True)
     ap.add_argument("--out", required=True)
-    ap.add_argument("--metric", required=True)
-    ap.add_argument("--label", required=True)
+    ap.add_argument("--metric", default="")
+    ap.add_argument("--label", default="")
     ap.add_argument("--study", default="")
     a = ap.parse_args()
     rows = read(a.csv)
-    if rows and a.metric not in rows[0]:
+    if a.kind != "faults" and not a.metric:
+        raise SystemExit("suite_figures.py: --metric and --label are required for " + a.kind)
+    if rows and a.metric and a.metric not in rows[0]:
         raise SystemExit(f"suite_figures.py: no column '{a.metric}' in {a.csv}")
-    (heatmap if a.kind == "heatmap" else box)(a, rows)
+    {"heatmap": heatmap, "box": box, "faults": faults}[a.kind](a, rows)
 
 
 if __name__ == "__main__":

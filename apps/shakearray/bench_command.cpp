@@ -80,9 +80,10 @@ int run_bench(const CommandLine& cl) {
   if (!cl.operands.empty()) return merge(cl);
   std::string text;
   SuiteSpec spec;
-  if (cl.suite == "default") {
-    text = std::string(builtin_default_suite_toml());
-    spec = SuiteSpec::builtin_default();
+  if (const std::string_view builtin = builtin_suite_toml(cl.suite); !builtin.empty()) {
+    // "default" and "faults" name the built-in suites (a file of that name: ./faults)
+    text = std::string(builtin);
+    spec = SuiteSpec::builtin(cl.suite);
   } else {
     spec = SuiteSpec::load(cl.suite);
     text = read_text(cl.suite);

@@ -30,7 +30,7 @@ constexpr const char* kUsage =
     "  tune      NLopt tuning of TVC and compensator parameters ([tune]): DIR/tuned.toml,\n"
     "            tune.json, trajectory.csv, report.md, PNGs (default DIR: tune_out); exit 3 if no\n"
     "            feasible point was found (into DIR.failed)\n"
-    "  bench     the robustness suite (--suite FILE|default): DIR/results.csv, summary.md,\n"
+    "  bench     a benchmark suite (--suite FILE|default|faults): DIR/results.csv, summary.md,\n"
     "            heatmaps, box plots (default DIR: bench_out); parallel (--jobs), resumable (run\n"
     "            again), shardable (--shard k/n); `bench merge DIR... --out DIR` joins shards\n"
     "  compensators  list every registered compensator with its parameters, units, defaults\n"
@@ -41,7 +41,7 @@ constexpr const char* kUsage =
     "  --out DIR                   output folder; written only when complete\n"
     "  --export-state-space FILE   (freq) write A, B, C, D with named, unit-carrying signals as JSON\n"
     "  --no-plots                  skip the PNG figures (no python needed)\n"
-    "  --suite FILE|default        (bench) the suite to run\n"
+    "  --suite FILE|default|faults (bench) the suite to run (the built-in robustness or fault suite)\n"
     "  --jobs N                    (bench) worker threads (default: every core)\n"
     "  --shard k/n                 (bench) run the k-th of n interleaved parts of the suite\n"
     "  --print-default-config      print the built-in default configuration and exit\n";
@@ -151,7 +151,7 @@ int main(int argc, char** argv) {
         throw UsageError("bench takes its configuration from the suite file ([suite] config and set), not --config or --set");
       if (!cl.operands.empty() && cl.operands.front() != "merge")
         throw UsageError("unexpected argument '" + cl.operands.front() + "' (bench merge DIR... --out DIR)");
-      if (cl.operands.empty() && cl.suite.empty()) throw UsageError("bench needs --suite FILE or --suite default");
+      if (cl.operands.empty() && cl.suite.empty()) throw UsageError("bench needs --suite FILE, --suite default or --suite faults");
       if (!cl.operands.empty() && (!cl.suite.empty() || !cl.shard.empty() || cl.jobs != 0))
         throw UsageError("bench merge takes shard folders and --out, not --suite, --shard or --jobs");
       if (!cl.operands.empty() && cl.out.empty()) throw UsageError("bench merge needs --out DIR");
