@@ -404,6 +404,22 @@ TEST(Fallback, EachRuleDetectsWhatItStates) {
                   v[loop_signal_index(0, LoopSignal::kReferenceAcceleration)] = 0.0;
                 }
               }).events.empty());
+  // force jump: a delta-P spike well below the hydraulic jump bound that moves F = M_T a - A_p p
+  // by 1.5 times the specimen's bound in one tick
+  {
+    const GuardLimits lim = guard_limits(Config().model(), SimulationOptions{});
+    const double spike = 1.5 * lim.force_jump[0] / lim.area[0];
+    ASSERT_LT(spike, lim.jump[3]);  // not the delta-P jump rule's
+    expect_fallback(guarded(kFfcReads, n,
+                            [&](std::size_t k, std::vector<double>& v) {
+                              if (k == at) v[dp] += spike;
+                            }),
+                    at, "moved the interaction force faster than the specimen can", "measured_delta_p");
+    // ... and half of it passes
+    EXPECT_TRUE(guarded(kFfcReads, n, [&](std::size_t k, std::vector<double>& v) {
+                  if (k == at) v[dp] += 0.5 * lim.force_jump[0] / lim.area[0];
+                }).events.empty());
+  }
   // inconsistent: a 1 m/s^2 offset on the acceleration (no jump of 9.8): the window's r grows
   // by T per tick; it exceeds 2e-3 m/s + 0.35 T sum|a| within the window
   const GuardRun off = guarded(kFfcReads, n, [&](std::size_t k, std::vector<double>& v) {

@@ -81,6 +81,7 @@ int run_simulate(const CommandLine& cl) {
                  run.report.message.c_str(), run.report.samples, out.target().string().c_str());
     return 3;
   }
+  for (const SafetyEvent& e : run.report.events) std::printf("simulate: %s\n", e.describe().c_str());
   const TableMetrics& m = run.metrics.tables[0];
   std::printf(
       "simulate: %s, %zu samples at %g Hz (%.2f s); table 1 acceleration NRMS error %.2f %%, delay %.2f ms -> %s\n",
