@@ -29,6 +29,7 @@
 #include "shakearray/compensators/aic.hpp"
 #include "shakearray/compensators/adaptive_rfc.hpp"
 #include "shakearray/compensators/ffc.hpp"
+#include "shakearray/compensators/guard.hpp"
 #include "shakearray/compensators/registry.hpp"
 #include "shakearray/core/config.hpp"
 
@@ -132,6 +133,25 @@ TEST_CASE("control tick: FFC fixed and adaptive, RFC adaptive, 2 tables at 4096 
   print("rfc_adaptive, real-time hand-over", r, n, extra);
   CHECK(a.own_worst_ns < 1000.0);
   CHECK(r.own_worst_ns < 1000.0);
+}
+
+// The fallback's guard (compensators/guard.hpp) around the same FFC: its checks cost, a
+// tick, on healthy signals (it must not fall back on them, or the inner FFC would not run).
+TEST_CASE("control tick: FFC under the fallback guard, 2 tables at 4096 Hz", "[tick][guard]") {
+  const std::size_t n = 228312;
+  const ModelParams m = Config().model();
+  FfcParams fp;
+  fp.sensor_inverse = fp.lag_compensation = true;
+  ForceFeedbackCompensator bare(m, fp, 4096.0);
+  const TickStats b = run(bare, n);
+  print("ffc, sensor-aware (LTI)", b, n);
+  GuardedCompensator guarded(std::make_unique<ForceFeedbackCompensator>(m, fp, 4096.0), FallbackRule{},
+                             guard_limits(m, SimulationOptions{}), 2, 4096.0);
+  const TickStats g = run(guarded, n);
+  print("the same under the guard", g, n);
+  REQUIRE(guarded.fallback_at_s() < 0.0);
+  std::printf("the guard's own cost: %.0f ns a tick (mean)\n", g.mean_ns - b.mean_ns);
+  CHECK(g.own_worst_ns < 1000.0);
 }
 
 // The online adaptive inverse (issue 11): N^2 + 1 steps of the loop model's state space

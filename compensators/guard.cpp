@@ -67,11 +67,12 @@ GuardedCompensator::GuardedCompensator(std::unique_ptr<Compensator> inner, const
   auto reads = [&](LoopSignal s) {
     return std::find(req.begin(), req.end(), std::string(loop_signal_name(s))) != req.end();
   };
-  if (reads(LoopSignal::kMeasuredAcceleration) && (reads(LoopSignal::kMeasuredDeltaP) || reads(LoopSignal::kMeasuredForce)))
+  if (reads(LoopSignal::kMeasuredAcceleration) &&
+      (reads(LoopSignal::kMeasuredDeltaP) || reads(LoopSignal::kMeasuredForce)))
     for (int i = 0; i < n_tables; ++i) {
       const auto ti = static_cast<std::size_t>(i);
-      forces_.push_back({i, !reads(LoopSignal::kMeasuredDeltaP), limits.mass[ti], limits.area[ti],
-                         limits.force_jump[ti], 0.0});
+      forces_.push_back(
+          {i, !reads(LoopSignal::kMeasuredDeltaP), limits.mass[ti], limits.area[ti], limits.force_jump[ti], 0.0});
     }
   const auto n = static_cast<std::size_t>(n_tables);
   const auto w = static_cast<std::size_t>(window_);
@@ -98,6 +99,7 @@ void GuardedCompensator::reset() noexcept {
   for (auto* v : {&vel_ring_, &trap_ring_, &abs_ring_, &trap_sum_, &abs_sum_, &acc_last_, &held_})
     std::fill(v->begin(), v->end(), 0.0);
   tick_ = 0;
+  slot_ = vslot_ = 0;
   detected_ = false;
 }
 
@@ -116,7 +118,10 @@ void GuardedCompensator::detect(int table, LoopSignal s, const char* rule, doubl
 
 void GuardedCompensator::check_consistency(const LoopSignals& in) noexcept {
   const auto w = static_cast<std::size_t>(window_);
-  const std::size_t slot = static_cast<std::size_t>(tick_) % w, vslot = static_cast<std::size_t>(tick_) % (w + 1);
+  // slot_ = tick mod W and vslot_ = tick mod (W + 1), kept as counters (no division a tick)
+  const std::size_t slot = slot_, vslot = vslot_;
+  slot_ = slot_ + 1 == w ? 0 : slot_ + 1;
+  vslot_ = vslot_ == w ? 0 : vslot_ + 1;
   const bool resum = slot == 0;  // the running sums summed again once a window, against rounding
   for (int i = 0; i < n_tables_; ++i) {
     const auto ti = static_cast<std::size_t>(i);
@@ -141,7 +146,7 @@ void GuardedCompensator::check_consistency(const LoopSignals& in) noexcept {
       abs_sum_[ti] = s2;
     }
     if (tick_ < window_) continue;  // a full window first
-    const double v_old = vel[(vslot + 1) % (w + 1)];
+    const double v_old = vel[vslot == w ? 0 : vslot + 1];
     const double r = (v - v_old) - trap_sum_[ti];
     const double limit = rule_.consistency_m_s + rule_.consistency_rel * abs_sum_[ti];
     if (!(std::abs(r) <= limit))

@@ -57,7 +57,7 @@ namespace shakearray {
 /// Full scale and largest one-tick change of each measured signal (kMeasuredSignals order),
 /// per table, as the rule above states them.
 struct GuardLimits {
-  std::vector<double> range, jump;  // 5 N, table-major
+  std::vector<double> range, jump;             // 5 N, table-major
   std::vector<double> force_jump, mass, area;  // per table: the force-jump bound [N], M_T, A_p
 };
 [[nodiscard]] GuardLimits guard_limits(const ModelParams& model, const SimulationOptions& options);
@@ -117,6 +117,7 @@ class GuardedCompensator final : public Compensator {
   std::vector<double> vel_ring_, trap_ring_, abs_ring_, trap_sum_, abs_sum_, acc_last_;
   std::vector<double> held_;  // the last correction before the fallback
   long long tick_ = 0;
+  std::size_t slot_ = 0, vslot_ = 0;  // tick_ mod window_, and mod window_ + 1
   bool detected_ = false;
   long long detected_tick_ = 0;
   // The fallback, as recorded in step() (no allocation); events() describes it.
