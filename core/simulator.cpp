@@ -264,7 +264,8 @@ Simulator::TickResult Simulator::tick(std::size_t k, std::size_t slot, bool shar
   if (after_ && !changed_ && static_cast<double>(k) * T_ >= change_at_s_) changed_ = true;
   const PlantTerms& pt = changed_ ? *after_ : before_;
   // 1. sensors: m = C_m x (+ noise) (-> ADC); the delta-P sensor (and the load cell, which
-  //    sees A_p times the same measured pressure) only when a compensator reads them
+  //    sees A_p times the same measured pressure) only when something reads them: a
+  //    compensator, or a delta-P or force interlock or fault (its noise is drawn only then)
   y_.noalias() = pt.C_meas * x_;
   for (int i = 0; i < N; ++i) {
     const auto x = measurement_index(i, LoopSignal::kMeasuredDisplacement),

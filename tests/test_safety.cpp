@@ -6,6 +6,8 @@
 #include <cmath>
 #include <numbers>
 
+#include "alloc_counter.hpp"
+#include "shakearray/compensators/ffc.hpp"
 #include "shakearray/compensators/guard.hpp"
 #include "shakearray/core/config.hpp"
 #include "shakearray/core/loop_signals.hpp"
@@ -244,6 +246,50 @@ TEST(Interlocks, DriveForceDeltaPAndTrackingErrorLimitsTrip) {
     EXPECT_GT(std::abs(run.report.events[0].value), 1e-9);
     EXPECT_LT(run.report.events[0].t_s, 0.01) << l.name;
   }
+}
+
+// Faults of every type, interlocks on every signal and a guarded FFC: the loop still
+// allocates nothing a tick (what a run allocates does not grow with its length). Every
+// fault begins and every limit trips in the first ticks, so that both runs have the same events.
+TEST(Interlocks, TheLoopWithFaultsInterlocksAndAGuardAllocatesNothingPerTick) {
+  const ModelParams m = Config().model();
+  SimulationOptions o;
+  o.sensor_noise = true;
+  const LoopSignal sensors[] = {LoopSignal::kMeasuredAcceleration, LoopSignal::kMeasuredDeltaP,
+                                LoopSignal::kMeasuredVelocity,     LoopSignal::kMeasuredForce,
+                                LoopSignal::kMeasuredDisplacement, LoopSignal::kMeasuredAcceleration};
+  int n = 0;
+  for (const FaultType type : {FaultType::kDropout, FaultType::kStuck, FaultType::kSpikes, FaultType::kDrift,
+                               FaultType::kGain, FaultType::kNoise}) {
+    SensorFault f = fault_on(sensors[n], type, 0.0);
+    f.name = "f" + std::to_string(n++);
+    f.table = 2;
+    f.amplitude = 1e-6;
+    f.spike_rate_hz = 50.0;
+    f.rate = 1e-6;
+    o.safety.faults.push_back(f);
+  }
+  for (const InterlockSignal sig :
+       {InterlockSignal::kStroke, InterlockSignal::kVelocity, InterlockSignal::kAcceleration, InterlockSignal::kForce,
+        InterlockSignal::kDeltaP, InterlockSignal::kDrive, InterlockSignal::kTrackingError}) {
+    InterlockLimit l;
+    l.name = std::string(to_string(sig));
+    l.signal = sig;
+    l.limit = 1e-12;
+    o.safety.interlocks.push_back(l);
+  }
+  FfcParams fp;
+  auto guarded = std::make_unique<GuardedCompensator>(std::make_unique<ForceFeedbackCompensator>(m, fp, kFs),
+                                                      FallbackRule{}, guard_limits(m, o), 2, kFs);
+  Simulator sim(m, o, std::move(guarded));
+  auto count = [&](std::size_t ticks) {
+    const Reference r = testing::sine_reference(5.0, kFs, ticks);
+    TimeHistory log;
+    (void)sim.run(std::span<const Reference>(&r, 1), &log);
+    return testing::allocations_during([&] { (void)sim.run(std::span<const Reference>(&r, 1), &log); });
+  };
+  const long few = count(1000), many = count(40000);
+  EXPECT_EQ(few, many);
 }
 
 TEST(SafetyConfig, InterlocksAndFaultsAreReadFromNamedTablesAndCheckedByName) {
