@@ -339,6 +339,14 @@ tune::Evaluation TuneProblem::evaluate(const Config& base, std::span<const doubl
                       (run.report.message.empty() ? "" : ": " + run.report.message);
           break;
         }
+        // A candidate whose compensator needed its fallback (compensators/guard.hpp) ran on
+        // TVC alone after it: its tracking is not the compensator's, and it is refused.
+        if (const auto fb = std::find_if(run.report.events.begin(), run.report.events.end(),
+                                         [](const SafetyEvent& ev) { return ev.kind == SafetyEvent::Kind::kFallback; });
+            fb != run.report.events.end()) {
+          m.failure = name + ": " + fb->describe();
+          break;
+        }
         TuneMeasures::RecordResult r;
         r.name = name;
         const double stroke = case_config.model().tables.front().stroke_m;
