@@ -56,17 +56,17 @@ GuardedCompensator::GuardedCompensator(std::unique_ptr<Compensator> inner, const
   ramp_ticks_ = std::llround(rule_.ramp_s * fs);
   window_ = static_cast<int>(std::max(2LL, std::llround(rule_.window_s * fs)));
   const std::vector<std::string> req = inner_->required_signals();
+  auto reads = [&](LoopSignal s) {
+    return std::find(req.begin(), req.end(), std::string(loop_signal_name(s))) != req.end();
+  };
   for (int i = 0; i < n_tables; ++i)
     for (int m = 0; m < kMeasurementsPerTable; ++m) {
       const LoopSignal s = kMeasuredSignals[m];
-      if (std::find(req.begin(), req.end(), std::string(loop_signal_name(s))) == req.end()) continue;
+      if (!reads(s)) continue;
       const std::size_t at = static_cast<std::size_t>(i * kMeasurementsPerTable + m);
       watched_.push_back({i, s, limits.range[at], limits.jump[at], 0.0, 0});
       if (s == LoopSignal::kMeasuredAcceleration || s == LoopSignal::kMeasuredVelocity) check_consistency_ = true;
     }
-  auto reads = [&](LoopSignal s) {
-    return std::find(req.begin(), req.end(), std::string(loop_signal_name(s))) != req.end();
-  };
   if (reads(LoopSignal::kMeasuredAcceleration) &&
       (reads(LoopSignal::kMeasuredDeltaP) || reads(LoopSignal::kMeasuredForce)))
     for (int i = 0; i < n_tables; ++i) {
