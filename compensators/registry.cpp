@@ -28,7 +28,12 @@ const CompensatorEntry& CompensatorRegistry::entry(const std::string& name) cons
 std::unique_ptr<Compensator> CompensatorRegistry::create(const std::string& name, const ParamMap& params,
                                                          const CompensatorContext& ctx) const {
   std::unique_ptr<Compensator> c = entry(name).make(params, ctx);
-  for (const std::string& sig : c->required_signals()) {
+  require_measured(*c, name, ctx);
+  return c;
+}
+
+void require_measured(const Compensator& c, const std::string& name, const CompensatorContext& ctx) {
+  for (const std::string& sig : c.required_signals()) {
     if (sig.rfind("measured_", 0) != 0) continue;  // references and the TVC drive always exist
     const std::string what = sig.substr(9);
     if (std::find(ctx.measured.begin(), ctx.measured.end(), what) == ctx.measured.end()) {
@@ -39,7 +44,6 @@ std::unique_ptr<Compensator> CompensatorRegistry::create(const std::string& name
                                   "])");
     }
   }
-  return c;
 }
 
 CompensatorRegistry builtin_registry() {

@@ -84,6 +84,10 @@ class CompensatorRegistry {
   std::vector<CompensatorEntry> entries_;
 };
 
+/// Throws std::invalid_argument, as create() does, if `c` needs a measured signal the
+/// context's loop does not measure (for a compensator built outside the registry).
+void require_measured(const Compensator& c, const std::string& name, const CompensatorContext& context);
+
 /// ffc, notch, dob, rfc.
 void register_builtin_compensators(CompensatorRegistry& registry);
 

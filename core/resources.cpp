@@ -1,6 +1,7 @@
 #include "shakearray/core/resources.hpp"
 
 #include <cstdlib>
+#include <mutex>
 #include <stdexcept>
 #include <vector>
 
@@ -9,9 +10,19 @@ namespace shakearray {
 namespace fs = std::filesystem;
 
 namespace {
+std::mutex roots_mutex;
+std::vector<fs::path>& added_roots() {
+  static std::vector<fs::path> roots;
+  return roots;
+}
+
 std::vector<fs::path> candidates() {
   std::vector<fs::path> out;
   if (const char* env = std::getenv("SHAKEARRAY_DATA_DIR"); env && *env) out.emplace_back(env);
+  {
+    const std::lock_guard<std::mutex> lock(roots_mutex);
+    out.insert(out.end(), added_roots().begin(), added_roots().end());
+  }
   std::error_code ec;
   const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
   if (!ec) out.push_back(exe.parent_path().parent_path() / "share" / "shakearray");
@@ -26,6 +37,11 @@ fs::path resource_dir(const std::string& sub) {
     if (fs::is_directory(c / sub, ec)) return c / sub;
   throw std::runtime_error("cannot find ShakeArray's " + sub + "/ folder (looked in " + resource_search_path() +
                            "; set SHAKEARRAY_DATA_DIR to the folder that holds it)");
+}
+
+void add_resource_root(const fs::path& root) {
+  const std::lock_guard<std::mutex> lock(roots_mutex);
+  added_roots().push_back(root);
 }
 
 std::string resource_search_path() {

@@ -2,7 +2,8 @@
 // Where ShakeArray finds what it ships beside the code: the ground-motion records
 // (datasets/) and the figure scripts (tools/). No build path is compiled in; the folder
 // holding datasets/ and tools/ is, in this order:
-//   1. $SHAKEARRAY_DATA_DIR, if set;
+//   1. $SHAKEARRAY_DATA_DIR, if set; then any root a program added (add_resource_root:
+//      the Python module adds the build tree's, found beside itself);
 //   2. <folder of the running program>/../share/shakearray: the installed layout
 //      (bin/shakearray, share/shakearray/), and the build tree, where CMake makes
 //      <build>/share/shakearray link to the source tree's datasets/ and tools/;
@@ -19,6 +20,10 @@ namespace shakearray {
 /// The folder `sub` ("datasets" or "tools") by the search above. Throws
 /// std::runtime_error listing where it looked if none holds it.
 [[nodiscard]] std::filesystem::path resource_dir(const std::string& sub);
+
+/// Adds a folder to search after $SHAKEARRAY_DATA_DIR (thread-safe; for a program that is
+/// not in <prefix>/bin, such as the Python interpreter that loads the module).
+void add_resource_root(const std::filesystem::path& root);
 
 /// Every place resource_dir() looks, in order (for messages and `--help`).
 [[nodiscard]] std::string resource_search_path();

@@ -253,10 +253,10 @@ void write_complex_csv(const fs::path& path, const std::vector<double>& f, const
   text += "\n";
   char buf[64];
   for (std::size_t k = 0; k < f.size(); ++k) {
-    std::snprintf(buf, sizeof buf, "%.10g", f[k]);
+    std::snprintf(buf, sizeof buf, "%.17g", f[k]);
     text += buf;
     for (const auto& c : cols) {
-      std::snprintf(buf, sizeof buf, ",%.10e,%.10e", c.values[k].real(), c.values[k].imag());
+      std::snprintf(buf, sizeof buf, ",%.17g,%.17g", c.values[k].real(), c.values[k].imag());
       text += buf;
     }
     text += "\n";

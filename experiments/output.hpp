@@ -81,7 +81,8 @@ struct ComplexColumn {
 void write_real_csv(const std::filesystem::path& path, const std::vector<std::string>& names,
                     const std::vector<std::vector<double>>& columns, std::size_t step = 1);
 
-/// CSV with f_hz then PREFIX_re, PREFIX_im for each column, 10 significant digits.
+/// CSV with f_hz then PREFIX_re, PREFIX_im for each column, 17 significant digits (every
+/// double read back exactly).
 void write_complex_csv(const std::filesystem::path& path, const std::vector<double>& f_hz,
                        const std::vector<ComplexColumn>& columns);
 

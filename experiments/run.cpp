@@ -24,11 +24,7 @@ std::unique_ptr<Compensator> make_compensator(const Config& config, const ModelP
 std::unique_ptr<Compensator> make_compensator(const Config& config, const Config::CompensatorSpec& spec,
                                               const ModelParams& model, double fs) {
   if (spec.name == "none") return nullptr;
-  CompensatorContext ctx;
-  ctx.model = &model;
-  ctx.sample_rate_hz = fs;
-  ctx.delay_samples = config.simulation_options().delay_samples;
-  ctx.measured = config.measured_signals();
+  CompensatorContext ctx = compensator_context(config, model, fs);
   // A model file: the compensator is designed on the configuration overlaid by it.
   ModelParams design;
   if (const auto it = spec.params.find("model"); it != spec.params.end()) {
@@ -43,9 +39,22 @@ std::unique_ptr<Compensator> make_compensator(const Config& config, const Config
       ctx.model = &design;
     }
   }
-  std::unique_ptr<Compensator> c = registry().create(spec.name, spec.params, ctx);
+  return with_fallback(config, model, fs, registry().create(spec.name, spec.params, ctx));
+}
+
+CompensatorContext compensator_context(const Config& config, const ModelParams& model, double fs) {
+  CompensatorContext ctx;
+  ctx.model = &model;
+  ctx.sample_rate_hz = fs;
+  ctx.delay_samples = config.simulation_options().delay_samples;
+  ctx.measured = config.measured_signals();
+  return ctx;
+}
+
+std::unique_ptr<Compensator> with_fallback(const Config& config, const ModelParams& model, double fs,
+                                           std::unique_ptr<Compensator> c) {
   // The fallback (compensators/guard.hpp) around it, on the loop's model and sensors.
-  if (const SimulationOptions opt = config.simulation_options(); opt.safety.fallback.enabled)
+  if (const SimulationOptions opt = config.simulation_options(); c && opt.safety.fallback.enabled)
     c = std::make_unique<GuardedCompensator>(std::move(c), opt.safety.fallback, guard_limits(model, opt),
                                              model.n_tables(), fs);
   return c;
@@ -92,6 +101,35 @@ void check_run_budget(std::size_t samples, int n_tables, double sample_rate_hz, 
                   static_cast<double>(samples) / sample_rate_hz, n_tables, kRunMemoryBudgetBytes / 1073741824.0);
     throw std::invalid_argument(buf);
   }
+}
+
+ConfiguredLoop configured_loop(const Config& config) {
+  const ModelParams params = config.model();
+  const std::unique_ptr<Compensator> comp =
+      make_compensator(config, params, config.simulation_options().sample_rate_hz);
+  if (comp && !comp->realization())
+    throw std::invalid_argument("compensator '" + std::string(comp->name()) +
+                                "' is adaptive and has no fixed realization: its frequency view is an H1 estimate from "
+                                "the time view (`shakearray paper` reports it), not `freq`");
+  ConfiguredLoop out{build_closed_loop(params, comp ? comp->realization() : nullptr),
+                     comp ? std::string(comp->name()) : std::string()};
+  require_stable(out.loop);
+  return out;
+}
+
+std::vector<Eigen::MatrixXcd> loop_frequency_response(const ClosedLoop& loop, std::span<const double> f_hz) {
+  std::vector<Eigen::MatrixXcd> H;
+  H.reserve(f_hz.size());
+  for (double fk : f_hz) {
+    H.push_back(loop.acceleration_frf(fk));
+    if (!H.back().allFinite()) {
+      char buf[64];
+      std::snprintf(buf, sizeof buf, "%.6g", fk);
+      throw std::runtime_error("freq: the response at f = " + std::string(buf) +
+                               " Hz is not finite (freq.f_min_hz, freq.f_max_hz or a parameter out of range)");
+    }
+  }
+  return H;
 }
 
 std::unique_ptr<Simulator> stable_simulator(const ModelParams& params, const SimulationOptions& options,
@@ -143,11 +181,16 @@ SimulationRun run_simulation(const Config& config, RunSink* sink) {
 
 namespace {
 SimulationRun run_simulation(const Config& config, std::unique_ptr<Compensator> compensator, RunSink* sink,
-                             ReferenceCache* cache);
+                             ReferenceCache* cache, const GroundMotion* given = nullptr);
 }  // namespace
 
 SimulationRun run_simulation(const Config& config, std::unique_ptr<Compensator> compensator, RunSink* sink) {
   return run_simulation(config, std::move(compensator), sink, nullptr);
+}
+
+SimulationRun run_simulation(const Config& config, const GroundMotion& record, std::unique_ptr<Compensator> compensator,
+                             RunSink* sink) {
+  return run_simulation(config, std::move(compensator), sink, nullptr, &record);
 }
 
 SimulationRun run_simulation(const Config& config, RunSink& sink, ReferenceCache& cache) {
@@ -178,7 +221,7 @@ std::shared_ptr<const ReferenceCache::Entry> ReferenceCache::get(const RecordSpe
 
 namespace {
 SimulationRun run_simulation(const Config& config, std::unique_ptr<Compensator> compensator, RunSink* sink,
-                             ReferenceCache* cache) {
+                             ReferenceCache* cache, const GroundMotion* given) {
   const ModelParams params = config.model();
   const std::optional<Config::PlantChange> change = config.plant_change();
   const SimulationOptions options = config.simulation_options();
@@ -187,7 +230,10 @@ SimulationRun run_simulation(const Config& config, std::unique_ptr<Compensator> 
   const std::filesystem::path drive_file = config.drive_file();
   SimulationRun run;
   std::shared_ptr<const ReferenceCache::Entry> shared;
-  if (cache) {
+  if (given) {
+    run.record = *given;
+    check_record_step(run.record, processing);
+  } else if (cache) {
     shared = cache->get(config.record_spec(), processing, options.sample_rate_hz);
     run.record = shared->record;
   } else {

@@ -11,6 +11,7 @@
 #include <string>
 
 #include "shakearray/compensators/registry.hpp"
+#include "shakearray/core/loop.hpp"
 #include "shakearray/core/config.hpp"
 #include "shakearray/core/metrics.hpp"
 #include "shakearray/core/motion.hpp"
@@ -36,6 +37,15 @@ namespace shakearray {
 [[nodiscard]] std::unique_ptr<Compensator> make_compensator(const Config& config, const Config::CompensatorSpec& spec,
                                                             const ModelParams& model, double sample_rate_hz);
 
+/// What make_compensator gives a compensator's factory: `model`, the rate, the loop's
+/// delay_samples and measured signals. `model` must outlive it.
+[[nodiscard]] CompensatorContext compensator_context(const Config& config, const ModelParams& model,
+                                                     double sample_rate_hz);
+/// `c` inside the fallback (compensators/guard.hpp) when the configuration's
+/// safety.fallback is on, as make_compensator wraps every compensator; else `c` itself.
+[[nodiscard]] std::unique_ptr<Compensator> with_fallback(const Config& config, const ModelParams& model,
+                                                         double sample_rate_hz, std::unique_ptr<Compensator> c);
+
 /// config.resolved_json() with the compensator's parameters completed by its defaults.
 [[nodiscard]] nlohmann::json resolved_config_json(const Config& config);
 
@@ -48,6 +58,22 @@ namespace shakearray {
 /// the digital loop, sampled, held and delayed as it will run.
 [[nodiscard]] std::unique_ptr<Simulator> stable_simulator(const ModelParams& params, const SimulationOptions& options,
                                                           std::unique_ptr<Compensator> compensator);
+
+/// The configured loop in the frequency view, as `freq` builds it: TVC and the configured
+/// compensator's continuous realization, refused if unstable (UnstableLoopError naming
+/// the poles) or if the compensator is adaptive (std::invalid_argument: it has no fixed
+/// realization; its frequency view is an H1 estimate from the time view).
+struct ConfiguredLoop {
+  ClosedLoop loop;
+  std::string compensator;  // its name, empty for none
+};
+[[nodiscard]] ConfiguredLoop configured_loop(const Config& config);
+
+/// H(f) of the loop at each frequency [Hz]: N x N, H(i, j) the acceleration of table i per
+/// reference acceleration of table j. Throws std::runtime_error naming the first frequency
+/// whose response is not finite.
+[[nodiscard]] std::vector<Eigen::MatrixXcd> loop_frequency_response(const ClosedLoop& loop,
+                                                                    std::span<const double> f_hz);
 
 /// Passes a run's rows on with each table's reference columns (reference_acceleration,
 /// reference_displacement) replaced by the target's: for a loop fed a drive other than
@@ -134,6 +160,11 @@ class ReferenceCache {
 /// built on a model the configuration does not hold (the paper's fit-built FFC).
 [[nodiscard]] SimulationRun run_simulation(const Config& config, std::unique_ptr<Compensator> compensator,
                                            RunSink* sink = nullptr);
+/// The same run on `record` in place of the configuration's simulate.record (a record a
+/// program holds in memory: the Python module's arrays); the configuration's processing,
+/// drive file and compensator apply as to the configured record.
+[[nodiscard]] SimulationRun run_simulation(const Config& config, const GroundMotion& record,
+                                           std::unique_ptr<Compensator> compensator, RunSink* sink = nullptr);
 /// The run to a sink with the record and its references from `cache` (prepared there once
 /// for every run that shares them) rather than streamed: for many runs on a few records.
 /// No drive file (simulate.drive) is taken here.

@@ -14,6 +14,7 @@ packages=(
   nlohmann-json3-dev       # JSON output (config.json, state-space export)
   liblapacke-dev           # LAPACK balancing and eigenvalues (dgebal, dgeev)
   python3 python3-matplotlib python3-numpy   # figures (tools/*.py)
+  pybind11-dev python3-dev python3-pybind11 python3-pytest   # the Python module (python/) and its tests
   clang libclang-rt-14-dev                   # libFuzzer targets (fuzz/, scripts/fuzz.sh)
   slurm-wlm munge          # a one-node Slurm for the suite's cluster test (tests/slurm_test.sh)
 )

@@ -77,30 +77,19 @@ int run_freq(const CommandLine& cl) {
   if (cl.export_state_space && std::filesystem::is_directory(*cl.export_state_space))
     throw std::invalid_argument("--export-state-space '" + cl.export_state_space->string() +
                                 "' is a folder, not a file");
-  const ModelParams params = config.model();
   const FrequencyGrid grid = config.frequency_grid();
-  const std::unique_ptr<Compensator> comp =
-      make_compensator(config, params, config.simulation_options().sample_rate_hz);
-  if (comp && !comp->realization())
-    throw std::invalid_argument("compensator '" + std::string(comp->name()) +
-                                "' is adaptive and has no fixed realization: its frequency view is an H1 estimate from "
-                                "the time view (`shakearray paper` reports it), not `freq`");
-  const ClosedLoop loop = build_closed_loop(params, comp ? comp->realization() : nullptr);
-  require_stable(loop);
-
-  const int N = params.n_tables();
+  const ConfiguredLoop configured = configured_loop(config);
+  const ClosedLoop& loop = configured.loop;
+  const int N = loop.n_tables;
   const std::vector<double> f = log_frequencies(grid.f_min_hz, grid.f_max_hz, grid.points);
+  const std::vector<Eigen::MatrixXcd> H = loop_frequency_response(loop, f);
   std::vector<ComplexColumn> cols;
   for (int i = 0; i < N; ++i)
-    for (int j = 0; j < N; ++j) cols.push_back({"H" + std::to_string(i + 1) + std::to_string(j + 1), {}});
-  for (double fk : f) {
-    const Eigen::MatrixXcd H = loop.acceleration_frf(fk);
-    if (!H.allFinite())
-      throw std::runtime_error("freq: the response at f = " + format_number(fk, "%.6g") +
-                               " Hz is not finite (freq.f_min_hz, freq.f_max_hz or a parameter out of range)");
-    for (int i = 0; i < N; ++i)
-      for (int j = 0; j < N; ++j) cols[static_cast<std::size_t>(i * N + j)].values.push_back(H(i, j));
-  }
+    for (int j = 0; j < N; ++j) {
+      ComplexColumn c{"H" + std::to_string(i + 1) + std::to_string(j + 1), {}};
+      for (const Eigen::MatrixXcd& Hk : H) c.values.push_back(Hk(i, j));
+      cols.push_back(std::move(c));
+    }
 
   StagedOutput out(cl.out);
   write_complex_csv(out.file("frequency_response.csv"), f, cols);
@@ -123,7 +112,7 @@ int run_freq(const CommandLine& cl) {
       BodeFigure fig;
       fig.csv = csv;
       fig.png = out.file("bode_reference" + std::to_string(j + 1) + ".png");
-      fig.title = std::string(comp ? "TVC + " + std::string(comp->name()) : std::string("TVC")) +
+      fig.title = (configured.compensator.empty() ? std::string("TVC") : "TVC + " + configured.compensator) +
                   " loop: acceleration of each table per reference acceleration of table " + std::to_string(j + 1) +
                   (shown < N ? " (tables 1-" + std::to_string(shown) + " of " + std::to_string(N) + ")" : "");
       fig.f_min_hz = grid.f_min_hz;

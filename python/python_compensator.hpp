@@ -1,0 +1,91 @@
+#pragma once
+// A compensator written in Python, stepped by the C++ loop: for prototyping. Each tick takes
+// the interpreter's lock and calls the object's step(signals) (a few microseconds a tick,
+// against about 0.1 us for a C++ compensator: README, "Python"); the C++ path stays the fast one.
+//
+// The object has
+//   step(signals) -> corrections   one value per table, added to its TVC drive; `signals`
+//                                  is one Signals object, updated in place every tick:
+//                                  .t_s, .dt_s, .n_tables, .values (an N x 9 numpy array,
+//                                  columns in shakearray.SIGNALS order), signals["name"]
+//                                  (that column, one value per table)
+//   reset()                        optional: back to the state before the first tick
+//   required_signals               optional: the signal names it reads (a loop that does
+//                                  not measure one is refused before the run)
+//   name                           optional: its name in events and messages
+//   configure(context)             optional, called once before the run: a dict of
+//                                  sample_rate_hz, dt_s, n_tables, delay_samples, measured
+//                                  and model (the resolved model, as in config.json)
+// A Python exception in step() or reset() ends the run (its corrections become NaN, so
+// the loop stops as diverged) and is raised again by the call that ran it (simulate); in a
+// run nobody waits on (a suite's worker thread) it is printed to stderr.
+
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+
+#include <exception>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "shakearray/compensators/registry.hpp"
+#include "shakearray/core/compensator.hpp"
+
+namespace shakearray::python {
+
+namespace py = pybind11;
+
+/// What step() receives: one object per compensator, its fields rewritten every tick.
+struct Signals {
+  int n_tables = 0;
+  double t_s = 0.0, dt_s = 0.0;
+  py::array_t<double> values;  // n_tables x kLoopSignalsPerTable, owned, reused
+};
+void bind_signals(py::module_& m);
+
+class PythonCompensator final : public Compensator {
+ public:
+  /// Takes the interpreter's lock itself. Throws std::invalid_argument for an object
+  /// without step() or with an unknown signal name in required_signals.
+  PythonCompensator(py::object instance, int n_tables, std::string fallback_name);
+  ~PythonCompensator() override;
+
+  [[nodiscard]] std::string_view name() const noexcept override { return name_; }
+  void reset() noexcept override;
+  void step(const LoopSignals& in, std::span<double> drive_correction) noexcept override;
+  [[nodiscard]] std::vector<std::string> required_signals() const override { return required_; }
+
+ private:
+  void fail(const char* where, double t_s) noexcept;
+  py::object instance_, step_, reset_, signals_handle_;
+  Signals* signals_ = nullptr;  // owned by signals_handle_
+  std::string name_;
+  std::vector<std::string> required_;
+  int n_tables_ = 0;
+  bool failed_ = false;
+};
+
+/// context() of a compensator's configure(): the CompensatorContext as a dict.
+[[nodiscard]] py::dict context_dict(const CompensatorContext& ctx, int n_tables);
+
+/// The registry entry of a Python class: `params` its parameters with their defaults
+/// (numbers, strings, flags); make() calls cls(**params), then configure(context).
+[[nodiscard]] CompensatorEntry python_entry(py::object cls, std::string name, std::string summary, ParamMap params);
+
+/// While one lives, a Python exception raised in a compensator stepped on this thread is
+/// kept for rethrow() (else it is printed to stderr when it happens).
+class ErrorScope {
+ public:
+  ErrorScope();
+  ~ErrorScope();
+  ErrorScope(const ErrorScope&) = delete;
+  ErrorScope& operator=(const ErrorScope&) = delete;
+  /// Raises the kept exception, if any (call with the interpreter's lock held).
+  void rethrow();
+};
+
+/// py value -> ParamValue (bool, number, str); throws std::invalid_argument naming `name`.
+[[nodiscard]] ParamValue param_value(const std::string& name, const py::handle& v);
+[[nodiscard]] py::object to_python(const ParamValue& v);
+
+}  // namespace shakearray::python

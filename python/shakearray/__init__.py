@@ -1,0 +1,62 @@
+"""ShakeArray from Python: electrohydraulic shaking tables and shaking-table arrays.
+
+The C++ library (the same one the ``shakearray`` command runs) behind a numpy API:
+
+    import shakearray as sa
+    cfg = sa.Config.default().set("specimen.mass_kg", 8000)
+    f, H = sa.frequency_response(cfg, [1.0, 9.0, 20.0])      # H[i, j, k], complex
+    A, B, C, D, names = sa.state_space(cfg)
+    run = sa.simulate(cfg.set("compensator.name", "ffc"))   # a TimeHistory
+    run["table1.acceleration_m_s2"], run.metrics["tables"]
+
+Runs release the interpreter's lock (threads run them in parallel); a TimeHistory's
+arrays are views of the simulator's buffer. Bad input raises ValueError with the
+message the command line prints. See the README, section "Python".
+"""
+
+import os as _os
+
+from ._core import (  # noqa: F401  (the API)
+    SIGNALS,
+    Compensator,
+    Config,
+    Signals,
+    TimeHistory,
+    __version__,
+    bench,
+    compensators,
+    create_compensator,
+    describe_compensators,
+    frequency_response,
+    identify,
+    register_compensator,
+    simulate,
+    state_space,
+    tune,
+)
+from . import _core
+
+# The build tree keeps datasets/ and tools/ in <build>/share/shakearray, two folders up
+# from this package (<build>/python/shakearray); an installed package finds them in
+# <prefix>/share/shakearray through the library itself.
+_build_share = _os.path.join(_os.path.dirname(_os.path.abspath(__file__)), "..", "..", "share", "shakearray")
+if _os.path.isdir(_os.path.join(_build_share, "datasets")):
+    _core._add_resource_root(_os.path.normpath(_build_share))
+
+__all__ = [
+    "SIGNALS",
+    "Compensator",
+    "Config",
+    "Signals",
+    "TimeHistory",
+    "bench",
+    "compensators",
+    "create_compensator",
+    "describe_compensators",
+    "frequency_response",
+    "identify",
+    "register_compensator",
+    "simulate",
+    "state_space",
+    "tune",
+]
