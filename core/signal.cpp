@@ -138,6 +138,9 @@ std::vector<double> resample(std::span<const double> x, double fs_in, double fs_
 }
 
 FourierAmplitude fourier_amplitude_spectrum(std::span<const double> x, double dt) {
+  // A run stopped at its first ticks: Eigen's FFT (kissfft) needs two samples at least.
+  if (x.empty()) return {};
+  if (x.size() == 1) return FourierAmplitude{{0.0}, {dt * std::abs(x[0])}};
   Eigen::FFT<double> fft;
   // Zero padding to a fast length samples the same spectrum more finely.
   std::vector<double> xs(x.begin(), x.end());

@@ -67,6 +67,15 @@ void bind_signals(py::module_& m) {
 PythonCompensator::PythonCompensator(py::object instance, int n_tables, std::string fallback_name)
     : n_tables_(n_tables) {
   py::gil_scoped_acquire gil;
+  try {
+    init(std::move(instance), std::move(fallback_name));
+  } catch (...) {
+    release();  // with the lock held: the members would be released without it
+    throw;
+  }
+}
+
+void PythonCompensator::init(py::object instance, std::string fallback_name) {
   instance_ = std::move(instance);
   if (!py::hasattr(instance_, "step"))
     throw std::invalid_argument("a Python compensator needs a step(signals) method; " +
@@ -81,14 +90,18 @@ PythonCompensator::PythonCompensator(py::object instance, int n_tables, std::str
       required_.push_back(s);
     }
   auto signals = std::make_unique<Signals>();
-  signals->n_tables = n_tables;
-  signals->values = py::array_t<double>({static_cast<py::ssize_t>(n_tables), py::ssize_t{kLoopSignalsPerTable}});
+  signals->n_tables = n_tables_;
+  signals->values = py::array_t<double>({static_cast<py::ssize_t>(n_tables_), py::ssize_t{kLoopSignalsPerTable}});
   signals_ = signals.get();
   signals_handle_ = py::cast(std::move(signals), py::return_value_policy::take_ownership);
 }
 
 PythonCompensator::~PythonCompensator() {
   py::gil_scoped_acquire gil;
+  release();
+}
+
+void PythonCompensator::release() noexcept {
   signals_handle_ = py::object();
   reset_ = py::object();
   step_ = py::object();

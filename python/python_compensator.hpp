@@ -56,6 +56,8 @@ class PythonCompensator final : public Compensator {
   [[nodiscard]] std::vector<std::string> required_signals() const override { return required_; }
 
  private:
+  void init(py::object instance, std::string fallback_name);
+  void release() noexcept;
   void fail(const char* where, double t_s) noexcept;
   py::object instance_, step_, reset_, signals_handle_;
   Signals* signals_ = nullptr;  // owned by signals_handle_

@@ -52,3 +52,16 @@ set_tests_properties(slurm_job_array_equals_one_process PROPERTIES SKIP_RETURN_C
 
 # No include points upward through the layers.
 add_test(NAME layers_point_one_way COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/layers_test.sh" "${PROJECT_SOURCE_DIR}")
+
+# The Python module (python/): its pytest files, one test each, against this build's module
+# and CLI; pytest writes only in its own temporary folders (no cache, no bytecode).
+if(SHAKEARRAY_HAVE_PYTHON_MODULE)
+  file(GLOB python_tests CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/python/tests/test_*.py")
+  foreach(t ${python_tests})
+    get_filename_component(name "${t}" NAME_WE)
+    add_test(NAME python_${name}
+      COMMAND "${SHAKEARRAY_PYTHON}" -m pytest -q -p no:cacheprovider --rootdir "${PROJECT_SOURCE_DIR}/python/tests" "${t}")
+    set_tests_properties(python_${name} PROPERTIES TIMEOUT 600 ENVIRONMENT
+      "PYTHONPATH=${PROJECT_BINARY_DIR}/python;PYTHONDONTWRITEBYTECODE=1;SHAKEARRAY_CLI=$<TARGET_FILE:shakearray>;SHAKEARRAY_SOURCE_DIR=${PROJECT_SOURCE_DIR};MPLBACKEND=Agg")
+  endforeach()
+endif()

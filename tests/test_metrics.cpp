@@ -32,6 +32,29 @@ TEST(Metrics, ScaledCopyHasTheScaleAsItsErrors) {
   EXPECT_NEAR(fas_error_percent(x, r, 1000.0, 0.4, 50.0), 10.0, 1e-9);
 }
 
+TEST(Metrics, ARunStoppedBeforeItsFirstRowHasMetricsAndNoSpectrum) {
+  // A run that diverges at its first tick (a compensator's NaN) logs no row; its metrics
+  // are still computed (they crashed in the FFT of nothing before).
+  EXPECT_TRUE(fourier_amplitude_spectrum(std::vector<double>{}, 1e-3).f_hz.empty());
+  MetricsAccumulator m(0.4, 50.0);
+  std::vector<std::string> channels;
+  for (int c = 0; c < kChannelsPerTable; ++c) channels.push_back(channel_name(0, static_cast<Channel>(c)));
+  m.begin(channels, 4096.0, 1, 100);
+  m.end();
+  ASSERT_EQ(m.metrics().tables.size(), 1u);
+  EXPECT_EQ(m.metrics().tables[0].fas_error_percent, 0.0);
+  // and one that logs a row or two, the last not finite
+  for (std::size_t rows : {1u, 2u}) {
+    EXPECT_EQ(fourier_amplitude_spectrum(std::vector<double>(rows, 1.0), 1e-3).f_hz.size(), rows / 2 + 1);
+    std::vector<double> data(rows * channels.size(), 0.5);
+    data.back() = std::nan("");
+    m.begin(channels, 4096.0, 1, rows);
+    m.write(data.data(), rows);
+    m.end();
+    EXPECT_EQ(m.metrics().tables.size(), 1u);
+  }
+}
+
 TEST(Metrics, DelayedCopyGivesItsDelayToASmallFractionOfASample) {
   const double fs = 1000.0;
   const auto r = chirp_like(fs, 20000);

@@ -1,0 +1,164 @@
+"""The compensator registry from Python, and compensators written in Python."""
+
+import numpy as np
+import pytest
+
+import shakearray as sa
+
+QUICK = "simulate.time_scale=0.25"
+
+
+class FfcTwin:
+    """The paper's FFC in numpy: the C++ FFC's own discrete realization, stepped as the loop
+    steps an LTI compensator (y = Cd z + Dd u, then z = Ad z + Bd u)."""
+
+    def __init__(self, force_error=0.0):
+        self.force_error = force_error
+
+    def configure(self, context):
+        cfg = sa.Config.default().set("compensator.name", "ffc")
+        cfg.set("compensator.force_error", self.force_error)
+        cpp = sa.create_compensator("ffc", cfg, force_error=self.force_error)
+        self.Ad, self.Bd, self.Cd, self.Dd, self.inputs, self.outputs = cpp.discrete_realization()
+        self.required_signals = cpp.required_signals
+        self.n = context["n_tables"]
+        assert context["sample_rate_hz"] == 4096.0 and context["model"]["tables"][0]["mass_kg"] > 0
+        self.reset()
+
+    def reset(self):
+        self.z = np.zeros(self.Ad.shape[0])
+
+    def step(self, signals):
+        u = signals.values.ravel()[self.inputs]
+        y = self.Cd @ self.z + self.Dd @ u
+        self.z = self.Ad @ self.z + self.Bd @ u
+        out = np.zeros(self.n)
+        np.add.at(out, self.outputs, y)
+        return out
+
+
+def configured_twin(force_error=0.0):
+    twin = FfcTwin(force_error)
+    twin.configure({"n_tables": 2, "sample_rate_hz": 4096.0, "model": {"tables": [{"mass_kg": 1.0}]}})
+    return twin
+
+
+def assert_same_run(a, b):
+    assert a.channels == b.channels and a.samples == b.samples
+    scale = np.max(np.abs(a.data), axis=0) + 1e-300
+    assert np.max(np.abs(a.data - b.data) / scale) <= 1e-12
+
+
+def test_a_python_compensator_changes_a_run_as_its_cpp_twin_does():
+    base = sa.Config.default().set(QUICK)
+    for gamma in (0.0, 0.15):
+        cpp = sa.simulate(base.copy().set("compensator.name", "ffc").set("compensator.force_error", gamma))
+        twin = configured_twin(gamma)
+        py = sa.simulate(base, compensator=twin)
+        assert_same_run(cpp, py)
+        tvc = sa.simulate(base)
+        # and the change is real: FFC moves the table accelerations by a tenth of their size
+        col = tvc.channels.index("table1.acceleration_m_s2")
+        assert np.max(np.abs(py.data[:, col] - tvc.data[:, col])) > 0.1 * np.max(np.abs(tvc.data[:, col]))
+        assert py.metrics["tables"][0]["acceleration"] == cpp.metrics["tables"][0]["acceleration"]
+
+
+def test_a_registered_python_class_is_chosen_by_a_config_line():
+    name = sa.register_compensator(FfcTwin, name="ffc_twin", summary="FFC in numpy", params={"force_error": 0.0})
+    assert name == "ffc_twin"
+    listed = {c["name"]: c for c in sa.compensators()}
+    assert listed["ffc_twin"]["summary"] == "FFC in numpy"
+    assert [p["name"] for p in listed["ffc_twin"]["params"]] == ["force_error"]
+    assert "ffc_twin" in sa.describe_compensators()
+    cfg = sa.Config.default().set(QUICK)
+    by_name = sa.simulate(cfg.copy().set("compensator.name", "ffc_twin").set("compensator.force_error", 0.15))
+    cpp = sa.simulate(cfg.copy().set("compensator.name", "ffc").set("compensator.force_error", 0.15))
+    assert_same_run(cpp, by_name)
+    with pytest.raises(ValueError, match="registered twice"):
+        sa.register_compensator(FfcTwin, name="ffc_twin")
+    with pytest.raises(ValueError, match="force_eror"):
+        sa.simulate(cfg.copy().set("compensator.name", "ffc_twin").set("compensator.force_eror", 0.1))
+    with pytest.raises(ValueError, match="force_error"):
+        sa.simulate(cfg.copy().set("compensator.name", "ffc_twin").set("compensator.force_error", "high"))
+
+
+def test_a_compensator_that_corrects_nothing_leaves_tvcs_run_to_the_last_digit():
+    class Nothing:
+        required_signals = ["measured_acceleration"]
+
+        def step(self, signals):
+            return [0.0] * signals.n_tables
+
+    cfg = sa.Config.default().set(QUICK)
+    np.testing.assert_array_equal(sa.simulate(cfg, compensator=Nothing()).data, sa.simulate(cfg).data)
+
+
+def test_signals_hold_the_loop_signals_by_name():
+    seen = []
+
+    class Look:
+        def step(self, s):
+            if len(seen) < 3:
+                seen.append((s.t_s, s.dt_s, s.values.copy(), s["reference_acceleration"].copy()))
+            return np.zeros(s.n_tables)
+
+    run = sa.simulate(sa.Config.default().set(QUICK), compensator=Look())
+    assert [t for t, *_ in seen] == [0.0, 1 / 4096, 2 / 4096]
+    t, dt, values, ref = seen[2]
+    assert dt == 1 / 4096 and values.shape == (2, len(sa.SIGNALS))
+    np.testing.assert_array_equal(ref, values[:, sa.SIGNALS.index("reference_acceleration")])
+    np.testing.assert_array_equal(ref, run.data[2, [run.channels.index(f"table{i}.reference_acceleration_m_s2")
+                                                    for i in (1, 2)]])
+
+
+def test_an_exception_in_step_is_raised_by_simulate():
+    class Boom:
+        def step(self, s):
+            if s.t_s > 0.5:
+                raise ArithmeticError("boom")
+            return np.zeros(s.n_tables)
+
+    with pytest.raises(ArithmeticError, match="boom") as e:
+        sa.simulate(sa.Config.default().set(QUICK), compensator=Boom())
+    assert any("compensator 'Boom' step() at t = 0.50" in n for n in getattr(e.value, "__notes__", []))
+
+    class WrongLength:
+        def step(self, s):
+            return [0.0, 0.0, 0.0]
+
+    with pytest.raises(ValueError, match="3 corrections for 2 tables"):
+        sa.simulate(sa.Config.default().set(QUICK), compensator=WrongLength())
+    with pytest.raises(ValueError, match="step"):
+        sa.simulate(sa.Config.default(), compensator=object())
+
+    class Unmeasured:
+        required_signals = ["measured_force"]
+
+        def step(self, s):
+            return np.zeros(s.n_tables)
+
+    with pytest.raises(ValueError, match="does not measure force"):
+        sa.simulate(sa.Config.default(), compensator=Unmeasured())
+
+
+def test_created_compensators_step_and_realize():
+    ffc = sa.create_compensator("ffc", force_error=0.15)
+    assert ffc.name == "ffc" and ffc.params["force_error"] == 0.15
+    A, B, C, D, names = ffc.realization()
+    assert A.shape[0] == A.shape[1] == B.shape[0] and names["outputs"] == ["table1.drive_correction",
+                                                                           "table2.drive_correction"]
+    values = np.zeros((2, len(sa.SIGNALS)))
+    values[:, sa.SIGNALS.index("measured_acceleration")] = 1.0
+    ffc.reset()
+    y = ffc.step(0.0, values)
+    Ad, Bd, Cd, Dd, inputs, outputs = ffc.discrete_realization()
+    np.testing.assert_allclose(y, Dd @ values.ravel()[inputs], rtol=1e-15)
+    assert sa.create_compensator("ffc_adaptive").realization() is None
+    with pytest.raises(ValueError, match="unknown compensator 'nope'"):
+        sa.create_compensator("nope")
+    with pytest.raises(ValueError, match="force_error"):
+        sa.create_compensator("ffc", force_error=5.0)
+    # simulate builds a fresh one of the same name and parameters
+    cfg = sa.Config.default().set(QUICK)
+    assert_same_run(sa.simulate(cfg, compensator=ffc),
+                    sa.simulate(cfg.copy().set("compensator.name", "ffc").set("compensator.force_error", 0.15)))
