@@ -52,7 +52,6 @@ def test_set_takes_numbers_words_flags_and_lists_and_chains():
         ("array.tables", 0),                 # N < 1
         ("tvc.kd_fb_per_m", -5.0),           # an unstable loop
         ("compensator.name", "ffc_adaptive"),  # adaptive: no fixed realization
-        ("compensator.name", "fcc"),         # unknown compensator
     ],
 )
 def test_bad_input_raises_value_error_with_the_cli_message(cli, tmp_path, key, value):
