@@ -1,0 +1,106 @@
+"""identify, tune and bench return what their JSON and CSV files hold."""
+
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import shakearray as sa
+
+SOURCE = Path(os.environ.get("SHAKEARRAY_SOURCE_DIR", Path(__file__).resolve().parents[2]))
+
+IDENTIFY = """[identify]
+data = "{data}"
+outputs = ["acc", "dp"]
+[identify.channels.drive]
+column = "Drive"
+role = "drive"
+unit = "1"
+[identify.channels.acc]
+column = "Acc"
+role = "acceleration"
+unit = "m/s2"
+[identify.channels.dp]
+column = "DP"
+role = "delta_p"
+unit = "Pa"
+"""
+
+
+def lab_record(path):
+    """A bare table driven by seeded noise over 0.5-300 Hz, simulated here: the lab data of
+    a fit whose truth is the default table (6000 kg)."""
+    fs, n = 1000.0, 12000
+    rng = np.random.default_rng(7)
+    spectrum = np.fft.rfft(rng.standard_normal(n))
+    f = np.fft.rfftfreq(n, 1 / fs)
+    spectrum[(f < 0.5) | (f > 300.0)] = 0
+    acc = np.fft.irfft(spectrum, n)
+    acc /= np.std(acc)
+    bare = sa.Config.default().set("specimen.model", "none").set("simulate.record_unit", "m/s2")
+    run = sa.simulate(bare.set("simulate.amplitude_scale", 1.0), record=(1 / fs, acc))
+    assert run.status == "ok"
+    k = slice(0, 10 * 4096)
+    cols = (run.t[k], run["table1.drive"][k], run["table1.measured_acceleration_m_s2"][k], run["table1.delta_p_pa"][k])
+    with open(path, "w") as out:
+        out.write("Time,Drive,Acc,DP\n")
+        for row in zip(*cols):
+            out.write(",".join(repr(float(v)) for v in row) + "\n")
+
+
+def test_identify_returns_fit_json_and_finds_the_truth(cli, tmp_path):
+    lab_record(tmp_path / "lab.csv")
+    cfg_file = tmp_path / "identify.toml"
+    cfg_file.write_text(IDENTIFY.format(data=tmp_path / "lab.csv"))
+    cli("identify", "--no-plots", "--config", str(cfg_file), "--set", "table.mass_kg=7200",
+        "--out", str(tmp_path / "fit"))
+    theirs = json.loads((tmp_path / "fit" / "fit.json").read_text())
+    mine = sa.identify(sa.Config.from_toml(cfg_file).set("table.mass_kg", 7200))
+    assert mine == theirs
+    assert mine["converged"]
+    mass = {p["name"]: p["value"] for p in mine["parameters"]}["mass_kg"]
+    assert mass == pytest.approx(6000.0, rel=0.02)  # started 20 % off
+    with pytest.raises(ValueError, match="does not excite"):
+        sa.identify(sa.Config.from_toml(cfg_file).set("identify.band_hz", [0.5, 1000.0]))
+
+
+def test_tune_returns_tune_json(cli, tmp_path):
+    sets = ['tune.parameters=["tvc.kd_fb_per_m"]', "tune.lower=[1.0]", "tune.upper=[30.0]",
+            "tune.max_evaluations=20", "tune.validation_records=[]", "tune.validation_specimens=[]"]
+    args = ["tune", "--no-plots", "--out", str(tmp_path / "tune")]
+    cfg = sa.Config.default()
+    for s in sets:
+        args += ["--set", s]
+        cfg.set(s)
+    cli(*args)
+    theirs = json.loads((tmp_path / "tune" / "tune.json").read_text())
+    mine = sa.tune(cfg)
+    # everything but the wall-clock time
+    assert mine.pop("seconds") >= 0 and theirs.pop("seconds") >= 0
+    assert mine == theirs
+    assert mine["feasible"] and mine["evaluations"] <= 20
+
+
+def test_bench_writes_the_clis_results_and_returns_them(tmp_path):
+    suite = SOURCE / "tests" / "data" / "suite_tiny.toml"
+    out = tmp_path / "bench"
+    r = sa.bench(str(suite), out, jobs=2)
+    stored = (SOURCE / "tests" / "data" / "suite_tiny_results.csv").read_text()
+    assert (out / "results.csv").read_text() == stored  # the CLI's file, byte for byte
+    assert r["manifest"]["complete"] is True and r["manifest"]["runs"] == 24
+    assert r["folder"] == str(out) and (out / "summary.md").exists()
+    header = stored.splitlines()[0].split(",")
+    assert list(r["results"]) == header
+    rows = [line.split(",") for line in stored.splitlines()[1:]]
+    assert list(r["results"]["status"]) == [row[header.index("status")] for row in rows]
+    j2 = r["results"]["j2_nrms_pct"]
+    assert j2.dtype == np.float64 and len(j2) == 24
+    np.testing.assert_array_equal(j2, [float(row[header.index("j2_nrms_pct")] or "nan") for row in rows])
+    # a second call resumes: nothing runs again, the same rows come back
+    again = sa.bench(str(suite), out)
+    np.testing.assert_array_equal(again["results"]["j2_nrms_pct"], j2)
+    with pytest.raises(ValueError, match="nonexistent.toml"):
+        sa.bench(str(tmp_path / "nonexistent.toml"), tmp_path / "b2")
+    assert not (tmp_path / "b2").exists()
