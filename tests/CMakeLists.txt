@@ -40,7 +40,8 @@ gtest_discover_tests(shakearray_tests DISCOVERY_TIMEOUT 60)
 # libraries need the sanitizer runtime in every program that links them).
 if(NOT SHAKEARRAY_SANITIZE)
   add_test(NAME install_package_and_build_examples
-    COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh" "${PROJECT_BINARY_DIR}" "${PROJECT_SOURCE_DIR}")
+    COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh" "${PROJECT_BINARY_DIR}" "${PROJECT_SOURCE_DIR}"
+            $<$<BOOL:${SHAKEARRAY_HAVE_PYTHON_MODULE}>:${SHAKEARRAY_PYTHON}>)
   set_tests_properties(install_package_and_build_examples PROPERTIES TIMEOUT 600)
 endif()
 

@@ -36,12 +36,16 @@ from ._core import (  # noqa: F401  (the API)
 )
 from . import _core
 
-# The build tree keeps datasets/ and tools/ in <build>/share/shakearray, two folders up
-# from this package (<build>/python/shakearray); an installed package finds them in
-# <prefix>/share/shakearray through the library itself.
-_build_share = _os.path.join(_os.path.dirname(_os.path.abspath(__file__)), "..", "..", "share", "shakearray")
-if _os.path.isdir(_os.path.join(_build_share, "datasets")):
-    _core._add_resource_root(_os.path.normpath(_build_share))
+# Where datasets/ and tools/ are, relative to this package: the build tree's
+# <build>/share/shakearray (the package is <build>/python/shakearray), or an installed
+# prefix's <prefix>/share/shakearray (the package is <prefix>/lib/python3.X/dist-packages/
+# shakearray); else the library's own search (SHAKEARRAY_DATA_DIR, the configured prefix).
+_here = _os.path.dirname(_os.path.abspath(__file__))
+for _up in (2, 4):
+    _share = _os.path.join(_here, *([".."] * _up), "share", "shakearray")
+    if _os.path.isdir(_os.path.join(_share, "datasets")):
+        _core._add_resource_root(_os.path.normpath(_share))
+        break
 
 __all__ = [
     "SIGNALS",
