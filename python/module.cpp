@@ -20,6 +20,8 @@
 #include "shakearray/core/motion.hpp"
 #include "shakearray/core/resources.hpp"
 #include "shakearray/experiments/identify_run.hpp"
+#include "shakearray/experiments/iterate_report.hpp"
+#include "shakearray/experiments/iterate_run.hpp"
 #include "shakearray/experiments/output.hpp"
 #include "shakearray/experiments/run.hpp"
 #include "shakearray/experiments/suite.hpp"
@@ -44,7 +46,7 @@ std::string toml_value(const py::handle& v) {
   if (py::isinstance<py::float_>(v)) return py::repr(v).cast<std::string>();  // shortest exact form
   if (py::isinstance<py::str>(v) || py::hasattr(v, "__fspath__")) {
     const py::object text = py::isinstance<py::str>(v) ? py::reinterpret_borrow<py::object>(v)
-                                                        : py::module_::import("os").attr("fspath")(v);
+                                                       : py::module_::import("os").attr("fspath")(v);
     return py::module_::import("json").attr("dumps")(text).cast<std::string>();  // a TOML basic string
   }
   if (py::isinstance<py::sequence>(v)) {
@@ -140,7 +142,8 @@ std::unique_ptr<Compensator> run_compensator(const Config& config, const ModelPa
     return make_compensator(config, c.cast<const CompensatorHandle&>().spec, model, fs);
   const CompensatorContext ctx = compensator_context(config, model, fs);
   if (py::hasattr(c, "configure")) c.attr("configure")(python::context_dict(ctx, model.n_tables()));
-  auto p = std::make_unique<PythonCompensator>(c, model.n_tables(), py::type::of(c).attr("__name__").cast<std::string>());
+  auto p =
+      std::make_unique<PythonCompensator>(c, model.n_tables(), py::type::of(c).attr("__name__").cast<std::string>());
   require_measured(*p, std::string(p->name()), ctx);
   return with_fallback(config, model, fs, std::move(p));
 }
@@ -239,7 +242,8 @@ PYBIND11_MODULE(_core, m) {
 
   py::class_<Config>(m, "Config", "A configuration: the built-in default, overlaid by files and assignments.")
       .def(py::init<>(), "the built-in default (configs/default.toml)")
-      .def_static("default", [] { return Config(); }, "the built-in default (configs/default.toml)")
+      .def_static(
+          "default", [] { return Config(); }, "the built-in default (configs/default.toml)")
       .def_static(
           "from_toml",
           [](const std::filesystem::path& path) {
@@ -278,8 +282,9 @@ PYBIND11_MODULE(_core, m) {
             return c;
           },
           py::arg("path"), "overlays a model fragment (the fit.toml of `identify`)")
-      .def("to_dict", [](const Config& c) { return from_json(resolved_config_json(c)); },
-           "every resolved parameter in SI units, as config.json holds them")
+      .def(
+          "to_dict", [](const Config& c) { return from_json(resolved_config_json(c)); },
+          "every resolved parameter in SI units, as config.json holds them")
       .def("copy", [](const Config& c) { return Config(c); })
       .def("__copy__", [](const Config& c) { return Config(c); })
       .def("__deepcopy__", [](const Config& c, const py::dict&) { return Config(c); })
@@ -300,8 +305,7 @@ PYBIND11_MODULE(_core, m) {
           f = float_vector(f_hz, "f_hz");
           for (std::size_t k = 0; k < f.size(); ++k)
             if (!(f[k] > 0.0))
-              throw std::invalid_argument("f_hz[" + std::to_string(k) + "] = " + std::to_string(f[k]) +
-                                          " must be > 0");
+              throw std::invalid_argument("f_hz[" + std::to_string(k) + "] = " + std::to_string(f[k]) + " must be > 0");
         }
         std::vector<Eigen::MatrixXcd> H;
         int N = 0;
@@ -337,8 +341,8 @@ PYBIND11_MODULE(_core, m) {
       "(A, B, C, D, names) of the loop (continuous time, SI units): inputs the reference accelerations, outputs the "
       "plant's; names holds states, inputs, outputs and their units");
 
-  py::class_<PyTimeHistory, std::shared_ptr<PyTimeHistory>>(m, "TimeHistory",
-                                                            "A run's logged signals (numpy views, no copy) and metrics.")
+  py::class_<PyTimeHistory, std::shared_ptr<PyTimeHistory>>(
+      m, "TimeHistory", "A run's logged signals (numpy views, no copy) and metrics.")
       .def_property_readonly("fs_hz", [](const PyTimeHistory& t) { return t.run.log.fs_hz; })
       .def_property_readonly("n_tables", [](const PyTimeHistory& t) { return t.run.log.n_tables; })
       .def_property_readonly("samples", [](const PyTimeHistory& t) { return t.run.log.samples; })
@@ -369,9 +373,11 @@ PYBIND11_MODULE(_core, m) {
              return std::find(t.run.log.channels.begin(), t.run.log.channels.end(), n) != t.run.log.channels.end();
            })
       .def("__len__", [](const PyTimeHistory& t) { return t.run.log.samples; })
-      .def_property_readonly("metrics", [](const PyTimeHistory& t) { return from_json(metrics_json(t.run)); },
-                             "metrics.json of the run: status, record, reference, tracking per table, events")
-      .def_property_readonly("status", [](const PyTimeHistory& t) { return std::string(to_string(t.run.report.status)); })
+      .def_property_readonly(
+          "metrics", [](const PyTimeHistory& t) { return from_json(metrics_json(t.run)); },
+          "metrics.json of the run: status, record, reference, tracking per table, events")
+      .def_property_readonly("status",
+                             [](const PyTimeHistory& t) { return std::string(to_string(t.run.report.status)); })
       .def_property_readonly("message", [](const PyTimeHistory& t) { return t.run.report.message; })
       .def_property_readonly("estimates",
                              [](const PyTimeHistory& t) {
@@ -400,20 +406,22 @@ PYBIND11_MODULE(_core, m) {
 
   py::class_<CompensatorHandle>(m, "Compensator", "A registered compensator, created by name (create_compensator).")
       .def_property_readonly("name", [](const CompensatorHandle& h) { return std::string(h.compensator->name()); })
-      .def_property_readonly("params",
-                             [](const CompensatorHandle& h) {
-                               py::dict d;
-                               const ParamMap all = registry().entry(h.spec.name).resolve(
-                                   h.spec.params, h.config.simulation_options().sample_rate_hz);
-                               for (const auto& [k, v] : all) d[py::str(k)] = python::to_python(v);
-                               return d;
-                             })
+      .def_property_readonly(
+          "params",
+          [](const CompensatorHandle& h) {
+            py::dict d;
+            const ParamMap all =
+                registry().entry(h.spec.name).resolve(h.spec.params, h.config.simulation_options().sample_rate_hz);
+            for (const auto& [k, v] : all) d[py::str(k)] = python::to_python(v);
+            return d;
+          })
       .def_property_readonly("required_signals",
                              [](const CompensatorHandle& h) { return h.compensator->required_signals(); })
       .def("reset", [](CompensatorHandle& h) { h.compensator->reset(); })
       .def(
           "step",
-          [](CompensatorHandle& h, double t_s, const py::array_t<double, py::array::c_style | py::array::forcecast>& v) {
+          [](CompensatorHandle& h, double t_s,
+             const py::array_t<double, py::array::c_style | py::array::forcecast>& v) {
             const int n = h.model.n_tables();
             if (v.size() != static_cast<py::ssize_t>(n) * kLoopSignalsPerTable)
               throw std::invalid_argument("step: values must hold " + std::to_string(n) + " x " +
@@ -430,23 +438,25 @@ PYBIND11_MODULE(_core, m) {
             return out;
           },
           py::arg("t_s"), py::arg("values"), "one tick: values is tables x SIGNALS; returns the drive corrections")
-      .def("realization",
-           [](const CompensatorHandle& h) -> py::object {
-             const StateSpace* s = h.compensator->realization();
-             return s ? py::object(realization_tuple(*s)) : py::object(py::none());
-           },
-           "(A, B, C, D, names) of an LTI compensator (continuous time), None for an adaptive one")
-      .def("discrete_realization",
-           [](const CompensatorHandle& h) -> py::object {
-             const DiscreteRealization d = h.compensator->discrete_realization();
-             if (!d.Ad) return py::none();
-             const std::vector<std::size_t> in(d.input_indices.begin(), d.input_indices.end()),
-                 out(d.output_tables.begin(), d.output_tables.end());
-             return py::make_tuple(*d.Ad, *d.Bd, *d.Cd, *d.Dd, in, out);
-           },
-           "(Ad, Bd, Cd, Dd, input_indices, output_tables) of an LTI compensator at the controller rate, as the "
-           "loop steps it: y = Cd z + Dd u, then z = Ad z + Bd u, with u[k] = values.flat[input_indices[k]] and "
-           "y[j] added to table output_tables[j]'s drive; None for an adaptive one")
+      .def(
+          "realization",
+          [](const CompensatorHandle& h) -> py::object {
+            const StateSpace* s = h.compensator->realization();
+            return s ? py::object(realization_tuple(*s)) : py::object(py::none());
+          },
+          "(A, B, C, D, names) of an LTI compensator (continuous time), None for an adaptive one")
+      .def(
+          "discrete_realization",
+          [](const CompensatorHandle& h) -> py::object {
+            const DiscreteRealization d = h.compensator->discrete_realization();
+            if (!d.Ad) return py::none();
+            const std::vector<std::size_t> in(d.input_indices.begin(), d.input_indices.end()),
+                out(d.output_tables.begin(), d.output_tables.end());
+            return py::make_tuple(*d.Ad, *d.Bd, *d.Cd, *d.Dd, in, out);
+          },
+          "(Ad, Bd, Cd, Dd, input_indices, output_tables) of an LTI compensator at the controller rate, as the "
+          "loop steps it: y = Cd z + Dd u, then z = Ad z + Bd u, with u[k] = values.flat[input_indices[k]] and "
+          "y[j] added to table output_tables[j]'s drive; None for an adaptive one")
       .def("__repr__", [](const CompensatorHandle& h) { return "<shakearray.Compensator " + h.spec.name + ">"; });
 
   m.def(
@@ -489,18 +499,18 @@ PYBIND11_MODULE(_core, m) {
         return out;
       },
       "every registered compensator: name, summary, params (name, unit, default, limits, help)");
-  m.def("describe_compensators", [] { return describe_compensators(registry()); },
-        "the text of `shakearray compensators`");
+  m.def(
+      "describe_compensators", [] { return describe_compensators(registry()); },
+      "the text of `shakearray compensators`");
 
   m.def(
       "register_compensator",
       [](const py::object& cls, const py::object& name, const std::string& summary, const py::object& params) {
-        std::string n = name.is_none()
-                            ? (py::hasattr(cls, "name") ? py::str(cls.attr("name")).cast<std::string>()
-                                                        : cls.attr("__name__").cast<std::string>())
-                            : name.cast<std::string>();
+        std::string n = name.is_none() ? (py::hasattr(cls, "name") ? py::str(cls.attr("name")).cast<std::string>()
+                                                                   : cls.attr("__name__").cast<std::string>())
+                                       : name.cast<std::string>();
         ParamMap defaults;
-        const py::object p = !params.is_none() ? params
+        const py::object p = !params.is_none()            ? params
                              : py::hasattr(cls, "params") ? py::object(cls.attr("params"))
                                                           : py::object(py::dict());
         for (const auto& [k, v] : p.cast<py::dict>()) {
@@ -538,6 +548,18 @@ PYBIND11_MODULE(_core, m) {
         return from_json(j);
       },
       py::arg("config"), "tunes [tune]'s parameters: the content of tune.json");
+
+  m.def(
+      "iterate",
+      [](const Config& config) {
+        nlohmann::json j;
+        {
+          py::gil_scoped_release nogil;
+          j = iterate_json(run_drive_iteration(config));
+        }
+        return from_json(j);
+      },
+      py::arg("config"), "drive iteration on the measured N x N matrix ([iterate]): the content of iterate.json");
 
   m.def(
       "bench",

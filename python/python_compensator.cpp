@@ -220,7 +220,7 @@ CompensatorEntry python_entry(py::object cls, std::string name, std::string summ
     return all;
   };
   e.make = [kept, name, resolve = e.resolve](const ParamMap& given,
-                                              const CompensatorContext& ctx) -> std::unique_ptr<Compensator> {
+                                             const CompensatorContext& ctx) -> std::unique_ptr<Compensator> {
     const ParamMap all = resolve(given, ctx.sample_rate_hz);
     const int n = ctx.model ? ctx.model->n_tables() : 1;
     py::gil_scoped_acquire gil;

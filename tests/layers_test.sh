@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Layers point one way (README, "Layout"): core <- compensators <- identify, iterate, tune <- experiments <- apps
+# Layers point one way (README, "Layout"): core <- compensators <- identify, iterate, tune <- experiments <- apps, python
 # (identify, iterate and tune are siblings: none includes another; iterate and tune link core only).
 # Fails naming every include that points upward. Usage: layers_test.sh SOURCE_DIR
 set -uo pipefail
@@ -23,6 +23,8 @@ check compensators identify iterate tune experiments apps
 check identify iterate tune experiments apps
 check iterate compensators identify tune experiments apps
 check tune compensators identify iterate experiments apps
-check experiments apps
+check experiments apps python
+check apps python
+check python apps
 [ $fail -eq 0 ] && echo "layers_test: ok"
 exit $fail

@@ -1,4 +1,4 @@
-"""identify, tune and bench return what their JSON and CSV files hold."""
+"""identify, iterate, tune and bench return what their JSON and CSV files hold."""
 
 import json
 import os
@@ -81,6 +81,20 @@ def test_tune_returns_tune_json(cli, tmp_path):
     assert mine.pop("seconds") >= 0 and theirs.pop("seconds") >= 0
     assert mine == theirs
     assert mine["feasible"] and mine["evaluations"] <= 20
+
+
+def test_iterate_returns_iterate_json(cli, tmp_path):
+    sets = ["simulate.time_scale=0.25", "iterate.identification_s=40", "iterate.max_iterations=2"]
+    args = ["iterate", "--no-plots", "--out", str(tmp_path / "it")]
+    cfg = sa.Config.default()
+    for s in sets:
+        args += ["--set", s]
+        cfg.set(s)
+    cli(*args)
+    theirs = json.loads((tmp_path / "it" / "iterate.json").read_text())
+    mine = sa.iterate(cfg)
+    assert mine == theirs
+    assert mine["best_iteration"] >= 1 and len(mine["runs"]) >= 2
 
 
 def test_bench_writes_the_clis_results_and_returns_them(tmp_path):
