@@ -23,3 +23,22 @@ def cli():
         return p
 
     return run
+
+
+@pytest.fixture
+def cli_and_config(cli):
+    """Runs `shakearray SUBCOMMAND --no-plots --out OUT --set S...` and returns the
+    Config.default() with the same assignments, for the module's answer beside the CLI's."""
+
+    def both(subcommand, out, sets):
+        import shakearray as sa
+
+        args = [subcommand, "--no-plots", "--out", str(out)]
+        cfg = sa.Config.default()
+        for s in sets:
+            args += ["--set", s]
+            cfg.set(s)
+        cli(*args)
+        return cfg
+
+    return both

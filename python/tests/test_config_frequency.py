@@ -83,13 +83,8 @@ def read_cli_frf(path):
 
 
 @pytest.mark.parametrize("sets", [[], ["compensator.name=ffc", "compensator.force_error=0.15"], ["array.tables=3"]])
-def test_frequency_response_equals_the_cli_csv(cli, tmp_path, sets):
-    args = ["freq", "--no-plots", "--out", str(tmp_path / "freq")]
-    cfg = sa.Config.default()
-    for s in sets:
-        args += ["--set", s]
-        cfg.set(s)
-    cli(*args)
+def test_frequency_response_equals_the_cli_csv(cli_and_config, tmp_path, sets):
+    cfg = cli_and_config("freq", tmp_path / "freq", sets)
     header, data = read_cli_frf(tmp_path / "freq" / "frequency_response.csv")
     f, H = sa.frequency_response(cfg)
     n = H.shape[0]

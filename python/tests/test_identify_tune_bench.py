@@ -66,15 +66,10 @@ def test_identify_returns_fit_json_and_finds_the_truth(cli, tmp_path):
         sa.identify(sa.Config.from_toml(cfg_file).set("identify.band_hz", [0.5, 1000.0]))
 
 
-def test_tune_returns_tune_json(cli, tmp_path):
+def test_tune_returns_tune_json(cli_and_config, tmp_path):
     sets = ['tune.parameters=["tvc.kd_fb_per_m"]', "tune.lower=[1.0]", "tune.upper=[30.0]",
             "tune.max_evaluations=20", "tune.validation_records=[]", "tune.validation_specimens=[]"]
-    args = ["tune", "--no-plots", "--out", str(tmp_path / "tune")]
-    cfg = sa.Config.default()
-    for s in sets:
-        args += ["--set", s]
-        cfg.set(s)
-    cli(*args)
+    cfg = cli_and_config("tune", tmp_path / "tune", sets)
     theirs = json.loads((tmp_path / "tune" / "tune.json").read_text())
     mine = sa.tune(cfg)
     # everything but the wall-clock time
@@ -83,14 +78,9 @@ def test_tune_returns_tune_json(cli, tmp_path):
     assert mine["feasible"] and mine["evaluations"] <= 20
 
 
-def test_iterate_returns_iterate_json(cli, tmp_path):
+def test_iterate_returns_iterate_json(cli_and_config, tmp_path):
     sets = ["simulate.time_scale=0.25", "iterate.identification_s=40", "iterate.max_iterations=2"]
-    args = ["iterate", "--no-plots", "--out", str(tmp_path / "it")]
-    cfg = sa.Config.default()
-    for s in sets:
-        args += ["--set", s]
-        cfg.set(s)
-    cli(*args)
+    cfg = cli_and_config("iterate", tmp_path / "it", sets)
     theirs = json.loads((tmp_path / "it" / "iterate.json").read_text())
     mine = sa.iterate(cfg)
     assert mine == theirs
