@@ -42,8 +42,11 @@ py::object from_json(const nlohmann::json& j) { return py::module_::import("json
 // A Python value as the TOML text Config::set takes.
 std::string toml_value(const py::handle& v) {
   if (py::isinstance<py::bool_>(v)) return v.cast<bool>() ? "true" : "false";
-  if (py::isinstance<py::int_>(v)) return py::str(v).cast<std::string>();
-  if (py::isinstance<py::float_>(v)) return py::repr(v).cast<std::string>();  // shortest exact form
+  // numpy's scalars too: integers by __index__, reals by __float__ (a Python float's repr is
+  // its shortest exact form)
+  if (PyIndex_Check(v.ptr())) return py::str(py::int_(py::reinterpret_borrow<py::object>(v))).cast<std::string>();
+  if (!py::isinstance<py::str>(v) && py::hasattr(v, "__float__"))
+    return py::repr(py::float_(py::reinterpret_borrow<py::object>(v))).cast<std::string>();
   if (py::isinstance<py::str>(v) || py::hasattr(v, "__fspath__")) {
     const py::object text = py::isinstance<py::str>(v) ? py::reinterpret_borrow<py::object>(v)
                                                        : py::module_::import("os").attr("fspath")(v);
@@ -156,7 +159,7 @@ std::shared_ptr<PyTimeHistory> simulate(const Config& config, const py::object& 
       cfg.set("simulate.record=" + toml_value(record));
     } else if (py::isinstance<py::tuple>(record) && py::len(record) == 2) {
       GroundMotion g;
-      g.dt_s = record[py::int_(0)].cast<double>();
+      g.dt_s = py::float_(record[py::int_(0)]).cast<double>();
       if (!(g.dt_s > 0.0) || !std::isfinite(g.dt_s))
         throw std::invalid_argument("record (dt_s, acceleration_m_s2): dt_s = " + std::to_string(g.dt_s) +
                                     " must be > 0");

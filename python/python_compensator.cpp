@@ -185,8 +185,9 @@ py::dict context_dict(const CompensatorContext& ctx, int n_tables) {
 
 ParamValue param_value(const std::string& name, const py::handle& v) {
   if (py::isinstance<py::bool_>(v)) return v.cast<bool>();
-  if (py::isinstance<py::int_>(v) || py::isinstance<py::float_>(v)) return v.cast<double>();
   if (py::isinstance<py::str>(v)) return v.cast<std::string>();
+  if (PyIndex_Check(v.ptr()) || py::hasattr(v, "__float__"))  // numpy's scalars too
+    return py::float_(py::reinterpret_borrow<py::object>(v)).cast<double>();
   throw std::invalid_argument("compensator parameter '" + name + "' = " + py::str(py::repr(v)).cast<std::string>() +
                               " must be a number, a string or a flag");
 }

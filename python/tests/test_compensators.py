@@ -63,9 +63,16 @@ def test_a_python_compensator_changes_a_run_as_its_cpp_twin_does():
         assert py.metrics["tables"][0]["acceleration"] == cpp.metrics["tables"][0]["acceleration"]
 
 
-def test_a_registered_python_class_is_chosen_by_a_config_line():
-    name = sa.register_compensator(FfcTwin, name="ffc_twin", summary="FFC in numpy", params={"force_error": 0.0})
-    assert name == "ffc_twin"
+@pytest.fixture(scope="module")
+def ffc_twin():
+    """FfcTwin in the registry as "ffc_twin" (once per process: a name is registered once)."""
+    if "ffc_twin" not in [c["name"] for c in sa.compensators()]:
+        assert sa.register_compensator(FfcTwin, name="ffc_twin", summary="FFC in numpy",
+                                       params={"force_error": 0.0}) == "ffc_twin"
+    return "ffc_twin"
+
+
+def test_a_registered_python_class_is_chosen_by_a_config_line(ffc_twin):
     listed = {c["name"]: c for c in sa.compensators()}
     assert listed["ffc_twin"]["summary"] == "FFC in numpy"
     assert [p["name"] for p in listed["ffc_twin"]["params"]] == ["force_error"]
@@ -162,3 +169,22 @@ def test_created_compensators_step_and_realize():
     cfg = sa.Config.default().set(QUICK)
     assert_same_run(sa.simulate(cfg, compensator=ffc),
                     sa.simulate(cfg.copy().set("compensator.name", "ffc").set("compensator.force_error", 0.15)))
+
+
+def test_a_registered_python_compensator_runs_in_a_suites_worker_threads(ffc_twin, tmp_path):
+    suite = tmp_path / "suite.toml"
+    suite.write_text("""[suite]
+name = "python"
+set = ["simulate.time_scale=0.25"]
+[axes]
+compensators = [{ label = "ffc", name = "ffc" }, { label = "twin", name = "ffc_twin" }]
+gamma_pct = [0, 15]
+""")
+    r = sa.bench(str(suite), tmp_path / "out", jobs=2)
+    res = r["results"]
+    assert list(res["compensator"]) == ["ffc", "ffc", "twin", "twin"]
+    assert list(res["status"]) == ["ok"] * 4
+    # the twin's rows are the C++ FFC's (the suite writes 6 significant digits)
+    for col in ("j2_nrms_pct", "j3_peak_pct", "peak_drive"):
+        np.testing.assert_array_equal(res[col][:2], res[col][2:])
+    assert res["j2_nrms_pct"][0] != res["j2_nrms_pct"][1]  # gamma changes the run

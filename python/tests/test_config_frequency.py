@@ -37,6 +37,10 @@ def test_set_takes_numbers_words_flags_and_lists_and_chains():
     assert d["simulate"]["sensor_noise"] is True
     assert d["compensator"]["name"] == "ffc"
     assert d["compensator"]["force_error"] == 0.15
+    # numpy's scalars are numbers
+    c.set("specimen.mass_kg", np.float64(9000.5)).set("array.tables", np.int64(3))
+    assert c.to_dict()["specimen"]["mass_kg"] == 9000.5 and c.to_dict()["array"]["tables"] == 3
+    c.set("array.tables", 2)
     # a copy is independent
     e = c.copy().set("compensator.force_error", 0.05)
     assert c.to_dict()["compensator"]["force_error"] == 0.15
