@@ -1,7 +1,8 @@
 #pragma once
 // A compensator written in Python, stepped by the C++ loop: for prototyping. Each tick takes
-// the interpreter's lock and calls the object's step(signals) (a few microseconds a tick,
-// against about 0.1 us for a C++ compensator: README, "Python"); the C++ path stays the fast one.
+// the interpreter's lock and calls the object's step(signals): the call alone costs 0.6 us a
+// tick, FFC in numpy 10 us, against 0.12 us for the C++ FFC (bench/python_bench.py; README,
+// "The library from Python"). The C++ path stays the fast one.
 //
 // The object has
 //   step(signals) -> corrections   one value per table, added to its TVC drive; `signals`
