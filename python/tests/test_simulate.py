@@ -80,6 +80,21 @@ def test_a_record_in_memory_runs_as_the_same_record_in_a_file(tmp_path):
             sa.simulate(cfg, record=bad)
 
 
+def test_a_bad_record_raises_the_clis_message(cli, tmp_path):
+    missing = tmp_path / "missing.at2"
+    p = cli("simulate", "--no-plots", "--out", str(tmp_path / "out"), "--set", f"simulate.record={missing}", expect=1)
+    with pytest.raises(ValueError) as e:
+        sa.simulate(sa.Config.default(), record=missing)
+    assert p.stderr.strip() == "shakearray: error: " + str(e.value)
+    bad = tmp_path / "bad.txt"
+    bad.write_text("0.0 0.1\n0.01 zero\n")
+    p = cli("simulate", "--no-plots", "--out", str(tmp_path / "out"), "--set", f"simulate.record={bad}", expect=1)
+    with pytest.raises(ValueError) as e:
+        sa.simulate(sa.Config.default(), record=str(bad))
+    assert p.stderr.strip() == "shakearray: error: " + str(e.value)
+    assert "bad.txt:2: 'zero' is not a number" in str(e.value)
+
+
 def test_a_run_that_diverges_returns_with_its_status():
     class Unstable:
         required_signals = ["measured_acceleration"]
