@@ -811,7 +811,7 @@ SuiteOutcome run_suite(const SuiteSpec& spec, std::string_view suite_text, const
     progress.done = out.ran;
     progress.elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (opt.progress) opt.progress(progress);
-    if (opt.stop_after > 0 && out.ran >= opt.stop_after) {
+    if ((opt.stop_after > 0 && out.ran >= opt.stop_after) || (opt.cancel && opt.cancel())) {
       stop = true;
       break;
     }

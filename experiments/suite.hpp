@@ -176,6 +176,9 @@ struct SuiteOptions {
   std::function<void(const SuiteProgress&)> progress;
   /// After this many rows of this call, stop as if killed (tests of the resume); 0: never.
   std::size_t stop_after = 0;
+  /// Asked from the writing thread after each row (after progress): true stops the suite
+  /// there, as stop_after does, with the rows so far kept (an interrupt from Python).
+  std::function<bool()> cancel;
 };
 
 struct SuiteOutcome {

@@ -579,11 +579,30 @@ PYBIND11_MODULE(_core, m) {
         SuiteOptions opt;
         opt.jobs = jobs;
         if (!shard.empty()) opt.shard = SuiteShard::parse(shard);
+        // Ctrl-C: the writing thread (this one) looks for a signal after each row and stops
+        // the suite there; its rows are kept, and a second call resumes.
+        bool interrupted = false;
+        opt.cancel = [&interrupted] {
+          py::gil_scoped_acquire gil;
+          if (PyErr_CheckSignals() != 0) {
+            interrupted = true;
+            PyErr_Clear();
+          }
+          return interrupted;
+        };
         SuiteOutcome o;
         {
           py::gil_scoped_release nogil;
           o = run_suite(spec, text, out, opt);
-          if (opt.shard.n == 1) write_suite_report(out, spec.name, plots);
+          if (opt.shard.n == 1 && o.complete) write_suite_report(out, spec.name, plots);
+        }
+        if (interrupted) {
+          PyErr_SetString(PyExc_KeyboardInterrupt,
+                          ("bench interrupted after " + std::to_string(o.resumed + o.ran) + " of " +
+                           std::to_string(o.runs) + " runs; they are kept in " + out.string() +
+                           ": the same call resumes")
+                              .c_str());
+          throw py::error_already_set();
         }
         py::dict d;
         d["results"] = table_columns(read_suite_table(read_text(o.results)));

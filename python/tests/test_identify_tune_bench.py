@@ -2,6 +2,7 @@
 
 import json
 import os
+import signal
 from pathlib import Path
 
 import numpy as np
@@ -108,3 +109,29 @@ def test_bench_writes_the_clis_results_and_returns_them(tmp_path):
     with pytest.raises(ValueError, match="nonexistent.toml"):
         sa.bench(str(tmp_path / "nonexistent.toml"), tmp_path / "b2")
     assert not (tmp_path / "b2").exists()
+
+
+class Interrupter:
+    """A compensator that presses Ctrl-C (SIGINT to this process) at its first tick, once."""
+
+    sent = False
+
+    def step(self, signals):
+        if not Interrupter.sent:
+            Interrupter.sent = True
+            os.kill(os.getpid(), signal.SIGINT)
+        return np.zeros(signals.n_tables)
+
+
+def test_ctrl_c_stops_a_suite_with_its_rows_kept_and_the_same_call_resumes(tmp_path):
+    sa.register_compensator(Interrupter, name="interrupter")
+    suite = tmp_path / "suite.toml"
+    suite.write_text('[suite]\nname = "ctrl_c"\nset = ["simulate.time_scale=0.25"]\n[axes]\n'
+                     'compensators = [{ label = "i", name = "interrupter" }]\ngamma_pct = [0, 5, 10, 15]\n')
+    out = tmp_path / "out"
+    with pytest.raises(KeyboardInterrupt, match=r"bench interrupted after 1 of 4 runs"):
+        sa.bench(str(suite), out, jobs=1)
+    assert len((out / "results.csv").read_text().splitlines()) == 2  # the header and the first run
+    assert not (out / "summary.md").exists()
+    r = sa.bench(str(suite), out, jobs=1)
+    assert r["manifest"]["complete"] is True and list(r["results"]["status"]) == ["ok"] * 4
