@@ -597,11 +597,10 @@ PYBIND11_MODULE(_core, m) {
           if (opt.shard.n == 1 && o.complete) write_suite_report(out, spec.name, plots);
         }
         if (interrupted) {
-          PyErr_SetString(PyExc_KeyboardInterrupt,
-                          ("bench interrupted after " + std::to_string(o.resumed + o.ran) + " of " +
-                           std::to_string(o.runs) + " runs; they are kept in " + out.string() +
-                           ": the same call resumes")
-                              .c_str());
+          PyErr_SetString(PyExc_KeyboardInterrupt, ("bench interrupted after " + std::to_string(o.resumed + o.ran) +
+                                                    " of " + std::to_string(o.runs) + " runs; they are kept in " +
+                                                    out.string() + ": the same call resumes")
+                                                       .c_str());
           throw py::error_already_set();
         }
         py::dict d;
