@@ -39,6 +39,17 @@ namespace {
 
 py::object from_json(const nlohmann::json& j) { return py::module_::import("json").attr("loads")(j.dump()); }
 
+// The JSON that `compute` returns, computed without the interpreter's lock, as a dict.
+template <class F>
+py::object json_without_lock(F compute) {
+  nlohmann::json j;
+  {
+    py::gil_scoped_release nogil;
+    j = compute();
+  }
+  return from_json(j);
+}
+
 // A Python value as the TOML text Config::set takes.
 std::string toml_value(const py::handle& v) {
   if (py::isinstance<py::bool_>(v)) return v.cast<bool>() ? "true" : "false";
@@ -530,38 +541,16 @@ PYBIND11_MODULE(_core, m) {
 
   m.def(
       "identify",
-      [](const Config& config) {
-        nlohmann::json j;
-        {
-          py::gil_scoped_release nogil;
-          j = fit_json(run_identify(config));
-        }
-        return from_json(j);
-      },
+      [](const Config& config) { return json_without_lock([&] { return fit_json(run_identify(config)); }); },
       py::arg("config"), "fits the model of [identify] to its lab record: the content of fit.json");
 
   m.def(
-      "tune",
-      [](const Config& config) {
-        nlohmann::json j;
-        {
-          py::gil_scoped_release nogil;
-          j = tune_json(run_tune(config));
-        }
-        return from_json(j);
-      },
+      "tune", [](const Config& config) { return json_without_lock([&] { return tune_json(run_tune(config)); }); },
       py::arg("config"), "tunes [tune]'s parameters: the content of tune.json");
 
   m.def(
       "iterate",
-      [](const Config& config) {
-        nlohmann::json j;
-        {
-          py::gil_scoped_release nogil;
-          j = iterate_json(run_drive_iteration(config));
-        }
-        return from_json(j);
-      },
+      [](const Config& config) { return json_without_lock([&] { return iterate_json(run_drive_iteration(config)); }); },
       py::arg("config"), "drive iteration on the measured N x N matrix ([iterate]): the content of iterate.json");
 
   m.def(
