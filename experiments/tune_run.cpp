@@ -386,7 +386,9 @@ tune::Evaluation TuneProblem::evaluate(const Config& base, std::span<const doubl
   return e;
 }
 
-TuneRun run_tune(const Config& config) {
+TuneRun run_tune(const Config& config) { return run_tune(config, {}); }
+
+TuneRun run_tune(const Config& config, const std::function<bool()>& cancel) {
   const auto t0 = std::chrono::steady_clock::now();
   const TuneProblem problem(config);
   TuneRun run;
@@ -394,6 +396,8 @@ TuneRun run_tune(const Config& config) {
   run.parameters = problem.parameters();
   run.records_in_search = problem.runs_records();
   const tune::Objective f = [&](std::span<const double> x) {
+    // The optimizer stops on an exception from the objective and throws it again.
+    if (cancel && cancel()) throw TuneCancelled("tune interrupted");
     return problem.evaluate(config, x, problem.runs_records());
   };
   run.result = tune::minimize(problem.variables(), f, optimizer_options(run.section));

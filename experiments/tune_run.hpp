@@ -35,8 +35,10 @@
 // whose runs cannot be made (unstable, diverged, interlock) is a failed, infeasible point.
 
 #include <complex>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -140,6 +142,15 @@ struct TuneRun {
 /// Runs the tuning of config's [tune] section. Throws for bad input only (TuneProblem); an
 /// infeasible result returns with ok() false (every constraint's value in tuned_checked).
 [[nodiscard]] TuneRun run_tune(const Config& config);
+
+/// Thrown by run_tune when its `cancel` asks it to stop (an interrupt from Python).
+class TuneCancelled : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+/// The same, asking `cancel` before each evaluation of the search: true ends the tuning
+/// there with TuneCancelled (nothing of it is returned).
+[[nodiscard]] TuneRun run_tune(const Config& config, const std::function<bool()>& cancel);
 
 /// The optimizer options of a [tune] section.
 [[nodiscard]] tune::OptimizerOptions optimizer_options(const Config::TuneSection& s);

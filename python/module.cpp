@@ -39,6 +39,16 @@ namespace {
 
 py::object from_json(const nlohmann::json& j) { return py::module_::import("json").attr("loads")(j.dump()); }
 
+// Whether Ctrl-C (or another signal whose Python handler raises) came since the last look:
+// called without the interpreter's lock, from the thread that called into the module
+// (Python handles signals in its main thread only).
+bool interrupt_pending() {
+  py::gil_scoped_acquire gil;
+  if (PyErr_CheckSignals() == 0) return false;
+  PyErr_Clear();
+  return true;
+}
+
 // The JSON that `compute` returns, computed without the interpreter's lock, as a dict.
 template <class F>
 py::object json_without_lock(F compute) {
@@ -545,7 +555,17 @@ PYBIND11_MODULE(_core, m) {
       py::arg("config"), "fits the model of [identify] to its lab record: the content of fit.json");
 
   m.def(
-      "tune", [](const Config& config) { return json_without_lock([&] { return tune_json(run_tune(config)); }); },
+      "tune",
+      [](const Config& config) {
+        // Ctrl-C: looked for before each evaluation; the tuning ends there, nothing kept.
+        const auto cancel = [] { return interrupt_pending(); };
+        try {
+          return json_without_lock([&] { return tune_json(run_tune(config, cancel)); });
+        } catch (const TuneCancelled&) {
+          PyErr_SetString(PyExc_KeyboardInterrupt, "tune interrupted: its search is not kept");
+          throw py::error_already_set();
+        }
+      },
       py::arg("config"), "tunes [tune]'s parameters: the content of tune.json");
 
   m.def(
@@ -571,14 +591,7 @@ PYBIND11_MODULE(_core, m) {
         // Ctrl-C: the writing thread (this one) looks for a signal after each row and stops
         // the suite there; its rows are kept, and a second call resumes.
         bool interrupted = false;
-        opt.cancel = [&interrupted] {
-          py::gil_scoped_acquire gil;
-          if (PyErr_CheckSignals() != 0) {
-            interrupted = true;
-            PyErr_Clear();
-          }
-          return interrupted;
-        };
+        opt.cancel = [&interrupted] { return interrupted = interrupted || interrupt_pending(); };
         SuiteOutcome o;
         {
           py::gil_scoped_release nogil;

@@ -119,6 +119,10 @@ void PythonCompensator::fail(const char* where, double t_s) noexcept {
       if (py::hasattr(e.value(), "add_note")) e.value().attr("add_note")(note);
       if (pending.scopes > 0) {
         pending.error = std::current_exception();
+      } else if (e.matches(PyExc_KeyboardInterrupt)) {
+        // Ctrl-C landed in step() (it runs in the main thread, where Python handles
+        // signals): handed on to whoever looks for it next (tune's, bench's cancel).
+        PyErr_SetInterrupt();
       } else {
         PySys_WriteStderr("shakearray: error: %s: %s\n", note.c_str(), e.what());
       }

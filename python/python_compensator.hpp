@@ -19,7 +19,8 @@
 //                                  and model (the resolved model, as in config.json)
 // A Python exception in step() or reset() ends the run (its corrections become NaN, so
 // the loop stops as diverged) and is raised again by the call that ran it (simulate); in a
-// run nobody waits on (a suite's worker thread) it is printed to stderr.
+// run nobody waits on (a suite's worker thread) it is printed to stderr, but a
+// KeyboardInterrupt is handed on as a pending Ctrl-C (tune and bench look for it).
 
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>

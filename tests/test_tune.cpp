@@ -203,6 +203,22 @@ TEST(LoopMeasures, TheStabilityConstraintKeepsFallingPastAnUnstableRealPole) {
   EXPECT_NEAR(tune::least_damping(p).constraint_value(), 1.0 / std::sqrt(101.0), 1e-15);
 }
 
+TEST(Tune, ACancelBeforeAnEvaluationEndsTheTuningThere) {
+  Config c;
+  c.set("tune.parameters=[\"tvc.kd_fb_per_m\"]");
+  c.set("tune.lower=[1.0]");
+  c.set("tune.upper=[30.0]");
+  c.set("tune.validation_records=[]");
+  c.set("tune.validation_specimens=[]");
+  int asked = 0;
+  EXPECT_THROW((void)run_tune(c, [&] { return ++asked == 3; }), TuneCancelled);
+  EXPECT_EQ(asked, 3);  // asked before each evaluation, and the third stopped it
+  asked = 0;
+  const TuneRun full = run_tune(c, [&] { return ++asked < 0; });
+  EXPECT_EQ(asked, full.result.evaluations);
+  EXPECT_GT(asked, 3);
+}
+
 TEST(Tune, ASearchStartedUnstableFindsTheStableDesigns) {
   // A negative displacement feedback leaves an unstable real pole; the bounds reach the
   // stable (positive) side.

@@ -135,3 +135,33 @@ def test_ctrl_c_stops_a_suite_with_its_rows_kept_and_the_same_call_resumes(tmp_p
     assert not (out / "summary.md").exists()
     r = sa.bench(str(suite), out, jobs=1)
     assert r["manifest"]["complete"] is True and list(r["results"]["status"]) == ["ok"] * 4
+
+
+class TuneInterrupter:
+    """Presses Ctrl-C at its first tick, once; `gain` is only there to be tuned."""
+
+    sent = False
+
+    def __init__(self, gain=0.0):
+        self.gain = gain
+
+    def step(self, signals):
+        if not TuneInterrupter.sent:
+            TuneInterrupter.sent = True
+            os.kill(os.getpid(), signal.SIGINT)
+        return np.zeros(signals.n_tables)
+
+
+def test_ctrl_c_stops_a_tuning(tmp_path):
+    sa.register_compensator(TuneInterrupter, name="tune_interrupter", params={"gain": 0.0})
+    cfg = sa.Config.default().set("simulate.time_scale", 0.25).set("compensator.name", "tune_interrupter")
+    for s in ['tune.parameters=["compensator.gain"]', "tune.lower=[-1.0]", "tune.upper=[1.0]",
+              'tune.objectives=["tracking"]', "tune.weights=[1.0]", "tune.max_evaluations=50",
+              "tune.validation_records=[]", "tune.validation_specimens=[]"]:
+        cfg.set(s)
+    with pytest.raises(KeyboardInterrupt, match="tune interrupted"):
+        sa.tune(cfg)
+    assert TuneInterrupter.sent
+    # and the next call tunes to its end (nothing presses Ctrl-C now)
+    r = sa.tune(cfg.set("tune.max_evaluations", 3))
+    assert r["evaluations"] == 3
