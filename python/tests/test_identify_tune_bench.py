@@ -112,9 +112,13 @@ def test_bench_writes_the_clis_results_and_returns_them(tmp_path):
 
 
 class Interrupter:
-    """A compensator that presses Ctrl-C (SIGINT to this process) at its first tick, once."""
+    """A compensator that presses Ctrl-C (SIGINT to this process) at its first tick, once
+    (until `sent` is cleared); `gain` is there to be tuned and does nothing."""
 
     sent = False
+
+    def __init__(self, gain=0.0):
+        self.gain = gain
 
     def step(self, signals):
         if not Interrupter.sent:
@@ -124,6 +128,7 @@ class Interrupter:
 
 
 def test_ctrl_c_stops_a_suite_with_its_rows_kept_and_the_same_call_resumes(tmp_path):
+    Interrupter.sent = False
     sa.register_compensator(Interrupter, name="interrupter")
     suite = tmp_path / "suite.toml"
     suite.write_text('[suite]\nname = "ctrl_c"\nset = ["simulate.time_scale=0.25"]\n[axes]\n'
@@ -137,23 +142,9 @@ def test_ctrl_c_stops_a_suite_with_its_rows_kept_and_the_same_call_resumes(tmp_p
     assert r["manifest"]["complete"] is True and list(r["results"]["status"]) == ["ok"] * 4
 
 
-class TuneInterrupter:
-    """Presses Ctrl-C at its first tick, once; `gain` is only there to be tuned."""
-
-    sent = False
-
-    def __init__(self, gain=0.0):
-        self.gain = gain
-
-    def step(self, signals):
-        if not TuneInterrupter.sent:
-            TuneInterrupter.sent = True
-            os.kill(os.getpid(), signal.SIGINT)
-        return np.zeros(signals.n_tables)
-
-
 def test_ctrl_c_stops_a_tuning(tmp_path):
-    sa.register_compensator(TuneInterrupter, name="tune_interrupter", params={"gain": 0.0})
+    Interrupter.sent = False
+    sa.register_compensator(Interrupter, name="tune_interrupter", params={"gain": 0.0})
     cfg = sa.Config.default().set("simulate.time_scale", 0.25).set("compensator.name", "tune_interrupter")
     for s in ['tune.parameters=["compensator.gain"]', "tune.lower=[-1.0]", "tune.upper=[1.0]",
               'tune.objectives=["tracking"]', "tune.weights=[1.0]", "tune.max_evaluations=50",
@@ -161,7 +152,7 @@ def test_ctrl_c_stops_a_tuning(tmp_path):
         cfg.set(s)
     with pytest.raises(KeyboardInterrupt, match="tune interrupted"):
         sa.tune(cfg)
-    assert TuneInterrupter.sent
+    assert Interrupter.sent
     # and the next call tunes to its end (nothing presses Ctrl-C now)
     r = sa.tune(cfg.set("tune.max_evaluations", 3))
     assert r["evaluations"] == 3
