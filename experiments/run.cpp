@@ -4,6 +4,7 @@
 
 #include "shakearray/core/loop.hpp"
 #include "shakearray/experiments/iterate_run.hpp"
+#include "shakearray/experiments/output.hpp"
 
 #include <cstdio>
 
@@ -122,12 +123,9 @@ std::vector<Eigen::MatrixXcd> loop_frequency_response(const ClosedLoop& loop, st
   H.reserve(f_hz.size());
   for (double fk : f_hz) {
     H.push_back(loop.acceleration_frf(fk));
-    if (!H.back().allFinite()) {
-      char buf[64];
-      std::snprintf(buf, sizeof buf, "%.6g", fk);
-      throw std::runtime_error("freq: the response at f = " + std::string(buf) +
+    if (!H.back().allFinite())
+      throw std::runtime_error("freq: the response at f = " + format_number(fk, "%.6g") +
                                " Hz is not finite (freq.f_min_hz, freq.f_max_hz or a parameter out of range)");
-    }
   }
   return H;
 }

@@ -267,14 +267,25 @@ SuiteSpec SuiteSpec::parse(std::string_view text, const std::string& source, con
   return s;
 }
 
-SuiteSpec SuiteSpec::load(const fs::path& path) {
-  std::string text;
+namespace {
+std::string read_suite_text(const fs::path& path) {
   try {
-    text = read_text(path);
+    return read_text(path);
   } catch (const std::runtime_error&) {
     throw ConfigError("suite '" + path.string() + "': cannot read the file");
   }
-  return parse(text, path.string(), path.parent_path());
+}
+}  // namespace
+
+SuiteSpec SuiteSpec::load(const fs::path& path) { return parse(read_suite_text(path), path.string(), path.parent_path()); }
+
+NamedSuite load_suite(const std::string& name_or_path) {
+  if (const std::string_view builtin = builtin_suite_toml(name_or_path); !builtin.empty())
+    return {SuiteSpec::builtin(name_or_path), std::string(builtin)};
+  const fs::path path(name_or_path);
+  std::string text = read_suite_text(path);
+  SuiteSpec spec = SuiteSpec::parse(text, path.string(), path.parent_path());
+  return {std::move(spec), std::move(text)};
 }
 
 SuiteSpec SuiteSpec::builtin_default() { return builtin("default"); }

@@ -124,6 +124,15 @@ struct SuiteSpec {
 /// The text of a built-in suite by name (empty if there is none of that name).
 [[nodiscard]] std::string_view builtin_suite_toml(const std::string& name) noexcept;
 
+/// A suite as `bench --suite` names it: a built-in's name ("default", "faults": a file of
+/// that name is "./faults") or a file, parsed, with its text (run_suite keeps it as
+/// suite.toml). Throws ConfigError as SuiteSpec::load and SuiteSpec::parse do.
+struct NamedSuite {
+  SuiteSpec spec;
+  std::string text;
+};
+[[nodiscard]] NamedSuite load_suite(const std::string& name_or_path);
+
 /// One run of a suite.
 struct SuiteRun {
   std::size_t index = 0;

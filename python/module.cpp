@@ -33,11 +33,10 @@
 namespace py = pybind11;
 using namespace shakearray;
 using shakearray::python::ErrorScope;
+using shakearray::python::from_json;
 using shakearray::python::PythonCompensator;
 
 namespace {
-
-py::object from_json(const nlohmann::json& j) { return py::module_::import("json").attr("loads")(j.dump()); }
 
 // Whether Ctrl-C (or another signal whose Python handler raises) came since the last look:
 // called without the interpreter's lock, from the thread that called into the module
@@ -165,9 +164,8 @@ std::unique_ptr<Compensator> run_compensator(const Config& config, const ModelPa
   if (py::isinstance<CompensatorHandle>(c))
     return make_compensator(config, c.cast<const CompensatorHandle&>().spec, model, fs);
   const CompensatorContext ctx = compensator_context(config, model, fs);
-  if (py::hasattr(c, "configure")) c.attr("configure")(python::context_dict(ctx, model.n_tables()));
-  auto p =
-      std::make_unique<PythonCompensator>(c, model.n_tables(), py::type::of(c).attr("__name__").cast<std::string>());
+  std::unique_ptr<PythonCompensator> p =
+      python::configured_compensator(c, ctx, py::type::of(c).attr("__name__").cast<std::string>());
   require_measured(*p, std::string(p->name()), ctx);
   return with_fallback(config, model, fs, std::move(p));
 }
@@ -576,15 +574,8 @@ PYBIND11_MODULE(_core, m) {
   m.def(
       "bench",
       [](const std::string& suite, const std::filesystem::path& out, int jobs, const std::string& shard, bool plots) {
-        SuiteSpec spec;
-        std::string text;
-        if (const std::string_view builtin = builtin_suite_toml(suite); !builtin.empty()) {
-          text = std::string(builtin);
-          spec = SuiteSpec::builtin(suite);
-        } else {
-          spec = SuiteSpec::load(suite);
-          text = read_text(suite);
-        }
+        const NamedSuite named = load_suite(suite);
+        const SuiteSpec& spec = named.spec;
         SuiteOptions opt;
         opt.jobs = jobs;
         if (!shard.empty()) opt.shard = SuiteShard::parse(shard);
@@ -595,7 +586,7 @@ PYBIND11_MODULE(_core, m) {
         SuiteOutcome o;
         {
           py::gil_scoped_release nogil;
-          o = run_suite(spec, text, out, opt);
+          o = run_suite(spec, named.text, out, opt);
           if (opt.shard.n == 1 && o.complete) write_suite_report(out, spec.name, plots);
         }
         if (interrupted) {

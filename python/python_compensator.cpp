@@ -19,8 +19,6 @@ struct PendingError {
 };
 thread_local PendingError pending;
 
-py::object json_module() { return py::module_::import("json"); }
-
 }  // namespace
 
 ErrorScope::ErrorScope() {
@@ -157,34 +155,39 @@ void PythonCompensator::step(const LoopSignals& in, std::span<double> out) noexc
     std::copy(in.values.begin(), in.values.end(), v);
     const py::object r = step_(signals_handle_);
     const auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(r);
-    if (!a) throw py::type_error("step() must return one number per table");
-    if (a.size() != static_cast<py::ssize_t>(out.size()))
-      throw py::value_error("step() returned " + std::to_string(a.size()) + " corrections for " +
-                            std::to_string(out.size()) + " tables");
-    std::copy(a.data(), a.data() + a.size(), out.begin());
-  } catch (py::builtin_exception& e) {
-    e.set_error();
-    try {
+    if (!a || a.size() != static_cast<py::ssize_t>(out.size())) {
+      // A Python exception, as one raised in step() itself
+      if (!a)
+        PyErr_SetString(PyExc_TypeError, "step() must return one number per table");
+      else
+        PyErr_SetString(PyExc_ValueError, ("step() returned " + std::to_string(a.size()) + " corrections for " +
+                                           std::to_string(out.size()) + " tables")
+                                              .c_str());
       throw py::error_already_set();
-    } catch (...) {
-      fail("step()", in.t_s);
     }
-    for (double& d : out) d = std::numeric_limits<double>::quiet_NaN();
+    std::copy(a.data(), a.data() + a.size(), out.begin());
   } catch (...) {
     fail("step()", in.t_s);
     for (double& d : out) d = std::numeric_limits<double>::quiet_NaN();
   }
 }
 
-py::dict context_dict(const CompensatorContext& ctx, int n_tables) {
-  py::dict d;
-  d["sample_rate_hz"] = ctx.sample_rate_hz;
-  d["dt_s"] = 1.0 / ctx.sample_rate_hz;
-  d["n_tables"] = n_tables;
-  d["delay_samples"] = ctx.delay_samples;
-  d["measured"] = ctx.measured;
-  if (ctx.model) d["model"] = json_module().attr("loads")(to_json(*ctx.model).dump());
-  return d;
+py::object from_json(const nlohmann::json& j) { return py::module_::import("json").attr("loads")(j.dump()); }
+
+std::unique_ptr<PythonCompensator> configured_compensator(py::object instance, const CompensatorContext& ctx,
+                                                          std::string fallback_name) {
+  const int n = ctx.model ? ctx.model->n_tables() : 1;
+  if (py::hasattr(instance, "configure")) {
+    py::dict d;
+    d["sample_rate_hz"] = ctx.sample_rate_hz;
+    d["dt_s"] = 1.0 / ctx.sample_rate_hz;
+    d["n_tables"] = n;
+    d["delay_samples"] = ctx.delay_samples;
+    d["measured"] = ctx.measured;
+    if (ctx.model) d["model"] = from_json(to_json(*ctx.model));
+    instance.attr("configure")(d);
+  }
+  return std::make_unique<PythonCompensator>(std::move(instance), n, std::move(fallback_name));
 }
 
 ParamValue param_value(const std::string& name, const py::handle& v) {
@@ -227,18 +230,14 @@ CompensatorEntry python_entry(py::object cls, std::string name, std::string summ
   e.make = [kept, name, resolve = e.resolve](const ParamMap& given,
                                              const CompensatorContext& ctx) -> std::unique_ptr<Compensator> {
     const ParamMap all = resolve(given, ctx.sample_rate_hz);
-    const int n = ctx.model ? ctx.model->n_tables() : 1;
     py::gil_scoped_acquire gil;
     py::dict kwargs;
     for (const auto& [pname, value] : all) kwargs[py::str(pname)] = to_python(value);
-    py::object instance;
     try {
-      instance = (*kept)(**kwargs);
-      if (py::hasattr(instance, "configure")) instance.attr("configure")(context_dict(ctx, n));
+      return configured_compensator((*kept)(**kwargs), ctx, name);
     } catch (py::error_already_set& err) {
       throw std::invalid_argument("compensator '" + name + "': " + std::string(err.what()));
     }
-    return std::make_unique<PythonCompensator>(std::move(instance), n, name);
   };
   return e;
 }

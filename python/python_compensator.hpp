@@ -25,6 +25,8 @@
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 
+#include <nlohmann/json.hpp>
+
 #include <exception>
 #include <memory>
 #include <string>
@@ -69,8 +71,15 @@ class PythonCompensator final : public Compensator {
   bool failed_ = false;
 };
 
-/// context() of a compensator's configure(): the CompensatorContext as a dict.
-[[nodiscard]] py::dict context_dict(const CompensatorContext& ctx, int n_tables);
+/// JSON as the Python objects json.loads makes of it (dicts, lists, numbers, strings).
+[[nodiscard]] py::object from_json(const nlohmann::json& j);
+
+/// `instance` configured for the loop of `ctx` (its configure(context), if it has one: a
+/// dict of the CompensatorContext, the model as config.json holds it) and wrapped.
+/// `fallback_name` names it if it has no `name`.
+[[nodiscard]] std::unique_ptr<PythonCompensator> configured_compensator(py::object instance,
+                                                                        const CompensatorContext& ctx,
+                                                                        std::string fallback_name);
 
 /// The registry entry of a Python class: `params` its parameters with their defaults
 /// (numbers, strings, flags); make() calls cls(**params), then configure(context).

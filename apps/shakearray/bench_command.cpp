@@ -78,22 +78,14 @@ int merge(const CommandLine& cl) {
 
 int run_bench(const CommandLine& cl) {
   if (!cl.operands.empty()) return merge(cl);
-  std::string text;
-  SuiteSpec spec;
-  if (const std::string_view builtin = builtin_suite_toml(cl.suite); !builtin.empty()) {
-    // "default" and "faults" name the built-in suites (a file of that name: ./faults)
-    text = std::string(builtin);
-    spec = SuiteSpec::builtin(cl.suite);
-  } else {
-    spec = SuiteSpec::load(cl.suite);
-    text = read_text(cl.suite);
-  }
+  const NamedSuite suite = load_suite(cl.suite);
+  const SuiteSpec& spec = suite.spec;
   SuiteOptions opt;
   opt.jobs = cl.jobs;
   if (!cl.shard.empty()) opt.shard = SuiteShard::parse(cl.shard);
   ProgressPrinter printer;
   opt.progress = [&](const SuiteProgress& p) { printer(p); };
-  const SuiteOutcome o = run_suite(spec, text, cl.out, opt);
+  const SuiteOutcome o = run_suite(spec, suite.text, cl.out, opt);
   if (opt.shard.n == 1) write_suite_report(cl.out, spec.name, cl.plots);
   std::printf("bench: %zu runs (%zu now, %zu from an earlier call) in %.1f s -> %s%s\n", o.runs, o.ran, o.resumed,
               o.elapsed_s, o.results.string().c_str(),
