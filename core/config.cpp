@@ -187,7 +187,8 @@ struct Config::Impl {
       // interlock.NAME.FIELD and fault.NAME.FIELD are open: checked by simulation_options().
       if (key.rfind("interlock.", 0) == 0 || key.rfind("fault.", 0) == 0) {
         if (v.kind == Value::Kind::kArray)
-          throw ConfigError("config key '" + key + "' (" + v.origin + "): an interlock's or fault's field is a string, a number or a boolean");
+          throw ConfigError("config key '" + key + "' (" + v.origin +
+                            "): an interlock's or fault's field is a string, a number or a boolean");
         values[key] = v;
         continue;
       }
@@ -329,7 +330,8 @@ bool is_model_key(const std::string& key) {
 
 void check_model_fragment(const std::map<std::string, Value>& flat, const std::string& source) {
   if (flat.empty())
-    throw ConfigError(source + " sets no model key: a model file needs [table], [valve], [sensor] or [specimen] keys "
+    throw ConfigError(source +
+                      " sets no model key: a model file needs [table], [valve], [sensor] or [specimen] keys "
                       "(a transfer fit's fit.toml, or one whose parameters were all unidentifiable, has none)");
   for (const auto& kv : flat) {
     if (!is_model_key(kv.first))
@@ -651,10 +653,10 @@ SafetyOptions Config::safety_options() const {
   f.consistency_rel = c.number("safety.fallback_consistency_rel");
   f.acceleration_slew_m_s3 = c.number("safety.fallback_acceleration_slew_m_s3");
   rethrow_as_config_error([&] {
-    for (const auto& [name, fields] : named_sections(c.values, "interlock.", "an interlock is [interlock.NAME] with signal, limit, action, table")) {
+    for (const auto& [name, fields] :
+         named_sections(c.values, "interlock.", "an interlock is [interlock.NAME] with signal, limit, action, table")) {
       const Fields in("interlock." + name, fields, {"signal", "limit", "action", "table"});
-      if (!in.has("signal") || !in.has("limit"))
-        throw ConfigError(in.where() + " needs a signal and a limit");
+      if (!in.has("signal") || !in.has("limit")) throw ConfigError(in.where() + " needs a signal and a limit");
       InterlockLimit l;
       l.name = name;
       l.signal = parse_interlock_signal(in.text("signal", ""), in.where() + ".signal");
@@ -663,7 +665,8 @@ SafetyOptions Config::safety_options() const {
       l.table = static_cast<int>(std::clamp(in.integer("table", 0), -1L, 100000L));
       o.interlocks.push_back(l);
     }
-    for (const auto& [name, fields] : named_sections(c.values, "fault.", "a fault is [fault.NAME] with table, sensor, type, ...")) {
+    for (const auto& [name, fields] :
+         named_sections(c.values, "fault.", "a fault is [fault.NAME] with table, sensor, type, ...")) {
       const Fields in("fault." + name, fields,
                       {"table", "sensor", "type", "mode", "onset_s", "duration_s", "value", "amplitude", "rate",
                        "spike_rate_hz", "seed"});
@@ -708,8 +711,8 @@ Config::IterateSection Config::iterate_section() const {
   auto pair = [&](const std::string& key, double* lo, double* hi) {
     const Value& v = c.get(key);
     auto number = [](const Value& x) { return x.kind == Value::Kind::kInt || x.kind == Value::Kind::kFloat; };
-    if (v.items.size() != 2 || !number(v.items[0]) || !number(v.items[1]) ||
-        !(v.items[0].number > 0.0) || !(v.items[1].number > v.items[0].number) || !std::isfinite(v.items[1].number))
+    if (v.items.size() != 2 || !number(v.items[0]) || !number(v.items[1]) || !(v.items[0].number > 0.0) ||
+        !(v.items[1].number > v.items[0].number) || !std::isfinite(v.items[1].number))
       throw ConfigError(key + " = " + show(v) + " must be [lo, hi] in Hz with 0 < lo < hi");
     *lo = v.items[0].number;
     *hi = v.items[1].number;
@@ -790,17 +793,19 @@ Config::TuneSection Config::tune_section() const {
                         " must be < upper = " + check::format_value(s.upper[i]));
   s.objectives = c.string_list("tune.objectives");
   s.weights = numbers("tune.weights");
-  if (s.objectives.empty()) throw ConfigError("tune.objectives is empty: give flat, interaction or tracking");
+  if (s.objectives.empty()) throw ConfigError("tune.objectives is empty: give flat, interaction, tracking or match");
   if (s.weights.size() != s.objectives.size())
     throw ConfigError("tune.weights has " + std::to_string(s.weights.size()) + " entries but tune.objectives has " +
                       std::to_string(s.objectives.size()));
   for (std::size_t i = 0; i < s.objectives.size(); ++i) {
     const std::string& o = s.objectives[i];
-    if (o != "flat" && o != "interaction" && o != "tracking")
+    if (o != "flat" && o != "interaction" && o != "tracking" && o != "match")
       throw ConfigError("tune.objectives: unknown objective '" + o + "'" +
-                        did_you_mean(o, {"flat", "interaction", "tracking"}) + " (known: flat, interaction, tracking)");
+                        did_you_mean(o, {"flat", "interaction", "tracking", "match"}) +
+                        " (known: flat, interaction, tracking, match)");
     if (!(s.weights[i] >= 0.0))
-      throw ConfigError("tune.weights: the weight of " + o + " = " + check::format_value(s.weights[i]) + " must be >= 0");
+      throw ConfigError("tune.weights: the weight of " + o + " = " + check::format_value(s.weights[i]) +
+                        " must be >= 0");
   }
   const std::vector<double> band = numbers("tune.band_hz");
   if (band.size() != 2 || !(band[0] > 0.0) || !(band[1] > band[0]))
@@ -819,13 +824,23 @@ Config::TuneSection Config::tune_section() const {
   s.records = c.string_list("tune.records");
   s.validation_records = c.string_list("tune.validation_records");
   s.validation_specimens = c.string_list("tune.validation_specimens");
+  s.match_features = c.string_list("tune.match_features");
+  s.match_targets = numbers("tune.match_targets");
+  if (s.match_targets.size() != s.match_features.size())
+    throw ConfigError("tune.match_targets has " + std::to_string(s.match_targets.size()) +
+                      " entries but tune.match_features has " + std::to_string(s.match_features.size()));
+  s.match_frequency_hz = c.number("tune.match_frequency_hz");
+  if (!(s.match_frequency_hz >= 0.0) || !std::isfinite(s.match_frequency_hz))
+    throw ConfigError("tune.match_frequency_hz = " + check::format_value(s.match_frequency_hz) +
+                      " must be >= 0 (0: the lumped specimen's natural frequency)");
+  s.max_bare_deviation_db = c.number("tune.max_bare_deviation_db");
   s.min_damping_ratio = c.number("tune.min_damping_ratio");
   s.min_gain_margin_db = c.number("tune.min_gain_margin_db");
   s.min_phase_margin_deg = c.number("tune.min_phase_margin_deg");
   s.max_peak_drive = c.number("tune.max_peak_drive");
   s.max_stroke_fraction = c.number("tune.max_stroke_fraction");
   for (const char* key : {"tune.min_damping_ratio", "tune.min_gain_margin_db", "tune.min_phase_margin_deg",
-                          "tune.max_peak_drive", "tune.max_stroke_fraction"})
+                          "tune.max_peak_drive", "tune.max_stroke_fraction", "tune.max_bare_deviation_db"})
     if (!std::isfinite(c.number(key))) throw ConfigError(std::string(key) + " must be a finite number (0: off)");
   if (s.min_damping_ratio >= 1.0)
     throw ConfigError("tune.min_damping_ratio = " + check::format_value(s.min_damping_ratio) + " must be < 1");
@@ -869,8 +884,9 @@ Config::IdentifySection Config::identify_section() const {
   s.outputs = c.string_list("identify.outputs");
   s.fit = c.string_list("identify.fit");
   const Value& band = c.get("identify.band_hz");
-  if (band.items.size() != 2 || band.items[0].kind == Value::Kind::kString || band.items[1].kind == Value::Kind::kString ||
-      band.items[0].kind == Value::Kind::kBool || band.items[1].kind == Value::Kind::kBool)
+  if (band.items.size() != 2 || band.items[0].kind == Value::Kind::kString ||
+      band.items[1].kind == Value::Kind::kString || band.items[0].kind == Value::Kind::kBool ||
+      band.items[1].kind == Value::Kind::kBool)
     throw ConfigError("identify.band_hz = " + show(band) + " must be [lo, hi] in Hz");
   s.band_lo_hz = band.items[0].number;
   s.band_hi_hz = band.items[1].number;
@@ -887,8 +903,8 @@ Config::IdentifySection Config::identify_section() const {
   positive("identify.segment_s", s.segment_s);
   positive("identify.max_delay_s", s.max_delay_s);
   if (!(s.band_lo_hz > 0.0 && s.band_hi_hz > s.band_lo_hz && std::isfinite(s.band_hi_hz)))
-    throw ConfigError("identify.band_hz = [" + check::format_value(s.band_lo_hz) + ", " + check::format_value(s.band_hi_hz) +
-                      "] must satisfy 0 < lo < hi");
+    throw ConfigError("identify.band_hz = [" + check::format_value(s.band_lo_hz) + ", " +
+                      check::format_value(s.band_hi_hz) + "] must satisfy 0 < lo < hi");
   if (!(s.sample_rate_hz >= 0.0) || !std::isfinite(s.sample_rate_hz))
     throw ConfigError("identify.sample_rate_hz = " + check::format_value(s.sample_rate_hz) + " must be >= 0");
   if (!(s.delay_s >= 0.0 && s.delay_s < 1.0))
@@ -904,13 +920,15 @@ Config::IdentifySection Config::identify_section() const {
     const std::string rest = k.substr(18);
     const std::size_t dot = rest.find('.');
     if (dot == std::string::npos || dot == 0 || rest.find('.', dot + 1) != std::string::npos)
-      throw ConfigError("config key '" + k + "' (" + v.origin + "): a channel is [identify.channels.NAME] with column, role, unit, scale");
+      throw ConfigError("config key '" + k + "' (" + v.origin +
+                        "): a channel is [identify.channels.NAME] with column, role, unit, scale");
     const std::string name = rest.substr(0, dot), field = rest.substr(dot + 1);
     IdentifySection::Channel& ch = channels[name];
     ch.name = name;
     auto want = [&](Value::Kind kind) {
       const bool ok = v.kind == kind || (kind == Value::Kind::kFloat && v.kind == Value::Kind::kInt);
-      if (!ok) throw ConfigError("config key '" + k + "' = " + show(v) + " (" + v.origin + ") must be " + kind_name(kind));
+      if (!ok)
+        throw ConfigError("config key '" + k + "' = " + show(v) + " (" + v.origin + ") must be " + kind_name(kind));
     };
     if (field == "column") {
       if (v.kind == Value::Kind::kInt) {
@@ -935,7 +953,9 @@ Config::IdentifySection Config::identify_section() const {
   }
   for (auto& [name, ch] : channels) {
     if (ch.column.empty()) ch.column = name;
-    if (ch.role.empty()) throw ConfigError("identify.channels." + name + ".role is required (drive, displacement, acceleration, delta_p, force, reference)");
+    if (ch.role.empty())
+      throw ConfigError("identify.channels." + name +
+                        ".role is required (drive, displacement, acceleration, delta_p, force, reference)");
     s.channels.push_back(ch);
   }
   return s;

@@ -7,8 +7,8 @@
 #include <cstdint>
 #include <filesystem>
 #include <memory>
-#include <optional>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -133,10 +133,13 @@ class Config {
     std::vector<double> weights;
     double band_lo_hz = 0.4, band_hi_hz = 50.0;
     int band_points = 200;
-    std::vector<double> tracking_weights;  // J1 [ms], J2 [%], J3 [%]
+    std::vector<double> tracking_weights;                                        // J1 [ms], J2 [%], J3 [%]
     std::vector<std::string> records, validation_records, validation_specimens;  // assignment lists
+    std::vector<std::string> match_features;                                     // the match objective's features
+    std::vector<double> match_targets;                                           // one per feature [dB]
+    double match_frequency_hz = 0.0;  // f_p of the features (0: the lumped specimen's)
     double min_damping_ratio = 0.05, min_gain_margin_db = 6.0, min_phase_margin_deg = 30.0, max_peak_drive = 0.9,
-           max_stroke_fraction = 0.9;
+           max_stroke_fraction = 0.9, max_bare_deviation_db = 0.0;
     std::string algorithm, local_algorithm;
     int max_evaluations = 300;
     double max_time_s = 0.0, rel_tol = 1e-4, penalty_weight = 10.0;

@@ -24,7 +24,11 @@ bool enforced(const TuneRun& run, const std::string& name) {
   return run.records_in_search || (name != "peak_drive" && name != "stroke_fraction");
 }
 
-nlohmann::json measures_json(const TuneMeasures& m) {
+nlohmann::json extremum_json(const FrfExtremum& e) {
+  return e.found() ? nlohmann::json{{"db", number(e.db)}, {"f_hz", number(e.f_hz)}} : nlohmann::json(nullptr);
+}
+
+nlohmann::json measures_json(const TuneMeasures& m, const Config::TuneSection& s) {
   nlohmann::json j;
   j["objective"] = number(m.objective);
   j["flat"] = {{"rms_db", number(m.flat.rms_db)},
@@ -36,6 +40,20 @@ nlohmann::json measures_json(const TuneMeasures& m) {
                       {"h12_peak_db", number(m.interaction.h12_peak_db)},
                       {"h12_peak_f_hz", number(m.interaction.h12_peak_f_hz)},
                       {"term", number(m.interaction_term)}};
+  if (m.has_features) {
+    nlohmann::json targets = nlohmann::json::array();
+    for (std::size_t i = 0; i < s.match_features.size(); ++i)
+      targets.push_back({{"feature", s.match_features[i]},
+                         {"value_db", number(m.match_values[i])},
+                         {"target_db", s.match_targets[i]}});
+    j["match"] = {{"targets", targets},
+                  {"term", number(m.match_term)},
+                  {"h11_peak", extremum_json(m.features.h11_peak)},
+                  {"h11_notch", extremum_json(m.features.h11_notch)},
+                  {"h12_peak", extremum_json(m.features.h12_peak)},
+                  {"h11_at_fp_db", number(m.features.h11_at_fp_db)},
+                  {"h12_at_fp_db", number(m.features.h12_at_fp_db)}};
+  }
   j["least_damping_ratio"] = number(m.damping.least_ratio);
   j["least_damped_pole_hz"] = number(std::abs(m.damping.pole) / (2.0 * std::numbers::pi));
   j["gain_margin_db"] = number(m.margins.gain_margin_db);
@@ -96,8 +114,8 @@ nlohmann::json tune_json(const TuneRun& run) {
                                {"objective", number(t.objective)},
                                {"best", number(t.best)},
                                {"feasible", t.feasible}});
-  j["initial"] = measures_json(run.initial);
-  j["tuned"] = measures_json(run.tuned);
+  j["initial"] = measures_json(run.initial, run.section);
+  j["tuned"] = measures_json(run.tuned, run.section);
   j["validation"] = nlohmann::json::array();
   for (const TuneValidationCase& v : run.validation) {
     nlohmann::json c = {{"case", v.name},
@@ -165,6 +183,9 @@ void write_tune_outputs(const TuneRun& run, const fs::path& dir, bool plots) {
         num(a.interaction.h11_deviation_db, "%.2f") + " | " + num(b.interaction.h11_deviation_db, "%.2f") + " |\n";
   md += "| H12 peak [dB] | " + num(a.interaction.h12_peak_db, "%.2f") + " | " + num(b.interaction.h12_peak_db, "%.2f") +
         " |\n";
+  for (std::size_t i = 0; a.has_features && b.has_features && i < s.match_features.size(); ++i)
+    md += "| " + s.match_features[i] + " (target " + num(s.match_targets[i], "%g") + ") | " +
+          num(a.match_values[i], "%.2f") + " | " + num(b.match_values[i], "%.2f") + " |\n";
   md += "| least damping ratio | " + num(a.damping.least_ratio, "%.3f") + " | " + num(b.damping.least_ratio, "%.3f") +
         " |\n";
   md += "| gain margin [dB] | " + num(a.margins.gain_margin_db, "%.2f") + " | " +

@@ -118,6 +118,24 @@ std::vector<double> acceleration_error(const Config& c, std::vector<double>* t_s
 
 }  // namespace
 
+const std::vector<std::string>& match_feature_names() {
+  static const std::vector<std::string> n{"h12_peak_db", "h12_at_fp_db", "h11_at_fp_db",
+                                          "h11_peak_db", "h11_notch_db", "h11_distortion_db"};
+  return n;
+}
+
+double match_feature(const tune::SpecimenFeatures& f, const std::string& name) {
+  const double peak = f.h11_peak.found() ? f.h11_peak.db : f.h11_max.db;
+  const double notch = f.h11_notch.found() ? f.h11_notch.db : f.h11_min.db;
+  if (name == "h12_peak_db") return f.h12_peak.db;
+  if (name == "h12_at_fp_db") return f.h12_at_fp_db;
+  if (name == "h11_at_fp_db") return f.h11_at_fp_db;
+  if (name == "h11_peak_db") return peak;
+  if (name == "h11_notch_db") return notch;
+  if (name == "h11_distortion_db") return peak - notch;
+  throw std::invalid_argument("match_feature: unknown feature '" + name + "'");
+}
+
 std::string toml_float(double v) {
   char buf[64];
   const auto r = std::to_chars(buf, buf + sizeof buf, v);
@@ -229,13 +247,40 @@ TuneProblem::TuneProblem(const Config& config) : section_(config.tune_section())
     throw ConfigError(
         "tune.parameters mixes tvc gains and tvc_design targets: the targets give all six gains, so "
         "tune one or the other");
+  // The match objective's features.
+  for (const std::string& f : section_.match_features)
+    if (std::find(match_feature_names().begin(), match_feature_names().end(), f) == match_feature_names().end()) {
+      std::string known_features;
+      for (const std::string& k : match_feature_names()) known_features += (known_features.empty() ? "" : ", ") + k;
+      throw ConfigError("tune.match_features: unknown feature '" + f + "'" + did_you_mean(f, match_feature_names()) +
+                        " (known: " + known_features + ")");
+    }
+  if (weight("match") > 0.0 && section_.match_features.empty())
+    throw ConfigError(
+        "tune.objectives has match but tune.match_features is empty: name the features to match, each with its "
+        "target in tune.match_targets");
+  if (!section_.match_features.empty()) {
+    if (model.specimen.empty())
+      throw ConfigError("tune.match_features are features of the loop with a specimen: specimen.model = \"none\"");
+    if (model.n_tables() < 2)
+      throw ConfigError("tune.match_features are features of H11 and H12: array.tables = " +
+                        std::to_string(model.n_tables()) + " must be >= 2");
+    match_fp_hz_ = section_.match_frequency_hz > 0.0 ? section_.match_frequency_hz
+                   : model.lumped                    ? model.lumped->natural_frequency_hz
+                                                     : 0.0;
+    if (!(match_fp_hz_ > 0.0))
+      throw ConfigError(
+          "tune.match_frequency_hz = 0 takes f_p from a lumped specimen, and this specimen is not one: give "
+          "tune.match_frequency_hz");
+  }
   // An adaptive compensator is not in the frequency view.
-  if (compensator_params && (weight("flat") > 0.0 || weight("interaction") > 0.0)) {
+  if (compensator_params && (weight("flat") > 0.0 || weight("interaction") > 0.0 || weight("match") > 0.0)) {
     const auto comp = make_compensator(config, model, config.simulation_options().sample_rate_hz);
     if (!comp->realization())
-      throw ConfigError("tune: compensator '" + spec.name +
-                        "' is adaptive, so the frequency view (objectives flat and interaction) does not see its "
-                        "parameters; tune them with objectives = [\"tracking\"]");
+      throw ConfigError(
+          "tune: compensator '" + spec.name +
+          "' is adaptive, so the frequency view (objectives flat, interaction and match) does not see its "
+          "parameters; tune them with objectives = [\"tracking\"]");
   }
   // The cases, checked now.
   (void)training_cases(config);
@@ -299,13 +344,25 @@ tune::Evaluation TuneProblem::evaluate(const Config& base, std::span<const doubl
     const tune::Band band{s.band_lo_hz, s.band_hi_hz, s.band_points};
     const int N = model.n_tables();
     const tune::BandResponse bare_h = tune::band_response(feedback_loop(bare, realization), N, band, true);
-    const tune::BandResponse loaded_h = tune::band_response(feedback_loop(model, realization), N, band);
+    const tune::LoopResponse loaded(feedback_loop(model, realization), N, tune::band_checks(band));
+    const tune::BandResponse loaded_h = tune::band_response(loaded, band);
     m.flat = tune::flatness(bare_h);
     m.interaction = tune::interaction(loaded_h, bare_h);
     m.damping = tune::least_damping(loaded_h.poles);
     if (margins) m.margins = tune::valve_margins(valve_return_ratio(model, realization));
     m.flat_term = 0.5 * (m.flat.rms_db + m.flat.worst_db);
     m.interaction_term = m.interaction.h11_deviation_db + (N > 1 ? m.interaction.h12_peak_db : 0.0);
+    if (!s.match_features.empty()) {
+      m.features = tune::specimen_features(loaded, match_fp_hz_, s.band_lo_hz, s.band_hi_hz);
+      m.has_features = true;
+      double sum2 = 0.0;
+      for (std::size_t i = 0; i < s.match_features.size(); ++i) {
+        m.match_values.push_back(match_feature(m.features, s.match_features[i]));
+        const double d = m.match_values.back() - s.match_targets[i];
+        sum2 += d * d;
+      }
+      m.match_term = std::sqrt(sum2 / static_cast<double>(s.match_features.size()));
+    }
   } catch (const std::exception& ex) {
     // A candidate whose loop cannot be built (gains design_tvc refuses, non-finite matrices).
     m.failure = ex.what();
@@ -313,6 +370,9 @@ tune::Evaluation TuneProblem::evaluate(const Config& base, std::span<const doubl
   const bool frequency_failed = !m.failure.empty();
   e.constraints.push_back({"least_damping_ratio", m.failure.empty() ? m.damping.constraint_value() : kNan,
                            std::max(s.min_damping_ratio, 0.0), false});
+  if (s.max_bare_deviation_db > 0.0)
+    e.constraints.push_back(
+        {"bare_deviation_db", m.failure.empty() ? m.flat.worst_db : kNan, s.max_bare_deviation_db, true});
   if (s.min_gain_margin_db > 0.0)
     e.constraints.push_back(
         {"gain_margin_db", m.failure.empty() ? m.margins.gain_margin_db : kNan, s.min_gain_margin_db, false});
@@ -376,6 +436,7 @@ tune::Evaluation TuneProblem::evaluate(const Config& base, std::span<const doubl
     if (s.max_stroke_fraction > 0.0) e.constraints.push_back({"stroke_fraction", kNan, s.max_stroke_fraction, true});
   }
   m.objective = weight("flat") * m.flat_term + weight("interaction") * m.interaction_term +
+                weight("match") * m.match_term +
                 (weight("tracking") > 0.0 ? weight("tracking") * m.tracking_term : 0.0);
   // Without its runs a tracking objective has no value (the frequency terms alone would
   // pass for it); a frequency objective keeps its value when only the runs failed.

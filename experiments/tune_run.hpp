@@ -20,12 +20,21 @@
 //   interaction   worst |H_ii| deviation from the bare table + the H12 peak [dB]
 //   tracking      mean over the training records of the worst table's
 //                 w1 J1 [ms] + w2 J2 [%] + w3 J3 [%] (run_simulation, no log kept)
+//   match         the RMS over tune.match_features of (feature - tune.match_targets) [dB], the
+//                 features of the loop with the specimen (tune::specimen_features) at f_p =
+//                 tune.match_frequency_hz, or the lumped specimen's natural frequency if 0:
+//                 h12_peak_db, h12_at_fp_db, h11_at_fp_db, h11_peak_db, h11_notch_db,
+//                 h11_distortion_db (the peak and notch fall back to the largest and smallest
+//                 |H11| in [f_p/2, 2 f_p] where |H11| has no local extremum, so that the
+//                 objective stays defined)
 // An adaptive compensator is not in the frequency view (TVC alone there): tuning its
 // parameters needs the tracking objective, and a frequency objective over them is refused.
 //
 // Constraints, in this order (those off are left out):
 //   least_damping_ratio  >= max(tune.min_damping_ratio, 0): always, so that the loop with
 //                        the specimen is stable;
+//   bare_deviation_db    <= tune.max_bare_deviation_db: the bare tables' worst |H_ii| in dB
+//                        on the band's grid (the flat objective's worst);
 //   gain_margin_db, phase_margin_deg  >= their minimum, at the valve inputs with the specimen;
 //   peak_drive, stroke_fraction       <= their maximum, on the training records: only when the
 //                        objective runs them (tracking); else they are evaluated at the start and
@@ -61,13 +70,16 @@ struct TuneMeasures {
   tune::Interaction interaction;
   tune::Damping damping;
   tune::Margins margins;
-  bool ran = false;  // the training records were run
+  bool has_features = false;  // tune.match_features given: the features below were computed
+  tune::SpecimenFeatures features;
+  std::vector<double> match_values;  // one per tune.match_features entry [dB]
+  bool ran = false;                  // the training records were run
   struct RecordResult {
     std::string name;
     double j1_ms = 0.0, j2_pct = 0.0, j3_pct = 0.0, peak_drive = 0.0, stroke_fraction = 0.0;
   };
   std::vector<RecordResult> records;
-  double flat_term = 0.0, interaction_term = 0.0, tracking_term = 0.0;
+  double flat_term = 0.0, interaction_term = 0.0, tracking_term = 0.0, match_term = 0.0;
   double objective = 0.0;
   /// The mean over the records of the worst table's J2 [%] (NaN if not run).
   [[nodiscard]] double mean_j2_pct() const;
@@ -98,12 +110,19 @@ class TuneProblem {
   /// The training records: the configuration with each tune.records entry's assignments
   /// (one for the configured simulate.record if none).
   [[nodiscard]] std::vector<std::pair<std::string, Config>> training_cases(const Config& base) const;
+  /// f_p of the match features [Hz] (0 if none are given).
+  [[nodiscard]] double match_frequency_hz() const noexcept { return match_fp_hz_; }
 
  private:
   Config::TuneSection section_;
   std::vector<TuneParameter> params_;
   bool design_targets_ = false;
+  double match_fp_hz_ = 0.0;
 };
+
+/// The match features tune.match_features may name, and a feature's value [dB].
+[[nodiscard]] const std::vector<std::string>& match_feature_names();
+[[nodiscard]] double match_feature(const tune::SpecimenFeatures& f, const std::string& name);
 
 struct TuneValidationCase {
   std::string name;  // "training", "record: simulate.record=...", "specimen: ..."

@@ -2,6 +2,7 @@
 // against independent answers, the tuning of TVC and of a compensator, and bad input.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <numbers>
@@ -329,6 +330,106 @@ TEST(Tune, ATunedDobCutoffLowersJ2BelowTheDefaultDobs) {
   EXPECT_NE(r.x[0], 5.0);
 }
 
+TEST(LoopMeasures, SpecimenFeaturesAreThoseOfThePaperCurvesAndTheAnalyticMatrix) {
+  // The tune layer's features against the paper's (ClosedLoop, its own grid and refinement)
+  // and |H(f_p)| against paper eq. (11).
+  const Config c;
+  const ModelParams model = c.model();
+  const ClosedLoop loop = build_closed_loop(model);
+  const tune::Band band{0.4, 50.0, 200};
+  const tune::LoopResponse r(loop.feedback_loop, 2, tune::band_checks(band));
+  const double fp = model.lumped->natural_frequency_hz;
+  const tune::SpecimenFeatures f = tune::specimen_features(r, fp, 0.4, 50.0);
+  const paper::SweepCurve p = paper::compute_curve(c, log_frequencies(0.1, 100.0, 1500), 0.0);
+  ASSERT_TRUE(f.h11_peak.found() && f.h11_notch.found() && f.h12_peak.found());
+  EXPECT_NEAR(f.h11_peak.db, p.features.h11_peak.db, 1e-6);
+  EXPECT_NEAR(f.h11_peak.f_hz, p.features.h11_peak.f_hz, 1e-4);
+  EXPECT_NEAR(f.h11_notch.db, p.features.h11_notch.db, 1e-6);
+  EXPECT_NEAR(f.h12_peak.db, p.features.h12_peak.db, 1e-6);
+  EXPECT_NEAR(f.h12_peak.f_hz, p.features.h12_peak.f_hz, 1e-4);
+  // Where |H11| has a local peak and notch, they are its largest and smallest values too.
+  EXPECT_NEAR(f.h11_max.db, f.h11_peak.db, 1e-9);
+  EXPECT_NEAR(f.h11_min.db, f.h11_notch.db, 1e-9);
+  const analytic::DualTableResponse a =
+      analytic::paper_eq11(model.tables[0], *model.lumped, model.tvc, {0.0, 2.0 * std::numbers::pi * fp});
+  EXPECT_NEAR(f.h11_at_fp_db, 20.0 * std::log10(std::abs(a.h11)), 1e-6);
+  EXPECT_NEAR(f.h12_at_fp_db, 20.0 * std::log10(std::abs(a.h12)), 1e-6);
+}
+
+TEST(Tune, TheMatchObjectiveIsTheRmsDistanceToItsTargets) {
+  Config c;
+  c.set("tune.parameters=[\"tvc.kd_fb_per_m\"]");
+  c.set("tune.lower=[4.0]");
+  c.set("tune.upper=[32.0]");
+  c.set("tune.objectives=[\"match\"]");
+  c.set("tune.weights=[1.0]");
+  c.set("tune.match_features=[\"h12_peak_db\", \"h11_distortion_db\", \"h12_at_fp_db\"]");
+  c.set("tune.match_targets=[0.0, 0.0, 0.0]");
+  const TuneProblem p(c);
+  EXPECT_EQ(p.match_frequency_hz(), 9.0);
+  const double kd = c.model().tvc.kd_fb_per_m;
+  TuneMeasures m;
+  (void)p.evaluate(c, std::vector<double>{kd}, false, &m);
+  ASSERT_TRUE(m.has_features);
+  ASSERT_EQ(m.match_values.size(), 3u);
+  const double peak = m.features.h12_peak.db, distortion = m.features.h11_peak.db - m.features.h11_notch.db;
+  EXPECT_EQ(m.match_values[0], peak);
+  EXPECT_EQ(m.match_values[1], distortion);
+  EXPECT_EQ(m.match_values[2], m.features.h12_at_fp_db);
+  // Targets off by 1, -2 and 0 dB give an RMS of sqrt(5/3).
+  c.set("tune.match_targets=[" + toml_float(peak - 1.0) + ", " + toml_float(distortion + 2.0) + ", " +
+        toml_float(m.features.h12_at_fp_db) + "]");
+  const TuneProblem q(c);
+  const tune::Evaluation e = q.evaluate(c, std::vector<double>{kd}, false, &m);
+  EXPECT_NEAR(e.objective, std::sqrt(5.0 / 3.0), 1e-9);
+}
+
+TEST(Tune, AMatchedPeakIsTheGainABisectionOnThePaperCurveFinds) {
+  // H12's peak rises with the displacement feedback (-5.6 dB at 4 /m to +6 dB at 32 /m): the
+  // gain whose peak is -1 dB, by the match objective, against bisection on compute_curve.
+  Config c;
+  c.set("tune.parameters=[\"tvc.kd_fb_per_m\"]");
+  c.set("tune.lower=[4.0]");
+  c.set("tune.upper=[32.0]");
+  c.set("tune.objectives=[\"match\"]");
+  c.set("tune.weights=[1.0]");
+  c.set("tune.match_features=[\"h12_peak_db\"]");
+  c.set("tune.match_targets=[-1.0]");
+  c.set("tune.min_damping_ratio=0.0");
+  c.set("tune.min_gain_margin_db=0.0");
+  c.set("tune.min_phase_margin_deg=0.0");
+  c.set("tune.rel_tol=1e-8");
+  const TuneProblem p(c);
+  const tune::OptimizerResult r = tune::minimize(
+      p.variables(), [&](std::span<const double> x) { return p.evaluate(c, x, false); },
+      optimizer_options(p.section()));
+  ASSERT_TRUE(r.feasible());
+  const std::vector<double> f = log_frequencies(0.1, 100.0, 1500);
+  auto peak = [&](double kd) {
+    Config k = c;
+    k.set("tvc.kd_fb_per_m=" + toml_float(kd));
+    return paper::compute_curve(k, f, 0.0).features.h12_peak.db;
+  };
+  double lo = 4.0, hi = 32.0;
+  for (int i = 0; i < 50; ++i) (peak(0.5 * (lo + hi)) < -1.0 ? lo : hi) = 0.5 * (lo + hi);
+  EXPECT_NEAR(r.x[0], 0.5 * (lo + hi), 1e-3 * hi);
+  EXPECT_LT(r.optimum.objective, 0.01);
+}
+
+TEST(Tune, TheBareDeviationConstraintBindsTheFlatnessItNames) {
+  Config c;
+  c.set("tune.max_bare_deviation_db=1.0");
+  const TuneProblem p(c);
+  TuneMeasures m;
+  const tune::Evaluation e = p.evaluate(c, std::vector<double>{2.0, 40.0, 0.9}, false, &m);
+  const auto it = std::find_if(e.constraints.begin(), e.constraints.end(),
+                               [](const tune::ConstraintValue& v) { return v.name == "bare_deviation_db"; });
+  ASSERT_NE(it, e.constraints.end());
+  EXPECT_EQ(it->value, m.flat.worst_db);
+  EXPECT_TRUE(it->upper);
+  EXPECT_FALSE(it->satisfied());  // the designed table deviates by 2.3 dB
+}
+
 TEST(Tune, BadSectionsAreRefusedWithAClearMessage) {
   auto msg = [](const std::vector<std::string>& sets) {
     Config c;
@@ -361,6 +462,16 @@ TEST(Tune, BadSectionsAreRefusedWithAClearMessage) {
   m = msg({"tune.parameters=[\"tvc.kd_fb_per_m\", \"tvc_design.pair_frequency_hz\"]", "tune.lower=[1.0, 10.0]",
            "tune.upper=[20.0, 80.0]"});
   EXPECT_NE(m.find("mixes tvc gains and tvc_design targets"), std::string::npos) << m;
+  m = msg({"tune.objectives=[\"match\"]", "tune.weights=[1.0]"});
+  EXPECT_NE(m.find("tune.objectives has match but tune.match_features is empty"), std::string::npos) << m;
+  m = msg({"tune.match_features=[\"h12_peak\"]", "tune.match_targets=[7.0]"});
+  EXPECT_NE(m.find("unknown feature 'h12_peak', did you mean 'h12_peak_db'?"), std::string::npos) << m;
+  m = msg({"tune.match_features=[\"h12_peak_db\"]", "tune.match_targets=[]"});
+  EXPECT_NE(m.find("tune.match_targets has 0 entries but tune.match_features has 1"), std::string::npos) << m;
+  m = msg({"tune.match_features=[\"h12_peak_db\"]", "tune.match_targets=[7.0]", "specimen.model=\"none\""});
+  EXPECT_NE(m.find("features of the loop with a specimen"), std::string::npos) << m;
+  m = msg({"tune.match_features=[\"h12_peak_db\"]", "tune.match_targets=[7.0]", "tune.match_frequency_hz=-1.0"});
+  EXPECT_NE(m.find("tune.match_frequency_hz = -1 must be >= 0"), std::string::npos) << m;
   m = msg({"tune.validation_specimens=[\"simulate.seed=3\"]"});
   EXPECT_NE(m.find("sets a key outside [specimen]"), std::string::npos) << m;
 }

@@ -1,6 +1,9 @@
 #include "shakearray/tune/loop_measures.hpp"
 
+#include <algorithm>
+#include <array>
 #include <cmath>
+#include <functional>
 #include <numbers>
 #include <stdexcept>
 
@@ -19,58 +22,109 @@ std::vector<Eigen::Index> acceleration_rows(int n_tables) {
 }
 }  // namespace
 
-BandResponse band_response(const StateSpace& feedback_loop, int n_tables, const Band& band, bool diagonal_only) {
-  BandResponse out;
-  const int N = n_tables;
-  out.n_tables = N;
-  out.f_hz = log_frequencies(band.lo_hz, band.hi_hz, band.points);
+LoopResponse::LoopResponse(const StateSpace& feedback_loop, int n_tables, std::span<const double> check_hz)
+    : n_(n_tables) {
   // The loop's 3N reference inputs weighted by the reference generator W0 + W1/s + W2/s^2:
   // one system with the 3 N weighted inputs side by side, recombined per frequency.
-  const StateSpace acc = select_outputs(feedback_loop, acceleration_rows(N));
+  const StateSpace acc = select_outputs(feedback_loop, acceleration_rows(n_tables));
   StateSpace sys = acc;
-  const auto W = reference_generator_coefficients(N);
-  Eigen::MatrixXd B(sys.nx(), 3 * N), D(sys.ny(), 3 * N);
+  const auto W = reference_generator_coefficients(n_tables);
+  Eigen::MatrixXd B(sys.nx(), 3 * n_tables), D(sys.ny(), 3 * n_tables);
   B << sys.B * W[0], sys.B * W[1], sys.B * W[2];
   D << sys.D * W[0], sys.D * W[1], sys.D * W[2];
   sys.B = B;
   sys.D = D;
-  sys.inputs.resize(static_cast<std::size_t>(3 * N));
-  const ModalEvaluator modal(sys);
-  const double checks[] = {band.lo_hz, std::sqrt(band.lo_hz * band.hi_hz), band.hi_hz};
-  out.modal = modal.agrees(checks);
-  out.h.reserve(out.f_hz.size());
-  if (!out.modal) {
-    const FrequencyEvaluator exact(acc);
-    for (double f : out.f_hz) out.h.push_back(exact.weighted(f, reference_generator_response(N, f)));
-    out.poles = poles(acc);
-    return out;
+  sys.inputs.resize(static_cast<std::size_t>(3 * n_tables));
+  ModalEvaluator modal(sys);
+  modal_ = modal.agrees(check_hz);
+  if (!modal_) {
+    exact_ = FrequencyEvaluator(acc);
+    poles_ = shakearray::poles(acc);
+    return;
   }
-  out.poles = modal.poles();
+  poles_ = modal.poles();
+  CV_ = modal.left();
+  VB_ = modal.right();
+  D_ = std::move(D);
+  G_.resize(CV_.cols(), n_tables);
+}
+
+Eigen::MatrixXcd LoopResponse::operator()(double f_hz, bool diagonal_only) const {
+  const int N = n_;
+  if (!modal_) return exact_.weighted(f_hz, reference_generator_response(N, f_hz));
   // H(s) = CV diag(1 / (s - lambda)) (VB0 + VB1 / s + VB2 / s^2), VBk the columns of input
   // group k: the weights combined first, then one product over the modes.
-  const Eigen::MatrixXcd& CV = modal.left();
-  const Eigen::MatrixXcd& VB = modal.right();
-  const Eigen::Index n = CV.cols();
-  Eigen::MatrixXcd G(n, N);
-  for (double f : out.f_hz) {
-    const double w = 2.0 * std::numbers::pi * f;
-    const std::complex<double> inv_s(0.0, -1.0 / w), inv_s2(-1.0 / (w * w), 0.0);
-    for (Eigen::Index k = 0; k < n; ++k) {
-      const std::complex<double> lam = out.poles(k);
-      const double re = -lam.real(), im = w - lam.imag(), d = re * re + im * im;
-      const std::complex<double> g(re / d, -im / d);
-      for (Eigen::Index j = 0; j < N; ++j) G(k, j) = g * (VB(k, j) + VB(k, N + j) * inv_s + VB(k, 2 * N + j) * inv_s2);
-    }
-    Eigen::MatrixXcd H = Eigen::MatrixXcd::Zero(N, N);
-    for (Eigen::Index i = 0; i < N; ++i)
-      for (Eigen::Index j = 0; j < N; ++j) {
-        if (diagonal_only && i != j) continue;
-        std::complex<double> h = D(i, j) + D(i, N + j) * inv_s + D(i, 2 * N + j) * inv_s2;
-        for (Eigen::Index k = 0; k < n; ++k) h += CV(i, k) * G(k, j);
-        H(i, j) = h;
-      }
-    out.h.push_back(std::move(H));
+  const Eigen::Index n = CV_.cols();
+  const double w = 2.0 * std::numbers::pi * f_hz;
+  const std::complex<double> inv_s(0.0, -1.0 / w), inv_s2(-1.0 / (w * w), 0.0);
+  for (Eigen::Index k = 0; k < n; ++k) {
+    const std::complex<double> lam = poles_(k);
+    const double re = -lam.real(), im = w - lam.imag(), d = re * re + im * im;
+    const std::complex<double> g(re / d, -im / d);
+    for (Eigen::Index j = 0; j < N; ++j)
+      G_(k, j) = g * (VB_(k, j) + VB_(k, N + j) * inv_s + VB_(k, 2 * N + j) * inv_s2);
   }
+  Eigen::MatrixXcd H = Eigen::MatrixXcd::Zero(N, N);
+  for (Eigen::Index i = 0; i < N; ++i)
+    for (Eigen::Index j = 0; j < N; ++j) {
+      if (diagonal_only && i != j) continue;
+      std::complex<double> h = D_(i, j) + D_(i, N + j) * inv_s + D_(i, 2 * N + j) * inv_s2;
+      for (Eigen::Index k = 0; k < n; ++k) h += CV_(i, k) * G_(k, j);
+      H(i, j) = h;
+    }
+  return H;
+}
+
+std::array<double, 3> band_checks(const Band& band) {
+  return {band.lo_hz, std::sqrt(band.lo_hz * band.hi_hz), band.hi_hz};
+}
+
+BandResponse band_response(const StateSpace& feedback_loop, int n_tables, const Band& band, bool diagonal_only) {
+  return band_response(LoopResponse(feedback_loop, n_tables, band_checks(band)), band, diagonal_only);
+}
+
+BandResponse band_response(const LoopResponse& response, const Band& band, bool diagonal_only) {
+  BandResponse out;
+  out.n_tables = response.n_tables();
+  out.f_hz = log_frequencies(band.lo_hz, band.hi_hz, band.points);
+  out.modal = response.modal();
+  out.poles = response.poles();
+  out.h.reserve(out.f_hz.size());
+  for (double f : out.f_hz) out.h.push_back(response(f, diagonal_only));
+  return out;
+}
+
+SpecimenFeatures specimen_features(const LoopResponse& loaded, double fp_hz, double h12_lo_hz, double h12_hi_hz,
+                                   int points) {
+  if (loaded.n_tables() < 2) throw std::invalid_argument("specimen_features: H12 needs at least two tables");
+  if (!(fp_hz > 0.0) || !(h12_lo_hz > 0.0) || !(h12_hi_hz > h12_lo_hz) || points < 3)
+    throw std::invalid_argument("specimen_features: bad frequencies or grid");
+  auto magnitude = [&](int i) { return [&loaded, i](double f) { return db(loaded(f)(i, 0)); }; };
+  // A grid extremum refined between its neighbours on the exact response.
+  auto refined = [](const std::function<double(double)>& m, const std::vector<double>& f, FrfExtremum coarse,
+                    bool maximize) {
+    if (!coarse.found()) return coarse;
+    std::size_t k = 0;
+    while (k + 1 < f.size() && f[k] < coarse.f_hz) ++k;
+    const double left = f[k > 0 ? k - 1 : 0], right = f[std::min(k + 1, f.size() - 1)];
+    return refine_extremum(m, coarse, left, right, maximize);
+  };
+  SpecimenFeatures out;
+  const std::vector<double> near = log_frequencies(0.5 * fp_hz, 2.0 * fp_hz, points);
+  std::vector<double> m11;
+  for (double f : near) m11.push_back(db(loaded(f)(0, 0)));
+  out.h11_peak = refined(magnitude(0), near, highest_local_peak(near, m11, near.front(), near.back()), true);
+  out.h11_notch = refined(magnitude(0), near, deepest_notch(near, m11, near.front(), near.back()), false);
+  out.h11_max = refined(magnitude(0), near, max_in_band(near, m11, near.front(), near.back()), true);
+  const auto lowest = std::min_element(m11.begin(), m11.end());
+  out.h11_min = refined(magnitude(0), near, {near[static_cast<std::size_t>(lowest - m11.begin())], *lowest}, false);
+  const std::vector<double> band = log_frequencies(h12_lo_hz, h12_hi_hz, points);
+  std::vector<double> m12;
+  for (double f : band) m12.push_back(db(loaded(f)(1, 0)));
+  out.h12_peak = refined(magnitude(1), band, max_in_band(band, m12, band.front(), band.back()), true);
+  const Eigen::MatrixXcd at = loaded(fp_hz);
+  out.h11_at_fp_db = db(at(0, 0));
+  out.h12_at_fp_db = db(at(1, 0));
   return out;
 }
 

@@ -19,8 +19,12 @@
 //                 (|T_i| = 1). Both are over the tables; a loop without a crossover has
 //                 an infinite margin. Stability itself is the poles', not the margins'.
 
+#include <array>
 #include <complex>
 #include <limits>
+#include <span>
+
+#include "shakearray/core/frf_features.hpp"
 
 #include "shakearray/core/loop.hpp"
 
@@ -48,6 +52,50 @@ struct BandResponse {
 /// loop's flatness needs.
 [[nodiscard]] BandResponse band_response(const StateSpace& feedback_loop, int n_tables, const Band& band,
                                          bool diagonal_only = false);
+
+/// The same H_ij(f) at any frequency: in the modal form if it agrees with a direct solve at
+/// `check_hz` (band_checks for a band), by the exact evaluator otherwise. Not thread-safe
+/// (one scratch matrix); copy it for another thread.
+class LoopResponse {
+ public:
+  LoopResponse(const StateSpace& feedback_loop, int n_tables, std::span<const double> check_hz);
+  [[nodiscard]] Eigen::MatrixXcd operator()(double f_hz, bool diagonal_only = false) const;
+  [[nodiscard]] const Eigen::VectorXcd& poles() const noexcept { return poles_; }
+  [[nodiscard]] bool modal() const noexcept { return modal_; }
+  [[nodiscard]] int n_tables() const noexcept { return n_; }
+
+ private:
+  int n_ = 0;
+  bool modal_ = false;
+  Eigen::VectorXcd poles_;
+  Eigen::MatrixXcd CV_, VB_;
+  Eigen::MatrixXd D_;
+  mutable Eigen::MatrixXcd G_;
+  FrequencyEvaluator exact_;
+};
+/// The frequencies band_response checks the modal form at: f_lo, sqrt(f_lo f_hi), f_hi.
+[[nodiscard]] std::array<double, 3> band_checks(const Band& band);
+/// band_response on a loop already decomposed (its checks are the caller's).
+[[nodiscard]] BandResponse band_response(const LoopResponse& response, const Band& band, bool diagonal_only = false);
+
+/// The features of the seed paper's curves (experiments/paper.hpp defines them alike) on a
+/// loop with a specimen, for table 1's reference: H11 = table 1's acceleration, H12 = table
+/// 2's. f_p is the specimen's frequency:
+///   h11_peak, h11_notch   highest local maximum and deepest local minimum of |H11| in
+///                         [f_p/2, 2 f_p] (not found if |H11| has none there);
+///   h11_max, h11_min      the largest and smallest |H11| there, found or not;
+///   h12_peak              the largest |H12| in [h12_lo, h12_hi];
+///   h11_at_fp, h12_at_fp  |H11(f_p)|, |H12(f_p)|.
+/// Extrema are searched on `points` log-spaced frequencies of each band and refined between
+/// the neighbouring points by golden-section search on the exact response. Magnitudes in
+/// dB, frequencies in Hz.
+struct SpecimenFeatures {
+  FrfExtremum h11_peak, h11_notch, h11_max, h11_min, h12_peak;
+  double h11_at_fp_db = 0.0, h12_at_fp_db = 0.0;
+};
+/// Throws std::invalid_argument for fewer than two tables or bad frequencies.
+[[nodiscard]] SpecimenFeatures specimen_features(const LoopResponse& loaded, double fp_hz, double h12_lo_hz,
+                                                 double h12_hi_hz, int points = 400);
 
 struct Flatness {
   double rms_db = 0.0, worst_db = 0.0;
