@@ -1,12 +1,17 @@
 # Runs built from a configuration, the paper's sections (computed), and their writers.
 # The built-in benchmark suites are compiled in from configs/suite_default.toml and
-# configs/suite_faults.toml.
+# configs/suite_faults.toml, the paper's calibrated TVC from configs/paper_calibrated.toml.
 set(suite_toml "${PROJECT_SOURCE_DIR}/configs/suite_default.toml")
 set(fault_suite_toml "${PROJECT_SOURCE_DIR}/configs/suite_faults.toml")
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS "${suite_toml}" "${fault_suite_toml}")
 file(READ "${suite_toml}" SHAKEARRAY_SUITE_TOML)
 file(READ "${fault_suite_toml}" SHAKEARRAY_FAULT_SUITE_TOML)
 configure_file(suite_default.cpp.in "${CMAKE_CURRENT_BINARY_DIR}/suite_default.cpp" @ONLY)
+# The calibrated TVC preset `paper` reports beside the designed TVC: configs/paper_calibrated.toml.
+set(calibrated_toml "${PROJECT_SOURCE_DIR}/configs/paper_calibrated.toml")
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS "${calibrated_toml}")
+file(READ "${calibrated_toml}" SHAKEARRAY_PAPER_CALIBRATED_TOML)
+configure_file(paper_calibrated.cpp.in "${CMAKE_CURRENT_BINARY_DIR}/paper_calibrated.cpp" @ONLY)
 add_library(shakearray_experiments STATIC
   conformance.cpp
   figures.cpp
@@ -22,7 +27,8 @@ add_library(shakearray_experiments STATIC
   suite_report.cpp
   tune_report.cpp
   tune_run.cpp
-  "${CMAKE_CURRENT_BINARY_DIR}/suite_default.cpp")
+  "${CMAKE_CURRENT_BINARY_DIR}/suite_default.cpp"
+  "${CMAKE_CURRENT_BINARY_DIR}/paper_calibrated.cpp")
 shakearray_library(shakearray_experiments experiments)
 find_package(Threads REQUIRED)
 target_link_libraries(shakearray_experiments PUBLIC shakearray_compensators shakearray_identify shakearray_iterate shakearray_tune Threads::Threads

@@ -2,8 +2,8 @@
 
 #include <chrono>
 #include <cmath>
-#include <optional>
 #include <numbers>
+#include <optional>
 #include <stdexcept>
 
 #include "shakearray/compensators/adaptive_ffc.hpp"
@@ -12,9 +12,9 @@
 #include "shakearray/compensators/rfc.hpp"
 #include "shakearray/core/analytic.hpp"
 #include "shakearray/core/loop.hpp"
+#include "shakearray/core/validate.hpp"
 #include "shakearray/experiments/identify_run.hpp"
 #include "shakearray/experiments/output.hpp"
-#include "shakearray/core/validate.hpp"
 #include "shakearray/identify/synthetic.hpp"
 #include "shakearray/tune/loop_measures.hpp"
 
@@ -122,8 +122,8 @@ Curve measured_curve(const std::string& id, const std::string& label, const Conf
 
 // H11 and H12 of the digital loop at the configured rate (Simulator::digital_frf: hold,
 // delay and the compensator's discretization exactly), features refined on it.
-Curve digital_curve(const std::string& id, const std::string& label, const Config& c,
-                    std::unique_ptr<Compensator> comp, const std::vector<double>& f) {
+Curve digital_curve(const std::string& id, const std::string& label, const Config& c, std::unique_ptr<Compensator> comp,
+                    const std::vector<double>& f) {
   Curve k = labelled(id, label);
   const ModelParams p = c.model();
   const Simulator sim(p, c.simulation_options(), std::move(comp));
@@ -611,8 +611,8 @@ LabSection compute_lab_section(const Config& base) {
   LabSection lab;
   const auto fail = [](const std::string& what, const IterateRun& r) {
     if (!r.failure.empty() || r.result.best_iteration < 0)
-      throw std::runtime_error("paper: the drive iteration " + what + " failed: " +
-                               (r.failure.empty() ? r.result.message : r.failure));
+      throw std::runtime_error("paper: the drive iteration " + what +
+                               " failed: " + (r.failure.empty() ? r.result.message : r.failure));
   };
   lab.tvc = run_drive_iteration(with(base, {"iterate.online=\"aic\""}));
   fail("under TVC", lab.tvc);
@@ -620,15 +620,16 @@ LabSection compute_lab_section(const Config& base) {
   fail("on the diagonal", lab.diagonal);
   lab.ffc = run_drive_iteration(with(base, {"iterate.online=\"\"", "compensator.name=ffc"}));
   fail("under TVC + FFC", lab.ffc);
-  lab.low_level = run_drive_iteration(with(
-      base, {"iterate.online=\"\"", "iterate.identification_level=0.1", "simulate.valve_flow_nonlinearity=true"}));
+  lab.low_level = run_drive_iteration(
+      with(base, {"iterate.online=\"\"", "iterate.identification_level=0.1", "simulate.valve_flow_nonlinearity=true"}));
   fail("with the valve-flow nonlinearity", lab.low_level);
   lab.low_level_linear = run_drive_iteration(with(base, {"iterate.online=\"\"", "iterate.identification_level=0.1"}));
   fail("at a tenth of the level", lab.low_level_linear);
   auto best = [](const IterateRun& r) { return r.result.steps[static_cast<std::size_t>(r.result.best_iteration)]; };
   lab.rows.push_back({"TVC", lab.tvc.result.steps[0].metrics, 0});
   lab.rows.push_back({"TVC + FFC", lab.ffc.result.steps[0].metrics, 0});
-  lab.rows.push_back({"TVC + iteration, diagonal only", best(lab.diagonal).metrics, lab.diagonal.result.best_iteration});
+  lab.rows.push_back(
+      {"TVC + iteration, diagonal only", best(lab.diagonal).metrics, lab.diagonal.result.best_iteration});
   lab.rows.push_back({"TVC + iteration, full matrix", best(lab.tvc).metrics, lab.tvc.result.best_iteration});
   lab.rows.push_back({"TVC + FFC + iteration, full matrix", best(lab.ffc).metrics, lab.ffc.result.best_iteration});
   lab.rows.push_back({"TVC, valve-flow nonlinearity on", lab.low_level.result.steps[0].metrics, 0});
@@ -642,6 +643,33 @@ LabSection compute_lab_section(const Config& base) {
   for (std::size_t i = 1; i < lab.rows.size(); ++i)
     if (lab.rows[i].worst_j2_pct() < lab.rows[lab.best].worst_j2_pct()) lab.best = i;
   return lab;
+}
+
+Config with_calibrated_tvc(const Config& base) {
+  Config c = base;
+  c.merge_text(builtin_calibrated_tvc_toml(), "configs/paper_calibrated.toml");
+  return c;
+}
+
+CalibratedSection compute_calibrated_section(const Config& base) {
+  CalibratedSection cal;
+  const Config c = with_calibrated_tvc(base);
+  try {
+    cal.section2 = compute_section2(c);
+    cal.has_section2 = true;
+  } catch (const std::exception& e) {
+    cal.section2_failure = e.what();
+  }
+  try {
+    cal.model = compute_model_summary(c);
+    cal.section4 = compute_time_section(c);
+    for (const SimulationRun* r : {&cal.section4.bare, &cal.section4.with_specimen})
+      if (r->stopped()) throw std::runtime_error("the El Centro run " + r->report.message);
+    cal.compensation = compute_compensation_section(c, cal.section4);
+  } catch (const std::exception& e) {
+    cal.failure = e.what();
+  }
+  return cal;
 }
 
 Paper compute_paper(const Config& config) {
@@ -672,6 +700,7 @@ Paper compute_paper(const Config& config) {
     paper.online = compute_online_section(config, paper.compensation.fitted);
     paper.lab = compute_lab_section(config);
     paper.tuned_tvc = compute_tuned_tvc_section(config);
+    paper.calibrated = compute_calibrated_section(config);
   }
   return paper;
 }

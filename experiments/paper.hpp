@@ -24,6 +24,7 @@
 #include <complex>
 #include <map>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "shakearray/compensators/ffc.hpp"
@@ -112,8 +113,8 @@ struct Headline {
   [[nodiscard]] double bandwidth_lost_per_5pct_hz() const noexcept {
     return (bandwidth_gamma0_hz - bandwidth_gamma15_hz) / 3.0;
   }
-  double h12_fit_at_fp_db = 0.0;  // FFC fit-built, digital loop at the configured rate
-  double h12_fit_gamma15_peak_db = 0.0;  // the same at gamma = 15 %
+  double h12_fit_at_fp_db = 0.0;                               // FFC fit-built, digital loop at the configured rate
+  double h12_fit_gamma15_peak_db = 0.0;                        // the same at gamma = 15 %
   double h11_fit_distortion_db = 0.0, h11_fit_worst_db = 0.0;  // its H11 peak - notch; max |H11| in [f_p/2, 2 f_p]
   double fit_sample_rate_hz = 0.0;
   double j2_bare_pct = 0.0, j2_tvc_pct = 0.0, j2_ffc_pct = 0.0, j2_fit_pct = 0.0;  // El Centro, table 1
@@ -126,7 +127,7 @@ struct RealizationRow {
   std::string label;
   bool stable = true;
   double h12_at_fp_db = 0.0;
-  CurveFeatures features;  // of the digital loop's H11 and H12
+  CurveFeatures features;     // of the digital loop's H11 and H12
   double gain_1khz_db = 0.0;  // |realized inverse| at 1 kHz over the plain realization's: its noise gain
   std::string note;
 };
@@ -135,11 +136,11 @@ struct RealizationRow {
 /// configured table, identify/synthetic.hpp), the hydraulic fit with the sensors, and the
 /// sensor-aware realization (compensators/ffc.hpp) on the fitted model.
 struct FitBuiltSection {
-  std::string record;               // how the record was made
-  TableParams truth;                // the table the record simulates
+  std::string record;  // how the record was made
+  TableParams truth;   // the table the record simulates
   identify::FitResult fit;
-  std::string fit_toml;             // what `shakearray identify` writes for it
-  FfcParams params;                 // the fit-built FFC's parameters (model = the fit)
+  std::string fit_toml;                // what `shakearray identify` writes for it
+  FfcParams params;                    // the fit-built FFC's parameters (model = the fit)
   std::vector<RealizationRow> ladder;  // from the plain realization to the fit-built one, and its limits
 };
 
@@ -211,9 +212,10 @@ struct LabRow {
   [[nodiscard]] double worst_j2_pct() const;
 };
 struct LabSection {
-  IterateRun tvc, diagonal, ffc;  // TVC + iteration (full; the online inverse beside it), diagonal, TVC + FFC + iteration
-  IterateRun low_level;           // full, the matrix measured at a tenth of the level, valve-flow nonlinearity on
-  IterateRun low_level_linear;    // the same with the linear valve: what the level alone does
+  IterateRun tvc, diagonal,
+      ffc;                      // TVC + iteration (full; the online inverse beside it), diagonal, TVC + FFC + iteration
+  IterateRun low_level;         // full, the matrix measured at a tenth of the level, valve-flow nonlinearity on
+  IterateRun low_level_linear;  // the same with the linear valve: what the level alone does
   std::vector<LabRow> rows;
   std::size_t best = 0;  // the row with the least worst J2
 };
@@ -243,6 +245,28 @@ struct TunedTvcSection {
 };
 [[nodiscard]] TunedTvcSection compute_tuned_tvc_section(const Config& base);
 
+/// The text of configs/paper_calibrated.toml: the calibrated TVC's [tvc] gains.
+[[nodiscard]] std::string_view builtin_calibrated_tvc_toml() noexcept;
+
+/// The paper at its own interaction level: the model summary, Section 2, Section 4 and
+/// Sections 3-5 again, on the configuration with the calibrated TVC's gains
+/// (configs/paper_calibrated.toml) in place of its own. A part that cannot be computed on
+/// it (a swept specimen the calibrated loop does not hold stable, a run that stops) leaves
+/// its failure, and the rest of the report stands.
+struct CalibratedSection {
+  std::string source = "configs/paper_calibrated.toml";
+  std::string failure;  // the model summary, Section 4 or Sections 3-5 could not be computed
+  ModelSummary model;
+  bool has_section2 = false;
+  std::string section2_failure;
+  Section2 section2;
+  TimeSection section4;
+  CompensationSection compensation;
+};
+/// The configuration with the calibrated gains.
+[[nodiscard]] Config with_calibrated_tvc(const Config& base);
+[[nodiscard]] CalibratedSection compute_calibrated_section(const Config& base);
+
 /// Everything `shakearray paper` reports.
 struct Paper {
   ModelSummary model;
@@ -250,9 +274,10 @@ struct Paper {
   TimeSection section4;
   bool has_compensation = false;  // needs a lumped specimen
   CompensationSection compensation;
-  OnlineSection online;  // with the compensation sections
-  LabSection lab;        // with the compensation sections
-  TunedTvcSection tuned_tvc;  // with the compensation sections
+  OnlineSection online;          // with the compensation sections
+  LabSection lab;                // with the compensation sections
+  TunedTvcSection tuned_tvc;     // with the compensation sections
+  CalibratedSection calibrated;  // with the compensation sections
 };
 
 /// Refuses (std::invalid_argument) fewer than two tables, a preset compensator or a plant

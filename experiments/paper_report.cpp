@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <numbers>
 
 #include "shakearray/experiments/figures.hpp"
@@ -30,6 +31,40 @@ std::string trend(const std::vector<double>& y) {
     down = down && y[i] < y[i - 1];
   }
   return up ? "increases" : down ? "decreases" : "is not monotonic";
+}
+
+// The paper's six Section 2 findings, each against a computed Section 2.
+struct Finding {
+  std::string claim, ours;
+  bool agrees = false;
+};
+std::vector<Finding> section2_findings(const Section2& s2) {
+  std::vector<Finding> out;
+  for (const Sweep& s : s2.sweeps) {
+    std::vector<double> distortion, h12;
+    for (const SweepCurve& c : s.curves) {
+      distortion.push_back(c.features.h11_distortion_db());
+      h12.push_back(c.features.h12_peak.db);
+    }
+    const std::string want = s.id != "damping" ? "increases" : "decreases";
+    const std::string t11 = trend(distortion), t12 = trend(h12);
+    // Monotonic: its ends; else every value (a missing peak or notch as "none").
+    auto values = [&](const std::vector<double>& y, const std::string& t) {
+      if (t != "is not monotonic") return num(y.front()) + " to " + num(y.back()) + " dB";
+      std::string v;
+      for (std::size_t i = 0; i < y.size(); ++i)
+        v += (i ? ", " : "") + (std::isfinite(y[i]) ? num(y[i]) + " dB" : std::string("none")) + " at " +
+             value_label(s, s.curves[i].value);
+      return v;
+    };
+    out.push_back(
+        {"the interaction on H11 " + want + " with " + s.quantity + " (Figure " + std::to_string(s.figure_h11) + ")",
+         "peak - notch " + t11 + ": " + values(distortion, t11), t11 == want});
+    out.push_back(
+        {"the interaction on H12 " + want + " with " + s.quantity + " (Figure " + std::to_string(s.figure_h12) + ")",
+         "H12 peak " + t12 + ": " + values(h12, t12), t12 == want});
+  }
+  return out;
 }
 
 void bode_pair(const StagedOutput& out, const std::string& csv, const std::vector<Curve>& curves, int fig11, int fig12,
@@ -186,22 +221,8 @@ std::string write_section2(const Section2& s2, const StagedOutput& out, bool plo
   std::string summary =
       "### The paper's Section 2 findings against ours\n\n"
       "| paper (Section 2) | ours | agrees |\n|---|---|---|\n";
-  for (const Sweep& s : s2.sweeps) {
-    std::vector<double> distortion, h12;
-    for (const SweepCurve& c : s.curves) {
-      distortion.push_back(c.features.h11_distortion_db());
-      h12.push_back(c.features.h12_peak.db);
-    }
-    const bool grows = s.id != "damping";
-    const std::string want = grows ? "increases" : "decreases";
-    const std::string t11 = trend(distortion), t12 = trend(h12);
-    summary += "| the interaction on H11 " + want + " with " + s.quantity + " (Figure " + std::to_string(s.figure_h11) +
-               ") | peak - notch " + t11 + ": " + num(distortion.front()) + " to " + num(distortion.back()) + " dB | " +
-               (t11 == want ? "yes" : "**no**") + " |\n";
-    summary += "| the interaction on H12 " + want + " with " + s.quantity + " (Figure " + std::to_string(s.figure_h12) +
-               ") | H12 peak " + t12 + ": " + num(h12.front()) + " to " + num(h12.back()) + " dB | " +
-               (t12 == want ? "yes" : "**no**") + " |\n";
-  }
+  for (const Finding& f : section2_findings(s2))
+    summary += "| " + f.claim + " | " + f.ours + " | " + (f.agrees ? "yes" : "**no**") + " |\n";
   md += summary + "\n";
   for (const Sweep& s : s2.sweeps) {
     std::vector<ComplexColumn> cols{{"bare_H11", s2.bare_h11}};
@@ -398,8 +419,9 @@ std::string write_fit_built(const FitBuiltSection& fb, const Headline& h, const 
       "row in the digital loop (Simulator::digital_frf: the hold, the delay and FFC's Tustin discretization "
       "exactly), and then moves one thing at a time to show what limits it. The last column is the inverse's "
       "gain at 1 kHz over the plain realization's, the price in sensor noise.\n\n";
-  md += "| realization | H12 at f_p | H12 peak (0.4-50 Hz) | H11 peak | H11 notch | gain at 1 kHz |\n"
-        "|---|---|---|---|---|---|\n";
+  md +=
+      "| realization | H12 at f_p | H12 peak (0.4-50 Hz) | H11 peak | H11 notch | gain at 1 kHz |\n"
+      "|---|---|---|---|---|---|\n";
   for (const RealizationRow& r : fb.ladder) {
     if (!r.stable) {
       md += "| " + r.label + " | unstable: " + r.note + " | | | | |\n";
@@ -421,7 +443,7 @@ std::string write_fit_built(const FitBuiltSection& fb, const Headline& h, const 
 }
 
 std::string write_compensation_section(const CompensationSection& cs, const TimeSection& tvc, const StagedOutput& out,
-                                       bool plots) {
+                                       bool plots, const Headline* calibrated) {
   const std::vector<double>& f = cs.f_hz;
   const double fp = cs.fp_hz;
   const Headline& h = cs.headline;
@@ -539,14 +561,20 @@ std::string write_compensation_section(const CompensationSection& cs, const Time
   write_curves(out, "section5_baselines.csv", f, cs.baselines.curves);
   if (plots)
     bode_pair(out, "section5_baselines.csv", cs.baselines.curves, 21, 22, "FFC and the three baselines", "baselines");
-  const std::vector<std::pair<std::string, const SimulationRun*>> runs{
-      {"TVC, no specimen", &tvc.bare}, {"TVC, with specimen", &tvc.with_specimen},
-      {"TVC + FFC", &cs.run("ffc")},   {"TVC + FFC fit-built", &cs.run("ffc_fit")}, {"TVC + RFC", &cs.run("rfc")},
-      {"TVC + DOB", &cs.run("dob")},   {"TVC + adaptive notch", &cs.run("notch")}};
+  const std::vector<std::pair<std::string, const SimulationRun*>> runs{{"TVC, no specimen", &tvc.bare},
+                                                                       {"TVC, with specimen", &tvc.with_specimen},
+                                                                       {"TVC + FFC", &cs.run("ffc")},
+                                                                       {"TVC + FFC fit-built", &cs.run("ffc_fit")},
+                                                                       {"TVC + RFC", &cs.run("rfc")},
+                                                                       {"TVC + DOB", &cs.run("dob")},
+                                                                       {"TVC + adaptive notch", &cs.run("notch")}};
 
   // Headline numbers.
   md += "### The paper's headline numbers and ours\n\n";
-  md += "In short (this table is also README.md's, and a test holds the two equal):\n\n" + headline_markdown(h) + "\n";
+  md += std::string("In short (this table is also README.md's, and a test holds the two equal)") +
+        (calibrated ? "; the calibrated TVC's column is explained in \"The paper at its own interaction level\" below"
+                    : "") +
+        ":\n\n" + headline_markdown(h, calibrated) + "\n";
   md += "| quantity | paper | ours | why they differ |\n|---|---|---|---|\n";
   md += "| H12 at the specimen frequency under TVC | 7 dB | " + num(h.h12_tvc_at_fp_db) + " dB at " + num(fp, "%g") +
         " Hz (peak " + cell(h.h12_tvc_peak) +
@@ -621,7 +649,8 @@ std::string online_rows(const OnlineDemo& d, double window_s, const std::string&
           (c.report.status == RunStatus::kOk && c.metrics.tables.size() > 1
                ? num(c.metrics.tables[1].acceleration.nrms_error_percent, "%.1f") + " %"
                : std::string("-")) +
-          " | " + (std::isfinite(est) ? num(est, "%.4g") + " " + unit + " (truth " + num(truth_after, "%.4g") + ")" : "-") +
+          " | " +
+          (std::isfinite(est) ? num(est, "%.4g") + " " + unit + " (truth " + num(truth_after, "%.4g") + ")" : "-") +
           " |\n";
   }
   return md;
@@ -646,19 +675,20 @@ std::string write_online_section(const OnlineSection& os, const StagedOutput& ou
       " s of the El Centro run (Simulator::change_plant_at). H12 is measured as a lab would measure it during the "
       "test: seeded noise (" +
       num(os.oil_how.noise_rms_m_s2, "%g") + " m/s^2 RMS, " + num(os.oil_how.noise_lo_hz, "%g") + "-" +
-      num(os.oil_how.noise_hi_hz, "%g") +
-      " Hz) is added to table 1's reference, and a two-input H1 estimate over " + num(os.oil_how.window_s, "%g") +
+      num(os.oil_how.noise_hi_hz, "%g") + " Hz) is added to table 1's reference, and a two-input H1 estimate over " +
+      num(os.oil_how.window_s, "%g") +
       " s windows goes from that noise to table 2's acceleration, with El Centro as the second input. Its peak over "
       "f_p/2 to 2 f_p is plotted per window. Windows this short smear the specimen's narrow peak, so the values read "
       "a few dB below digital_frf's; compare the cases with each other. Table 2 (El Centro alone) gives the tracking "
       "error J2.\n\n";
-  md += "| case | run | H12 peak before the change | H12 peak after it (from the second window on) | J2, table 2 | "
-        "final estimate |\n"
-        "|---|---|---|---|---|---|\n";
+  md +=
+      "| case | run | H12 peak before the change | H12 peak after it (from the second window on) | J2, table 2 | "
+      "final estimate |\n"
+      "|---|---|---|---|---|---|\n";
   md += online_rows(os.oil, os.oil_how.window_s, "table1.bulk_modulus_pa", os.beta_after_pa, "Pa");
   md += online_rows(os.damage, os.damage_how.window_s, "specimen.stiffness_n_per_m", os.k_after_n_per_m, "N/m");
-  md += "\nThe changes: " + os.oil.change.front() + " (the oil's bulk modulus 30 % down), and " +
-        os.damage.change[0] + ", " + os.damage.change[1] +
+  md += "\nThe changes: " + os.oil.change.front() + " (the oil's bulk modulus 30 % down), and " + os.damage.change[0] +
+        ", " + os.damage.change[1] +
         " (the specimen's stiffness 30 % down, its damping unchanged). The fixed RFC's model is then 43 % too stiff, "
         "and its loop goes unstable (the run stops where a table passes 100 m). J2 covers the whole run, the "
         "adaptation after the change included (its transient shows in the window after the change), and under TVC "
@@ -730,26 +760,42 @@ std::string write_online_section(const OnlineSection& os, const StagedOutput& ou
   return md;
 }
 
-std::string headline_markdown(const Headline& h) {
-  std::string md = "| quantity | paper | ours |\n|---|---|---|\n";
-  md += "| H12 at f_p (" + num(h.fp_hz, "%g") + " Hz), TVC | 7 dB | " + num(h.h12_tvc_at_fp_db, "%.1f") + " dB (peak " +
-        num(h.h12_tvc_peak.db, "%.1f") + " dB at " + num(h.h12_tvc_peak.f_hz, "%.1f") + " Hz) |\n";
-  md += "| H12 at f_p, TVC + FFC | -40 dB | " + num(h.h12_ffc_at_fp_db, "%.1f") + " dB realized, " +
-        num(h.h12_ideal_at_fp_db, "%.1f") + " dB with the ideal inverse; a narrow peak of " +
-        num(h.h12_ffc_peak.db, "%.1f") + " dB at " + num(h.h12_ffc_peak.f_hz, "%.1f") +
-        " Hz remains, while H12 falls by " + num(h.h12_drop_5hz_db, "%.0f") + " dB at 5 Hz, " +
-        num(h.h12_drop_2hz_db, "%.0f") + " dB at 2 Hz and " + num(h.h12_drop_0p1hz_db, "%.0f") + " dB at 0.1 Hz |\n";
-  md += "| H12 at f_p, TVC + FFC fit-built (identified model, sensor-aware; digital loop at " +
-        num(h.fit_sample_rate_hz, "%g") + " Hz) | -40 dB | " + num(h.h12_fit_at_fp_db, "%.1f") + " dB, H11 within " +
-        num(h.h11_fit_worst_db, "%.1f") + " dB over f_p/2 to 2 f_p; H12 peak " + num(h.h12_fit_gamma15_peak_db, "%.1f") +
-        " dB at gamma = 15 % (paper: -12 dB) |\n";
-  md += "| H12 peak at gamma = 15 % | -12 dB | " + num(h.h12_gamma15_peak.db, "%.1f") + " dB |\n";
-  md += "| H11 with alpha or gamma up to 15 % | within 3 dB | within " +
-        num(std::max(h.h11_worst_alpha_db, h.h11_worst_gamma_db), "%.1f") + " dB |\n";
-  md += "| bandwidth lost per 5 % of gamma | about 3 Hz | " + num(h.bandwidth_lost_per_5pct_hz(), "%.1f") + " Hz |\n";
-  md += "| El Centro, table 1 NRMS error (J2) | (figures only) | TVC " + num(h.j2_tvc_pct, "%.1f") + " %, TVC + FFC " +
-        num(h.j2_ffc_pct, "%.1f") + " %, fit-built " + num(h.j2_fit_pct, "%.1f") + " %, bare table " +
-        num(h.j2_bare_pct, "%.1f") + " % |\n";
+std::string headline_markdown(const Headline& designed, const Headline* calibrated) {
+  std::string md = calibrated ? "| quantity | paper | ours, designed TVC | ours, calibrated TVC |\n|---|---|---|---|\n"
+                              : "| quantity | paper | ours |\n|---|---|---|\n";
+  auto row = [&](const std::string& quantity, const std::string& paper, const auto& cell_of) {
+    md += "| " + quantity + " | " + paper + " | " + cell_of(designed) +
+          (calibrated ? " | " + cell_of(*calibrated) : "") + " |\n";
+  };
+  row("H12 at f_p (" + num(designed.fp_hz, "%g") + " Hz), TVC", "7 dB", [](const Headline& h) {
+    return num(h.h12_tvc_at_fp_db, "%.1f") + " dB (peak " + num(h.h12_tvc_peak.db, "%.1f") + " dB at " +
+           num(h.h12_tvc_peak.f_hz, "%.1f") + " Hz)";
+  });
+  row("H12 at f_p, TVC + FFC", "-40 dB", [](const Headline& h) {
+    return num(h.h12_ffc_at_fp_db, "%.1f") + " dB realized, " + num(h.h12_ideal_at_fp_db, "%.1f") +
+           " dB with the ideal inverse; a narrow peak of " + num(h.h12_ffc_peak.db, "%.1f") + " dB at " +
+           num(h.h12_ffc_peak.f_hz, "%.1f") + " Hz remains, while H12 falls by " + num(h.h12_drop_5hz_db, "%.0f") +
+           " dB at 5 Hz, " + num(h.h12_drop_2hz_db, "%.0f") + " dB at 2 Hz and " + num(h.h12_drop_0p1hz_db, "%.0f") +
+           " dB at 0.1 Hz";
+  });
+  row("H12 at f_p, TVC + FFC fit-built (identified model, sensor-aware; digital loop at " +
+          num(designed.fit_sample_rate_hz, "%g") + " Hz)",
+      "-40 dB", [](const Headline& h) {
+        return num(h.h12_fit_at_fp_db, "%.1f") + " dB, H11 within " + num(h.h11_fit_worst_db, "%.1f") +
+               " dB over f_p/2 to 2 f_p; H12 peak " + num(h.h12_fit_gamma15_peak_db, "%.1f") +
+               " dB at gamma = 15 % (paper: -12 dB)";
+      });
+  row("H12 peak at gamma = 15 %", "-12 dB",
+      [](const Headline& h) { return num(h.h12_gamma15_peak.db, "%.1f") + " dB"; });
+  row("H11 with alpha or gamma up to 15 %", "within 3 dB", [](const Headline& h) {
+    return "within " + num(std::max(h.h11_worst_alpha_db, h.h11_worst_gamma_db), "%.1f") + " dB";
+  });
+  row("bandwidth lost per 5 % of gamma", "about 3 Hz",
+      [](const Headline& h) { return num(h.bandwidth_lost_per_5pct_hz(), "%.1f") + " Hz"; });
+  row("El Centro, table 1 NRMS error (J2)", "(figures only)", [](const Headline& h) {
+    return "TVC " + num(h.j2_tvc_pct, "%.1f") + " %, TVC + FFC " + num(h.j2_ffc_pct, "%.1f") + " %, fit-built " +
+           num(h.j2_fit_pct, "%.1f") + " %, bare table " + num(h.j2_bare_pct, "%.1f") + " %";
+  });
   return md;
 }
 
@@ -771,16 +817,20 @@ double median_band_coherence(const IterateRun& r) {
 
 std::string write_tuned_tvc_section(const TunedTvcSection& t) {
   std::string md = "## What a tuned TVC would change\n\n";
-  if (!t.failure.empty()) return md + "Not computed: the configuration's [tune] section was refused (" + t.failure + ").\n\n";
-  md += "The paper gives no TVC gains; ours are designed by pole placement (The model). `shakearray tune` with the "
-        "configuration's [tune] section (objective " + t.objective + ", " + t.algorithm + ", " +
-        std::to_string(t.evaluations) + " evaluations in " + num(t.seconds, "%.2f") + " s, stopped: " + t.stopped +
-        (t.feasible ? "" : ", **no feasible point**") + ") moves";
+  if (!t.failure.empty())
+    return md + "Not computed: the configuration's [tune] section was refused (" + t.failure + ").\n\n";
+  md +=
+      "The paper gives no TVC gains; ours are designed by pole placement (The model). `shakearray tune` with the "
+      "configuration's [tune] section (objective " +
+      t.objective + ", " + t.algorithm + ", " + std::to_string(t.evaluations) + " evaluations in " +
+      num(t.seconds, "%.2f") + " s, stopped: " + t.stopped + (t.feasible ? "" : ", **no feasible point**") + ") moves";
   for (std::size_t i = 0; i < t.parameters.size(); ++i)
     md += std::string(i ? "," : "") + " " + t.parameters[i].name + " from " + num(t.x_initial[i], "%.4g") + " to " +
-          num(t.x[i], "%.4g") + (t.parameters[i].unit.empty() || t.parameters[i].unit == "1" ? "" : " " + t.parameters[i].unit);
-  md += ". The headline's numbers at both (computed as in the headline table; the designed TVC stays the report's "
-        "default):\n\n| | designed TVC | tuned TVC |\n|---|---|---|\n";
+          num(t.x[i], "%.4g") +
+          (t.parameters[i].unit.empty() || t.parameters[i].unit == "1" ? "" : " " + t.parameters[i].unit);
+  md +=
+      ". The headline's numbers at both (computed as in the headline table; the designed TVC stays the report's "
+      "default):\n\n| | designed TVC | tuned TVC |\n|---|---|---|\n";
   const TunedTvcRow &a = t.designed, &b = t.tuned;
   auto row = [&](const std::string& name, double x, double y, const char* unit, const char* fmt) {
     md += "| " + name + " | " + num(x, fmt) + unit + " | " + num(y, fmt) + unit + " |\n";
@@ -792,9 +842,10 @@ std::string write_tuned_tvc_section(const TunedTvcSection& t) {
   row("least damping ratio of the loop", a.least_damping_ratio, b.least_damping_ratio, "", "%.3f");
   row("El Centro J2 table 1, TVC", a.j2_tvc_pct, b.j2_tvc_pct, " %", "%.2f");
   row("El Centro J2 table 1, TVC + FFC", a.j2_ffc_pct, b.j2_ffc_pct, " %", "%.2f");
-  md += "\nFlatness of the bare table is what this tuning asks for; the interaction under TVC, and what FFC removes "
-        "of it, follow from the gains it settles on. `shakearray tune` writes the same search with its validation "
-        "on held-out records and specimens, its convergence and before/after figures.\n\n";
+  md +=
+      "\nFlatness of the bare table is what this tuning asks for; the interaction under TVC, and what FFC removes "
+      "of it, follow from the gains it settles on. `shakearray tune` writes the same search with its validation "
+      "on held-out records and specimens, its convergence and before/after figures.\n\n";
   return md;
 }
 
@@ -807,17 +858,20 @@ std::string write_lab_section(const LabSection& lab, const StagedOutput& out, bo
       "FRF: offline drive iteration (time waveform replication) and online adaptive inverse control. On a table array "
       "the FRF is an N x N matrix whose off-diagonal terms are the specimen's interaction; iterating on the full "
       "matrix corrects the interaction with no model of it. Here the matrix is measured as a lab measures it "
-      "(iterate/, experiments/iterate_run.hpp): every table driven at once by its own seeded noise at the test's RMS ("
-      + num(it.identification_rms_m_s2, "%.3g") + " m/s^2), " + num(s.identification_s, "%g") +
+      "(iterate/, experiments/iterate_run.hpp): every table driven at once by its own seeded noise at the test's RMS "
+      "(" +
+      num(it.identification_rms_m_s2, "%.3g") + " m/s^2), " + num(s.identification_s, "%g") +
       " s with sensor noise, the H1 estimate of the 2 x 2 matrix from the drives to the measured accelerations "
-      "(the sensor's calibrated dynamics divided out). Then d1 = H^+ r and d(k+1) = d(k) + " + num(s.beta, "%g") +
-      " H^+ (r - y(k)) in " + num(s.band_lo_hz, "%g") + "-" + num(s.band_hi_hz, "%g") +
-      " Hz, each run a full time-view run; it stops at " + num(s.target_nrms_pct, "%g") +
-      " % measured error, after " + std::to_string(s.max_iterations) +
+      "(the sensor's calibrated dynamics divided out). Then d1 = H^+ r and d(k+1) = d(k) + " +
+      num(s.beta, "%g") + " H^+ (r - y(k)) in " + num(s.band_lo_hz, "%g") + "-" + num(s.band_hi_hz, "%g") +
+      " Hz, each run a full time-view run; it stops at " + num(s.target_nrms_pct, "%g") + " % measured error, after " +
+      std::to_string(s.max_iterations) +
       " corrected runs, or when the error grows. The worst condition number of the measured matrix in the band is " +
       num(it.conditioning.worst, "%.3g") + " (at " + num(it.conditioning.at_hz, "%.3g") +
       " Hz, the specimen mode). J2 is of the true table motion against El Centro's reference.\n\n";
-  md += "| case | run | J2 table 1 | J2 table 2 | J3 worst | J1 table 1 | sync | peak drive |\n|---|---|---|---|---|---|---|---|\n";
+  md +=
+      "| case | run | J2 table 1 | J2 table 2 | J3 worst | J1 table 1 | sync | peak drive "
+      "|\n|---|---|---|---|---|---|---|---|\n";
   for (std::size_t i = 0; i < lab.rows.size(); ++i) {
     const LabRow& r = lab.rows[i];
     double j3 = 0.0, drive = 0.0;
@@ -840,7 +894,8 @@ std::string write_lab_section(const LabSection& lab, const StagedOutput& out, bo
   const LabRow& next = lab.rows[second];
   if (next.worst_j2_pct() <= 1.1 * best.worst_j2_pct())
     md += "\n**" + best.label + "** and **" + next.label + "** track best, alike (worst J2 " +
-          num(best.worst_j2_pct(), "%.2f") + " % and " + num(next.worst_j2_pct(), "%.2f") + " %, a difference within "
+          num(best.worst_j2_pct(), "%.2f") + " % and " + num(next.worst_j2_pct(), "%.2f") +
+          " %, a difference within "
           "the iteration's stopping tolerance), against ";
   else
     md += "\n**" + best.label + "** tracks best: worst J2 " + num(best.worst_j2_pct(), "%.2f") + " % against ";
@@ -852,26 +907,28 @@ std::string write_lab_section(const LabSection& lab, const StagedOutput& out, bo
         "this test's level: " +
         num(lab.rows[5].worst_j2_pct(), "%.2f") + " % under TVC against " + num(lab.rows[0].worst_j2_pct(), "%.2f") +
         " %) and the matrix measured at a tenth of the test's level (" +
-        num(lab.low_level.identification_rms_m_s2, "%.3g") +
-        " m/s^2), the full iteration reaches " + num(lab.rows[6].worst_j2_pct(), "%.2f") + " % in " +
-        std::to_string(lab.rows[6].run) +
+        num(lab.low_level.identification_rms_m_s2, "%.3g") + " m/s^2), the full iteration reaches " +
+        num(lab.rows[6].worst_j2_pct(), "%.2f") + " % in " + std::to_string(lab.rows[6].run) +
         " runs. Most of the gap to the full-level " + num(worst_best_j2(lab.tvc), "%.2f") +
         " % is the level, not the valve: the linear valve with the same low-level matrix reaches " +
         num(worst_best_j2(lab.low_level_linear), "%.2f") +
         " %. At that level the sensor noise is 20 dB closer to the identification signal: the median coherence in the "
-        "band falls from " + num(median_band_coherence(lab.tvc), "%.3f") + " to " + num(median_band_coherence(lab.low_level), "%.3f") +
+        "band falls from " +
+        num(median_band_coherence(lab.tvc), "%.3f") + " to " + num(median_band_coherence(lab.low_level), "%.3f") +
         ", and " + std::to_string(lab.low_level.conditioning.truncated_bins) + " of " +
         std::to_string(lab.low_level.conditioning.band_bins) + " bins fall below the threshold and are left out. ";
   if (it.noisy_replay) {
     const double w = worst_acceleration_nrms_percent(*it.noisy_replay);
-    md += "These test runs have no sensor noise, as every other run in this report; the full iteration's drive played "
-          "with it gives " +
-          num(w, "%.2f") +
-          " %: the tables' own response to the noise fed back through TVC, which no drive removes, sets that floor. ";
+    md +=
+        "These test runs have no sensor noise, as every other run in this report; the full iteration's drive played "
+        "with it gives " +
+        num(w, "%.2f") +
+        " %: the tables' own response to the noise fed back through TVC, which no drive removes, sets that floor. ";
   }
-  md += "The online inverse adapts a FIR filter per table pair during the run (modified filtered-x LMS, "
-        "compensators/aic.hpp) with no measured matrix; it learns within a pass and keeps learning over passes that "
-        "start from the weights the last one left.\n\n";
+  md +=
+      "The online inverse adapts a FIR filter per table pair during the run (modified filtered-x LMS, "
+      "compensators/aic.hpp) with no measured matrix; it learns within a pass and keeps learning over passes that "
+      "start from the weights the last one left.\n\n";
   if (plots) {
     std::vector<std::string> names{"run"};
     std::vector<std::vector<double>> cols(1);
@@ -908,9 +965,172 @@ std::string write_lab_section(const LabSection& lab, const StagedOutput& out, bo
   std::filesystem::create_directories(dir);
   write_iterate_outputs(it, dir, plots);
   write_drive_csv(dir / "drive.csv", it.result.best_drive, it.fs_hz);
-  md += "The full iteration's report, with its drive and response per run and the measured matrix's magnitude and "
-        "coherence, is in [iterate/report.md](iterate/report.md); its drive is `iterate/drive.csv` (`shakearray "
-        "simulate --set simulate.drive=...` plays it back).\n\n";
+  md +=
+      "The full iteration's report, with its drive and response per run and the measured matrix's magnitude and "
+      "coherence, is in [iterate/report.md](iterate/report.md); its drive is `iterate/drive.csv` (`shakearray "
+      "simulate --set simulate.drive=...` plays it back).\n\n";
+  return md;
+}
+
+namespace {
+
+// A claim of the paper's Sections 3-5 and whether ours meets it at one TVC.
+struct Claim {
+  std::string what, paper;
+  std::function<double(const Headline&)> value;
+  std::function<bool(double)> holds;
+  const char* unit;
+};
+
+}  // namespace
+
+std::string write_calibrated_section(const CalibratedSection& cal, const Paper& designed, const StagedOutput& out,
+                                     bool plots) {
+  std::string md = "## The paper at its own interaction level: the calibrated TVC\n\n";
+  if (!cal.failure.empty())
+    return md + "Not computed: with the calibrated TVC (" + cal.source + ") on this configuration, " + cal.failure +
+           ".\n\n";
+  const ModelSummary &a = designed.model, &b = cal.model;
+  const CompensationSection& cs = cal.compensation;
+  const Headline &hd = designed.compensation.headline, &hc = cs.headline;
+  md +=
+      "The paper gives no TVC gains, and how strongly the specimen interacts with the tables depends on them. Ours "
+      "hold the tables stiffly: H12 peaks at " +
+      num(a.section4_tvc.h12_peak.db) +
+      " dB where the paper's Figure 12 shows 7 dB, so every FFC number above is at a milder interaction than the "
+      "paper's. The calibrated TVC (`" +
+      cal.source +
+      "`) puts it at the paper's level. Its six gains come from `shakearray tune --config "
+      "configs/paper_calibration.toml`: the match objective with the target H12 peak = 7 dB (Figure 12), a little "
+      "of the flat objective, the bare table within +-3 dB over 0.4-50 Hz, the least damping ratio of the loop with "
+      "the specimen at least 0.015, and margins of 6 dB and 30 degrees at each valve; that file and the preset give "
+      "the provenance of every number. Everything else, the specimen included, is this configuration's.\n\n";
+  md +=
+      "| gain | designed reference (G_3) | designed feedback (G_4) | calibrated reference | calibrated feedback |\n"
+      "|---|---|---|---|---|\n";
+  const TvcGains &g = a.model.tvc, &k = b.model.tvc;
+  md += "| acceleration [s^2/m] | " + num(g.ka_ref_s2_per_m, "%.5g") + " | " + num(g.ka_fb_s2_per_m, "%.5g") + " | " +
+        num(k.ka_ref_s2_per_m, "%.5g") + " | " + num(k.ka_fb_s2_per_m, "%.5g") + " |\n";
+  md += "| velocity [s/m] | " + num(g.kv_ref_s_per_m, "%.5g") + " | " + num(g.kv_fb_s_per_m, "%.5g") + " | " +
+        num(k.kv_ref_s_per_m, "%.5g") + " | " + num(k.kv_fb_s_per_m, "%.5g") + " |\n";
+  md += "| displacement [1/m] | " + num(g.kd_ref_per_m, "%.5g") + " | " + num(g.kd_fb_per_m, "%.5g") + " | " +
+        num(k.kd_ref_per_m, "%.5g") + " | " + num(k.kd_fb_per_m, "%.5g") + " |\n\n";
+  auto shape = [](const CurveFeatures& f) { return cell(f.h11_peak) + " / " + cell(f.h11_notch); };
+  md +=
+      "The calibration's targets (features as in Section 2; the loop with the specimen, TVC alone):\n\n"
+      "| target | paper | designed TVC | calibrated TVC |\n|---|---|---|---|\n";
+  md += "| H12 peak (0.4-50 Hz) | 7 dB at the specimen frequency (Figure 12) | " + cell(a.section4_tvc.h12_peak) +
+        " | " + cell(b.section4_tvc.h12_peak) + " |\n";
+  md += "| \\|H12\\| at f_p = " + num(hc.fp_hz, "%g") + " Hz | (the same 7 dB, read at f_p) | " +
+        num(hd.h12_tvc_at_fp_db) + " dB | " + num(hc.h12_tvc_at_fp_db) + " dB |\n";
+  md += "| H11 peak / notch | a peak-notch at the specimen frequency (Figure 11) | " + shape(a.section4_tvc) + " | " +
+        shape(b.section4_tvc) + " |\n";
+  md += "| bare table \\|H11\\|, 0.4-50 Hz | (ours: within +-3 dB) | " + num(a.bare_h11_min_db) + " to " +
+        num(a.bare_h11_max_db) + " dB | " + num(b.bare_h11_min_db) + " to " + num(b.bare_h11_max_db) + " dB |\n";
+  md += "| least damping ratio, loop with the specimen | | " +
+        num(tune::least_damping(build_closed_loop(a.model).loop_poles).least_ratio, "%.4f") + " | " +
+        num(tune::least_damping(build_closed_loop(b.model).loop_poles).least_ratio, "%.4f") +
+        (b.bare_stable ? "" : " (bare loop unstable)") + " |\n\n";
+  md +=
+      "The peak lands at the coupled mode, a little below f_p, and not at f_p itself: there the resonating "
+      "specimen holds table 1 (H11's notch) and |H12| stays well below its peak. The calibration's own search, "
+      "asked to maximize |H12(f_p)| under the same constraints, reaches about -4.8 dB (configs/paper_calibration.toml "
+      "says how to rerun it). So the paper's \"7 dB at the natural frequency\" is read here as the peak next to "
+      "it.\n\n";
+
+  // Figures 11-12 at the calibrated TVC.
+  const std::vector<Curve> curves = cs.ffc.pick({"bare", "tvc", "ffc", "ideal", "fit"});
+  write_curves(out, "calibrated_ffc.csv", cs.f_hz, curves);
+  if (plots) {
+    for (const bool is11 : {true, false}) {
+      BodeFigure fig = paper_bode(out.file("calibrated_ffc.csv"),
+                                  out.file(is11 ? "fig11_calibrated_H11.png" : "fig12_calibrated_H12.png"),
+                                  std::string("Figure ") + (is11 ? "11" : "12") +
+                                      " at the calibrated TVC: TVC against TVC + FFC" + (is11 ? ", H11" : ", H12"),
+                                  is11, -100.0);
+      for (const Curve& c : curves)
+        if (c.stable && (is11 || c.has_h12)) fig.curves.push_back({c.id + (is11 ? "_H11" : "_H12"), c.label});
+      draw_bode(fig);
+    }
+    md +=
+        "![Figure 11, calibrated TVC](fig11_calibrated_H11.png)\n\n![Figure 12, calibrated "
+        "TVC](fig12_calibrated_H12.png)\n\n";
+  }
+  md += "At the calibrated TVC (data in `calibrated_ffc.csv`):\n\n" + curve_table(curves, cs.f_hz, cs.fp_hz);
+
+  // The claims, side by side.
+  const std::vector<Claim> claims{
+      {"H12 at f_p under TVC + FFC, fit-built (digital loop)", "-40 dB",
+       [](const Headline& h) { return h.h12_fit_at_fp_db; }, [](double v) { return v <= -37.0; }, " dB"},
+      {"H12 at f_p under TVC + FFC, realized as the paper states it", "-40 dB",
+       [](const Headline& h) { return h.h12_ffc_at_fp_db; }, [](double v) { return v <= -37.0; }, " dB"},
+      {"H12 at f_p under TVC + FFC, ideal inverse", "-40 dB", [](const Headline& h) { return h.h12_ideal_at_fp_db; },
+       [](double v) { return v <= -37.0; }, " dB"},
+      {"H12 peak at gamma = 15 %, fit-built", "-12 dB", [](const Headline& h) { return h.h12_fit_gamma15_peak_db; },
+       [](double v) { return v <= -9.0; }, " dB"},
+      {"H12 peak at gamma = 15 %, realized", "-12 dB", [](const Headline& h) { return h.h12_gamma15_peak.db; },
+       [](double v) { return v <= -9.0; }, " dB"},
+      {"H11 with alpha or gamma up to 15 %", "within 3 dB",
+       [](const Headline& h) { return std::max(h.h11_worst_alpha_db, h.h11_worst_gamma_db); },
+       [](double v) { return v <= 3.0; }, " dB"},
+      {"bandwidth lost per 5 % of gamma", "about 3 Hz",
+       [](const Headline& h) { return h.bandwidth_lost_per_5pct_hz(); },
+       [](double v) { return std::abs(v - 3.0) <= 1.0; }, " Hz"},
+  };
+  md +=
+      "Each claim of Sections 3-5 at both TVCs. A claim *holds* here when ours is within 3 dB of the paper's level "
+      "or better (-37 dB for its -40 dB, -9 dB for its -12 dB, 3 dB for its 3 dB) or, for the bandwidth, within 1 Hz "
+      "of its 3 Hz:\n\n| claim | paper | designed TVC | calibrated TVC |\n|---|---|---|---|\n";
+  std::vector<std::string> both, neither, tvc_dependent;
+  for (const Claim& c : claims) {
+    const double x = c.value(hd), y = c.value(hc);
+    const bool hx = c.holds(x), hy = c.holds(y);
+    md += "| " + c.what + " | " + c.paper + " | " + num(x, "%.1f") + c.unit + (hx ? " (holds)" : "") + " | " +
+          num(y, "%.1f") + c.unit + (hy ? " (holds)" : "") + " |\n";
+    (hx && hy ? both : !hx && !hy ? neither : tvc_dependent).push_back(c.what);
+  }
+  md += "| El Centro J2, table 1: TVC / TVC + FFC / fit-built / bare table | (figures only) | " +
+        num(hd.j2_tvc_pct, "%.1f") + " / " + num(hd.j2_ffc_pct, "%.1f") + " / " + num(hd.j2_fit_pct, "%.1f") + " / " +
+        num(hd.j2_bare_pct, "%.1f") + " % | " + num(hc.j2_tvc_pct, "%.1f") + " / " + num(hc.j2_ffc_pct, "%.1f") +
+        " / " + num(hc.j2_fit_pct, "%.1f") + " / " + num(hc.j2_bare_pct, "%.1f") + " % |\n\n";
+  auto list = [](const std::vector<std::string>& items) {
+    std::string t;
+    for (std::size_t i = 0; i < items.size(); ++i)
+      t += (i == 0 ? "" : i + 1 == items.size() ? " and " : ", ") + items[i];
+    return t;
+  };
+  md += "**Which claims hold at the paper's own interaction level.** ";
+  if (!both.empty()) md += "At both TVCs: " + list(both) + ". ";
+  if (!tvc_dependent.empty()) md += "Depending on the TVC (met at one of the two only): " + list(tvc_dependent) + ". ";
+  if (!neither.empty()) md += "At neither: " + list(neither) + ". ";
+  md += "Under TVC alone the calibrated loop interacts as the paper's does (H12 peak " +
+        num(hc.h12_tvc_peak.db, "%.1f") + " dB), and El Centro's J2 under TVC goes from " + num(hd.j2_tvc_pct, "%.1f") +
+        " % to " + num(hc.j2_tvc_pct, "%.1f") +
+        " %. What FFC leaves at f_p is set by the specimen's resonance with the tables barely loading it and by what "
+        "the realization leaves of its force, so FFC's H12 at f_p moves from " +
+        num(hd.h12_ffc_at_fp_db, "%.1f") + " to " + num(hc.h12_ffc_at_fp_db, "%.1f") + " dB realized and from " +
+        num(hd.h12_fit_at_fp_db, "%.1f") + " to " + num(hc.h12_fit_at_fp_db, "%.1f") +
+        " dB fit-built, while TVC's own level moved by " + num(hc.h12_tvc_peak.db - hd.h12_tvc_peak.db, "%.1f") +
+        " dB.\n\n";
+
+  // Section 2 at the calibrated TVC.
+  md += "### Section 2 at the calibrated TVC\n\n";
+  if (!cal.has_section2) {
+    md += "Not computed: " + cal.section2_failure + ".\n\n";
+  } else {
+    const std::vector<Finding> fd = section2_findings(designed.section2), fc = section2_findings(cal.section2);
+    md +=
+        "The three sweeps of Figures 3-8 again, with the calibrated gains:\n\n"
+        "| paper (Section 2) | designed TVC | calibrated TVC |\n|---|---|---|\n";
+    std::vector<std::string> broken;
+    for (std::size_t i = 0; i < fd.size() && i < fc.size(); ++i) {
+      md += "| " + fd[i].claim + " | " + fd[i].ours + (fd[i].agrees ? " (agrees)" : " (**does not**)") + " | " +
+            fc[i].ours + (fc[i].agrees ? " (agrees)" : " (**does not**)") + " |\n";
+      if (!fc[i].agrees) broken.push_back(fc[i].claim);
+    }
+    md += broken.empty() ? "\nEvery trend of Section 2 holds at the calibrated TVC too.\n\n"
+                         : "\nAt the calibrated TVC these trends do not hold: " + list(broken) + ".\n\n";
+  }
   return md;
 }
 
@@ -924,15 +1144,19 @@ void write_paper(const Paper& paper, const nlohmann::json& config_json, const St
       "Contents: the model and its TVC; Section 2 (Figures 3-8); Section 4 under TVC (Figures 10, 13, 15); "
       "Sections 3-5, force feedback compensation (Figures 11, 12, 14, 16-20), the headline numbers beside the "
       "paper's, and the three baselines; online identification; what a lab would do next (drive iteration and the "
-      "online inverse); what a tuned TVC would change.\n\n";
+      "online inverse); what a tuned TVC would change; the paper at its own interaction level (a calibrated TVC "
+      "beside the designed one).\n\n";
   md += write_model(paper.model);
   md += write_section2(paper.section2, out, plots);
   md += write_time_section(paper.section4, out, plots);
   if (paper.has_compensation) {
-    md += write_compensation_section(paper.compensation, paper.section4, out, plots);
+    const bool calibrated = paper.calibrated.failure.empty();
+    md += write_compensation_section(paper.compensation, paper.section4, out, plots,
+                                     calibrated ? &paper.calibrated.compensation.headline : nullptr);
     md += write_online_section(paper.online, out, plots);
     md += write_lab_section(paper.lab, out, plots);
     md += write_tuned_tvc_section(paper.tuned_tvc);
+    md += write_calibrated_section(paper.calibrated, paper, out, plots);
   }
   write_text(out.file("report.md"), md);
   write_text(out.file("config.json"), config_json.dump(2) + "\n");

@@ -28,6 +28,7 @@ add_executable(shakearray_tests
   test_safety.cpp
   test_suite.cpp
   test_bench_cli.cpp
+  test_paper_calibrated.cpp
   test_tune.cpp)
 target_link_libraries(shakearray_tests PRIVATE shakearray_experiments shakearray_fuzz_entries GTest::gtest_main shakearray_warnings
   PkgConfig::MATIO)

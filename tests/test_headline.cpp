@@ -1,5 +1,5 @@
 // README.md's headline table is the one `shakearray paper` computes: the test computes the
-// paper's Sections 3-5 on the built-in default and holds the README's copy (between the
+// paper's Sections 3-5 on the built-in default, designed and calibrated TVC, and holds the README's copy (between the
 // headline markers) equal to headline_markdown(), digit for digit, so that the README and
 // the report cannot drift apart.
 #include <gtest/gtest.h>
@@ -28,8 +28,10 @@ TEST(Headline, ReadmeTableIsTheOneThePaperComputes) {
   const Config config;
   const TimeSection tvc = compute_time_section(config);
   const CompensationSection cs = compute_compensation_section(config, tvc);
+  const CalibratedSection cal = compute_calibrated_section(config);
+  ASSERT_TRUE(cal.failure.empty()) << cal.failure;
   EXPECT_EQ(readme_block("<!-- headline:begin (tests/test_headline.cpp) -->\n", "<!-- headline:end -->"),
-            headline_markdown(cs.headline));
+            headline_markdown(cs.headline, &cal.compensation.headline));
 }
 
 }  // namespace
