@@ -356,15 +356,22 @@ TEST(LoopMeasures, SpecimenFeaturesAreThoseOfThePaperCurvesAndTheAnalyticMatrix)
   EXPECT_NEAR(f.h12_at_fp_db, 20.0 * std::log10(std::abs(a.h12)), 1e-6);
 }
 
-TEST(Tune, TheMatchObjectiveIsTheRmsDistanceToItsTargets) {
+// The default configuration tuning tvc.kd_fb_per_m in [4, 32] /m by the match objective
+// alone, on these features and targets.
+Config kd_match(const std::string& features, const std::string& targets) {
   Config c;
   c.set("tune.parameters=[\"tvc.kd_fb_per_m\"]");
   c.set("tune.lower=[4.0]");
   c.set("tune.upper=[32.0]");
   c.set("tune.objectives=[\"match\"]");
   c.set("tune.weights=[1.0]");
-  c.set("tune.match_features=[\"h12_peak_db\", \"h11_distortion_db\", \"h12_at_fp_db\"]");
-  c.set("tune.match_targets=[0.0, 0.0, 0.0]");
+  c.set("tune.match_features=" + features);
+  c.set("tune.match_targets=" + targets);
+  return c;
+}
+
+TEST(Tune, TheMatchObjectiveIsTheRmsDistanceToItsTargets) {
+  Config c = kd_match("[\"h12_peak_db\", \"h11_distortion_db\", \"h12_at_fp_db\"]", "[0.0, 0.0, 0.0]");
   const TuneProblem p(c);
   EXPECT_EQ(p.match_frequency_hz(), 9.0);
   const double kd = c.model().tvc.kd_fb_per_m;
@@ -387,14 +394,7 @@ TEST(Tune, TheMatchObjectiveIsTheRmsDistanceToItsTargets) {
 TEST(Tune, AMatchedPeakIsTheGainABisectionOnThePaperCurveFinds) {
   // H12's peak rises with the displacement feedback (-5.6 dB at 4 /m to +6 dB at 32 /m): the
   // gain whose peak is -1 dB, by the match objective, against bisection on compute_curve.
-  Config c;
-  c.set("tune.parameters=[\"tvc.kd_fb_per_m\"]");
-  c.set("tune.lower=[4.0]");
-  c.set("tune.upper=[32.0]");
-  c.set("tune.objectives=[\"match\"]");
-  c.set("tune.weights=[1.0]");
-  c.set("tune.match_features=[\"h12_peak_db\"]");
-  c.set("tune.match_targets=[-1.0]");
+  Config c = kd_match("[\"h12_peak_db\"]", "[-1.0]");
   c.set("tune.min_damping_ratio=0.0");
   c.set("tune.min_gain_margin_db=0.0");
   c.set("tune.min_phase_margin_deg=0.0");
