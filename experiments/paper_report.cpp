@@ -1056,7 +1056,56 @@ std::string write_calibrated_section(const CalibratedSection& cal, const Paper& 
         "![Figure 11, calibrated TVC](fig11_calibrated_H11.png)\n\n![Figure 12, calibrated "
         "TVC](fig12_calibrated_H12.png)\n\n";
   }
-  md += "At the calibrated TVC (data in `calibrated_ffc.csv`):\n\n" + curve_table(curves, cs.f_hz, cs.fp_hz);
+  md += "At the calibrated TVC (data in `calibrated_ffc.csv`):\n\n" +
+        curve_table(cs.ffc.pick({"tvc", "ffc", "ideal", "fit"}), cs.f_hz, cs.fp_hz);
+
+  // El Centro at both TVCs: table 1's achieved over reference Fourier amplitude.
+  {
+    const std::vector<std::pair<std::string, const SimulationRun*>> runs{
+        {"designed_bare", &designed.section4.bare},
+        {"designed_tvc", &designed.section4.with_specimen},
+        {"designed_ffc", &designed.compensation.run("ffc")},
+        {"designed_fit", &designed.compensation.run("ffc_fit")},
+        {"calibrated_bare", &cal.section4.bare},
+        {"calibrated_tvc", &cal.section4.with_specimen},
+        {"calibrated_ffc", &cs.run("ffc")},
+        {"calibrated_fit", &cs.run("ffc_fit")}};
+    std::vector<std::string> names{"f_hz"};
+    std::vector<std::vector<double>> cols(1);
+    for (const auto& [name, run] : runs) {
+      const TimeHistory& log = run->log;
+      const FourierAmplitude ref =
+          smoothed_fourier_amplitude(log.channel("table1.reference_acceleration_m_s2"), 1.0 / log.fs_hz, 1.0 / 6.0);
+      const FourierAmplitude acc =
+          smoothed_fourier_amplitude(log.channel("table1.acceleration_m_s2"), 1.0 / log.fs_hz, 1.0 / 6.0);
+      std::vector<double> ratio;
+      for (std::size_t i = 1; i < ref.f_hz.size() && ref.f_hz[i] <= 25.0; ++i) {
+        if (cols[0].size() < i) cols[0].push_back(ref.f_hz[i]);
+        ratio.push_back(acc.amplitude[i] / ref.amplitude[i]);
+      }
+      ratio.resize(cols[0].size(), NAN);
+      names.push_back(name + "_ratio");
+      cols.push_back(std::move(ratio));
+    }
+    write_real_csv(out.file("calibrated_fas.csv"), names, cols);
+    if (plots) {
+      LineFigure fig = spectrum_figure(
+          out, "calibrated_fas.csv", "fig16_calibrated_fas.png",
+          "El Centro at both TVCs: achieved / reference Fourier amplitude of table 1 (1/6-octave smoothed)");
+      const std::vector<std::pair<std::string, std::string>> cases{{"bare", "TVC, no specimen"},
+                                                                   {"tvc", "TVC, with specimen"},
+                                                                   {"ffc", "TVC + FFC, with specimen"},
+                                                                   {"fit", "TVC + FFC fit-built, with specimen"}};
+      for (int panel = 0; panel < 2; ++panel)
+        for (const auto& [id, label] : cases)
+          fig.series.push_back({panel, std::string(panel ? "calibrated_" : "designed_") + id + "_ratio", label});
+      fig.panel_labels = {"designed TVC: achieved / reference", "calibrated TVC: achieved / reference"};
+      draw_lines(fig);
+      md +=
+          "El Centro with the specimen at both TVCs (Figure 16's view; data in `calibrated_fas.csv`):\n\n"
+          "![El Centro at both TVCs](fig16_calibrated_fas.png)\n\n";
+    }
+  }
 
   // The claims, side by side.
   const std::vector<Claim> claims{
@@ -1078,9 +1127,10 @@ std::string write_calibrated_section(const CalibratedSection& cal, const Paper& 
        [](double v) { return std::abs(v - 3.0) <= 1.0; }, " Hz"},
   };
   md +=
-      "Each claim of Sections 3-5 at both TVCs. A claim *holds* here when ours is within 3 dB of the paper's level "
-      "or better (-37 dB for its -40 dB, -9 dB for its -12 dB, 3 dB for its 3 dB) or, for the bandwidth, within 1 Hz "
-      "of its 3 Hz:\n\n| claim | paper | designed TVC | calibrated TVC |\n|---|---|---|---|\n";
+      "Each claim of Sections 3-5 at both TVCs. A claim *holds* here when ours is at most 3 dB short of the paper's "
+      "level (-37 dB for its -40 dB, -9 dB for its -12 dB), when H11 stays within the paper's 3 dB, and when the "
+      "bandwidth lost is within 1 Hz of its 3 Hz:\n\n| claim | paper | designed TVC | calibrated TVC "
+      "|\n|---|---|---|---|\n";
   std::vector<std::string> both, neither, tvc_dependent;
   for (const Claim& c : claims) {
     const double x = c.value(hd), y = c.value(hc);
@@ -1095,8 +1145,7 @@ std::string write_calibrated_section(const CalibratedSection& cal, const Paper& 
         " / " + num(hc.j2_fit_pct, "%.1f") + " / " + num(hc.j2_bare_pct, "%.1f") + " % |\n\n";
   auto list = [](const std::vector<std::string>& items) {
     std::string t;
-    for (std::size_t i = 0; i < items.size(); ++i)
-      t += (i == 0 ? "" : i + 1 == items.size() ? " and " : ", ") + items[i];
+    for (std::size_t i = 0; i < items.size(); ++i) t += (i == 0 ? "" : "; ") + items[i];
     return t;
   };
   md += "**Which claims hold at the paper's own interaction level.** ";
