@@ -2,6 +2,8 @@
 //   one frequency-view evaluation of the objective well under 1 ms;
 //   a flat tuning of TVC converged in under 2 s;
 //   a tracking tuning of one compensator on one record in under 30 s.
+// And the calibration of the paper's TVC (issue 16, no target given): one match evaluation,
+// and its whole search (hidden: ./build/bench/shakearray_bench "[tune_calibration]").
 // The evaluation is TuneProblem::evaluate as the search calls it: the candidate set into
 // the configuration, the model and compensator built, the bare and loaded loops (poles,
 // 200-point band) and, where margins are constrained, the valve-input margins (400 points).
@@ -11,8 +13,11 @@
 #include <catch2/catch.hpp>
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
+#include <filesystem>
 
+#include "shakearray/experiments/paper.hpp"
 #include "shakearray/experiments/tune_run.hpp"
 
 namespace {
@@ -33,6 +38,42 @@ TEST_CASE("tune: one frequency-view evaluation", "[tune]") {
   const TuneProblem q(no_margins);
   BENCHMARK("flat objective, margins constrained") { return p.evaluate(flat, x, false).objective; };
   BENCHMARK("flat objective, no margins") { return q.evaluate(no_margins, x, false).objective; };
+}
+
+// The calibration of configs/paper_calibrated.toml (issue 16): its configuration, compiled
+// into the bench from the source tree's configs/paper_calibration.toml.
+Config calibration() {
+  Config c;
+  c.merge_file(std::filesystem::path(SHAKEARRAY_SOURCE_DIR) / "configs" / "paper_calibration.toml");
+  return c;
+}
+
+TEST_CASE("tune: one match evaluation of the calibration", "[tune]") {
+  // The match objective (the H12 peak refined on the exact response, 400 + 400 points) with
+  // 0.2 flat, the bare-deviation, damping and margin constraints, at the calibrated gains.
+  const Config c = calibration();
+  const TuneProblem p(c);
+  const Config at = paper::with_calibrated_tvc(c);
+  const ModelParams m = at.model();
+  const std::vector<double> x{m.tvc.ka_ref_s2_per_m, m.tvc.kv_ref_s_per_m, m.tvc.kd_ref_per_m,
+                              m.tvc.ka_fb_s2_per_m,  m.tvc.kv_fb_s_per_m,  m.tvc.kd_fb_per_m};
+  BENCHMARK("match + flat, constraints of the calibration") { return p.evaluate(c, x, false).objective; };
+}
+
+TEST_CASE("tune: the calibration's whole search (GN_ISRES, 20000 evaluations)", "[.][tune_calibration]") {
+  const Config c = calibration();
+  const TuneProblem p(c);
+  const auto t0 = std::chrono::steady_clock::now();
+  const tune::OptimizerResult r = tune::minimize(
+      p.variables(), [&](std::span<const double> x) { return p.evaluate(c, x, false); },
+      optimizer_options(p.section()));
+  const double s = seconds_since(t0);
+  TuneMeasures m;
+  (void)p.evaluate(c, r.x, false, &m);
+  std::printf("calibration search: %d evaluations in %.1f s, H12 peak %.3f dB at %.3f Hz, objective %.4g\n",
+              r.evaluations, s, m.features.h12_peak.db, m.features.h12_peak.f_hz, r.optimum.objective);
+  CHECK(r.feasible());
+  CHECK(std::abs(m.features.h12_peak.db - 7.0) < 0.5);
 }
 
 TEST_CASE("tune: a flat tuning of TVC and a tracking tuning of the DOB", "[tune][tune_search]") {
