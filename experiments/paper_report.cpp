@@ -47,22 +47,37 @@ std::vector<Finding> section2_findings(const Section2& s2) {
       h12.push_back(c.features.h12_peak.db);
     }
     const std::string want = s.id != "damping" ? "increases" : "decreases";
-    const std::string t11 = trend(distortion), t12 = trend(h12);
+    // Where H11 has no peak-notch left (none found), the distortion is gone. That agrees with
+    // the claim only at the end of the sweep where the claim expects the least interaction
+    // (the largest damping, the smallest mass or frequency); the trend is judged on the rest.
+    std::size_t first = 0, last = distortion.size();
+    if (want == "decreases")
+      while (last > 0 && !std::isfinite(distortion[last - 1])) --last;
+    else
+      while (first < last && !std::isfinite(distortion[first])) ++first;
+    const std::vector<double> defined(distortion.begin() + static_cast<std::ptrdiff_t>(first),
+                                      distortion.begin() + static_cast<std::ptrdiff_t>(last));
+    const std::string t11 = defined.size() >= 2 ? trend(defined) : "is not monotonic", t12 = trend(h12);
+    std::string gone;
+    for (std::size_t i = 0; i < distortion.size(); ++i)
+      if (i < first || i >= last) gone += (gone.empty() ? "" : ", ") + value_label(s, s.curves[i].value);
     // Monotonic: its ends; else every value (a missing peak or notch as "none").
-    auto values = [&](const std::vector<double>& y, const std::string& t) {
+    auto values = [&](const std::vector<double>& all, const std::vector<double>& y, const std::string& t) {
       if (t != "is not monotonic") return num(y.front()) + " to " + num(y.back()) + " dB";
       std::string v;
-      for (std::size_t i = 0; i < y.size(); ++i)
-        v += (i ? ", " : "") + (std::isfinite(y[i]) ? num(y[i]) + " dB" : std::string("none")) + " at " +
+      for (std::size_t i = 0; i < all.size(); ++i)
+        v += (i ? ", " : "") + (std::isfinite(all[i]) ? num(all[i]) + " dB" : std::string("none")) + " at " +
              value_label(s, s.curves[i].value);
       return v;
     };
     out.push_back(
         {"the interaction on H11 " + want + " with " + s.quantity + " (Figure " + std::to_string(s.figure_h11) + ")",
-         "peak - notch " + t11 + ": " + values(distortion, t11), t11 == want});
+         "peak - notch " + t11 + ": " + values(distortion, defined, t11) +
+             (gone.empty() || t11 == "is not monotonic" ? "" : "; no peak-notch left at " + gone),
+         t11 == want});
     out.push_back(
         {"the interaction on H12 " + want + " with " + s.quantity + " (Figure " + std::to_string(s.figure_h12) + ")",
-         "H12 peak " + t12 + ": " + values(h12, t12), t12 == want});
+         "H12 peak " + t12 + ": " + values(h12, h12, t12), t12 == want});
   }
   return out;
 }

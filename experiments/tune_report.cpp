@@ -181,10 +181,10 @@ void write_tune_outputs(const TuneRun& run, const fs::path& dir, bool plots) {
         num(b.flat.worst_db, "%.3f") + " |\n";
   md += "| \\|H11\\| with the specimen, worst deviation from the bare table [dB] | " +
         num(a.interaction.h11_deviation_db, "%.2f") + " | " + num(b.interaction.h11_deviation_db, "%.2f") + " |\n";
-  md += "| H12 peak [dB] | " + num(a.interaction.h12_peak_db, "%.2f") + " | " + num(b.interaction.h12_peak_db, "%.2f") +
-        " |\n";
+  md += "| H12 peak on the band's grid (the interaction objective's, unrefined) [dB] | " +
+        num(a.interaction.h12_peak_db, "%.2f") + " | " + num(b.interaction.h12_peak_db, "%.2f") + " |\n";
   for (std::size_t i = 0; a.has_features && b.has_features && i < s.match_features.size(); ++i)
-    md += "| " + s.match_features[i] + " (target " + num(s.match_targets[i], "%g") + ") | " +
+    md += "| match: " + s.match_features[i] + " (target " + num(s.match_targets[i], "%g") + ") | " +
           num(a.match_values[i], "%.2f") + " | " + num(b.match_values[i], "%.2f") + " |\n";
   md += "| least damping ratio | " + num(a.damping.least_ratio, "%.3f") + " | " + num(b.damping.least_ratio, "%.3f") +
         " |\n";
