@@ -28,6 +28,17 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
+// tune::minimize on the configuration's [tune] problem, the search alone (with the training
+// runs where the objective tracks), timed.
+tune::OptimizerResult timed_search(const Config& c, const TuneProblem& p, double* seconds) {
+  const auto t0 = std::chrono::steady_clock::now();
+  tune::OptimizerResult r = tune::minimize(
+      p.variables(), [&](std::span<const double> x) { return p.evaluate(c, x, p.runs_records()); },
+      optimizer_options(p.section()));
+  *seconds = seconds_since(t0);
+  return r;
+}
+
 TEST_CASE("tune: one frequency-view evaluation", "[tune]") {
   Config flat;  // the default [tune]: flat, TVC design targets, margins constrained
   const TuneProblem p(flat);
@@ -63,11 +74,8 @@ TEST_CASE("tune: one match evaluation of the calibration", "[tune]") {
 TEST_CASE("tune: the calibration's whole search (GN_ISRES, 20000 evaluations)", "[.][tune_calibration]") {
   const Config c = calibration();
   const TuneProblem p(c);
-  const auto t0 = std::chrono::steady_clock::now();
-  const tune::OptimizerResult r = tune::minimize(
-      p.variables(), [&](std::span<const double> x) { return p.evaluate(c, x, false); },
-      optimizer_options(p.section()));
-  const double s = seconds_since(t0);
+  double s = 0.0;
+  const tune::OptimizerResult r = timed_search(c, p, &s);
   TuneMeasures m;
   (void)p.evaluate(c, r.x, false, &m);
   std::printf("calibration search: %d evaluations in %.1f s, H12 peak %.3f dB at %.3f Hz, objective %.4g\n",
@@ -80,11 +88,8 @@ TEST_CASE("tune: a flat tuning of TVC and a tracking tuning of the DOB", "[tune]
   {
     Config c;
     const TuneProblem p(c);
-    const auto t0 = std::chrono::steady_clock::now();
-    const tune::OptimizerResult r = tune::minimize(
-        p.variables(), [&](std::span<const double> x) { return p.evaluate(c, x, false); },
-        optimizer_options(p.section()));
-    const double s = seconds_since(t0);
+    double s = 0.0;
+    const tune::OptimizerResult r = timed_search(c, p, &s);
     std::printf("flat TVC tuning (LN_COBYLA, 3 design targets): %d evaluations, %.3f s, %.2f ms each, %s\n",
                 r.evaluations, s, 1e3 * s / r.evaluations, r.stopped.c_str());
     CHECK(r.feasible());
@@ -98,11 +103,8 @@ TEST_CASE("tune: a flat tuning of TVC and a tracking tuning of the DOB", "[tune]
     c.set("tune.objectives=[\"tracking\"]");
     c.set("tune.weights=[1.0]");
     const TuneProblem p(c);
-    const auto t0 = std::chrono::steady_clock::now();
-    const tune::OptimizerResult r = tune::minimize(
-        p.variables(), [&](std::span<const double> x) { return p.evaluate(c, x, true); },
-        optimizer_options(p.section()));
-    const double s = seconds_since(t0);
+    double s = 0.0;
+    const tune::OptimizerResult r = timed_search(c, p, &s);
     std::printf("tracking DOB tuning (LN_COBYLA, cutoff_hz, El Centro): %d evaluations, %.2f s, %.0f ms each, %s\n",
                 r.evaluations, s, 1e3 * s / r.evaluations, r.stopped.c_str());
     CHECK(r.feasible());
