@@ -1008,13 +1008,17 @@ std::string write_calibrated_section(const CalibratedSection& cal, const Paper& 
   const ModelSummary &a = designed.model, &b = cal.model;
   const CompensationSection& cs = cal.compensation;
   const Headline &hd = designed.compensation.headline, &hc = cs.headline;
+  const TvcGains &ga = a.model.tvc, &gb = b.model.tvc;
+  const bool same_gains = ga.ka_ref_s2_per_m == gb.ka_ref_s2_per_m && ga.kv_ref_s_per_m == gb.kv_ref_s_per_m &&
+                          ga.kd_ref_per_m == gb.kd_ref_per_m && ga.ka_fb_s2_per_m == gb.ka_fb_s2_per_m &&
+                          ga.kv_fb_s_per_m == gb.kv_fb_s_per_m && ga.kd_fb_per_m == gb.kd_fb_per_m;
   md +=
-      "The paper gives no TVC gains, and how strongly the specimen interacts with the tables depends on them. Ours "
-      "hold the tables stiffly: H12 peaks at " +
-      num(a.section4_tvc.h12_peak.db) +
-      " dB where the paper's Figure 12 shows 7 dB, so every FFC number above is at a milder interaction than the "
-      "paper's. The calibrated TVC (`" +
-      cal.source +
+      "The paper gives no TVC gains, and how strongly the specimen interacts with the tables depends on them. " +
+      (same_gains ? std::string("This configuration's TVC is the calibrated one, so both columns below are the same. ")
+                  : "Under this configuration's TVC, H12 peaks at " + num(a.section4_tvc.h12_peak.db) +
+                        " dB where the paper's Figure 12 shows 7 dB, so every FFC number above is at another "
+                        "interaction level than the paper's. ") +
+      "The calibrated TVC (`" + cal.source +
       "`) puts it at the paper's level. Its six gains come from `shakearray tune --config "
       "configs/paper_calibration.toml`: the match objective with the target H12 peak = 7 dB (Figure 12), a little "
       "of the flat objective, the bare table within +-3 dB over 0.4-50 Hz, the least damping ratio of the loop with "
