@@ -1061,16 +1061,7 @@ std::string write_calibrated_section(const CalibratedSection& cal, const Paper& 
   const std::vector<Curve> curves = cs.ffc.pick({"bare", "tvc", "ffc", "ideal", "fit"});
   write_curves(out, "calibrated_ffc.csv", cs.f_hz, curves);
   if (plots) {
-    for (const bool is11 : {true, false}) {
-      BodeFigure fig = paper_bode(out.file("calibrated_ffc.csv"),
-                                  out.file(is11 ? "fig11_calibrated_H11.png" : "fig12_calibrated_H12.png"),
-                                  std::string("Figure ") + (is11 ? "11" : "12") +
-                                      " at the calibrated TVC: TVC against TVC + FFC" + (is11 ? ", H11" : ", H12"),
-                                  is11, -100.0);
-      for (const Curve& c : curves)
-        if (c.stable && (is11 || c.has_h12)) fig.curves.push_back({c.id + (is11 ? "_H11" : "_H12"), c.label});
-      draw_bode(fig);
-    }
+    bode_pair(out, "calibrated_ffc.csv", curves, 11, 12, "TVC against TVC + FFC at the calibrated TVC", "calibrated");
     md +=
         "![Figure 11, calibrated TVC](fig11_calibrated_H11.png)\n\n![Figure 12, calibrated "
         "TVC](fig12_calibrated_H12.png)\n\n";
