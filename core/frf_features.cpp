@@ -1,5 +1,6 @@
 #include "shakearray/core/frf_features.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -64,6 +65,14 @@ FrfExtremum refine_extremum(const std::function<double(double)>& db_of_f, FrfExt
   FrfExtremum r{std::exp(x), db_of_f(std::exp(x))};
   // Never worse than the grid point it started from.
   return (sign * r.db <= sign * coarse.db) ? r : coarse;
+}
+
+FrfExtremum refine_on_grid(const std::function<double(double)>& db_of_f, std::span<const double> f_hz,
+                           FrfExtremum coarse, bool maximize) {
+  if (!coarse.found() || f_hz.empty()) return coarse;
+  std::size_t k = 0;
+  while (k + 1 < f_hz.size() && f_hz[k] < coarse.f_hz) ++k;
+  return refine_extremum(db_of_f, coarse, f_hz[k > 0 ? k - 1 : 0], f_hz[std::min(k + 1, f_hz.size() - 1)], maximize);
 }
 
 }  // namespace shakearray

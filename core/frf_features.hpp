@@ -32,4 +32,9 @@ struct FrfExtremum {
 [[nodiscard]] FrfExtremum refine_extremum(const std::function<double(double)>& db_of_f, FrfExtremum coarse,
                                           double f_left, double f_right, bool maximize);
 
+/// refine_extremum between the grid points f_hz that neighbour coarse.f_hz (an extremum
+/// found on that grid); a coarse extremum not found is returned as it is.
+[[nodiscard]] FrfExtremum refine_on_grid(const std::function<double(double)>& db_of_f, std::span<const double> f_hz,
+                                         FrfExtremum coarse, bool maximize);
+
 }  // namespace shakearray

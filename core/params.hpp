@@ -66,6 +66,7 @@ struct TvcGains {
   double kv_fb_s_per_m = 0.0;
   double kd_fb_per_m = 0.0;
   void validate(const std::string& where) const;
+  bool operator==(const TvcGains&) const = default;
 };
 
 /// Relative gain errors of the measured signals a compensator reads (ModelParams):

@@ -34,11 +34,7 @@ std::vector<double> to_db(const std::vector<cd>& h) {
 // Refines a grid extremum with the exact response of element (i, j).
 FrfExtremum refined(const ClosedLoop& loop, int i, int j, const std::vector<double>& f, FrfExtremum coarse,
                     bool maximize) {
-  if (!coarse.found()) return coarse;
-  std::size_t k = 0;
-  while (k + 1 < f.size() && f[k] < coarse.f_hz) ++k;
-  const double left = f[k > 0 ? k - 1 : 0], right = f[std::min(k + 1, f.size() - 1)];
-  return refine_extremum([&](double fr) { return db(loop.acceleration_frf(fr)(i, j)); }, coarse, left, right, maximize);
+  return refine_on_grid([&](double fr) { return db(loop.acceleration_frf(fr)(i, j)); }, f, coarse, maximize);
 }
 
 Config with(const Config& base, const std::vector<std::string>& sets) {
@@ -142,11 +138,7 @@ Curve digital_curve(const std::string& id, const std::string& label, const Confi
   const double fp = p.lumped->natural_frequency_hz;
   const std::vector<double> m11 = to_db(k.h11), m12 = to_db(k.h12);
   const auto exact = [&](int i, const FrfExtremum& coarse, bool maximize) {
-    if (!coarse.found()) return coarse;
-    std::size_t j = 0;
-    while (j + 1 < f.size() && f[j] < coarse.f_hz) ++j;
-    return refine_extremum([&](double fr) { return db(sim.digital_frf(fr)(i, 0)); }, coarse, f[j > 0 ? j - 1 : 0],
-                           f[std::min(j + 1, f.size() - 1)], maximize);
+    return refine_on_grid([&](double fr) { return db(sim.digital_frf(fr)(i, 0)); }, f, coarse, maximize);
   };
   k.features.h11_peak = exact(0, highest_local_peak(f, m11, 0.5 * fp, 2.0 * fp), true);
   k.features.h11_notch = exact(0, deepest_notch(f, m11, 0.5 * fp, 2.0 * fp), false);
@@ -390,8 +382,16 @@ ModelSummary compute_model_summary(const Config& config) {
   for (const auto& z : loop.loop_poles)
     s.bare_least_damping_ratio = std::min(s.bare_least_damping_ratio, -z.real() / std::abs(z));
   s.has_section4_specimen = s.model.lumped.has_value();
-  if (s.has_section4_specimen) s.section4_tvc = compute_curve(config, log_frequencies(0.1, 100.0, 1500), 0.0).features;
+  if (s.has_section4_specimen) {
+    s.section4_tvc = compute_curve(config, log_frequencies(0.1, 100.0, 1500), 0.0).features;
+    s.section4_least_damping_ratio = tune::least_damping(build_closed_loop(s.model).loop_poles).least_ratio;
+  }
   return s;
+}
+
+void TimeSection::require_ran(const std::string& prefix) const {
+  for (const SimulationRun* r : {&bare, &with_specimen})
+    if (r->stopped()) throw std::runtime_error(prefix + "the El Centro run " + r->report.message);
 }
 
 TimeSection compute_time_section(const Config& base) {
@@ -647,7 +647,7 @@ LabSection compute_lab_section(const Config& base) {
 
 Config with_calibrated_tvc(const Config& base) {
   Config c = base;
-  c.merge_text(builtin_calibrated_tvc_toml(), "configs/paper_calibrated.toml");
+  c.merge_text(builtin_calibrated_tvc_toml(), kCalibratedTvcSource);
   return c;
 }
 
@@ -663,8 +663,7 @@ CalibratedSection compute_calibrated_section(const Config& base) {
   try {
     cal.model = compute_model_summary(c);
     cal.section4 = compute_time_section(c);
-    for (const SimulationRun* r : {&cal.section4.bare, &cal.section4.with_specimen})
-      if (r->stopped()) throw std::runtime_error("the El Centro run " + r->report.message);
+    cal.section4.require_ran();
     cal.compensation = compute_compensation_section(c, cal.section4);
   } catch (const std::exception& e) {
     cal.failure = e.what();
@@ -692,8 +691,7 @@ Paper compute_paper(const Config& config) {
   paper.model = compute_model_summary(config);
   paper.section2 = compute_section2(config);
   paper.section4 = compute_time_section(config);
-  for (const SimulationRun* r : {&paper.section4.bare, &paper.section4.with_specimen})
-    if (r->stopped()) throw std::runtime_error("paper: the El Centro run " + r->report.message);
+  paper.section4.require_ran("paper: ");
   paper.has_compensation = paper.model.has_section4_specimen;
   if (paper.has_compensation) {
     paper.compensation = compute_compensation_section(config, paper.section4);

@@ -49,7 +49,8 @@ struct ModelSummary {
   double bare_h11_min_db = 0.0, bare_h11_max_db = 0.0;  // |H11| of the bare table, 0.4-50 Hz
   bool bare_stable = false;
   double bare_least_damping_ratio = 0.0;
-  bool has_section4_specimen = false;  // a lumped specimen: its H11, H12 under TVC below
+  double section4_least_damping_ratio = 0.0;  // the loop with the specimen (tune::least_damping), if lumped
+  bool has_section4_specimen = false;         // a lumped specimen: its H11, H12 under TVC below
   CurveFeatures section4_tvc;
 };
 
@@ -79,6 +80,8 @@ struct Section2 {
 
 struct TimeSection {
   SimulationRun bare, with_specimen;
+  /// Throws std::runtime_error (`prefix` + "the El Centro run ...") if either run stopped.
+  void require_ran(const std::string& prefix = "") const;
 };
 
 /// One labelled curve pair of the compensation sections.
@@ -253,8 +256,9 @@ struct TunedTvcSection {
 /// (configs/paper_calibrated.toml) in place of its own. A part that cannot be computed on
 /// it (a swept specimen the calibrated loop does not hold stable, a run that stops) leaves
 /// its failure, and the rest of the report stands.
+inline constexpr const char* kCalibratedTvcSource = "configs/paper_calibrated.toml";
 struct CalibratedSection {
-  std::string source = "configs/paper_calibrated.toml";
+  std::string source = kCalibratedTvcSource;
   std::string failure;  // the model summary, Section 4 or Sections 3-5 could not be computed
   ModelSummary model;
   bool has_section2 = false;

@@ -1008,10 +1008,8 @@ std::string write_calibrated_section(const CalibratedSection& cal, const Paper& 
   const ModelSummary &a = designed.model, &b = cal.model;
   const CompensationSection& cs = cal.compensation;
   const Headline &hd = designed.compensation.headline, &hc = cs.headline;
-  const TvcGains &ga = a.model.tvc, &gb = b.model.tvc;
-  const bool same_gains = ga.ka_ref_s2_per_m == gb.ka_ref_s2_per_m && ga.kv_ref_s_per_m == gb.kv_ref_s_per_m &&
-                          ga.kd_ref_per_m == gb.kd_ref_per_m && ga.ka_fb_s2_per_m == gb.ka_fb_s2_per_m &&
-                          ga.kv_fb_s_per_m == gb.kv_fb_s_per_m && ga.kd_fb_per_m == gb.kd_fb_per_m;
+  const TvcGains &g = a.model.tvc, &k = b.model.tvc;
+  const bool same_gains = g == k;
   md +=
       "The paper gives no TVC gains, and how strongly the specimen interacts with the tables depends on them. " +
       (same_gains ? std::string("This configuration's TVC is the calibrated one, so both columns below are the same. ")
@@ -1027,7 +1025,6 @@ std::string write_calibrated_section(const CalibratedSection& cal, const Paper& 
   md +=
       "| gain | designed reference (G_3) | designed feedback (G_4) | calibrated reference | calibrated feedback |\n"
       "|---|---|---|---|---|\n";
-  const TvcGains &g = a.model.tvc, &k = b.model.tvc;
   md += "| acceleration [s^2/m] | " + num(g.ka_ref_s2_per_m, "%.5g") + " | " + num(g.ka_fb_s2_per_m, "%.5g") + " | " +
         num(k.ka_ref_s2_per_m, "%.5g") + " | " + num(k.ka_fb_s2_per_m, "%.5g") + " |\n";
   md += "| velocity [s/m] | " + num(g.kv_ref_s_per_m, "%.5g") + " | " + num(g.kv_fb_s_per_m, "%.5g") + " | " +
@@ -1046,10 +1043,8 @@ std::string write_calibrated_section(const CalibratedSection& cal, const Paper& 
         shape(b.section4_tvc) + " |\n";
   md += "| bare table \\|H11\\|, 0.4-50 Hz | (ours: within +-3 dB) | " + num(a.bare_h11_min_db) + " to " +
         num(a.bare_h11_max_db) + " dB | " + num(b.bare_h11_min_db) + " to " + num(b.bare_h11_max_db) + " dB |\n";
-  md += "| least damping ratio, loop with the specimen | | " +
-        num(tune::least_damping(build_closed_loop(a.model).loop_poles).least_ratio, "%.4f") + " | " +
-        num(tune::least_damping(build_closed_loop(b.model).loop_poles).least_ratio, "%.4f") +
-        (b.bare_stable ? "" : " (bare loop unstable)") + " |\n\n";
+  md += "| least damping ratio, loop with the specimen | | " + num(a.section4_least_damping_ratio, "%.4f") + " | " +
+        num(b.section4_least_damping_ratio, "%.4f") + (b.bare_stable ? "" : " (bare loop unstable)") + " |\n\n";
   md +=
       "The peak lands at the coupled mode, a little below f_p, and not at f_p itself: there the resonating "
       "specimen holds table 1 (H11's notch) and |H12| stays well below its peak. The calibration's own search, "

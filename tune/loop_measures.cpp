@@ -100,28 +100,20 @@ SpecimenFeatures specimen_features(const LoopResponse& loaded, double fp_hz, dou
   if (!(fp_hz > 0.0) || !(h12_lo_hz > 0.0) || !(h12_hi_hz > h12_lo_hz) || points < 3)
     throw std::invalid_argument("specimen_features: bad frequencies or grid");
   auto magnitude = [&](int i) { return [&loaded, i](double f) { return db(loaded(f)(i, 0)); }; };
-  // A grid extremum refined between its neighbours on the exact response.
-  auto refined = [](const std::function<double(double)>& m, const std::vector<double>& f, FrfExtremum coarse,
-                    bool maximize) {
-    if (!coarse.found()) return coarse;
-    std::size_t k = 0;
-    while (k + 1 < f.size() && f[k] < coarse.f_hz) ++k;
-    const double left = f[k > 0 ? k - 1 : 0], right = f[std::min(k + 1, f.size() - 1)];
-    return refine_extremum(m, coarse, left, right, maximize);
-  };
   SpecimenFeatures out;
   const std::vector<double> near = log_frequencies(0.5 * fp_hz, 2.0 * fp_hz, points);
   std::vector<double> m11;
   for (double f : near) m11.push_back(db(loaded(f)(0, 0)));
-  out.h11_peak = refined(magnitude(0), near, highest_local_peak(near, m11, near.front(), near.back()), true);
-  out.h11_notch = refined(magnitude(0), near, deepest_notch(near, m11, near.front(), near.back()), false);
-  out.h11_max = refined(magnitude(0), near, max_in_band(near, m11, near.front(), near.back()), true);
+  out.h11_peak = refine_on_grid(magnitude(0), near, highest_local_peak(near, m11, near.front(), near.back()), true);
+  out.h11_notch = refine_on_grid(magnitude(0), near, deepest_notch(near, m11, near.front(), near.back()), false);
+  out.h11_max = refine_on_grid(magnitude(0), near, max_in_band(near, m11, near.front(), near.back()), true);
   const auto lowest = std::min_element(m11.begin(), m11.end());
-  out.h11_min = refined(magnitude(0), near, {near[static_cast<std::size_t>(lowest - m11.begin())], *lowest}, false);
+  out.h11_min =
+      refine_on_grid(magnitude(0), near, {near[static_cast<std::size_t>(lowest - m11.begin())], *lowest}, false);
   const std::vector<double> band = log_frequencies(h12_lo_hz, h12_hi_hz, points);
   std::vector<double> m12;
   for (double f : band) m12.push_back(db(loaded(f)(1, 0)));
-  out.h12_peak = refined(magnitude(1), band, max_in_band(band, m12, band.front(), band.back()), true);
+  out.h12_peak = refine_on_grid(magnitude(1), band, max_in_band(band, m12, band.front(), band.back()), true);
   const Eigen::MatrixXcd at = loaded(fp_hz);
   out.h11_at_fp_db = db(at(0, 0));
   out.h12_at_fp_db = db(at(1, 0));
