@@ -20,6 +20,7 @@ add_library(shakearray_core STATIC
   record.cpp
   resources.cpp
   safety.cpp
+  safety_config.cpp
   signal.cpp
   simulation_options.cpp
   simulator.cpp

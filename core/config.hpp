@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -50,6 +51,21 @@ class Config {
   void merge_text(std::string_view toml, const std::string& source);
   /// Applies "key=value"; the value is TOML (3, 2.5e-3, "text", [1, 2]) or a bare word.
   void set(std::string_view assignment);
+  /// Sets one key to a typed value, checked as set() checks it, without going through text
+  /// (`tune` writes its candidates so).
+  void set_value(std::string_view key, const ParamValue& value);
+
+  /// The generic section view: the keys [name] holds directly (not its sub-tables'), as
+  /// parameter values, for the parameter table of the layer that owns the section
+  /// (read_section). Whole numbers arrive as numbers.
+  [[nodiscard]] ParamMap section(std::string_view name) const;
+  /// The sub-tables [prefix.NAME] of an open section, NAME -> FIELD -> value, e.g.
+  /// subsections("identify.channels"). Throws ConfigError for a key of another shape
+  /// (`shape` says what a sub-table holds).
+  [[nodiscard]] std::map<std::string, ParamMap> subsections(std::string_view prefix, std::string_view shape) const;
+  /// Where a key's value came from: "FILE:LINE", "--set", "built-in default:LINE"
+  /// ("" for a key without a value).
+  [[nodiscard]] std::string origin(std::string_view key) const;
   /// Overlays a model fragment, such as the fit.toml that `shakearray identify` writes:
   /// keys of [table], [valve], [sensor] and [specimen] only. Throws ConfigError as
   /// merge_file does, and for a key of another section or a fragment that sets no key.
@@ -95,58 +111,6 @@ class Config {
   /// [sensors] measured, checked: known names, and TVC's three present.
   [[nodiscard]] std::vector<std::string> measured_signals() const;
 
-  /// [identify], checked for types and ranges here; names (kinds, roles, units,
-  /// parameters) are checked by the identify layer.
-  struct IdentifySection {
-    std::filesystem::path data;
-    std::string format, time_column, kind, domain, hold, input;
-    double sample_rate_hz = 0.0;
-    std::vector<std::string> outputs, fit;
-    double band_lo_hz = 0.5, band_hi_hz = 300.0, segment_s = 2.0, delay_s = 0.0, max_delay_s = 0.05;
-    int max_iterations = 100, modes = 1, poles = 2;
-    struct Channel {
-      std::string name, column, role, unit;
-      double scale = 1.0;
-    };
-    std::vector<Channel> channels;  // by name
-  };
-  [[nodiscard]] IdentifySection identify_section() const;
-
-  /// [iterate], checked for types and ranges here (the iterate layer checks the rest).
-  struct IterateSection {
-    double identification_level = 1.0, identification_s = 120.0, identification_lo_hz = 0.1,
-           identification_hi_hz = 100.0, segment_s = 8.0, discard_s = 4.0;
-    std::uint64_t seed = 20261215;
-    bool sensor_noise = true, sensor_correction = true, diagonal = false;
-    double beta = 0.8, target_nrms_pct = 1.0, divergence_growth = 0.1, band_lo_hz = 0.2, band_hi_hz = 40.0,
-           regularization = 1e-3, coherence_min = 0.5, max_condition = 1000.0;
-    int max_iterations = 5, online_passes = 3;
-    std::string online;
-  };
-  [[nodiscard]] IterateSection iterate_section() const;
-  /// [tune], checked for types, sizes and ranges here; parameter names, algorithms and
-  /// the assignments of the cases are checked by the tune run (experiments/tune_run.hpp).
-  struct TuneSection {
-    std::vector<std::string> parameters;
-    std::vector<double> lower, upper, initial;  // initial empty: the configuration's values
-    std::vector<std::string> objectives;
-    std::vector<double> weights;
-    double band_lo_hz = 0.4, band_hi_hz = 50.0;
-    int band_points = 200;
-    std::vector<double> tracking_weights;                                        // J1 [ms], J2 [%], J3 [%]
-    std::vector<std::string> records, validation_records, validation_specimens;  // assignment lists
-    std::vector<std::string> match_features;                                     // the match objective's features
-    std::vector<double> match_targets;                                           // one per feature [dB]
-    double match_frequency_hz = 0.0;  // f_p of the features (0: the lumped specimen's)
-    double min_damping_ratio = 0.05, min_gain_margin_db = 6.0, min_phase_margin_deg = 30.0, max_peak_drive = 0.9,
-           max_stroke_fraction = 0.9, max_bare_deviation_db = 0.0;
-    std::string algorithm, local_algorithm;
-    int max_evaluations = 300;
-    double max_time_s = 0.0, rel_tol = 1e-4, penalty_weight = 10.0;
-    bool random_start = false;
-    std::uint64_t seed = 1;
-  };
-  [[nodiscard]] TuneSection tune_section() const;
   /// simulate.drive, resolved as simulate.record is (empty: none).
   [[nodiscard]] std::filesystem::path drive_file() const;
 
@@ -163,6 +127,30 @@ class Config {
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
+
+/// The section `name` of `c` read into P through P::table(): P{} overwritten by the
+/// section's keys (types checked), then the table's limits, then P::validate() for what
+/// ties fields together. Throws ConfigError naming the key, the value and the limit.
+template <class P>
+[[nodiscard]] P read_section(const Config& c, const std::string& name) {
+  try {
+    P p{};
+    overlay_params(P::table(), c.section(name), p, "[" + name + "]", name);
+    check_params(P::table(), p, name);
+    p.validate();
+    return p;
+  } catch (const std::invalid_argument& e) {
+    throw ConfigError(e.what());
+  }
+}
+
+/// The values of P's table as JSON (config.json), each under its key.
+template <class P>
+[[nodiscard]] nlohmann::json params_json(const P& p) {
+  nlohmann::json j = nlohmann::json::object();
+  for (const auto& [name, v] : param_values(P::table(), p)) std::visit([&](const auto& x) { j[name] = x; }, v);
+  return j;
+}
 
 /// JSON of a model (SI units; the lumped specimen's derived k and c included).
 [[nodiscard]] nlohmann::json to_json(const ModelParams& params);

@@ -19,6 +19,8 @@
 #include <complex>
 #include <string>
 
+#include "shakearray/core/parameters.hpp"
+
 namespace shakearray {
 
 /// A unit-DC-gain second-order low pass, w^2 / (s^2 + 2 zeta w s + w^2).
@@ -27,6 +29,8 @@ struct SecondOrderParams {
   double damping_ratio = 0.7;
   /// Its transfer function at s [rad/s].
   [[nodiscard]] std::complex<double> at(std::complex<double> s) const noexcept;
+  /// [valve] and [sensor]: natural_frequency_hz, damping_ratio, with their limits.
+  [[nodiscard]] static const ParamTable<SecondOrderParams>& table();
 };
 
 struct TableParams {
@@ -49,7 +53,10 @@ struct TableParams {
   [[nodiscard]] double oil_column_frequency_rad_s() const noexcept;
   /// Table velocity at full valve opening and no load, k_q / A_p [m/s].
   [[nodiscard]] double max_velocity_m_s() const noexcept { return flow_gain_m3_per_s / piston_area_m2; }
-  /// Throws std::invalid_argument naming the field (prefixed by `where`), its value and the limit.
+  /// [table]: the fields above but valve and sensor, with their units, limits and help.
+  [[nodiscard]] static const ParamTable<TableParams>& table();
+  /// Throws std::invalid_argument naming the field (prefixed by `where`), its value and the
+  /// limit (table()'s, and the valve's and sensor's, named "valve" and "sensor").
   void validate(const std::string& where) const;
 };
 
@@ -65,6 +72,8 @@ struct TvcGains {
   double ka_fb_s2_per_m = 0.0;
   double kv_fb_s_per_m = 0.0;
   double kd_fb_per_m = 0.0;
+  /// [tvc]: the six gains (any finite value).
+  [[nodiscard]] static const ParamTable<TvcGains>& table();
   void validate(const std::string& where) const;
   bool operator==(const TvcGains&) const = default;
 };

@@ -39,6 +39,19 @@ fs::path resource_dir(const std::string& sub) {
                            "; set SHAKEARRAY_DATA_DIR to the folder that holds it)");
 }
 
+fs::path data_path(const fs::path& given) {
+  std::error_code ec;
+  if (given.is_relative() && !fs::exists(given, ec)) {
+    try {
+      const fs::path shipped = resource_dir("datasets") / given;
+      if (fs::exists(shipped, ec)) return shipped;
+    } catch (const std::runtime_error&) {
+      // no datasets/ folder found: the path as given, which its reader names
+    }
+  }
+  return given;
+}
+
 void add_resource_root(const fs::path& root) {
   const std::lock_guard<std::mutex> lock(roots_mutex);
   added_roots().push_back(root);

@@ -21,6 +21,10 @@ namespace shakearray {
 /// std::runtime_error listing where it looked if none holds it.
 [[nodiscard]] std::filesystem::path resource_dir(const std::string& sub);
 
+/// A data file's path: as given if it exists or is absolute, else inside the shipped
+/// datasets/ folder if it is there; otherwise as given, so that reading it names it.
+[[nodiscard]] std::filesystem::path data_path(const std::filesystem::path& given);
+
 /// Adds a folder to search after $SHAKEARRAY_DATA_DIR (thread-safe; for a program that is
 /// not in <prefix>/bin, such as the Python interpreter that loads the module).
 void add_resource_root(const std::filesystem::path& root);

@@ -65,10 +65,19 @@ double LumpedSpecimen::damping_n_s_per_m() const noexcept {
   return 2.0 * damping_ratio * std::sqrt(stiffness_n_per_m() * mass_kg / static_cast<double>(tables.size()));
 }
 
+const ParamTable<LumpedSpecimen>& LumpedSpecimen::table() {
+  using P = LumpedSpecimen;
+  static const ParamTable<P> t{
+      number("mass_kg", &P::mass_kg, "kg", Range::plausible(0.0, 1e12), "M_p"),
+      number("natural_frequency_hz", &P::natural_frequency_hz, "Hz", Range::plausible(0.0, 1e5),
+             "f_p, the specimen mode with the tables held still"),
+      number("damping_ratio", &P::damping_ratio, "1", Range::half_open(0.0, 1.0), "zeta_p of that mode"),
+  };
+  return t;
+}
+
 void LumpedSpecimen::validate(int n_tables) const {
-  check::in_range("specimen", "mass_kg", mass_kg, 0.0, 1e12);  // plausibility bounds, as for the tables
-  check::in_range("specimen", "natural_frequency_hz", natural_frequency_hz, 0.0, 1e5);
-  check::half_open("specimen", "damping_ratio", damping_ratio, 0.0, 1.0);
+  check_params(table(), *this, "specimen");
   if (tables.empty()) throw std::invalid_argument("specimen.attached_to must list at least one table");
   for (std::size_t i = 0; i < tables.size(); ++i) {
     if (tables[i] < 0 || tables[i] >= n_tables)

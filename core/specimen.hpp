@@ -21,6 +21,8 @@
 #include <string>
 #include <vector>
 
+#include "shakearray/core/parameters.hpp"
+
 namespace shakearray {
 
 struct Specimen {
@@ -49,6 +51,8 @@ struct LumpedSpecimen {
   /// k and c from the convention above [N/m], [N s/m].
   [[nodiscard]] double stiffness_n_per_m() const noexcept;
   [[nodiscard]] double damping_n_s_per_m() const noexcept;
+  /// [specimen]'s lumped keys: mass_kg, natural_frequency_hz, damping_ratio.
+  [[nodiscard]] static const ParamTable<LumpedSpecimen>& table();
   void validate(int n_tables) const;
   [[nodiscard]] Specimen to_specimen() const;
 };

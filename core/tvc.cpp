@@ -85,11 +85,18 @@ StateSpace tvc_feedback(int n_tables, const TvcGains& g) {
   return s;
 }
 
-void TvcDesignTargets::validate() const {
-  check::positive("tvc.design", "displacement_pole_hz", displacement_pole_hz);
-  check::positive("tvc.design", "pair_frequency_hz", pair_frequency_hz);
-  check::half_open("tvc.design", "pair_damping_ratio", pair_damping_ratio, 1e-6, 1.0);
+const ParamTable<TvcDesignTargets>& TvcDesignTargets::table() {
+  using P = TvcDesignTargets;
+  static const ParamTable<P> t{
+      number("displacement_pole_hz", &P::displacement_pole_hz, "Hz", Range::above(0.0), "real pole at -2 pi f_d"),
+      number("pair_frequency_hz", &P::pair_frequency_hz, "Hz", Range::above(0.0), "the complex pair's w_c / 2 pi"),
+      number("pair_damping_ratio", &P::pair_damping_ratio, "1", Range::half_open(1e-6, 1.0),
+             "the complex pair's damping ratio"),
+  };
+  return t;
 }
+
+void TvcDesignTargets::validate() const { check_params(table(), *this, "tvc.design"); }
 
 namespace {
 using cd = std::complex<double>;

@@ -51,6 +51,8 @@ struct TvcDesignTargets {
   double displacement_pole_hz = 2.0;  // real pole at -2 pi f_d
   double pair_frequency_hz = 40.0;    // complex pair: natural frequency w_c = 2 pi f_c
   double pair_damping_ratio = 0.9;    // and damping ratio z_c, 0 < z_c < 1
+  /// tune's tvc_design.* variables.
+  [[nodiscard]] static const ParamTable<TvcDesignTargets>& table();
   void validate() const;
 };
 

@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "shakearray/experiments/figures.hpp"
+#include "shakearray/identify/kinds.hpp"
 #include "shakearray/experiments/output.hpp"
 
 namespace shakearray {
@@ -12,7 +13,7 @@ namespace {
 
 using identify::FitParameter;
 
-identify::FitCommon common_of(const Config::IdentifySection& s) {
+identify::FitCommon common_of(const identify::IdentifyOptions& s) {
   identify::FitCommon c;
   c.input = s.input;
   c.outputs = s.outputs;
@@ -32,40 +33,20 @@ std::string g(double v, int digits = 6) {
   return o.str();
 }
 
-// A TOML value: a double with enough digits to read back the same.
-std::string toml_number(double v) {
-  std::ostringstream o;
-  o.precision(10);
-  o << v;
-  std::string s = o.str();
-  if (s.find_first_of(".eE") == std::string::npos) s += ".0";
-  return s;
-}
-
-const FitParameter* find_parameter(const identify::FitResult& f, const std::string& name) {
-  for (const FitParameter& p : f.parameters)
-    if (p.name == name) return &p;
-  return nullptr;
-}
-
 }  // namespace
 
 IdentifyRun run_identify(const Config& config) {
-  const Config::IdentifySection s = config.identify_section();
+  const identify::IdentifyOptions s = identify::read_identify_options(config);
   IdentifyRun run;
   run.data.file = s.data;
   run.data.format = s.format;
-  run.data.time_column = s.time_column;
+  run.data.time_column = s.time;
   run.data.sample_rate_hz = s.sample_rate_hz;
-  for (const Config::IdentifySection::Channel& c : s.channels) {
+  for (const identify::ChannelOptions& c : s.channels) {
     identify::ChannelSpec ch;
     ch.name = c.name;
     ch.column = c.column;
-    try {
-      ch.role = identify::parse_role(c.role);
-    } catch (const identify::LabDataError& e) {
-      throw identify::LabDataError("identify.channels." + c.name + ".role: " + e.what());
-    }
+    ch.role = identify::parse_role(c.role);
     ch.unit = c.unit;
     ch.scale = c.scale;
     run.data.channels.push_back(ch);
@@ -86,30 +67,26 @@ IdentifyRun run_identify(const Config& config) {
     if (std::none_of(needed.begin(), needed.end(), [&](const auto& c) { return c.name == name; })) needed.push_back(*it);
   }
   run.data.channels = needed;
-  // The kind is checked before the file is read, so that a typo costs nothing.
-  if (s.kind != "hydraulic" && s.kind != "specimen_modal" && s.kind != "transfer")
-    throw ConfigError("identify.kind '" + s.kind + "' is not one of hydraulic, specimen_modal, transfer");
-  run.record = identify::read_lab_data(run.data);
-  const identify::FitCommon common = common_of(s);
-  if (s.kind == "hydraulic") {
-    identify::HydraulicSpec h;
-    h.common = common;
-    h.start = config.model().tables.at(0);
-    h.fit = s.fit;
-    h.delay_start_s = s.delay_s;
-    run.fit = identify::fit_hydraulic(run.record, h);
-  } else if (s.kind == "specimen_modal") {
-    identify::ModalSpec m;
-    m.common = common;
-    m.modes = s.modes;
-    run.fit = identify::fit_modal(run.record, m);
-  } else {
-    identify::TransferSpec t;
-    t.common = common;
-    t.poles = s.poles;
-    t.max_delay_s = s.max_delay_s;
-    run.fit = identify::fit_transfer(run.record, t);
+  // The kind is looked up before the file is read, so that a typo costs nothing.
+  const identify::IdentifyKind* kind = nullptr;
+  try {
+    kind = &identify::kinds().at(s.kind);
+  } catch (const std::invalid_argument& e) {
+    throw ConfigError(e.what());
   }
+  // Only the chosen kind's own sub-table may be set.
+  for (const std::string& other : identify::kinds().names())
+    if (other != s.kind && !config.section("identify." + other).empty())
+      throw ConfigError("[identify." + other + "] is set but identify.kind = \"" + s.kind + "\"");
+  const ModelParams model = config.model();
+  identify::FitContext ctx;
+  ctx.options = &s;
+  ctx.common = common_of(s);
+  ctx.model = &model;
+  ctx.own = config.section("identify." + s.kind);
+  run.record = identify::read_lab_data(run.data);
+  run.fit = kind->fit(run.record, ctx);
+  if (run.fit.kind.empty()) run.fit.kind = s.kind;
   return run;
 }
 
@@ -193,53 +170,8 @@ std::string fit_toml(const IdentifyRun& run) {
   std::ostringstream o;
   o << "# ShakeArray identify: " << f.kind << " fit (" << f.domain << " domain) of " << run.record.file << "\n";
   if (!f.solve.converged) o << "# WARNING: the fit did not converge (" << f.solve.termination << "); do not use these values.\n";
-  if (f.kind == "hydraulic" && f.table) {
-    const TableParams& t = *f.table;
-    // A key per fitted parameter; one the data could not pin down stays a comment.
-    auto line = [&](const char* parameter, const std::string& key, double value, const std::string& note) {
-      const FitParameter* p = find_parameter(f, parameter);
-      if (!p) return std::string();
-      std::string text = key + " = " + toml_number(value);
-      if (!note.empty()) text += "  # " + note;
-      if (!p->identifiable) return "# " + text + "   (not identifiable: " + p->note + ")\n";
-      return text + "\n";
-    };
-    std::string table = line("mass_kg", "mass_kg", t.mass_kg, "") +
-                        line("oil_stiffness_pa_per_m3", "bulk_modulus_pa", t.bulk_modulus_pa,
-                             "beta/V fitted, times oil_volume_m3 = " + toml_number(t.oil_volume_m3)) +
-                        line("kce_m5_per_n_s", "flow_pressure_coefficient_m5_per_n_s", t.flow_pressure_coefficient_m5_per_n_s,
-                             "K_ce fitted, less leakage_coefficient_m5_per_n_s") +
-                        line("kce_m5_per_n_s", "leakage_coefficient_m5_per_n_s", t.leakage_coefficient_m5_per_n_s, "") +
-                        line("flow_gain_m3_per_s", "flow_gain_m3_per_s", t.flow_gain_m3_per_s, "");
-    std::string valve = line("valve_hz", "natural_frequency_hz", t.valve.natural_frequency_hz, "") +
-                        line("valve_zeta", "damping_ratio", t.valve.damping_ratio, "");
-    std::string sensor = line("sensor_hz", "natural_frequency_hz", t.sensor.natural_frequency_hz, "") +
-                         line("sensor_zeta", "damping_ratio", t.sensor.damping_ratio, "");
-    o << "# Every table of the array takes these values.\n";
-    if (!table.empty()) o << "\n[table]\n" << table;
-    if (!valve.empty()) o << "\n[valve]\n" << valve;
-    if (!sensor.empty()) o << "\n[sensor]\n" << sensor;
-    if (const FitParameter* d = find_parameter(f, "delay_s"))
-      o << "\n# delay_s = " << toml_number(d->value)
-        << " s between the drive record and the valve: not a configuration key (simulate.delay_samples counts the loop's "
-           "own whole samples)\n";
-  } else if (f.kind == "specimen_modal" && !f.modes.empty()) {
-    const identify::Mode& m = f.modes.front();
-    o << "# The lowest mode as the lumped specimen's (its mass stays as configured).\n";
-    const std::string prefix = m.identifiable ? "" : "# ";
-    if (!m.identifiable) o << "# The lowest mode is not identifiable from these data: not applied.\n";
-    o << "\n" << prefix << "[specimen]\n"
-      << prefix << "natural_frequency_hz = " << toml_number(m.frequency_hz) << "\n"
-      << prefix << "damping_ratio = " << toml_number(m.damping_ratio) << "\n";
-    for (std::size_t i = 1; i < f.modes.size(); ++i)
-      o << "# mode " << i + 1 << ": " << g(f.modes[i].frequency_hz) << " Hz, damping ratio " << g(f.modes[i].damping_ratio)
-        << "\n";
-  } else if (f.transfer) {
-    const identify::TransferSummary& t = *f.transfer;
-    o << "# No configuration key holds a transfer function; the fit, for reference:\n"
-      << "# gain = " << g(t.gain) << ", bandwidth (-3 dB) = " << g(t.bandwidth_hz) << " Hz, delay = " << g(t.delay_s) << " s\n";
-    for (const auto& p : t.poles) o << "# pole: " << g(p.frequency_hz) << " Hz, damping ratio " << g(p.damping_ratio) << "\n";
-  }
+  const identify::IdentifyKind& kind = identify::kinds().at(f.kind);
+  if (kind.model_fragment) o << kind.model_fragment(f);
   return o.str();
 }
 

@@ -2,14 +2,8 @@
 // `shakearray identify`: the [identify] section of a configuration, run (computing), and
 // its results written (fit.json, fit.toml, report.md with figures).
 //
-// fit.toml is a configuration fragment that every subcommand takes with --config:
-//   hydraulic       [table], [valve] and [sensor] keys of the fitted parameters (every table
-//                   of the array takes them); beta = (beta/V) V with the configured V; a
-//                   parameter the data could not pin down is written as a comment, with why.
-//   specimen_modal  [specimen] natural_frequency_hz and damping_ratio of the lowest mode,
-//                   for the lumped specimen (its mass stays as configured: accelerations
-//                   alone do not give it); the other modes as comments.
-//   transfer        comments only: no configuration key holds a transfer function.
+// fit.toml is a configuration fragment that every subcommand takes with --config: each
+// kind's model_fragment (identify/kinds.hpp says what the built-ins write).
 // A fit that did not converge is written with "converged": false and a warning at the top
 // of the report and of fit.toml; `identify` writes it to DIR.failed and exits 3.
 

@@ -30,7 +30,7 @@ void append_exact(std::string& out, double v) {
   out.append(buf, r.ptr);
 }
 
-std::string mode_name(const IterateRun& run) { return run.settings.diagonal ? "diagonal" : "full"; }
+std::string mode_name(const IterateRun& run) { return run.settings.diagonal() ? "diagonal" : "full"; }
 
 void write_iterations_csv(const fs::path& path, const IterateRun& run) {
   std::string text =
@@ -119,7 +119,7 @@ void write_drive_csv(const fs::path& path, const iterate::Drive& drive, double f
 
 nlohmann::json iterate_json(const IterateRun& run) {
   nlohmann::json j;
-  const Config::IterateSection& s = run.settings;
+  const iterate::IterateOptions& s = run.settings;
   j["mode"] = mode_name(run);
   j["beta"] = s.beta;
   j["band_hz"] = {s.band_lo_hz, s.band_hi_hz};
@@ -175,9 +175,9 @@ void write_iterate_outputs(const IterateRun& run, const fs::path& dir, bool plot
   const int N = run.matrix.n();
   const int shown = std::min(N, kMaxFigureTables);
   std::string md = "# Drive iteration\n\n";
-  const Config::IterateSection& s = run.settings;
+  const iterate::IterateOptions& s = run.settings;
   md += "Mode **" + mode_name(run) + "** (" +
-        (s.diagonal ? std::string("each table on its own H_ii, the classic per-table iteration")
+        (s.diagonal() ? std::string("each table on its own H_ii, the classic per-table iteration")
                     : std::string("the full N x N matrix, its off-diagonal interaction included")) +
         "), beta = " + format_number(s.beta, "%g") + ", band " + format_number(s.band_lo_hz, "%g") + "-" +
         format_number(s.band_hi_hz, "%g") + " Hz, Tikhonov " + format_number(s.regularization, "%g") +

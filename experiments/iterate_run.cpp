@@ -65,7 +65,7 @@ double rms(const std::vector<double>& x) {
 
 // The measured acceleration with the model's sensor divided out (iterate.sensor_correction).
 std::vector<std::vector<double>> corrected(std::vector<std::vector<double>> y, const ModelParams& params, double fs,
-                                           const Config::IterateSection& s) {
+                                           const iterate::IterateOptions& s) {
   if (!s.sensor_correction) return y;
   for (std::size_t i = 0; i < y.size(); ++i)
     y[i] = iterate::divide_out(y[i], fs, s.identification_hi_hz, [&](double f) {
@@ -74,11 +74,11 @@ std::vector<std::vector<double>> corrected(std::vector<std::vector<double>> y, c
   return y;
 }
 
-iterate::InverseOptions inverse_options(const Config::IterateSection& s) {
+iterate::InverseOptions inverse_options(const iterate::IterateOptions& s) {
   iterate::InverseOptions o;
   o.f_lo_hz = s.band_lo_hz;
   o.f_hi_hz = s.band_hi_hz;
-  o.diagonal = s.diagonal;
+  o.diagonal = s.diagonal();
   o.regularization = s.regularization;
   o.coherence_min = s.coherence_min;
   o.max_condition = s.max_condition;
@@ -107,7 +107,7 @@ std::vector<Reference> load_drive_file(const std::filesystem::path& path, int n_
 }
 
 MeasuredMatrix measure_transfer_matrix(const Config& config, double target_rms) {
-  const Config::IterateSection s = config.iterate_section();
+  const iterate::IterateOptions s = iterate::read_iterate_options(config);
   const ModelParams params = config.model();
   SimulationOptions options = config.simulation_options();
   options.sensor_noise = s.sensor_noise;
@@ -155,8 +155,8 @@ MeasuredMatrix measure_transfer_matrix(const Config& config, double target_rms) 
 
 IterateRun run_drive_iteration(const Config& config) {
   IterateRun run;
-  run.settings = config.iterate_section();
-  const Config::IterateSection& s = run.settings;
+  run.settings = iterate::read_iterate_options(config);
+  const iterate::IterateOptions& s = run.settings;
   const ModelParams params = config.model();
   const SimulationOptions options = config.simulation_options();
   const double fs = run.fs_hz = options.sample_rate_hz;

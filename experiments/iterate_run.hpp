@@ -28,6 +28,7 @@
 #include "shakearray/core/motion.hpp"
 #include "shakearray/core/simulator.hpp"
 #include "shakearray/iterate/drive_iteration.hpp"
+#include "shakearray/iterate/options.hpp"
 
 namespace shakearray {
 
@@ -49,7 +50,7 @@ struct OnlineInverseRun {
 };
 
 struct IterateRun {
-  Config::IterateSection settings;
+  iterate::IterateOptions settings;
   double fs_hz = 0.0;
   double drive_limit = 1.0;  // simulate.drive_limit, which a run's valve drive must stay within
   double target_rms_m_s2 = 0.0, identification_rms_m_s2 = 0.0;

@@ -584,7 +584,7 @@ TunedTvcSection compute_tuned_tvc_section(const Config& base) {
     ts.failure = e.what();
     return ts;
   }
-  const Config::TuneSection& s = problem->section();
+  const tune::TuneOptions& s = problem->section();
   for (std::size_t i = 0; i < s.objectives.size(); ++i)
     ts.objective += (i ? " + " : "") + check::format_value(s.weights[i]) + " " + s.objectives[i];
   ts.algorithm = s.algorithm;

@@ -867,7 +867,7 @@ std::string write_tuned_tvc_section(const TunedTvcSection& t) {
 std::string write_lab_section(const LabSection& lab, const StagedOutput& out, bool plots) {
   std::string md = "## What a lab would do next: drive iteration and the online inverse\n\n";
   const IterateRun& it = lab.tvc;
-  const Config::IterateSection& s = it.settings;
+  const iterate::IterateOptions& s = it.settings;
   md +=
       "No lab runs a test at 30 % tracking error. Seismic controllers close the gap with feedforward from a measured "
       "FRF: offline drive iteration (time waveform replication) and online adaptive inverse control. On a table array "

@@ -28,7 +28,7 @@ nlohmann::json extremum_json(const FrfExtremum& e) {
   return e.found() ? nlohmann::json{{"db", number(e.db)}, {"f_hz", number(e.f_hz)}} : nlohmann::json(nullptr);
 }
 
-nlohmann::json measures_json(const TuneMeasures& m, const Config::TuneSection& s) {
+nlohmann::json measures_json(const TuneMeasures& m, const tune::TuneOptions& s) {
   nlohmann::json j;
   j["objective"] = number(m.objective);
   j["flat"] = {{"rms_db", number(m.flat.rms_db)},
@@ -143,7 +143,7 @@ void write_tune_outputs(const TuneRun& run, const fs::path& dir, bool plots) {
     }
     write_real_csv(dir / "trajectory.csv", {"evaluation", "objective", "best"}, {ev, obj, best});
   }
-  const Config::TuneSection& s = run.section;
+  const tune::TuneOptions& s = run.section;
   std::string md = "# Tuning\n\n";
   std::string objective;
   for (std::size_t i = 0; i < s.objectives.size(); ++i)

@@ -151,7 +151,7 @@ double TuneMeasures::mean_j2_pct() const {
   return s / static_cast<double>(records.size());
 }
 
-tune::OptimizerOptions optimizer_options(const Config::TuneSection& s) {
+tune::OptimizerOptions optimizer_options(const tune::TuneOptions& s) {
   tune::OptimizerOptions o;
   o.algorithm = s.algorithm;
   o.local_algorithm = s.local_algorithm;
@@ -171,7 +171,7 @@ double TuneProblem::weight(const std::string& objective) const noexcept {
   return w;
 }
 
-TuneProblem::TuneProblem(const Config& config) : section_(config.tune_section()) {
+TuneProblem::TuneProblem(const Config& config) : section_(tune::read_tune_options(config)) {
   optimizer_options(section_).validate("tune");
   const Config::CompensatorSpec spec = config.compensator_spec();
   const ModelParams model = config.model();
@@ -317,12 +317,12 @@ Config TuneProblem::apply(const Config& base, std::span<const double> x) const {
     if (name.rfind("tvc_design.", 0) == 0)
       *target_field(targets, name.substr(11)) = x[i];
     else
-      c.set(name + "=" + toml_float(x[i]));
+      c.set_value(name, x[i]);
   }
   if (design_targets_) {
     const TvcGains g = design_tvc(c.model().tables.front(), targets);
     TvcGains copy = g;
-    for (const std::string& n : gain_names()) c.set("tvc." + n + "=" + toml_float(*gain_field(copy, n)));
+    for (const std::string& n : gain_names()) c.set_value("tvc." + n, *gain_field(copy, n));
   }
   return c;
 }
@@ -333,7 +333,7 @@ tune::Evaluation TuneProblem::evaluate(const Config& base, std::span<const doubl
   TuneMeasures& m = measures ? *measures : local;
   m = TuneMeasures{};
   tune::Evaluation e;
-  const Config::TuneSection& s = section_;
+  const tune::TuneOptions& s = section_;
   const bool margins = s.min_gain_margin_db > 0.0 || s.min_phase_margin_deg > 0.0 || measures;
   try {
     const Config c = apply(base, x);

@@ -54,6 +54,7 @@
 #include "shakearray/core/config.hpp"
 #include "shakearray/tune/loop_measures.hpp"
 #include "shakearray/tune/optimizer.hpp"
+#include "shakearray/tune/options.hpp"
 
 namespace shakearray {
 
@@ -94,7 +95,7 @@ class TuneProblem {
   /// objective on an adaptive compensator's parameter, bad assignments in a case.
   explicit TuneProblem(const Config& config);
 
-  [[nodiscard]] const Config::TuneSection& section() const noexcept { return section_; }
+  [[nodiscard]] const tune::TuneOptions& section() const noexcept { return section_; }
   [[nodiscard]] const std::vector<TuneParameter>& parameters() const noexcept { return params_; }
   [[nodiscard]] std::vector<tune::Variable> variables() const;
   [[nodiscard]] bool runs_records() const noexcept { return weight("tracking") > 0.0; }
@@ -114,7 +115,7 @@ class TuneProblem {
   [[nodiscard]] double match_frequency_hz() const noexcept { return match_fp_hz_; }
 
  private:
-  Config::TuneSection section_;
+  tune::TuneOptions section_;
   std::vector<TuneParameter> params_;
   bool design_targets_ = false;
   double match_fp_hz_ = 0.0;
@@ -144,7 +145,7 @@ struct TuneCurves {
 };
 
 struct TuneRun {
-  Config::TuneSection section;
+  tune::TuneOptions section;
   std::vector<TuneParameter> parameters;
   tune::OptimizerResult result;
   TuneMeasures initial, tuned;                      // at the start and the optimum, with the runs
@@ -172,7 +173,7 @@ class TuneCancelled : public std::runtime_error {
 [[nodiscard]] TuneRun run_tune(const Config& config, const std::function<bool()>& cancel);
 
 /// The optimizer options of a [tune] section.
-[[nodiscard]] tune::OptimizerOptions optimizer_options(const Config::TuneSection& s);
+[[nodiscard]] tune::OptimizerOptions optimizer_options(const tune::TuneOptions& s);
 
 /// The value as TOML text that reads back exactly (shortest round trip, always a float).
 [[nodiscard]] std::string toml_float(double v);

@@ -14,6 +14,9 @@
 #include "shakearray/experiments/suite.hpp"
 #include "shakearray/identify/lab_data.hpp"
 #include "shakearray/iterate/drive_file.hpp"
+#include "shakearray/identify/options.hpp"
+#include "shakearray/iterate/options.hpp"
+#include "shakearray/tune/options.hpp"
 
 namespace shakearray::fuzz {
 
@@ -48,7 +51,9 @@ void config(const std::uint8_t* data, std::size_t size) {
     (void)c.compensator_spec();
     (void)c.measured_signals();
     (void)c.simulation_output();
-    (void)c.identify_section();
+    (void)identify::read_identify_options(c);
+    (void)iterate::read_iterate_options(c);
+    (void)tune::read_tune_options(c);
     (void)c.plant_change();
     (void)c.resolved_json();
   } catch (const ConfigError&) {

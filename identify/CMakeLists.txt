@@ -6,8 +6,10 @@ pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET GLOBAL matio)
 add_library(shakearray_identify STATIC
   fit.cpp
   hydraulic.cpp
+  kinds.cpp
   lab_data.cpp
   modal.cpp
+  options.cpp
   support.cpp
   synthetic.cpp
   transfer.cpp)

@@ -4,6 +4,7 @@
 add_library(shakearray_iterate STATIC
   drive_file.cpp
   drive_iteration.cpp
+  options.cpp
   transfer_matrix.cpp)
 shakearray_library(shakearray_iterate iterate)
 target_link_libraries(shakearray_iterate PUBLIC shakearray_core)

@@ -202,7 +202,9 @@ ParamValue param_value(const std::string& name, const py::handle& v) {
 py::object to_python(const ParamValue& v) {
   if (const auto* d = std::get_if<double>(&v)) return py::float_(*d);
   if (const auto* s = std::get_if<std::string>(&v)) return py::str(*s);
-  return py::bool_(std::get<bool>(v));
+  if (const auto* b = std::get_if<bool>(&v)) return py::bool_(*b);
+  if (const auto* n = std::get_if<std::vector<double>>(&v)) return py::cast(*n);
+  return py::cast(std::get<std::vector<std::string>>(v));
 }
 
 CompensatorEntry python_entry(py::object cls, std::string name, std::string summary, ParamMap params) {
@@ -222,7 +224,11 @@ CompensatorEntry python_entry(py::object cls, std::string name, std::string summ
         for (const auto& kv : params) known.push_back(kv.first);
         detail::unknown_parameter("compensator '" + name + "'", pname, known);
       }
-      if (value.index() != it->second.index()) detail::wrong_type("compensator", pname, value, it->second);
+      if (value.index() != it->second.index())
+        detail::wrong_type("compensator", pname, value,
+                           std::holds_alternative<double>(it->second) ? "a number"
+                           : std::holds_alternative<bool>(it->second) ? "true or false"
+                                                                       : "a string");
       all[pname] = value;
     }
     return all;

@@ -20,6 +20,8 @@ add_executable(shakearray_tests
   test_metrics.cpp
   test_identify.cpp
   test_identify_cli.cpp
+  test_identify_kind.cpp
+  static_gain_kind.cpp
   test_lab_data.cpp
   test_long_run.cpp
   test_fit_built.cpp

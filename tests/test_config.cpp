@@ -5,6 +5,9 @@
 #include <fstream>
 
 #include "shakearray/core/config.hpp"
+#include "shakearray/identify/options.hpp"
+#include "shakearray/iterate/options.hpp"
+#include "shakearray/tune/options.hpp"
 #include "test_support.hpp"
 
 namespace shakearray {
@@ -195,6 +198,63 @@ TEST(Config, IndefiniteStiffnessMatrixIsRefused) {
                 "specimen.mass_matrix_kg=[[1000]]", "specimen.stiffness_matrix_n_per_m=[[1, 2],[2, 1]]",
                 "specimen.damping_matrix_n_s_per_m=[[0, 0],[0, 0]]"});
   EXPECT_NE(msg.find("specimen.stiffness_matrix_n_per_m must be positive semi-definite"), std::string::npos) << msg;
+}
+
+// Each layer's section is described by its options struct; configs/default.toml, the
+// commented file users copy from, must say the same: every key of the section is in the
+// table and every table default is the file's.
+template <class P>
+void expect_default_toml_says_what_the_table_says(const std::string& section) {
+  const Config c;
+  const ParamMap file = c.section(section);
+  const ParamMap table = param_values(P::table(), P{});
+  for (const auto& [name, value] : table) {
+    ASSERT_TRUE(file.contains(name)) << section << "." << name << " is in the table but not in default.toml";
+    const ParamValue& f = file.at(name);
+    // An empty TOML list is a list of words; the table's may be of numbers.
+    const bool both_empty = to_string(f) == "[]" && to_string(value) == "[]";
+    EXPECT_TRUE(f == value || both_empty) << section << "." << name << ": default.toml " << to_string(f)
+                                          << ", table " << to_string(value);
+  }
+  for (const auto& [name, value] : file)
+    EXPECT_TRUE(table.contains(name)) << section << "." << name << " is in default.toml but not in the table";
+  const P read = read_section<P>(c, section);
+  EXPECT_EQ(param_values(P::table(), read).size(), table.size());
+}
+
+TEST(Config, EachLayersSectionDefaultsAreTheDefaultToml) {
+  expect_default_toml_says_what_the_table_says<identify::IdentifyOptions>("identify");
+  expect_default_toml_says_what_the_table_says<iterate::IterateOptions>("iterate");
+  expect_default_toml_says_what_the_table_says<tune::TuneOptions>("tune");
+}
+
+TEST(Config, ASectionsLimitIsRefusedNamingTheKeyValueAndLimit) {
+  Config c;
+  c.set("iterate.max_iterations=0");
+  try {
+    (void)iterate::read_iterate_options(c);
+    FAIL();
+  } catch (const ConfigError& e) {
+    EXPECT_STREQ(e.what(), "iterate.max_iterations = 0 must be in [1, 100]");
+  }
+  Config t;
+  t.set("tune.rel_tol=2");
+  try {
+    (void)tune::read_tune_options(t);
+    FAIL();
+  } catch (const ConfigError& e) {
+    EXPECT_STREQ(e.what(), "tune.rel_tol = 2 must be in (0, 1)");
+  }
+}
+
+TEST(Config, TypedSetEqualsTheSameValueSetAsText) {
+  Config typed, text;
+  typed.set_value("table.mass_kg", 6123.456789012345);
+  text.set("table.mass_kg=6123.456789012345");
+  EXPECT_EQ(typed.model().tables[0].mass_kg, text.model().tables[0].mass_kg);
+  EXPECT_EQ(typed.origin("table.mass_kg"), "--set");
+  EXPECT_THROW(typed.set_value("table.mass_kgg", 1.0), ConfigError);
+  EXPECT_THROW(typed.set_value("table.mass_kg", std::string("heavy")), ConfigError);
 }
 
 }  // namespace

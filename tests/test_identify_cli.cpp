@@ -179,7 +179,7 @@ TEST_F(IdentifyCli, BadInputEndsInOneLineAndWritesNothing) {
       {{"identify.fit=[\"mass\"]"}, "'mass' is not a hydraulic parameter"},
       {{"identify.segment_s=4.0"}, "too short"},
       {{"identify.band_hz=[0.5, 3000.0]"}, "Nyquist"},
-      {{"identify.channels.acc.colour=\"red\""}, "unknown channel field 'colour'"},
+      {{"identify.channels.acc.colour=\"red\""}, "identify.channels.acc has no parameter 'colour'"},
   };
   for (const Case& c : cases) {
     std::vector<std::string> args{"identify", "--no-plots", "--config", cfg.string()};

@@ -23,7 +23,7 @@ TEST(Calibrated, ThePresetMeetsTheCalibrationsTargetsWithinHalfADecibel) {
   // The targets, from the calibration that found the preset.
   Config calibration;
   calibration.merge_file(std::filesystem::path(SHAKEARRAY_SOURCE_DIR) / "configs" / "paper_calibration.toml");
-  const Config::TuneSection t = calibration.tune_section();
+  const tune::TuneOptions t = tune::read_tune_options(calibration);
   ASSERT_EQ(t.match_features, std::vector<std::string>{"h12_peak_db"});
   ASSERT_EQ(t.match_targets, std::vector<double>{7.0});  // the paper's Figure 12
   ASSERT_EQ(t.max_bare_deviation_db, 3.0);

@@ -447,7 +447,7 @@ TEST(Tune, BadSectionsAreRefusedWithAClearMessage) {
            "tune.upper=[1.0]"});
   EXPECT_NE(m.find("compensator.inverse is not a number parameter of compensator 'ffc'"), std::string::npos) << m;
   m = msg({"tune.max_evaluations=0"});
-  EXPECT_NE(m.find("tune.max_evaluations = 0 must be 1 to"), std::string::npos) << m;
+  EXPECT_NE(m.find("tune.max_evaluations = 0 must be in [1, 10000000]"), std::string::npos) << m;
   m = msg({"tune.algorithm=\"GN_MAGIC\""});
   EXPECT_NE(m.find("tune.algorithm = \"GN_MAGIC\" is not an NLopt algorithm"), std::string::npos) << m;
   EXPECT_NE(m.find("GN_DIRECT_L"), std::string::npos) << m;  // the known ones listed

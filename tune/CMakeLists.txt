@@ -4,6 +4,7 @@
 find_package(NLopt 2.7 REQUIRED)
 add_library(shakearray_tune STATIC
   loop_measures.cpp
-  optimizer.cpp)
+  optimizer.cpp
+  options.cpp)
 shakearray_library(shakearray_tune tune)
 target_link_libraries(shakearray_tune PUBLIC shakearray_core PRIVATE NLopt::nlopt)

@@ -32,7 +32,7 @@ namespace shakearray::tune {
 
 struct Band {
   double lo_hz = 0.4, hi_hz = 50.0;
-  int points = 200;  // log-spaced (Config::tune_section checks the band)
+  int points = 200;  // log-spaced (tune::TuneOptions checks the band)
 };
 
 /// A loop's N x N transfer matrix H_ij(f) (as ClosedLoop::acceleration_frf) on a band's
