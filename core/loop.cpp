@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <stdexcept>
 #include <numbers>
 
 #include "shakearray/core/loop_signals.hpp"
@@ -145,6 +146,70 @@ void require_stable(const ClosedLoop& loop) {
   if (n_axis > 0)
     msg += std::string(n_rhp > 0 ? "; " : "") + std::to_string(n_axis) + " pole(s) on the imaginary axis: " + axis;
   throw UnstableLoopError(msg);
+}
+
+std::vector<Eigen::MatrixXcd> loop_frequency_response(const ClosedLoop& loop, std::span<const double> f_hz) {
+  std::vector<Eigen::MatrixXcd> H;
+  H.reserve(f_hz.size());
+  for (double fk : f_hz) {
+    H.push_back(loop.acceleration_frf(fk));
+    if (!H.back().allFinite()) {
+      char f[32];
+      std::snprintf(f, sizeof f, "%.6g", fk);
+      throw std::runtime_error(std::string("freq: the response at f = ") + f +
+                               " Hz is not finite (freq.f_min_hz, freq.f_max_hz or a parameter out of range)");
+    }
+  }
+  return H;
+}
+
+nlohmann::json poles_json(const Eigen::VectorXcd& p) {
+  nlohmann::json out = nlohmann::json::array();
+  for (const auto& z : p) {
+    const double wn = std::abs(z);
+    out.push_back({{"re_rad_s", z.real()},
+                   {"im_rad_s", z.imag()},
+                   {"natural_frequency_hz", wn / (2.0 * std::numbers::pi)},
+                   {"damping_ratio", wn > 0.0 ? -z.real() / wn : 1.0}});
+  }
+  return out;
+}
+
+namespace {
+nlohmann::json signals_json(const std::vector<Signal>& s) {
+  nlohmann::json out = nlohmann::json::array();
+  for (const auto& x : s) out.push_back({{"name", x.name}, {"unit", x.unit}});
+  return out;
+}
+
+nlohmann::json matrix_json(const Eigen::MatrixXd& m) {
+  nlohmann::json rows = nlohmann::json::array();
+  for (Eigen::Index i = 0; i < m.rows(); ++i) {
+    nlohmann::json r = nlohmann::json::array();
+    for (Eigen::Index j = 0; j < m.cols(); ++j) r.push_back(m(i, j));
+    rows.push_back(std::move(r));
+  }
+  return rows;
+}
+}  // namespace
+
+nlohmann::json state_space_json(const ClosedLoop& loop) {
+  const StateSpace& s = loop.system;
+  return {{"description",
+           "ShakeArray N-table loop under three-variable control: reference accelerations in, plant outputs out"},
+          {"convention", "x' = A x + B u, y = C x + D u; continuous time; SI units (each signal's unit given)"},
+          {"A", matrix_json(s.A)},
+          {"B", matrix_json(s.B)},
+          {"C", matrix_json(s.C)},
+          {"D", matrix_json(s.D)},
+          {"states", signals_json(s.states)},
+          {"inputs", signals_json(s.inputs)},
+          {"outputs", signals_json(s.outputs)},
+          {"loop_poles", poles_json(loop.loop_poles)},
+          {"note",
+           "The first 2N states (table{i}.reference_velocity, table{i}.reference_displacement) are the reference "
+           "generator's integrators (eigenvalues 0): feed-forward, outside every feedback path. loop_poles are the "
+           "eigenvalues of the rest, the closed feedback loop."}};
 }
 
 }  // namespace shakearray

@@ -13,6 +13,8 @@
 // every feedback path, and are not loop poles.
 
 #include <Eigen/Dense>
+#include <nlohmann/json.hpp>
+#include <span>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -67,5 +69,18 @@ void require_stable(const ClosedLoop& loop);
 
 /// "+0.52 ± 73.1j rad/s (11.6 Hz)" style description of a pole.
 [[nodiscard]] std::string describe_pole(std::complex<double> p);
+
+/// H(f) of the loop at each frequency [Hz]: N x N, H(i, j) the acceleration of table i per
+/// reference acceleration of table j. Throws std::runtime_error naming the first frequency
+/// whose response is not finite.
+[[nodiscard]] std::vector<Eigen::MatrixXcd> loop_frequency_response(const ClosedLoop& loop,
+                                                                    std::span<const double> f_hz);
+
+/// Poles as JSON: re_rad_s, im_rad_s, natural_frequency_hz, damping_ratio.
+[[nodiscard]] nlohmann::json poles_json(const Eigen::VectorXcd& poles);
+
+/// The loop's state space as `freq --export-state-space` writes it: A, B, C, D, the named
+/// states, inputs and outputs with their units, the loop poles, and the conventions.
+[[nodiscard]] nlohmann::json state_space_json(const ClosedLoop& loop);
 
 }  // namespace shakearray

@@ -3,10 +3,12 @@
 #include <signal.h>
 #include <spawn.h>
 #include <sys/wait.h>
+#include <algorithm>
 #include <cstdlib>
 #include <stdexcept>
 
 #include "shakearray/core/resources.hpp"
+#include "shakearray/experiments/output.hpp"
 #include "shakearray/core/validate.hpp"
 
 extern char** environ;
@@ -85,6 +87,38 @@ void draw_lines(const LineFigure& fig) {
   if (fig.x_max > fig.x_min)
     args.push_back("--xlim=" + check::format_value(fig.x_min) + "," + check::format_value(fig.x_max));
   run_tool("lines.py", args);
+}
+
+void draw_loop_bodes(const std::filesystem::path& dir, const std::filesystem::path& csv, const std::vector<double>& f_hz,
+                     const std::vector<ComplexColumn>& cols, int n_tables, const std::string& loop, double f_min_hz,
+                     double f_max_hz) {
+  const int N = n_tables;
+  const int shown = std::min(N, kMaxFigureTables);
+  std::filesystem::path data = csv;
+  if (shown < N) {
+    std::vector<ComplexColumn> few;
+    for (int i = 0; i < shown; ++i)
+      for (int j = 0; j < shown; ++j) few.push_back(cols[static_cast<std::size_t>(i * N + j)]);
+    data = dir / "bode_data.csv";
+    write_complex_csv(data, f_hz, few);
+  }
+  for (int j = 0; j < shown; ++j) {
+    BodeFigure fig;
+    fig.csv = data;
+    fig.png = dir / ("bode_reference" + std::to_string(j + 1) + ".png");
+    fig.title = loop + " loop: acceleration of each table per reference acceleration of table " + std::to_string(j + 1) +
+                (shown < N ? " (tables 1-" + std::to_string(shown) + " of " + std::to_string(N) + ")" : "");
+    fig.f_min_hz = f_min_hz;
+    fig.f_max_hz = f_max_hz;
+    fig.band_lo_hz = 0.4;
+    fig.band_hi_hz = 50.0;
+    for (int i = 0; i < shown; ++i) {
+      const std::string h = "H" + std::to_string(i + 1) + std::to_string(j + 1);
+      fig.curves.push_back({h, h + " (table " + std::to_string(i + 1) + ")"});
+    }
+    draw_bode(fig);
+  }
+  if (shown < N) std::filesystem::remove(data);
 }
 
 }  // namespace shakearray

@@ -19,6 +19,8 @@ struct BodeCurve {
 /// curve each); the CSVs hold them all.
 inline constexpr int kMaxFigureTables = 8;
 
+struct ComplexColumn;  // output.hpp
+
 struct BodeFigure {
   std::filesystem::path csv;  // columns f_hz, PREFIX_re, PREFIX_im, ...
   std::filesystem::path png;
@@ -31,6 +33,14 @@ struct BodeFigure {
 
 /// Draws the figure; throws std::runtime_error if the script fails (its message included).
 void draw_bode(const BodeFigure& fig);
+
+/// The loop's Bode figures into `dir`, one per reference with a curve per table, from the
+/// frequency-response CSV `csv` whose columns are H{i}{j} (`cols`, N x N in row order):
+/// bode_reference{j}.png. For a large array, tables 1 to kMaxFigureTables only, drawn from
+/// a CSV of just those columns (removed once drawn). `loop` names the loop in the titles.
+void draw_loop_bodes(const std::filesystem::path& dir, const std::filesystem::path& csv, const std::vector<double>& f_hz,
+                     const std::vector<ComplexColumn>& cols, int n_tables, const std::string& loop,
+                     double f_min_hz, double f_max_hz);
 
 /// The report's Bode layout: 0.1-100 Hz, the paper's 0.4-50 Hz band shaded, and the
 /// magnitude axis of H11 (-20 to 10 dB) or of H12 (h12_floor_db to 15 dB).

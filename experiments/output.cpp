@@ -521,4 +521,16 @@ nlohmann::json metrics_json(const SimulationRun& run) {
   };
 }
 
+std::vector<ComplexColumn> frf_columns(const std::vector<Eigen::MatrixXcd>& H) {
+  std::vector<ComplexColumn> cols;
+  const Eigen::Index N = H.empty() ? 0 : H.front().rows();
+  for (Eigen::Index i = 0; i < N; ++i)
+    for (Eigen::Index j = 0; j < N; ++j) {
+      ComplexColumn c{"H" + std::to_string(i + 1) + std::to_string(j + 1), {}};
+      for (const Eigen::MatrixXcd& Hk : H) c.values.push_back(Hk(i, j));
+      cols.push_back(std::move(c));
+    }
+  return cols;
+}
+
 }  // namespace shakearray

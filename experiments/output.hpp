@@ -76,6 +76,9 @@ struct ComplexColumn {
   std::vector<std::complex<double>> values;
 };
 
+/// H(f) of an N x N loop (one matrix per frequency) as the columns H{i}{j}, row order.
+[[nodiscard]] std::vector<ComplexColumn> frf_columns(const std::vector<Eigen::MatrixXcd>& H);
+
 /// CSV with the given header names and one column per vector (equal lengths), every
 /// `step`-th row: the first column as %.7g, the others as %.7e.
 void write_real_csv(const std::filesystem::path& path, const std::vector<std::string>& names,

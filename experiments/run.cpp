@@ -118,18 +118,6 @@ ConfiguredLoop configured_loop(const Config& config) {
   return out;
 }
 
-std::vector<Eigen::MatrixXcd> loop_frequency_response(const ClosedLoop& loop, std::span<const double> f_hz) {
-  std::vector<Eigen::MatrixXcd> H;
-  H.reserve(f_hz.size());
-  for (double fk : f_hz) {
-    H.push_back(loop.acceleration_frf(fk));
-    if (!H.back().allFinite())
-      throw std::runtime_error("freq: the response at f = " + format_number(fk, "%.6g") +
-                               " Hz is not finite (freq.f_min_hz, freq.f_max_hz or a parameter out of range)");
-  }
-  return H;
-}
-
 std::unique_ptr<Simulator> stable_simulator(const ModelParams& params, const SimulationOptions& options,
                                             std::unique_ptr<Compensator> compensator) {
   require_stable(build_closed_loop(params, compensator ? compensator->realization() : nullptr));

@@ -69,12 +69,6 @@ struct ConfiguredLoop {
 };
 [[nodiscard]] ConfiguredLoop configured_loop(const Config& config);
 
-/// H(f) of the loop at each frequency [Hz]: N x N, H(i, j) the acceleration of table i per
-/// reference acceleration of table j. Throws std::runtime_error naming the first frequency
-/// whose response is not finite.
-[[nodiscard]] std::vector<Eigen::MatrixXcd> loop_frequency_response(const ClosedLoop& loop,
-                                                                    std::span<const double> f_hz);
-
 /// Passes a run's rows on with each table's reference columns (reference_acceleration,
 /// reference_displacement) replaced by the target's: for a loop fed a drive other than
 /// its target (a drive iteration's), so that the metrics and the log compare the motion

@@ -15,33 +15,17 @@ namespace shakearray {
 
 namespace {
 
-const std::vector<std::string>& gain_names() {
-  static const std::vector<std::string> n{"ka_ref_s2_per_m", "kv_ref_s_per_m", "kd_ref_per_m",
-                                          "ka_fb_s2_per_m",  "kv_fb_s_per_m",  "kd_fb_per_m"};
-  return n;
-}
-const std::vector<std::string>& target_names() {
-  static const std::vector<std::string> n{"displacement_pole_hz", "pair_frequency_hz", "pair_damping_ratio"};
-  return n;
-}
-double* gain_field(TvcGains& g, const std::string& name) {
-  double* f[] = {&g.ka_ref_s2_per_m, &g.kv_ref_s_per_m, &g.kd_ref_per_m,
-                 &g.ka_fb_s2_per_m,  &g.kv_fb_s_per_m,  &g.kd_fb_per_m};
-  for (std::size_t i = 0; i < gain_names().size(); ++i)
-    if (gain_names()[i] == name) return f[i];
+// The tunable fields of TVC: tvc.* are TvcGains' and tvc_design.* TvcDesignTargets'
+// (core/params.hpp, core/tvc.hpp), described there once.
+template <class P>
+const ParamField<P>* field_named(const std::string& name) {
+  for (const ParamField<P>& f : P::table())
+    if (f.name == name) return &f;
   return nullptr;
 }
-double* target_field(TvcDesignTargets& t, const std::string& name) {
-  double* f[] = {&t.displacement_pole_hz, &t.pair_frequency_hz, &t.pair_damping_ratio};
-  for (std::size_t i = 0; i < target_names().size(); ++i)
-    if (target_names()[i] == name) return f[i];
-  return nullptr;
-}
-std::string unit_of(const std::string& name) {
-  for (const auto& [suffix, unit] : std::vector<std::pair<std::string, std::string>>{
-           {"_s2_per_m", "s^2/m"}, {"_s_per_m", "s/m"}, {"_per_m", "1/m"}, {"_hz", "Hz"}, {"_ratio", "1"}})
-    if (name.size() > suffix.size() && name.ends_with(suffix)) return unit;
-  return "";
+template <class P>
+double number_of(const ParamField<P>& f, const P& p) {
+  return std::get<double>(f.get(p));
 }
 
 // "a=1; b=\"x\"" -> {"a=1", "b=\"x\""}
@@ -177,8 +161,8 @@ TuneProblem::TuneProblem(const Config& config) : section_(tune::read_tune_option
   const ModelParams model = config.model();
   // The names a user can give, for the suggestion.
   std::vector<std::string> known;
-  for (const std::string& g : gain_names()) known.push_back("tvc." + g);
-  for (const std::string& t : target_names()) known.push_back("tvc_design." + t);
+  for (const ParamField<TvcGains>& f : TvcGains::table()) known.push_back("tvc." + f.name);
+  for (const ParamField<TvcDesignTargets>& f : TvcDesignTargets::table()) known.push_back("tvc_design." + f.name);
   const CompensatorEntry* entry = spec.name == "none" ? nullptr : &registry().entry(spec.name);
   if (entry)
     for (const ParamSpec& ps : entry->params)
@@ -196,14 +180,14 @@ TuneProblem::TuneProblem(const Config& config) : section_(tune::read_tune_option
     const std::string section = name.substr(0, dot), field = dot == std::string::npos ? "" : name.substr(dot + 1);
     TvcGains gains_now = model.tvc;
     TvcDesignTargets targets_now;
-    if (section == "tvc" && gain_field(gains_now, field)) {
+    if (const auto* g = section == "tvc" ? field_named<TvcGains>(field) : nullptr) {
       gains = true;
-      p.initial = *gain_field(gains_now, field);
-      p.unit = unit_of(field);
-    } else if (section == "tvc_design" && target_field(targets_now, field)) {
+      p.initial = number_of(*g, gains_now);
+      p.unit = g->unit;
+    } else if (const auto* t = section == "tvc_design" ? field_named<TvcDesignTargets>(field) : nullptr) {
       design_targets_ = true;
-      p.initial = *target_field(targets_now, field);
-      p.unit = unit_of(field);
+      p.initial = number_of(*t, targets_now);
+      p.unit = t->unit;
     } else if (section == "compensator" && entry && std::find(known.begin(), known.end(), name) != known.end()) {
       compensator_params = true;
       const ParamSpec* ps = nullptr;
@@ -315,14 +299,13 @@ Config TuneProblem::apply(const Config& base, std::span<const double> x) const {
   for (std::size_t i = 0; i < params_.size(); ++i) {
     const std::string& name = params_[i].name;
     if (name.rfind("tvc_design.", 0) == 0)
-      *target_field(targets, name.substr(11)) = x[i];
+      field_named<TvcDesignTargets>(name.substr(11))->set(targets, x[i], "tvc_design");
     else
       c.set_value(name, x[i]);
   }
   if (design_targets_) {
     const TvcGains g = design_tvc(c.model().tables.front(), targets);
-    TvcGains copy = g;
-    for (const std::string& n : gain_names()) c.set_value("tvc." + n, *gain_field(copy, n));
+    for (const ParamField<TvcGains>& f : TvcGains::table()) c.set_value("tvc." + f.name, f.get(g));
   }
   return c;
 }
@@ -522,7 +505,7 @@ TuneRun run_tune(const Config& config, const std::function<bool()>& cancel) {
   if (any_tvc) {
     TvcGains g = tuned_model.tvc;
     tvc = "[tvc]\n";
-    for (const std::string& n : gain_names()) tvc += n + " = " + toml_float(*gain_field(g, n)) + "\n";
+    for (const ParamField<TvcGains>& gf : TvcGains::table()) tvc += gf.name + " = " + toml_float(number_of(gf, g)) + "\n";
   }
   for (std::size_t i = 0; i < run.parameters.size(); ++i)
     if (run.parameters[i].name.rfind("compensator.", 0) == 0)

@@ -46,6 +46,21 @@ TEST_F(Cli, FreqOnTheDefaultWritesCsvConfigAndBodeFigures) {
   }
 }
 
+TEST_F(Cli, SeveralConfigFilesOverlayInOrderThenTheSets) {
+  std::ofstream(dir_ / "a.toml") << "[specimen]\nmass_kg = 7000.0\nnatural_frequency_hz = 7.0\n";
+  std::ofstream(dir_ / "b.toml") << "[specimen]\nmass_kg = 8000.0\n";
+  const fs::path out = dir_ / "freq";
+  const RunResult r = run({"freq", "--no-plots", "--config", (dir_ / "a.toml").string(), "--config",
+                           (dir_ / "b.toml").string(), "--set", "freq.points=2", "--set", "specimen.damping_ratio=0.05",
+                           "--out", out.string()});
+  ASSERT_EQ(r.rc, 0) << r.err;
+  const auto cfg = nlohmann::json::parse(slurp(out / "config.json"));
+  EXPECT_EQ(cfg["specimen"]["mass_kg"], 8000.0);             // b over a
+  EXPECT_EQ(cfg["specimen"]["natural_frequency_hz"], 7.0);   // a, which b leaves
+  EXPECT_EQ(cfg["specimen"]["damping_ratio"], 0.05);         // the --set, last
+  EXPECT_EQ(cfg["set_by_user"]["specimen.mass_kg"], (dir_ / "b.toml").string() + ":2");
+}
+
 TEST_F(Cli, FreqCsvHoldsTheLoopResponse) {
   const fs::path out = dir_ / "freq";
   const RunResult r =

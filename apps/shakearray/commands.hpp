@@ -5,15 +5,17 @@
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "shakearray/core/config.hpp"
+#include "shakearray/experiments/output.hpp"
 
 namespace shakearray::app {
 
 struct CommandLine {
   std::string subcommand;
-  std::optional<std::filesystem::path> config_file;
+  std::vector<std::filesystem::path> config_files;  // --config, overlaid in order
   std::vector<std::string> sets;
   std::filesystem::path out;
   std::optional<std::filesystem::path> export_state_space;  // freq only
@@ -34,8 +36,26 @@ struct CommandLine {
   return failed;
 }
 
-/// Built-in default, then --config, then every --set in order.
+/// Built-in default, then every --config in order, then every --set in order.
 [[nodiscard]] Config load_config(const CommandLine& cl);
+
+/// The skeleton of identify, iterate and tune: the configuration loaded, DIR and DIR.failed
+/// checked before anything is computed, `compute(config)` run, its result written by
+/// `write(config, result, staging)` into a staging folder, which returns whether the result
+/// is good; a good one is committed to DIR, another to DIR.failed (an earlier result in DIR
+/// stays). Returns the result and where it went.
+template <class Compute, class Write>
+auto run_staged(const CommandLine& cl, Compute&& compute, Write&& write) {
+  const Config config = load_config(cl);
+  const std::filesystem::path failed = failed_target(cl.out);
+  check_output_target(cl.out);
+  check_output_target(failed);
+  auto result = compute(config);
+  StagedOutput out(cl.out);
+  if (!write(config, result, out.staging())) out.retarget(failed);
+  out.commit();
+  return std::pair{std::move(result), out.target()};
+}
 
 int run_freq(const CommandLine& cl);
 int run_paper(const CommandLine& cl);

@@ -36,7 +36,7 @@ constexpr const char* kUsage =
     "  compensators  list every registered compensator with its parameters, units, defaults\n"
     "\n"
     "options:\n"
-    "  --config FILE               TOML file overlaid on the built-in default\n"
+    "  --config FILE               TOML file overlaid on the built-in default (repeatable: in order)\n"
     "  --set key=value             override one key (repeatable), e.g. --set specimen.mass_kg=8000\n"
     "  --out DIR                   output folder; written only when complete\n"
     "  --export-state-space FILE   (freq) write A, B, C, D with named, unit-carrying signals as JSON\n"
@@ -59,7 +59,7 @@ shakearray::app::CommandLine parse(int argc, char** argv) {
       return argv[++i];
     };
     if (a == "--config")
-      cl.config_file = value(a);
+      cl.config_files.emplace_back(value(a));
     else if (a == "--set")
       cl.sets.push_back(value(a));
     else if (a == "--out") {
@@ -147,7 +147,7 @@ int main(int argc, char** argv) {
       return shakearray::app::run_tune(cl);
     }
     if (cl.subcommand == "bench") {
-      if (cl.config_file || !cl.sets.empty())
+      if (!cl.config_files.empty() || !cl.sets.empty())
         throw UsageError("bench takes its configuration from the suite file ([suite] config and set), not --config or --set");
       if (!cl.operands.empty() && cl.operands.front() != "merge")
         throw UsageError("unexpected argument '" + cl.operands.front() + "' (bench merge DIR... --out DIR)");
