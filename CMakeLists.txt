@@ -25,17 +25,21 @@ if(CCACHE_PROGRAM)
   set(CMAKE_CXX_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
 endif()
 
-if(SHAKEARRAY_SANITIZE)
-  add_compile_options(-fsanitize=${SHAKEARRAY_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
-  add_link_options(-fsanitize=${SHAKEARRAY_SANITIZE})
-endif()
-
+# The fuzz build is a sanitizer build too (one build for both in CI): ASan and UBSan on
+# everything, libFuzzer's coverage instrumentation on the parsers only (below), so that the
+# same libraries serve the sanitized test suite and the fuzz targets.
 if(SHAKEARRAY_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
     message(FATAL_ERROR "SHAKEARRAY_FUZZ needs clang (libFuzzer): configure with -DCMAKE_CXX_COMPILER=clang++")
   endif()
-  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer -g)
-  add_link_options(-fsanitize=address,undefined)
+  if(NOT SHAKEARRAY_SANITIZE)
+    set(SHAKEARRAY_SANITIZE "address,undefined" CACHE STRING "" FORCE)
+  endif()
+endif()
+
+if(SHAKEARRAY_SANITIZE)
+  add_compile_options(-fsanitize=${SHAKEARRAY_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=${SHAKEARRAY_SANITIZE})
 endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
@@ -112,6 +116,15 @@ if(SHAKEARRAY_PYTHON_MODULE AND NOT SHAKEARRAY_SANITIZE AND NOT SHAKEARRAY_FUZZ)
   endif()
 endif()
 add_subdirectory(fuzz)
+if(SHAKEARRAY_FUZZ)
+  # Coverage for libFuzzer where the fuzz targets' inputs go: the parsers.
+  foreach(source core/record.cpp core/config.cpp core/safety_config.cpp identify/lab_data.cpp iterate/drive_file.cpp
+                 experiments/suite.cpp)
+    get_filename_component(dir "${source}" DIRECTORY)
+    set_source_files_properties("${PROJECT_SOURCE_DIR}/${source}" DIRECTORY "${dir}" PROPERTIES COMPILE_OPTIONS
+                                -fsanitize=fuzzer-no-link)
+  endforeach()
+endif()
 
 if(SHAKEARRAY_BUILD_TESTS)
   enable_testing()
@@ -137,4 +150,5 @@ configure_package_config_file(cmake/ShakeArrayConfig.cmake.in "${PROJECT_BINARY_
   INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/ShakeArray)
 write_basic_package_version_file("${PROJECT_BINARY_DIR}/ShakeArrayConfigVersion.cmake" COMPATIBILITY SameMinorVersion)
 install(FILES "${PROJECT_BINARY_DIR}/ShakeArrayConfig.cmake" "${PROJECT_BINARY_DIR}/ShakeArrayConfigVersion.cmake"
+  cmake/package_data_root.cpp
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/ShakeArray)

@@ -8,8 +8,10 @@
 //      (bin/shakearray, share/shakearray/), and the build tree, where CMake makes
 //      <build>/share/shakearray link to the source tree's datasets/ and tools/;
 //   3. the installed location of this library's package, <prefix>/share/shakearray
-//      (CMAKE_INSTALL_PREFIX at configure time: for programs of a user's own, linked
-//      against the installed package).
+//      (CMAKE_INSTALL_PREFIX at configure time). A program of a user's own, linked against
+//      the installed package, has the package's actual share/shakearray added as a root
+//      (1.) by cmake/package_data_root.cpp, which find_package(ShakeArray) compiles in, so
+//      that it finds the data wherever `cmake --install --prefix` put it.
 // The first that holds the wanted subfolder wins.
 
 #include <filesystem>

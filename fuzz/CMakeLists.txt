@@ -3,6 +3,7 @@
 add_library(shakearray_fuzz_entries STATIC entries.cpp)
 target_link_libraries(shakearray_fuzz_entries PUBLIC shakearray_core shakearray_identify shakearray_iterate shakearray_experiments PRIVATE shakearray_warnings)
 if(SHAKEARRAY_FUZZ)
+  target_compile_options(shakearray_fuzz_entries PRIVATE -fsanitize=fuzzer-no-link)
   foreach(target record config lab_text lab_mat drive suite)
     add_executable(fuzz_${target} fuzz_${target}.cpp)
     target_link_libraries(fuzz_${target} PRIVATE shakearray_fuzz_entries)

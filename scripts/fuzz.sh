@@ -5,25 +5,33 @@
 # of a few hundred bytes that claim huge structs, takes a minute and 2.5 GB inside
 # Mat_VarReadNextInfo before ShakeArray sees anything, which a timed run reports as a
 # timeout (fuzz/regressions/README.md). Its corpus and crashers are replayed by the test suite.
-# Builds build-fuzz/ (clang, -DSHAKEARRAY_FUZZ=ON) if needed. New inputs libFuzzer finds go
-# to build-fuzz/corpus/<target>/ (fuzz/corpus/ is only read); a crasher is written to
-# build-fuzz/crash-* and the script fails: keep it in fuzz/regressions/<target>/.
+# Builds $SHAKEARRAY_FUZZ_BUILD (default build-fuzz/; clang, -DSHAKEARRAY_FUZZ=ON, which is
+# ASan and UBSan on everything and libFuzzer's coverage on the parsers) if it is not
+# configured yet; CI points it at its sanitizer build, so that the fuzz targets are built
+# once. New inputs libFuzzer finds go to <build>/corpus/<target>/ (fuzz/corpus/ is only
+# read); a crasher is written to <build>/crash-* and the script fails: keep it in
+# fuzz/regressions/<target>/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+src=$(pwd)
 seconds=${1:-60}
 shift || true
 targets=("$@")
 [ ${#targets[@]} -gt 0 ] || targets=(record config lab_text drive suite)
-cmake -S . -B build-fuzz -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSHAKEARRAY_FUZZ=ON \
-  -DSHAKEARRAY_BUILD_TESTS=OFF >/dev/null
-cmake --build build-fuzz -j2 --target fuzz_record fuzz_config fuzz_lab_text fuzz_lab_mat fuzz_drive fuzz_suite
+build=${SHAKEARRAY_FUZZ_BUILD:-build-fuzz}
+if [ ! -f "$build/CMakeCache.txt" ]; then
+  cmake -S . -B "$build" -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSHAKEARRAY_FUZZ=ON \
+    -DSHAKEARRAY_BUILD_TESTS=OFF >/dev/null
+fi
+grep -q "SHAKEARRAY_FUZZ:BOOL=ON" "$build/CMakeCache.txt" || { echo "fuzz: $build is not a -DSHAKEARRAY_FUZZ=ON build"; exit 1; }
+cmake --build "$build" -j2 --target fuzz_record fuzz_config fuzz_lab_text fuzz_lab_mat fuzz_drive fuzz_suite
 for target in "${targets[@]}"; do
-  mkdir -p "build-fuzz/corpus/$target"
+  mkdir -p "$build/corpus/$target"
   echo "fuzz: $target for $seconds s"
   rc=0
-  (cd build-fuzz && ./fuzz/fuzz_$target -max_total_time="$seconds" -max_len=65536 -timeout=10 -rss_limit_mb=4096 \
-     -print_final_stats=1 "corpus/$target" "../fuzz/corpus/$target" > "fuzz_$target.log" 2>&1) || rc=$?
-  tail -8 "build-fuzz/fuzz_$target.log"
-  [ "$rc" -eq 0 ] || { echo "fuzz: $target failed (exit $rc): see build-fuzz/fuzz_$target.log and build-fuzz/crash-*"; exit 1; }
+  (cd "$build" && ./fuzz/fuzz_$target -max_total_time="$seconds" -max_len=65536 -timeout=10 -rss_limit_mb=4096 \
+     -print_final_stats=1 "corpus/$target" "$src/fuzz/corpus/$target" > "fuzz_$target.log" 2>&1) || rc=$?
+  tail -8 "$build/fuzz_$target.log"
+  [ "$rc" -eq 0 ] || { echo "fuzz: $target failed (exit $rc): see $build/fuzz_$target.log and $build/crash-*"; exit 1; }
 done
 echo "fuzz: ok"

@@ -1,18 +1,19 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-add_executable(shakearray_tests
+# Every test file; a sanitizer build (SHAKEARRAY_SANITIZE, CI's third stage) leaves out
+# those that compute the paper's numbers or run long (what they exercise, the loop, the
+# parsers, the fits, the suite, is in the files it keeps), to keep CI within its budget.
+set(test_sources
   alloc_counter.cpp
   test_compensators.cpp
   test_conformance.cpp
   test_state_space.cpp
   test_frequency_views.cpp
   test_fuzz_replay.cpp
-  test_headline.cpp
   test_tvc.cpp
   test_config.cpp
   test_cli.cpp
-  test_paper_section2.cpp
   test_time_view.cpp
   test_zoh_step.cpp
   test_output_sinks.cpp
@@ -23,15 +24,24 @@ add_executable(shakearray_tests
   test_identify_kind.cpp
   static_gain_kind.cpp
   test_lab_data.cpp
-  test_long_run.cpp
   test_fit_built.cpp
   test_online.cpp
   test_iterate.cpp
   test_safety.cpp
   test_suite.cpp
-  test_bench_cli.cpp
+)
+set(long_test_sources
+  test_headline.cpp
+  test_paper_section2.cpp
   test_paper_calibrated.cpp
-  test_tune.cpp)
+  test_long_run.cpp
+  test_bench_cli.cpp
+  test_tune.cpp
+)
+if(NOT SHAKEARRAY_SANITIZE)
+  list(APPEND test_sources ${long_test_sources})
+endif()
+add_executable(shakearray_tests ${test_sources})
 target_link_libraries(shakearray_tests PRIVATE shakearray_experiments shakearray_fuzz_entries GTest::gtest_main shakearray_warnings
   PkgConfig::MATIO)
 target_compile_definitions(shakearray_tests PRIVATE SHAKEARRAY_BIN="$<TARGET_FILE:shakearray>"
@@ -50,9 +60,11 @@ endif()
 
 # The suite's Slurm job array (bench/slurm/) on a one-node Slurm the test starts; skipped,
 # with its reason, where slurm-wlm and munge are missing or the daemons do not come up.
+if(NOT SHAKEARRAY_SANITIZE)
 add_test(NAME slurm_job_array_equals_one_process
   COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/slurm_test.sh" "${PROJECT_BINARY_DIR}" "${PROJECT_SOURCE_DIR}")
 set_tests_properties(slurm_job_array_equals_one_process PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+endif()
 
 # No include points upward through the layers.
 add_test(NAME layers_point_one_way COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/layers_test.sh" "${PROJECT_SOURCE_DIR}")

@@ -26,10 +26,11 @@ for f in "$prefix"/lib/*.a "$prefix"/bin/shakearray; do
 done
 cmake -S "$src/examples" -B "$tmp/examples" -DCMAKE_PREFIX_PATH="$prefix" >/dev/null
 cmake --build "$tmp/examples" -j2 >/dev/null
-# A program of one's own finds the shipped data where the prefix holds it.
-SHAKEARRAY_DATA_DIR="$prefix/share/shakearray" "$tmp/examples/example_01_own_compensator" | tail -1
-SHAKEARRAY_DATA_DIR="$prefix/share/shakearray" "$tmp/examples/example_02_drive_iteration" | tail -1
-SHAKEARRAY_DATA_DIR="$prefix/share/shakearray" "$tmp/examples/example_03_tune" | tail -1
+# A program of one's own finds the shipped data where the package was installed, with no
+# SHAKEARRAY_DATA_DIR and from another folder (the prefix is not the configured one).
+for e in example_01_own_compensator example_02_drive_iteration example_03_tune; do
+  (cd / && env -u SHAKEARRAY_DATA_DIR "$tmp/examples/$e" | tail -1)
+done
 # The installed tool finds its data beside itself (bin/../share/shakearray).
 (cd "$tmp" && "$prefix/bin/shakearray" simulate --no-plots --set simulate.pad_s=0.5 --out "$tmp/run" | tail -1)
 [ -s "$tmp/run/metrics.json" ] || { echo "install_test: the installed tool wrote no metrics.json"; exit 1; }
