@@ -79,7 +79,7 @@ if(SHAKEARRAY_SANITIZE AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   target_compile_options(shakearray_warnings INTERFACE -Wno-maybe-uninitialized)
 endif()
 
-# One library per layer; each links only the layers before it (../shared/DESIGN.md).
+# One library per layer; each links only the layers before it (docs/architecture.md).
 function(shakearray_library name)
   target_include_directories(${name} PUBLIC
     "$<BUILD_INTERFACE:${SHAKEARRAY_BUILD_INCLUDE}>"
@@ -135,14 +135,93 @@ if(SHAKEARRAY_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
 
-# The package: find_package(ShakeArray) gives ShakeArray::core, ::compensators, ::identify, ::iterate, ::experiments.
+# The package: find_package(ShakeArray) gives ShakeArray::core, ::compensators, ::identify, ::iterate, ::tune,
+# ::experiments.
 include(CMakePackageConfigHelpers)
 install(TARGETS shakearray_core shakearray_compensators shakearray_identify shakearray_iterate shakearray_tune shakearray_experiments EXPORT ShakeArrayTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(TARGETS shakearray RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-foreach(layer core compensators identify iterate tune experiments)
-  install(DIRECTORY ${layer}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/shakearray/${layer} FILES_MATCHING PATTERN "*.hpp")
-endforeach()
+# The installed public headers, by layer: an explicit list (a new header is public only when
+# added here). Internal headers, not installed, say so in their first lines:
+#   core/config_store.hpp (Config's store), identify/fit_shared.hpp (what the built-in fits share).
+set(shakearray_public_core
+  core/analytic.hpp
+  core/compensator.hpp
+  core/config.hpp
+  core/frf_features.hpp
+  core/loop.hpp
+  core/loop_signals.hpp
+  core/metrics.hpp
+  core/model.hpp
+  core/motion.hpp
+  core/param_table.hpp
+  core/plant.hpp
+  core/record.hpp
+  core/resources.hpp
+  core/safety.hpp
+  core/signal.hpp
+  core/simulation_options.hpp
+  core/simulator.hpp
+  core/specimen.hpp
+  core/state_space.hpp
+  core/suggest.hpp
+  core/table_params.hpp
+  core/time_history.hpp
+  core/tvc.hpp
+  core/validate.hpp
+  core/zoh_step.hpp)
+install(FILES ${shakearray_public_core} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/shakearray/core)
+set(shakearray_public_compensators
+  compensators/aic.hpp
+  compensators/dob.hpp
+  compensators/ffc.hpp
+  compensators/ffc_adaptive.hpp
+  compensators/notch.hpp
+  compensators/rfc.hpp
+  compensators/rfc_adaptive.hpp)
+install(FILES ${shakearray_public_compensators} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/shakearray/compensators)
+set(shakearray_public_compensators_framework
+  compensators/framework/fallback.hpp
+  compensators/framework/lti.hpp
+  compensators/framework/online_estimator.hpp
+  compensators/framework/registry.hpp)
+install(FILES ${shakearray_public_compensators_framework} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/shakearray/compensators/framework)
+set(shakearray_public_identify
+  identify/fit.hpp
+  identify/identify.hpp
+  identify/kinds.hpp
+  identify/lab_data.hpp
+  identify/linear_model.hpp
+  identify/options.hpp
+  identify/synthetic.hpp)
+install(FILES ${shakearray_public_identify} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/shakearray/identify)
+set(shakearray_public_iterate
+  iterate/drive_file.hpp
+  iterate/drive_iteration.hpp
+  iterate/options.hpp
+  iterate/transfer_matrix.hpp)
+install(FILES ${shakearray_public_iterate} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/shakearray/iterate)
+set(shakearray_public_tune
+  tune/loop_measures.hpp
+  tune/optimizer.hpp
+  tune/options.hpp)
+install(FILES ${shakearray_public_tune} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/shakearray/tune)
+set(shakearray_public_experiments
+  experiments/config_run.hpp
+  experiments/conformance.hpp
+  experiments/figures.hpp
+  experiments/identify_run.hpp
+  experiments/iterate_report.hpp
+  experiments/iterate_run.hpp
+  experiments/output.hpp
+  experiments/paper.hpp
+  experiments/paper_report.hpp
+  experiments/plant_change_runs.hpp
+  experiments/suite.hpp
+  experiments/suite_report.hpp
+  experiments/tune_report.hpp
+  experiments/tune_run.hpp)
+install(FILES ${shakearray_public_experiments} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/shakearray/experiments)
 install(FILES "${PROJECT_BINARY_DIR}/generated/shakearray/version.hpp" DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/shakearray)
 install(DIRECTORY datasets tools DESTINATION ${CMAKE_INSTALL_DATADIR}/shakearray PATTERN "__pycache__" EXCLUDE)
 install(EXPORT ShakeArrayTargets NAMESPACE ShakeArray:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/ShakeArray)

@@ -1,4 +1,4 @@
-// The control tick's cost with online identification (issue 10 target: the worst case of a
+// The control tick's cost with online identification (target: the worst case of a
 // compensator's step() within 1 us on this machine), against the fixed FFC's:
 //
 //   ./build/bench/shakearray_bench "[tick]"
@@ -25,12 +25,12 @@
 #include <numbers>
 #include <vector>
 
-#include "shakearray/compensators/adaptive_ffc.hpp"
+#include "shakearray/compensators/ffc_adaptive.hpp"
 #include "shakearray/compensators/aic.hpp"
-#include "shakearray/compensators/adaptive_rfc.hpp"
+#include "shakearray/compensators/rfc_adaptive.hpp"
 #include "shakearray/compensators/ffc.hpp"
-#include "shakearray/compensators/guard.hpp"
-#include "shakearray/compensators/registry.hpp"
+#include "shakearray/compensators/framework/fallback.hpp"
+#include "shakearray/compensators/framework/registry.hpp"
 #include "shakearray/core/config.hpp"
 
 namespace {
@@ -135,7 +135,7 @@ TEST_CASE("control tick: FFC fixed and adaptive, RFC adaptive, 2 tables at 4096 
   CHECK(r.own_worst_ns < 1000.0);
 }
 
-// The fallback's guard (compensators/guard.hpp) around the same FFC: its checks cost, a
+// The fallback's guard (compensators/framework/fallback.hpp) around the same FFC: its checks cost, a
 // tick, on healthy signals (it must not fall back on them, or the inner FFC would not run).
 TEST_CASE("control tick: FFC under the fallback guard, 2 tables at 4096 Hz", "[tick][guard]") {
   const std::size_t n = 228312;
@@ -154,7 +154,7 @@ TEST_CASE("control tick: FFC under the fallback guard, 2 tables at 4096 Hz", "[t
   CHECK(g.own_worst_ns < 1000.0);
 }
 
-// The online adaptive inverse (issue 11): N^2 + 1 steps of the loop model's state space
+// The online adaptive inverse: N^2 + 1 steps of the loop model's state space
 // (26 states with the specimen) and 2 N^3 x 64 taps a tick. No target in the issue; the
 // 4096 Hz tick is 244 us, and this reports how much of it aic takes.
 TEST_CASE("control tick: aic (online adaptive inverse), 2 tables at 4096 Hz", "[tick][aic]") {
@@ -166,7 +166,7 @@ TEST_CASE("control tick: aic (online adaptive inverse), 2 tables at 4096 Hz", "[
   CHECK(t.own_worst_ns < 0.1 * 1e9 / 4096.0);  // a tenth of the tick
 }
 
-// Every registered compensator's step() (issue 13 target: worst <= 1 us), 10^6 calls
+// Every registered compensator's step() (target: worst <= 1 us), 10^6 calls
 // each, on the same moving signals; built by name from the registry at its defaults, the
 // adaptive ones in their real-time mode (wait_for_estimate = false, as above). aic, about
 // 2 us a tick (N^2 + 1 steps of its 26-state path model), misses the 1 us target; it is

@@ -1,4 +1,4 @@
-// Speed of identification (issue 9 target: a 60 s record at 4096 Hz, 8 hydraulic
+// Speed of identification (target: a 60 s record at 4096 Hz, 8 hydraulic
 // parameters, time-domain output error, converged in under 5 s on one core).
 //
 // The record is the bare table (identify/synthetic.hpp): 30 dB noise on acceleration and

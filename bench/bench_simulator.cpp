@@ -1,5 +1,5 @@
 // Speed of the time view: the dual-table loop under TVC on the 53.7 s El Centro record
-// at 4096 Hz (issue 3 target: at least 1000 times faster than real time, i.e. at most
+// at 4096 Hz (target: at least 1000 times faster than real time, i.e. at most
 // 54 ms a run, on one core, for the linear model; the nonlinear model reported beside it).
 //
 //   cmake -S . -B build -DSHAKEARRAY_BUILD_BENCH=ON && cmake --build build -j2 --target shakearray_bench
@@ -92,7 +92,7 @@ TEST_CASE("dual tables under TVC, El Centro 53.7 s at 4096 Hz", "[speed]") {
   BENCHMARK("nonlinear valve flow, one run") { return sim_run_samples(nl, s, log); };
 }
 
-// Scale (issue 8 target: N = 64 tables in seconds). The 64-table loop on the same record,
+// Scale (target: N = 64 tables in seconds). The 64-table loop on the same record,
 // the rows into the metrics as they come (no log held), and the frequency view over the
 // default 1001 frequencies; one timing each (the set-up, discretization included, timed
 // apart).

@@ -1,4 +1,4 @@
-// Speed of the robustness suite (experiments/suite.hpp, issue 13): one run of a suite
+// Speed of the robustness suite (experiments/suite.hpp): one run of a suite
 // (the frequency view of the digital loop, the time-view run with its metrics), and its
 // parts: the run to a sink that keeps nothing, and the same with the metrics computed
 // as the rows come.
@@ -13,7 +13,7 @@
 #include "shakearray/core/loop.hpp"
 #include "shakearray/core/metrics.hpp"
 #include "shakearray/core/simulator.hpp"
-#include "shakearray/experiments/run.hpp"
+#include "shakearray/experiments/config_run.hpp"
 #include "shakearray/experiments/suite.hpp"
 
 namespace {
@@ -71,7 +71,7 @@ TEST_CASE("suite: one run and its parts, El Centro at 4096 Hz", "[suite]") {
 }
 
 // One tick of the simulator (the mean over the El Centro run, TVC alone, linear) and a
-// 2000-point frequency response of the dual-table loop (issue 13 target: <= 2 ms), by the
+// 2000-point frequency response of the dual-table loop (target: <= 2 ms), by the
 // exact evaluator (Hessenberg form, frequency_response of state_space.hpp) and by the
 // modal form (one eigendecomposition, then a few hundred operations a point).
 TEST_CASE("simulator tick and a 2000-point frequency response", "[suite][frf]") {

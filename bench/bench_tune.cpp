@@ -1,8 +1,8 @@
-// Speed of tuning (issue 12 targets, 2 cores):
+// Speed of tuning (targets, 2 cores):
 //   one frequency-view evaluation of the objective well under 1 ms;
 //   a flat tuning of TVC converged in under 2 s;
 //   a tracking tuning of one compensator on one record in under 30 s.
-// And the calibration of the paper's TVC (issue 16, no target given): one match evaluation,
+// And the calibration of the paper's TVC (no target given): one match evaluation,
 // and its whole search (hidden: ./build/bench/shakearray_bench "[tune_calibration]").
 // The evaluation is TuneProblem::evaluate as the search calls it: the candidate set into
 // the configuration, the model and compensator built, the bare and loaded loops (poles,
@@ -51,7 +51,7 @@ TEST_CASE("tune: one frequency-view evaluation", "[tune]") {
   BENCHMARK("flat objective, no margins") { return q.evaluate(no_margins, x, false).objective; };
 }
 
-// The calibration of configs/paper_calibrated.toml (issue 16): its configuration, compiled
+// The calibration of configs/paper_calibrated.toml: its configuration, compiled
 // into the bench from the source tree's configs/paper_calibration.toml.
 Config calibration() {
   Config c;

@@ -1,16 +1,19 @@
+# The compensators (one file each) and, in framework/, what they are built on: the
+# registry, the LTI base, the fallback and the online estimator. Links core only; the
+# framework includes none of the compensators (tests/layers_test.sh).
 add_library(shakearray_compensators STATIC
-  adaptive_ffc.cpp
-  adaptive_rfc.cpp
+  framework/fallback.cpp
+  framework/lti.cpp
+  framework/online_estimator.cpp
+  framework/registry.cpp
   aic.cpp
   builtin.cpp
   dob.cpp
   ffc.cpp
-  guard.cpp
-  lti.cpp
+  ffc_adaptive.cpp
   notch.cpp
-  online.cpp
-  registry.cpp
-  rfc.cpp)
+  rfc.cpp
+  rfc_adaptive.cpp)
 shakearray_library(shakearray_compensators compensators)
 find_package(Threads REQUIRED)
 target_link_libraries(shakearray_compensators PUBLIC shakearray_core Threads::Threads)

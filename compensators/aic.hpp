@@ -39,8 +39,8 @@
 
 #include <memory>
 
-#include "shakearray/compensators/lti.hpp"
-#include "shakearray/compensators/registry.hpp"
+#include "shakearray/compensators/framework/lti.hpp"
+#include "shakearray/compensators/framework/registry.hpp"
 #include "shakearray/core/compensator.hpp"
 #include "shakearray/core/model.hpp"
 

@@ -1,5 +1,5 @@
-#include "shakearray/compensators/adaptive_ffc.hpp"
-#include "shakearray/compensators/adaptive_rfc.hpp"
+#include "shakearray/compensators/ffc_adaptive.hpp"
+#include "shakearray/compensators/rfc_adaptive.hpp"
 #include "shakearray/compensators/aic.hpp"
 #include "shakearray/compensators/dob.hpp"
 #include "shakearray/compensators/ffc.hpp"

@@ -12,8 +12,8 @@
 // from its inputs v_m and the TVC drive u_tvc. The sensor dynamics are left out of P_n
 // (they are above the Q-filter's band); mass_error scales the nominal table mass.
 
-#include "shakearray/compensators/lti.hpp"
-#include "shakearray/compensators/registry.hpp"
+#include "shakearray/compensators/framework/lti.hpp"
+#include "shakearray/compensators/framework/registry.hpp"
 
 namespace shakearray {
 

@@ -39,8 +39,8 @@
 #include <complex>
 #include <string>
 
-#include "shakearray/compensators/lti.hpp"
-#include "shakearray/compensators/registry.hpp"
+#include "shakearray/compensators/framework/lti.hpp"
+#include "shakearray/compensators/framework/registry.hpp"
 
 namespace shakearray {
 
@@ -53,7 +53,7 @@ struct FfcParams {
   bool sensor_inverse = false;           // include G_sen^-1 (above)
   bool lag_compensation = false;         // the lead cancelling L's and the hold's lag (above)
   /// A model file (fit.toml) overlaid on the configuration for this compensator's model;
-  /// "" = the configured model. Applied by make_compensator (experiments/run.hpp).
+  /// "" = the configured model. Applied by make_compensator (experiments/config_run.hpp).
   std::string model;
   /// Name, member, unit, limits and help of every field.
   [[nodiscard]] static const ParamTable<FfcParams>& table();
@@ -96,7 +96,7 @@ struct InverseRealization {
 /// The given_motion inverse C = (a s + b) / (A_p G_sv), a = V / (4 beta k_q), b = K_ce / k_q,
 /// split as (a s + b) H(s): H = L / (A_p G_sv) (times G_sen^-1 and the lead, as flagged) as
 /// a state space of input the force [N] and two outputs, s H and H, so that the realized
-/// inverse is a y_1 + b y_2 for any a and b (the adaptive FFC's, adaptive_ffc.hpp).
+/// inverse is a y_1 + b y_2 for any a and b (the adaptive FFC's, ffc_adaptive.hpp).
 [[nodiscard]] StateSpace inverse_basis(const TableParams& table, const InverseRealization& r);
 /// a and b of a table.
 [[nodiscard]] double inverse_a(const TableParams& t) noexcept;

@@ -24,7 +24,7 @@
 
 #include <vector>
 
-#include "shakearray/compensators/registry.hpp"
+#include "shakearray/compensators/framework/registry.hpp"
 
 namespace shakearray {
 

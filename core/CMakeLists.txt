@@ -14,8 +14,8 @@ add_library(shakearray_core STATIC
   loop_signals.cpp
   metrics.cpp
   motion.cpp
-  parameters.cpp
-  params.cpp
+  param_table.cpp
+  table_params.cpp
   plant.cpp
   record.cpp
   resources.cpp

@@ -11,7 +11,7 @@
 // Note on G_Ta: the paper prints the last term as (k_q/A_p) G_4, without G_sv. Deriving
 // eq. (11) from eqs. (8)-(9) and the block diagram (Figure 2), where the feedback enters
 // before the servo-valve, gives (k_q G_sv / A_p) G_4; we use the derived form (with
-// G_4 = G_sen (ka_fb + kv_fb/s + kd_fb/s^2), ../shared/DESIGN.md). The printed form would be the
+// G_4 = G_sen (ka_fb + kv_fb/s + kd_fb/s^2), docs/architecture.md). The printed form would be the
 // same only for an ideal valve, G_sv = 1.
 //
 // Any N, specimen tied to a subset S of the tables (the same derivation, one row per table):

@@ -26,9 +26,9 @@
 //       [](const MyParams& p, const CompensatorContext&) { return std::make_unique<MyCompensator>(p); }));
 //
 // Rules: step() is noexcept and allocates nothing (size buffers in the constructor); a
-// linear time-invariant compensator derives from LtiCompensator (compensators/lti.hpp)
+// linear time-invariant compensator derives from LtiCompensator (compensators/framework/lti.hpp)
 // and so gives the frequency view its exact continuous-time realization; parameters live
-// in a value struct described once by a ParamTable (core/parameters.hpp), with a
+// in a value struct described once by a ParamTable (core/param_table.hpp), with a
 // validate() for what the table cannot say (limits that depend on another field or the
 // sample rate). The conformance suite (experiments/conformance.hpp) checks every rule
 // that can be checked, for any registered compensator.
@@ -45,7 +45,7 @@
 
 #include <Eigen/Dense>
 
-#include "shakearray/core/parameters.hpp"
+#include "shakearray/core/param_table.hpp"
 #include "shakearray/core/state_space.hpp"
 
 namespace shakearray {
@@ -122,7 +122,7 @@ struct DiscreteRealization {
   std::span<const std::size_t> input_indices, output_tables;
 };
 
-/// One online estimate of an adaptive compensator against time (compensators/online.hpp).
+/// One online estimate of an adaptive compensator against time (compensators/framework/online_estimator.hpp).
 struct EstimateTrack {
   std::string name;  // "table1.bulk_modulus_pa"
   std::string unit;
@@ -130,7 +130,7 @@ struct EstimateTrack {
 };
 
 /// A compensator's own event during a run: a fallback on an implausible signal
-/// (compensators/guard.hpp), with the rule that fired.
+/// (compensators/framework/fallback.hpp), with the rule that fired.
 struct CompensatorEvent {
   double t_s = 0.0;
   int table = 0;       // 1-based

@@ -16,7 +16,7 @@
 
 #include "shakearray/core/model.hpp"
 #include "shakearray/core/motion.hpp"
-#include "shakearray/core/parameters.hpp"
+#include "shakearray/core/param_table.hpp"
 #include "shakearray/core/record.hpp"
 #include "shakearray/core/simulation_options.hpp"
 
@@ -148,7 +148,7 @@ template <class P>
 template <class P>
 [[nodiscard]] nlohmann::json params_json(const P& p) {
   nlohmann::json j = nlohmann::json::object();
-  for (const auto& [name, v] : param_values(P::table(), p)) std::visit([&](const auto& x) { j[name] = x; }, v);
+  for (const auto& kv : param_values(P::table(), p)) std::visit([&](const auto& x) { j[kv.first] = x; }, kv.second);
   return j;
 }
 

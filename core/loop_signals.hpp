@@ -16,7 +16,7 @@
 #include <vector>
 
 #include "shakearray/core/compensator.hpp"
-#include "shakearray/core/params.hpp"
+#include "shakearray/core/table_params.hpp"
 #include "shakearray/core/plant.hpp"
 
 namespace shakearray {

@@ -6,7 +6,7 @@
 #include <stdexcept>
 #include <vector>
 
-#include "shakearray/core/params.hpp"
+#include "shakearray/core/table_params.hpp"
 #include "shakearray/core/specimen.hpp"
 
 namespace shakearray {

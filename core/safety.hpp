@@ -92,7 +92,7 @@ struct SensorFault {
 };
 
 /// The compensator fallback's settings ([safety] fallback_*; the rule is stated in
-/// compensators/guard.hpp, which applies it to every configured compensator).
+/// compensators/framework/fallback.hpp, which applies it to every configured compensator).
 struct FallbackRule {
   bool enabled = true;
   double ramp_s = 0.05;                 // the correction ramped out over this

@@ -10,7 +10,7 @@
 // K in N/m, C in N s/m.
 //
 // The paper's specimen (eqs. 4-6) is the "lumped" case: one mass M_p tied to each
-// attached table by a spring k and a damper c. Convention (../shared/DESIGN.md): the natural
+// attached table by a spring k and a damper c. Convention (docs/architecture.md): the natural
 // frequency f_p and damping ratio zeta_p a user gives are those of the specimen mode with
 // the tables held still, so with n_a attached tables
 //   (2 pi f_p)^2 = n_a k / M_p,     n_a c / M_p = 2 zeta_p (2 pi f_p),  i.e. c = 2 zeta_p sqrt(k M_p / n_a).
@@ -21,7 +21,7 @@
 #include <string>
 #include <vector>
 
-#include "shakearray/core/parameters.hpp"
+#include "shakearray/core/param_table.hpp"
 
 namespace shakearray {
 

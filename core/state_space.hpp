@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "shakearray/core/params.hpp"
+#include "shakearray/core/table_params.hpp"
 
 namespace shakearray {
 

@@ -1,5 +1,5 @@
 #pragma once
-// Three-variable control (TVC), default structure (paper eq. 11, ../shared/DESIGN.md).
+// Three-variable control (TVC), default structure (paper eq. 11, docs/architecture.md).
 //
 // Reference generator, per table: from the reference acceleration u [m/s^2] it forms the
 // consistent references a_r = u, v_r = integral of u, d_r = integral of v_r. In the time
@@ -31,7 +31,7 @@
 #include <array>
 #include <complex>
 
-#include "shakearray/core/params.hpp"
+#include "shakearray/core/table_params.hpp"
 #include "shakearray/core/state_space.hpp"
 
 namespace shakearray {

@@ -6,7 +6,7 @@
 #include <cstdio>
 
 #include "shakearray/experiments/conformance.hpp"
-#include "shakearray/experiments/run.hpp"
+#include "shakearray/experiments/config_run.hpp"
 
 namespace sa = shakearray;
 

@@ -12,7 +12,7 @@
 
 #include "shakearray/experiments/iterate_report.hpp"
 #include "shakearray/experiments/iterate_run.hpp"
-#include "shakearray/experiments/run.hpp"
+#include "shakearray/experiments/config_run.hpp"
 
 namespace sa = shakearray;
 

@@ -7,7 +7,7 @@
 #include <cstdio>
 
 #include "shakearray/core/loop.hpp"
-#include "shakearray/experiments/run.hpp"
+#include "shakearray/experiments/config_run.hpp"
 #include "shakearray/experiments/tune_run.hpp"
 #include "shakearray/tune/loop_measures.hpp"
 #include "shakearray/tune/optimizer.hpp"

@@ -18,11 +18,11 @@ add_library(shakearray_experiments STATIC
   identify_run.cpp
   iterate_report.cpp
   iterate_run.cpp
-  online.cpp
+  plant_change_runs.cpp
   output.cpp
   paper.cpp
   paper_report.cpp
-  run.cpp
+  config_run.cpp
   suite.cpp
   suite_report.cpp
   tune_report.cpp

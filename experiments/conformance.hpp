@@ -22,7 +22,7 @@
 #include <string>
 #include <vector>
 
-#include "shakearray/compensators/registry.hpp"
+#include "shakearray/compensators/framework/registry.hpp"
 
 namespace shakearray {
 

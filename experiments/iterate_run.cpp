@@ -7,9 +7,9 @@
 #include <sstream>
 
 #include "shakearray/compensators/aic.hpp"
-#include "shakearray/compensators/guard.hpp"
+#include "shakearray/compensators/framework/fallback.hpp"
 #include "shakearray/core/signal.hpp"
-#include "shakearray/experiments/run.hpp"
+#include "shakearray/experiments/config_run.hpp"
 #include "shakearray/iterate/drive_file.hpp"
 
 namespace shakearray {

@@ -6,8 +6,8 @@
 #include <optional>
 #include <stdexcept>
 
-#include "shakearray/compensators/adaptive_ffc.hpp"
-#include "shakearray/compensators/adaptive_rfc.hpp"
+#include "shakearray/compensators/ffc_adaptive.hpp"
+#include "shakearray/compensators/rfc_adaptive.hpp"
 #include "shakearray/compensators/ffc.hpp"
 #include "shakearray/compensators/rfc.hpp"
 #include "shakearray/core/analytic.hpp"

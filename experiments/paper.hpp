@@ -32,8 +32,8 @@
 #include "shakearray/core/frf_features.hpp"
 #include "shakearray/core/state_space.hpp"
 #include "shakearray/experiments/iterate_run.hpp"
-#include "shakearray/experiments/online.hpp"
-#include "shakearray/experiments/run.hpp"
+#include "shakearray/experiments/plant_change_runs.hpp"
+#include "shakearray/experiments/config_run.hpp"
 #include "shakearray/experiments/tune_run.hpp"
 #include "shakearray/identify/identify.hpp"
 
@@ -190,7 +190,7 @@ struct CompensationSection {
 /// Sections 3-5 on top of `base` (a lumped specimen); `tvc` supplies the TVC runs.
 [[nodiscard]] CompensationSection compute_compensation_section(const Config& base, const TimeSection& tvc);
 
-/// The two online demonstrations (experiments/online.hpp), both on the fit-built model of
+/// The two online demonstrations (experiments/plant_change_runs.hpp), both on the fit-built model of
 /// the tables: the oil's bulk modulus falls 30 % (FFC fit-built, fixed and adaptive), the
 /// specimen's stiffness falls 30 % with its damping unchanged (RFC, fixed and adaptive).
 struct OnlineSection {

@@ -511,7 +511,7 @@ std::string write_compensation_section(const CompensationSection& cs, const Time
       "plots.\n\n"
       "The paper's errors are steady gains. A sensor can also fail: drop out, stick, spike, drift, or have its gain "
       "grow. The fault suite runs every compensator under each of these on table 1's accelerometer and delta-P "
-      "sensor, with a lab's interlocks on and each compensator's fallback (compensators/guard.hpp: FFC ramps its "
+      "sensor, with a lab's interlocks on and each compensator's fallback (compensators/framework/fallback.hpp: FFC ramps its "
       "correction out when its signals turn implausible). `shakearray bench --suite faults --out faults_out` "
       "(232 runs, about 25 s on two cores) writes `faults_out/summary.md`. Per compensator and fault, it says "
       "whether the run stayed stable and within the limits and how long detection took, and draws the grid in "
@@ -678,12 +678,12 @@ std::string write_online_section(const OnlineSection& os, const StagedOutput& ou
   md +=
       "An inverse identified once drifts when the plant does. Two adaptive compensators keep theirs current while "
       "the test runs. Each one does recursive least squares with forgetting (1 s memory) on an equation error, on a "
-      "worker thread, never on the control tick (compensators/online.hpp). The tick hands over blocks of 256 samples "
+      "worker thread, never on the control tick (compensators/framework/online_estimator.hpp). The tick hands over blocks of 256 samples "
       "(62.5 ms) and swaps the new estimate in between ticks; the hand-over is deterministic, so every run gives the "
       "same bytes:\n\n"
-      "* `ffc_adaptive` (compensators/adaptive_ffc.hpp) re-estimates FFC's hydraulic inverse from the pressure "
+      "* `ffc_adaptive` (compensators/ffc_adaptive.hpp) re-estimates FFC's hydraulic inverse from the pressure "
       "equation, k_q x_v = (V/4 beta) p' + K_ce p + A_p v;\n"
-      "* `rfc_adaptive` (compensators/adaptive_rfc.hpp) re-estimates RFC's specimen model (k and c) from the "
+      "* `rfc_adaptive` (compensators/rfc_adaptive.hpp) re-estimates RFC's specimen model (k and c) from the "
       "specimen's equation and the measured interaction force.\n\n"
       "Both start from the fit-built model above. In each run the plant changes at " +
       num(os.oil.change_at_s, "%g") +

@@ -20,7 +20,7 @@
 #include "shakearray/core/loop.hpp"
 #include "shakearray/core/suggest.hpp"
 #include "shakearray/experiments/output.hpp"
-#include "shakearray/experiments/run.hpp"
+#include "shakearray/experiments/config_run.hpp"
 #include "shakearray/experiments/tune_run.hpp"
 #include "shakearray/tune/loop_measures.hpp"
 

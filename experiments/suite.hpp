@@ -55,7 +55,7 @@
 //                  (0.1 Hz up to 1000 Hz or 0.45 fs; empty if none)
 //   stable         1 or 0, the digital loop
 //   least_damping  the least damping ratio of its poles, s = fs ln z (negative: unstable)
-//   fallback_s     when the compensator fell back (compensators/guard.hpp); empty: it did not
+//   fallback_s     when the compensator fell back (compensators/framework/fallback.hpp); empty: it did not
 //   detect_s       fallback_s minus the fault's onset, when both exist (how long detection took)
 //   trip, trip_s   the first interlock trip (NAME@tableI) and its time; empty: none
 //   note           what stopped a run that did not complete

@@ -172,7 +172,7 @@ std::string fault_section(const SuiteTable& t) {
       "Each cell: one mark per run, in the order of the fault's onsets: ✓ stable and within the limits, ▲ an "
       "interlock tripped (the run was stopped, or a limit only indicated; `trip` says which), ✗ diverged, – not run "
       "(unstable or refused before the run); then how long after the onset the compensator fell back "
-      "(compensators/guard.hpp states the rule), \"fb t\" a fallback at t without or before the fault, and "
+      "(compensators/framework/fallback.hpp states the rule), \"fb t\" a fallback at t without or before the fault, and "
       "nothing where it did not. TVC alone has no fallback.\n\n";
   md += "| fault |";
   for (const auto& c : comps) md += " " + c + " |";

@@ -9,14 +9,14 @@
 #include "shakearray/core/suggest.hpp"
 #include "shakearray/core/tvc.hpp"
 #include "shakearray/core/validate.hpp"
-#include "shakearray/experiments/run.hpp"
+#include "shakearray/experiments/config_run.hpp"
 
 namespace shakearray {
 
 namespace {
 
 // The tunable fields of TVC: tvc.* are TvcGains' and tvc_design.* TvcDesignTargets'
-// (core/params.hpp, core/tvc.hpp), described there once.
+// (core/table_params.hpp, core/tvc.hpp), described there once.
 template <class P>
 const ParamField<P>* field_named(const std::string& name) {
   for (const ParamField<P>& f : P::table())
@@ -382,7 +382,7 @@ tune::Evaluation TuneProblem::evaluate(const Config& base, std::span<const doubl
                       (run.report.message.empty() ? "" : ": " + run.report.message);
           break;
         }
-        // A candidate whose compensator needed its fallback (compensators/guard.hpp) ran on
+        // A candidate whose compensator needed its fallback (compensators/framework/fallback.hpp) ran on
         // TVC alone after it: its tracking is not the compensator's, and it is refused.
         if (const auto fb = std::find_if(run.report.events.begin(), run.report.events.end(),
                                          [](const SafetyEvent& ev) { return ev.kind == SafetyEvent::Kind::kFallback; });

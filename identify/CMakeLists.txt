@@ -10,7 +10,7 @@ add_library(shakearray_identify STATIC
   lab_data.cpp
   modal.cpp
   options.cpp
-  support.cpp
+  fit_shared.cpp
   synthetic.cpp
   transfer.cpp)
 shakearray_library(shakearray_identify identify)

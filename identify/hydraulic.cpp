@@ -7,7 +7,7 @@
 
 #include "shakearray/core/validate.hpp"
 #include "shakearray/identify/identify.hpp"
-#include "shakearray/identify/support.hpp"
+#include "shakearray/identify/fit_shared.hpp"
 
 namespace shakearray::identify {
 namespace {

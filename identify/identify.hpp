@@ -44,7 +44,7 @@
 #include <string>
 #include <vector>
 
-#include "shakearray/core/params.hpp"
+#include "shakearray/core/table_params.hpp"
 #include "shakearray/identify/fit.hpp"
 #include "shakearray/identify/lab_data.hpp"
 #include "shakearray/identify/linear_model.hpp"

@@ -1,5 +1,5 @@
 #pragma once
-// Identification kinds built by name, as compensators are (compensators/registry.hpp).
+// Identification kinds built by name, as compensators are (compensators/framework/registry.hpp).
 // A kind is an entry: its name, a summary, its own options, fit() and what it writes into
 // fit.toml. The built-ins (hydraulic, specimen_modal, transfer; identify.hpp) are
 // registered by an explicit call, not by static initializers, which a static library
@@ -35,7 +35,7 @@
 #include <vector>
 
 #include "shakearray/core/model.hpp"
-#include "shakearray/core/parameters.hpp"
+#include "shakearray/core/param_table.hpp"
 #include "shakearray/identify/identify.hpp"
 #include "shakearray/identify/options.hpp"
 

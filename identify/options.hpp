@@ -13,7 +13,7 @@
 #include <vector>
 
 #include "shakearray/core/config.hpp"
-#include "shakearray/core/parameters.hpp"
+#include "shakearray/core/param_table.hpp"
 
 namespace shakearray::identify {
 

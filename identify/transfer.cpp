@@ -3,7 +3,7 @@
 #include <numbers>
 
 #include "shakearray/identify/identify.hpp"
-#include "shakearray/identify/support.hpp"
+#include "shakearray/identify/fit_shared.hpp"
 
 namespace shakearray::identify {
 namespace {

@@ -7,7 +7,7 @@
 #include <string>
 
 #include "shakearray/core/config.hpp"
-#include "shakearray/core/parameters.hpp"
+#include "shakearray/core/param_table.hpp"
 
 namespace shakearray::iterate {
 

@@ -23,7 +23,7 @@
 #include "shakearray/experiments/iterate_report.hpp"
 #include "shakearray/experiments/iterate_run.hpp"
 #include "shakearray/experiments/output.hpp"
-#include "shakearray/experiments/run.hpp"
+#include "shakearray/experiments/config_run.hpp"
 #include "shakearray/experiments/suite.hpp"
 #include "shakearray/experiments/suite_report.hpp"
 #include "shakearray/experiments/tune_report.hpp"

@@ -32,7 +32,7 @@
 #include <string>
 #include <vector>
 
-#include "shakearray/compensators/registry.hpp"
+#include "shakearray/compensators/framework/registry.hpp"
 #include "shakearray/core/compensator.hpp"
 
 namespace shakearray::python {

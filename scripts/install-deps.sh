@@ -17,6 +17,7 @@ packages=(
   pybind11-dev python3-dev python3-pybind11 python3-pytest   # the Python module (python/) and its tests
   clang libclang-rt-14-dev                   # libFuzzer targets (fuzz/, scripts/fuzz.sh)
   slurm-wlm munge          # a one-node Slurm for the suite's cluster test (tests/slurm_test.sh)
+  doxygen                  # the API reference from the headers (docs/Doxyfile)
 )
 missing=()
 for p in "${packages[@]}"; do

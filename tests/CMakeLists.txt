@@ -61,10 +61,21 @@ endif()
 # The suite's Slurm job array (bench/slurm/) on a one-node Slurm the test starts; skipped,
 # with its reason, where slurm-wlm and munge are missing or the daemons do not come up.
 if(NOT SHAKEARRAY_SANITIZE)
-add_test(NAME slurm_job_array_equals_one_process
-  COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/slurm_test.sh" "${PROJECT_BINARY_DIR}" "${PROJECT_SOURCE_DIR}")
-set_tests_properties(slurm_job_array_equals_one_process PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+  add_test(NAME slurm_job_array_equals_one_process
+    COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/slurm_test.sh" "${PROJECT_BINARY_DIR}" "${PROJECT_SOURCE_DIR}")
+  set_tests_properties(slurm_job_array_equals_one_process PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 endif()
+
+# The docs' code examples run, and their links resolve (README.md, docs/*.md).
+if(NOT SHAKEARRAY_SANITIZE)
+  add_test(NAME docs_examples_run
+    COMMAND "${SHAKEARRAY_PYTHON}" "${CMAKE_CURRENT_SOURCE_DIR}/docs_test.py" "${PROJECT_SOURCE_DIR}" "${PROJECT_BINARY_DIR}")
+  set_tests_properties(docs_examples_run PROPERTIES TIMEOUT 600)
+endif()
+
+# The API reference (Doxygen) builds from the headers; skipped where doxygen is missing.
+add_test(NAME api_reference_builds COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/api_reference_test.sh" "${PROJECT_SOURCE_DIR}")
+set_tests_properties(api_reference_builds PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 
 # No include points upward through the layers.
 add_test(NAME layers_point_one_way COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/layers_test.sh" "${PROJECT_SOURCE_DIR}")

@@ -9,7 +9,7 @@
 namespace {
 std::atomic<long> g_allocations{0};
 // Counted on the thread that called allocations_during only: a compensator's step() is
-// what must not allocate, not the estimator thread beside it (compensators/online.hpp).
+// what must not allocate, not the estimator thread beside it (compensators/framework/online_estimator.hpp).
 thread_local bool t_counting = false;
 std::atomic<long long> g_live{0}, g_peak{0};
 }  // namespace

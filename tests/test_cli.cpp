@@ -1,4 +1,4 @@
-// The command-line contract (../shared/DESIGN.md): outputs of `freq`, and bad input ending in one
+// The command-line contract (docs/architecture.md): outputs of `freq`, and bad input ending in one
 // line on stderr, a non-zero exit and no output folder.
 #include <gtest/gtest.h>
 
@@ -339,7 +339,7 @@ TEST_F(Cli, AFailedRunLeavesAnEarlierResultUntouched) {
   EXPECT_EQ(slurp(out / "frequency_response.csv"), before);
 }
 
-// Scale (issue 8): a long record runs in memory that barely grows with it. Peak resident
+// Scale: a long record runs in memory that barely grows with it. Peak resident
 // memory of `simulate` on a 1-minute and a 10-minute record at 4096 Hz: the 9 minutes more
 // (2.2 million ticks) may add the Fourier-amplitude metric's decimated record and its FFT
 // (about 8 bytes a tick for two tables, 17 MB measured), less than 24 MB, where holding the
@@ -449,7 +449,7 @@ TEST_F(Cli, UsageErrorsExitWithTwo) {
 namespace shakearray {
 namespace {
 
-// `shakearray iterate` (issue 11): the files of the contract; a refused matrix, a drive
+// `shakearray iterate`: the files of the contract; a refused matrix, a drive
 // beyond saturation, a record beyond the stroke, each with a clear message, DIR left alone
 // and what was done in DIR.failed; simulate plays the drive back.
 TEST_F(Cli, IterateWritesItsFilesAndSimulatePlaysTheDriveBack) {

@@ -3,9 +3,9 @@
 #include <gtest/gtest.h>
 
 #include "alloc_counter.hpp"
-#include "shakearray/compensators/lti.hpp"
+#include "shakearray/compensators/framework/lti.hpp"
 #include "shakearray/experiments/conformance.hpp"
-#include "shakearray/experiments/run.hpp"
+#include "shakearray/experiments/config_run.hpp"
 
 namespace shakearray {
 namespace {

@@ -13,7 +13,7 @@
 #include "shakearray/core/loop.hpp"
 #include "shakearray/experiments/identify_run.hpp"
 #include "shakearray/experiments/output.hpp"
-#include "shakearray/experiments/run.hpp"
+#include "shakearray/experiments/config_run.hpp"
 #include "shakearray/identify/synthetic.hpp"
 #include "temp_folder.hpp"
 #include "test_support.hpp"

@@ -15,7 +15,7 @@ using testing::model_with;
 using testing::rel_err;
 using cd = std::complex<double>;
 
-constexpr double kTol = 1e-9;  // issue 2: relative 1e-9 from 0.1 to 200 Hz
+constexpr double kTol = 1e-9;  // the views agree to relative 1e-9 from 0.1 to 200 Hz
 
 double worst_eq11_error(const ModelParams& p) {
   const ClosedLoop loop = build_closed_loop(p);
@@ -108,7 +108,7 @@ TEST(FrequencyViews, ThreeTablesMatchTheNTableAnalyticForm) {
   }
 }
 
-// Scale (issue 8): 64 tables on one specimen, 578 loop states, against the analytic N-table
+// Scale: 64 tables on one specimen, 578 loop states, against the analytic N-table
 // form.
 TEST(FrequencyViews, SixtyFourTablesMatchTheNTableAnalyticForm) {
   const ModelParams p = model_with({"array.tables=64"});

@@ -1,4 +1,4 @@
-// `shakearray identify` (../shared/DESIGN.md): fit.json, fit.toml and report.md from CSV,
+// `shakearray identify` (docs/architecture.md): fit.json, fit.toml and report.md from CSV,
 // MTS text and .mat records; fit.toml taken by another subcommand; bad input as one line.
 #include <gtest/gtest.h>
 #include <matio.h>

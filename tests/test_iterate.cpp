@@ -13,7 +13,7 @@
 #include "shakearray/core/simulator.hpp"
 #include "shakearray/experiments/iterate_report.hpp"
 #include "shakearray/experiments/iterate_run.hpp"
-#include "shakearray/experiments/run.hpp"
+#include "shakearray/experiments/config_run.hpp"
 #include "shakearray/iterate/drive_file.hpp"
 #include "shakearray/iterate/drive_iteration.hpp"
 #include "temp_folder.hpp"
@@ -277,7 +277,7 @@ TEST(MeasuredMatrix, AgreesWithTheDigitalFrequencyView) {
   EXPECT_GT(worst_coh, 0.9);
 }
 
-// Issue 11's goals on the default El Centro run with the 12000 kg specimen, the matrix
+// The drive iteration's goals on the default El Centro run with the 12000 kg specimen, the matrix
 // measured from a noise run with sensor noise: J2 < 5 % on every table within 5 runs with
 // the full matrix; the diagonal does worse; J2 < 10 % with the matrix measured at a tenth
 // of the test's level with the valve-flow nonlinearity on. The best drive, written and

@@ -1,14 +1,14 @@
 // The plant changing during a run (Simulator::change_plant_at, simulate.change), and the
-// online identification that keeps FFC's inverse current (compensators/adaptive_ffc.hpp).
+// online identification that keeps FFC's inverse current (compensators/ffc_adaptive.hpp).
 #include <gtest/gtest.h>
 
 #include <cmath>
 
-#include "shakearray/compensators/adaptive_ffc.hpp"
-#include "shakearray/compensators/adaptive_rfc.hpp"
+#include "shakearray/compensators/ffc_adaptive.hpp"
+#include "shakearray/compensators/rfc_adaptive.hpp"
 #include "shakearray/core/simulator.hpp"
-#include "shakearray/experiments/online.hpp"
-#include "shakearray/experiments/run.hpp"
+#include "shakearray/experiments/plant_change_runs.hpp"
+#include "shakearray/experiments/config_run.hpp"
 #include "test_support.hpp"
 
 namespace shakearray {

@@ -1,4 +1,4 @@
-// The calibrated TVC (issue 16): configs/paper_calibrated.toml meets the targets of
+// The calibrated TVC: configs/paper_calibrated.toml meets the targets of
 // configs/paper_calibration.toml, checked on paths independent of the tuning's (paper eq. 11
 // on a dense grid for H11 and H12, the state-space loop for the bare table and the poles),
 // and the paper reports it beside the designed TVC.

@@ -8,12 +8,12 @@
 
 #include "alloc_counter.hpp"
 #include "shakearray/compensators/ffc.hpp"
-#include "shakearray/compensators/guard.hpp"
+#include "shakearray/compensators/framework/fallback.hpp"
 #include "shakearray/core/config.hpp"
 #include "shakearray/core/loop_signals.hpp"
 #include "shakearray/core/safety.hpp"
 #include "shakearray/core/simulator.hpp"
-#include "shakearray/experiments/run.hpp"
+#include "shakearray/experiments/config_run.hpp"
 #include "test_support.hpp"
 
 namespace shakearray {

@@ -9,7 +9,7 @@
 
 #include "shakearray/core/loop.hpp"
 #include "shakearray/experiments/output.hpp"
-#include "shakearray/experiments/run.hpp"
+#include "shakearray/experiments/config_run.hpp"
 #include "shakearray/experiments/suite.hpp"
 #include "shakearray/experiments/suite_report.hpp"
 #include "temp_folder.hpp"
@@ -121,7 +121,7 @@ TEST_F(Suite, AnUnstableCombinationIsRecordedAsUnstable) {
       ++unstable;
     } else if (r[comp] == "notch" && r[t.column("delay_samples")] == "2") {
       // The adaptive notch with two samples of delay and sensor noise runs away (into the
-      // drive limit, with the fallback off); the fallback (compensators/guard.hpp) sees the
+      // drive limit, with the fallback off); the fallback (compensators/framework/fallback.hpp) sees the
       // implausible signals and switches it off: the run completes on TVC alone.
       EXPECT_EQ(r[status], "ok");
       EXPECT_GT(std::stod(r[static_cast<std::size_t>(t.column("fallback_s"))]), 0.5);

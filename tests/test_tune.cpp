@@ -1,4 +1,4 @@
-// Tuning (issue 12): the optimizer on problems with analytic optima, the loop measures
+// Tuning: the optimizer on problems with analytic optima, the loop measures
 // against independent answers, the tuning of TVC and of a compensator, and bad input.
 #include <gtest/gtest.h>
 

@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "shakearray/core/config.hpp"
-#include "shakearray/core/parameters.hpp"
+#include "shakearray/core/param_table.hpp"
 
 namespace shakearray::tune {
 

@@ -1,5 +1,5 @@
 #pragma once
-// The subcommands of the `shakearray` tool (../shared/DESIGN.md, "The command-line tool"):
+// The subcommands of the `shakearray` tool (docs/cli.md):
 //   shakearray SUBCOMMAND [--config FILE] [--set key=value ...] --out DIR
 
 #include <filesystem>

@@ -4,7 +4,7 @@
 #include "shakearray/core/loop.hpp"
 #include "shakearray/experiments/figures.hpp"
 #include "shakearray/experiments/output.hpp"
-#include "shakearray/experiments/run.hpp"
+#include "shakearray/experiments/config_run.hpp"
 
 namespace shakearray::app {
 

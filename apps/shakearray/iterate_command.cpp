@@ -2,7 +2,7 @@
 
 #include "commands.hpp"
 #include "shakearray/experiments/iterate_report.hpp"
-#include "shakearray/experiments/run.hpp"
+#include "shakearray/experiments/config_run.hpp"
 
 namespace shakearray::app {
 

@@ -8,7 +8,7 @@
 
 #include "commands.hpp"
 #include "shakearray/experiments/output.hpp"
-#include "shakearray/experiments/run.hpp"
+#include "shakearray/experiments/config_run.hpp"
 
 namespace {
 

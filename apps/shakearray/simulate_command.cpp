@@ -6,7 +6,7 @@
 #include "commands.hpp"
 #include "shakearray/experiments/figures.hpp"
 #include "shakearray/experiments/output.hpp"
-#include "shakearray/experiments/run.hpp"
+#include "shakearray/experiments/config_run.hpp"
 
 namespace shakearray::app {
 

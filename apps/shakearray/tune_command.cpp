@@ -1,7 +1,7 @@
 #include <cstdio>
 
 #include "commands.hpp"
-#include "shakearray/experiments/run.hpp"
+#include "shakearray/experiments/config_run.hpp"
 #include "shakearray/experiments/tune_report.hpp"
 
 namespace shakearray::app {

@@ -1,4 +1,4 @@
-#include "shakearray/compensators/online.hpp"
+#include "shakearray/compensators/framework/online_estimator.hpp"
 
 #include <chrono>
 #include <cmath>

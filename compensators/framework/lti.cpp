@@ -1,4 +1,4 @@
-#include "shakearray/compensators/lti.hpp"
+#include "shakearray/compensators/framework/lti.hpp"
 
 #include <stdexcept>
 

@@ -19,7 +19,7 @@
 #include <complex>
 #include <string>
 
-#include "shakearray/core/parameters.hpp"
+#include "shakearray/core/param_table.hpp"
 
 namespace shakearray {
 
@@ -60,7 +60,7 @@ struct TableParams {
   void validate(const std::string& where) const;
 };
 
-/// Three-variable control gains (paper eq. 11, default structure of ../shared/DESIGN.md):
+/// Three-variable control gains (paper eq. 11, default structure of docs/architecture.md):
 ///   reference generator  G_3(s) = ka_ref + kv_ref/s + kd_ref/s^2   on the reference acceleration,
 ///   feedback             G_4(s) = G_sen(s) (ka_fb + kv_fb/s + kd_fb/s^2) on the table acceleration,
 ///   drive                u_v = G_3 u - G_4 a.

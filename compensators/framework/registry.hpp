@@ -5,7 +5,7 @@
 // one config line (`[compensator] name = "..."`).
 //
 // A compensator's parameters are described once, by the ParamTable of its parameter
-// struct P (core/parameters.hpp); compensator_entry<P> makes from it everything else:
+// struct P (core/param_table.hpp); compensator_entry<P> makes from it everything else:
 // reading the [compensator] keys into P, checking their types and limits (and P's own
 // validate(sample_rate_hz) for limits the table cannot say, if P has one), the complete
 // values for config.json, and the listing of `shakearray compensators`.
@@ -17,14 +17,14 @@
 
 #include "shakearray/core/compensator.hpp"
 #include "shakearray/core/model.hpp"
-#include "shakearray/core/parameters.hpp"
+#include "shakearray/core/param_table.hpp"
 
 namespace shakearray {
 
 /// What a factory may use: the model (nominal parameters), the controller rate, the
 /// signals the loop measures.
 /// A compensator's string parameter named `model` is a model file (fit.toml) that
-/// make_compensator (experiments/run.hpp) overlays on the configuration to give `model`.
+/// make_compensator (experiments/config_run.hpp) overlays on the configuration to give `model`.
 struct CompensatorContext {
   const ModelParams* model = nullptr;
   double sample_rate_hz = 4096.0;
@@ -88,7 +88,7 @@ class CompensatorRegistry {
 /// context's loop does not measure (for a compensator built outside the registry).
 void require_measured(const Compensator& c, const std::string& name, const CompensatorContext& context);
 
-/// ffc, notch, dob, rfc.
+/// Every built-in: ffc, notch, dob, rfc, ffc_adaptive, rfc_adaptive, aic (builtin.cpp).
 void register_builtin_compensators(CompensatorRegistry& registry);
 
 /// A registry holding the built-ins.

@@ -9,8 +9,8 @@
 // an equation error linear in theta = [c, k], with M as modelled. Both sides are measured:
 // S from the tables' own balance, S = sum (M_T a_m - A_p p_m) (FFC's force estimate, eq. 12),
 // A = sum a_m, both through the sensors, which commute with the linear equation; a
-// state-variable filter F (adaptive_ffc.hpp) makes every term proper. EquationErrorRls
-// (online.hpp) estimates theta on the worker thread, which also discretizes the model
+// state-variable filter F (ffc_adaptive.hpp) makes every term proper. EquationErrorRls
+// (framework/online_estimator.hpp) estimates theta on the worker thread, which also discretizes the model
 // specimen (Tustin) for the new k and c; the tick swaps the model's matrices in between
 // ticks and keeps its state, and the inverse chains after it (rfc.hpp) stay fixed.
 // Estimates: specimen.stiffness_n_per_m (k), specimen.damping_n_s_per_m (c) and
@@ -20,15 +20,15 @@
 
 #include <memory>
 
-#include "shakearray/compensators/lti.hpp"
-#include "shakearray/compensators/online.hpp"
+#include "shakearray/compensators/framework/lti.hpp"
+#include "shakearray/compensators/framework/online_estimator.hpp"
 #include "shakearray/compensators/rfc.hpp"
 
 namespace shakearray {
 
 struct AdaptiveRfcParams : RfcParams, OnlineParams {
   [[nodiscard]] static const ParamTable<AdaptiveRfcParams>& table();
-  /// RFC's checks and the estimator's (online.hpp).
+  /// RFC's checks and the estimator's (framework/online_estimator.hpp).
   void validate(double sample_rate_hz) const;
 };
 

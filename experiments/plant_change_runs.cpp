@@ -1,4 +1,4 @@
-#include "shakearray/experiments/online.hpp"
+#include "shakearray/experiments/plant_change_runs.hpp"
 
 #include <cmath>
 #include <stdexcept>

@@ -1,6 +1,6 @@
 #pragma once
 // Online identification beside the control tick, for adaptive compensators
-// (adaptive_ffc.hpp, adaptive_rfc.hpp). Two pieces:
+// (ffc_adaptive.hpp, rfc_adaptive.hpp). Two pieces:
 //
 // Rls          recursive least squares with exponential forgetting on an equation-error
 //              regression y = phi^T theta:
@@ -38,7 +38,7 @@
 #include <Eigen/Dense>
 
 #include "shakearray/core/compensator.hpp"
-#include "shakearray/core/parameters.hpp"
+#include "shakearray/core/param_table.hpp"
 #include "shakearray/core/state_space.hpp"
 
 namespace shakearray {

@@ -1,4 +1,4 @@
-#include "shakearray/core/parameters.hpp"
+#include "shakearray/core/param_table.hpp"
 
 #include <cmath>
 

@@ -1,4 +1,4 @@
-#include "shakearray/compensators/adaptive_ffc.hpp"
+#include "shakearray/compensators/ffc_adaptive.hpp"
 
 #include <cmath>
 #include <numbers>

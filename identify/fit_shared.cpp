@@ -1,4 +1,4 @@
-#include "shakearray/identify/support.hpp"
+#include "shakearray/identify/fit_shared.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,5 @@
 #pragma once
+// Internal to identify/ (not installed).
 // Pieces the three fits share (support.cpp): the measured FRFs in the band, their
 // weights, the comparison of measured and model, and the warnings of an outcome.
 

@@ -1,6 +1,6 @@
-#include "shakearray/experiments/run.hpp"
+#include "shakearray/experiments/config_run.hpp"
 
-#include "shakearray/compensators/guard.hpp"
+#include "shakearray/compensators/framework/fallback.hpp"
 
 #include "shakearray/core/loop.hpp"
 #include "shakearray/experiments/iterate_run.hpp"
@@ -54,7 +54,7 @@ CompensatorContext compensator_context(const Config& config, const ModelParams& 
 
 std::unique_ptr<Compensator> with_fallback(const Config& config, const ModelParams& model, double fs,
                                            std::unique_ptr<Compensator> c) {
-  // The fallback (compensators/guard.hpp) around it, on the loop's model and sensors.
+  // The fallback (compensators/framework/fallback.hpp) around it, on the loop's model and sensors.
   if (const SimulationOptions opt = config.simulation_options(); c && opt.safety.fallback.enabled)
     c = std::make_unique<GuardedCompensator>(std::move(c), opt.safety.fallback, guard_limits(model, opt),
                                              model.n_tables(), fs);

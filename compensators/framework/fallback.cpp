@@ -1,4 +1,4 @@
-#include "shakearray/compensators/guard.hpp"
+#include "shakearray/compensators/framework/fallback.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "shakearray/compensators/registry.hpp"
+#include "shakearray/compensators/framework/registry.hpp"
 
 #include <algorithm>
 #include <stdexcept>

@@ -10,7 +10,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "shakearray/compensators/registry.hpp"
+#include "shakearray/compensators/framework/registry.hpp"
 #include "shakearray/core/loop.hpp"
 #include "shakearray/core/config.hpp"
 #include "shakearray/core/metrics.hpp"
@@ -41,7 +41,7 @@ namespace shakearray {
 /// delay_samples and measured signals. `model` must outlive it.
 [[nodiscard]] CompensatorContext compensator_context(const Config& config, const ModelParams& model,
                                                      double sample_rate_hz);
-/// `c` inside the fallback (compensators/guard.hpp) when the configuration's
+/// `c` inside the fallback (compensators/framework/fallback.hpp) when the configuration's
 /// safety.fallback is on, as make_compensator wraps every compensator; else `c` itself.
 [[nodiscard]] std::unique_ptr<Compensator> with_fallback(const Config& config, const ModelParams& model,
                                                          double sample_rate_hz, std::unique_ptr<Compensator> c);

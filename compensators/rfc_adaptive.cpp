@@ -1,4 +1,4 @@
-#include "shakearray/compensators/adaptive_rfc.hpp"
+#include "shakearray/compensators/rfc_adaptive.hpp"
 
 #include <cmath>
 #include <numbers>

@@ -1,4 +1,4 @@
-#include "shakearray/core/params.hpp"
+#include "shakearray/core/table_params.hpp"
 
 #include <cmath>
 

@@ -7,7 +7,7 @@
 // estimate F_T and forms the correction -(a y_1 + b y_2) with the a and b in use; a and b
 // change between ticks, never the filter, so an update causes no transient.
 //
-// The estimator, on the worker thread (online.hpp), per table: the pressure equation
+// The estimator, on the worker thread (framework/online_estimator.hpp), per table: the pressure equation
 //   k_q x_v = (V / 4 beta) p_L' + K_ce p_L + A_p v          (paper eqs. 2-3)
 // divided by k_q, with x_v = G_sv u the valve's response to the drive u that reaches it,
 // and every signal through the sensors G_sen (the measured p_m = G_sen p_L, v_m = G_sen v)
@@ -27,14 +27,14 @@
 #include <memory>
 
 #include "shakearray/compensators/ffc.hpp"
-#include "shakearray/compensators/lti.hpp"
-#include "shakearray/compensators/online.hpp"
+#include "shakearray/compensators/framework/lti.hpp"
+#include "shakearray/compensators/framework/online_estimator.hpp"
 
 namespace shakearray {
 
 struct AdaptiveFfcParams : FfcParams, OnlineParams {
   [[nodiscard]] static const ParamTable<AdaptiveFfcParams>& table();
-  /// FFC's checks, the estimator's (online.hpp), and the given_motion inverse.
+  /// FFC's checks, the estimator's (framework/online_estimator.hpp), and the given_motion inverse.
   void validate(double sample_rate_hz) const;
 };
 
