@@ -118,10 +118,12 @@ endif()
 add_subdirectory(fuzz)
 if(SHAKEARRAY_FUZZ)
   # Coverage for libFuzzer where the fuzz targets' inputs go: the parsers.
-  foreach(source core/record.cpp core/config.cpp core/safety_config.cpp identify/lab_data.cpp iterate/drive_file.cpp
-                 experiments/suite.cpp)
-    get_filename_component(dir "${source}" DIRECTORY)
-    set_source_files_properties("${PROJECT_SOURCE_DIR}/${source}" DIRECTORY "${dir}" PROPERTIES COMPILE_OPTIONS
+  foreach(pair "shakearray_core;core/record.cpp" "shakearray_core;core/config.cpp" "shakearray_core;core/safety_config.cpp"
+               "shakearray_identify;identify/lab_data.cpp" "shakearray_iterate;iterate/drive_file.cpp"
+               "shakearray_experiments;experiments/suite/suite.cpp")
+    list(GET pair 0 target)
+    list(GET pair 1 source)
+    set_source_files_properties("${PROJECT_SOURCE_DIR}/${source}" TARGET_DIRECTORY ${target} PROPERTIES COMPILE_OPTIONS
                                 -fsanitize=fuzzer-no-link)
   endforeach()
 endif()
@@ -206,22 +208,28 @@ set(shakearray_public_tune
   tune/optimizer.hpp
   tune/options.hpp)
 install(FILES ${shakearray_public_tune} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/shakearray/tune)
-set(shakearray_public_experiments
-  experiments/config_run.hpp
-  experiments/conformance.hpp
-  experiments/figures.hpp
-  experiments/identify_run.hpp
-  experiments/iterate_report.hpp
-  experiments/iterate_run.hpp
-  experiments/output.hpp
-  experiments/paper.hpp
-  experiments/paper_report.hpp
-  experiments/plant_change_runs.hpp
-  experiments/suite.hpp
-  experiments/suite_report.hpp
-  experiments/tune_report.hpp
-  experiments/tune_run.hpp)
-install(FILES ${shakearray_public_experiments} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/shakearray/experiments)
+set(shakearray_public_experiments_output
+  experiments/output/figures.hpp
+  experiments/output/output.hpp)
+install(FILES ${shakearray_public_experiments_output} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/shakearray/experiments/output)
+set(shakearray_public_experiments_paper
+  experiments/paper/paper.hpp
+  experiments/paper/paper_report.hpp)
+install(FILES ${shakearray_public_experiments_paper} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/shakearray/experiments/paper)
+set(shakearray_public_experiments_runs
+  experiments/runs/config_run.hpp
+  experiments/runs/conformance.hpp
+  experiments/runs/identify_run.hpp
+  experiments/runs/iterate_report.hpp
+  experiments/runs/iterate_run.hpp
+  experiments/runs/plant_change_runs.hpp
+  experiments/runs/tune_report.hpp
+  experiments/runs/tune_run.hpp)
+install(FILES ${shakearray_public_experiments_runs} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/shakearray/experiments/runs)
+set(shakearray_public_experiments_suite
+  experiments/suite/suite.hpp
+  experiments/suite/suite_report.hpp)
+install(FILES ${shakearray_public_experiments_suite} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/shakearray/experiments/suite)
 install(FILES "${PROJECT_BINARY_DIR}/generated/shakearray/version.hpp" DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/shakearray)
 install(DIRECTORY datasets tools DESTINATION ${CMAKE_INSTALL_DATADIR}/shakearray PATTERN "__pycache__" EXCLUDE)
 install(EXPORT ShakeArrayTargets NAMESPACE ShakeArray:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/ShakeArray)

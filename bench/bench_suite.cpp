@@ -1,4 +1,4 @@
-// Speed of the robustness suite (experiments/suite.hpp): one run of a suite
+// Speed of the robustness suite (experiments/suite/suite.hpp): one run of a suite
 // (the frequency view of the digital loop, the time-view run with its metrics), and its
 // parts: the run to a sink that keeps nothing, and the same with the metrics computed
 // as the rows come.
@@ -13,8 +13,8 @@
 #include "shakearray/core/loop.hpp"
 #include "shakearray/core/metrics.hpp"
 #include "shakearray/core/simulator.hpp"
-#include "shakearray/experiments/config_run.hpp"
-#include "shakearray/experiments/suite.hpp"
+#include "shakearray/experiments/runs/config_run.hpp"
+#include "shakearray/experiments/suite/suite.hpp"
 
 namespace {
 

@@ -17,8 +17,8 @@
 #include <cstdio>
 #include <filesystem>
 
-#include "shakearray/experiments/paper.hpp"
-#include "shakearray/experiments/tune_run.hpp"
+#include "shakearray/experiments/paper/paper.hpp"
+#include "shakearray/experiments/runs/tune_run.hpp"
 
 namespace {
 

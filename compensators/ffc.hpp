@@ -53,7 +53,7 @@ struct FfcParams {
   bool sensor_inverse = false;           // include G_sen^-1 (above)
   bool lag_compensation = false;         // the lead cancelling L's and the hold's lag (above)
   /// A model file (fit.toml) overlaid on the configuration for this compensator's model;
-  /// "" = the configured model. Applied by make_compensator (experiments/config_run.hpp).
+  /// "" = the configured model. Applied by make_compensator (experiments/runs/config_run.hpp).
   std::string model;
   /// Name, member, unit, limits and help of every field.
   [[nodiscard]] static const ParamTable<FfcParams>& table();

@@ -30,7 +30,7 @@
 // and so gives the frequency view its exact continuous-time realization; parameters live
 // in a value struct described once by a ParamTable (core/param_table.hpp), with a
 // validate() for what the table cannot say (limits that depend on another field or the
-// sample rate). The conformance suite (experiments/conformance.hpp) checks every rule
+// sample rate). The conformance suite (experiments/runs/conformance.hpp) checks every rule
 // that can be checked, for any registered compensator.
 
 #include <iterator>

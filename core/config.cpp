@@ -324,11 +324,7 @@ RecordSpec Config::record_spec() const {
 MotionProcessing Config::motion_processing() const {
   const Impl& c = *impl_;
   MotionProcessing m;
-  m.amplitude_scale = c.number("simulate.amplitude_scale");
-  m.time_scale = c.number("simulate.time_scale");
-  m.taper_s = c.number("simulate.taper_s");
-  m.pad_s = c.number("simulate.pad_s");
-  m.baseline_correction = c.flag("simulate.baseline_correction");
+  c.read_fields("simulate", m);
   rethrow_as_config_error([&] {
     m.validate();
     return 0;
@@ -339,33 +335,8 @@ MotionProcessing Config::motion_processing() const {
 SimulationOptions Config::simulation_options() const {
   const Impl& c = *impl_;
   SimulationOptions o;
-  auto count = [&](const std::string& key, long lo, long hi) {
-    const long v = c.integer(key);
-    if (v < lo || v > hi)
-      throw ConfigError(key + " = " + std::to_string(v) + " must be in [" + std::to_string(lo) + ", " +
-                        std::to_string(hi) + "]");
-    return static_cast<int>(v);
-  };
-  o.sample_rate_hz = c.number("simulate.sample_rate_hz");
-  o.delay_samples = count("simulate.delay_samples", 0, 64);
-  o.valve_flow_nonlinearity = c.flag("simulate.valve_flow_nonlinearity");
-  o.supply_pressure_pa = c.number("simulate.supply_pressure_pa");
-  o.rk4_substeps = count("simulate.rk4_substeps", 1, 64);
-  o.drive_saturation = c.flag("simulate.drive_saturation");
-  o.drive_limit = c.number("simulate.drive_limit");
-  o.stroke_limit = c.flag("simulate.stroke_limit");
+  c.read_fields("simulate", o);
   o.stroke_m = c.number("table.stroke_m");
-  o.sensor_noise = c.flag("simulate.sensor_noise");
-  o.noise_displacement_m = c.number("simulate.noise_displacement_m");
-  o.noise_velocity_m_s = c.number("simulate.noise_velocity_m_s");
-  o.noise_acceleration_m_s2 = c.number("simulate.noise_acceleration_m_s2");
-  const long seed = c.integer("simulate.seed");
-  if (seed < 0) throw ConfigError("simulate.seed = " + std::to_string(seed) + " must be >= 0");
-  o.seed = static_cast<std::uint64_t>(seed);
-  o.adc_bits = count("simulate.adc_bits", 0, 32);
-  o.adc_range_displacement_m = c.number("simulate.adc_range_displacement_m");
-  o.adc_range_velocity_m_s = c.number("simulate.adc_range_velocity_m_s");
-  o.adc_range_acceleration_m_s2 = c.number("simulate.adc_range_acceleration_m_s2");
   o.safety = safety_options();
   rethrow_as_config_error([&] {
     o.validate();

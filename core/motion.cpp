@@ -10,12 +10,19 @@
 
 namespace shakearray {
 
-void MotionProcessing::validate() const {
-  check::in_range("simulate", "amplitude_scale", amplitude_scale, 0.0, 1e6);
-  check::in_closed("simulate", "time_scale", time_scale, 1e-3, 1e3);
-  check::in_closed("simulate", "taper_s", taper_s, 0.0, 1e4);
-  check::in_closed("simulate", "pad_s", pad_s, 0.0, 1e4);
+const ParamTable<MotionProcessing>& MotionProcessing::table() {
+  using M = MotionProcessing;
+  static const ParamTable<M> t{
+      number("amplitude_scale", &M::amplitude_scale, "1", Range::plausible(0.0, 1e6), "the record's amplitude times"),
+      number("time_scale", &M::time_scale, "1", Range::plausible(1e-3, 1e3, true), "the record's time axis times"),
+      number("taper_s", &M::taper_s, "s", Range::plausible(0.0, 1e4, true), "cosine taper at both ends"),
+      number("pad_s", &M::pad_s, "s", Range::plausible(0.0, 1e4, true), "rest added at both ends"),
+      flag("baseline_correction", &M::baseline_correction, "the table returns to rest"),
+  };
+  return t;
 }
+
+void MotionProcessing::validate() const { check_params(table(), *this, "simulate"); }
 
 void check_record_step(const GroundMotion& g, const MotionProcessing& p) {
   const double dt = g.dt_s * p.time_scale;

@@ -20,6 +20,7 @@
 #include <stdexcept>
 #include <vector>
 
+#include "shakearray/core/param_table.hpp"
 #include "shakearray/core/record.hpp"
 #include "shakearray/core/signal.hpp"
 
@@ -31,6 +32,8 @@ struct MotionProcessing {
   double taper_s = 1.0;
   double pad_s = 1.0;
   bool baseline_correction = true;
+  /// The [simulate] keys of these fields, with their units, limits and help.
+  [[nodiscard]] static const ParamTable<MotionProcessing>& table();
   void validate() const;
 };
 

@@ -282,20 +282,13 @@ template <class P>
 /// does not have (listing those it has; `owner` names whose parameters they are) or a
 /// value of the wrong type. Limits are not checked here (check_params).
 template <class P>
+void overlay_params(const ParamTable<P>& table, const ParamMap& given, P& p, const std::string& owner,
+                    const std::string& where);
+template <class P>
 [[nodiscard]] P read_params(const ParamTable<P>& table, const ParamMap& given, const std::string& owner,
                             const std::string& where) {
   P p{};
-  for (const auto& [name, value] : given) {
-    const ParamField<P>* field = nullptr;
-    for (const ParamField<P>& f : table)
-      if (f.name == name) field = &f;
-    if (!field) {
-      std::vector<std::string> known;
-      for (const ParamField<P>& f : table) known.push_back(f.name);
-      detail::unknown_parameter(owner, name, known);
-    }
-    field->set(p, value, where);
-  }
+  overlay_params(table, given, p, owner, where);
   return p;
 }
 

@@ -65,22 +65,42 @@ std::string_view to_string(SafetyEvent::Kind k) noexcept {
   return "?";
 }
 
+const ParamTable<FallbackRule>& FallbackRule::table() {
+  using F = FallbackRule;
+  static const ParamTable<F> t{
+      flag("fallback", &F::enabled, "every compensator inside the fallback"),
+      number("fallback_ramp_s", &F::ramp_s, "s", Range::at_least(0.0), "the correction ramped out over this"),
+      number("fallback_frozen_s", &F::frozen_s, "s", Range::above(0.0),
+             "a reading unchanged this long while the reference moves"),
+      number("fallback_window_s", &F::window_s, "s", Range::above(0.0), "acceleration-velocity consistency window"),
+      number("fallback_consistency_m_s", &F::consistency_m_s, "m/s", Range::above(0.0), "its absolute tolerance"),
+      number("fallback_consistency_rel", &F::consistency_rel, "1", Range::half_open(0.0, 1.0),
+             "and relative, of the window's integral of |a|"),
+      number("fallback_acceleration_slew_m_s3", &F::acceleration_slew_m_s3, "m/s^3", Range::above(0.0),
+             "the largest plausible change of a_m per second"),
+  };
+  return t;
+}
+
 void FallbackRule::validate(double fs) const {
   const std::string w = "safety";
-  check::non_negative(w, "fallback_ramp_s", ramp_s);
-  check::positive(w, "fallback_frozen_s", frozen_s);
-  check::positive(w, "fallback_window_s", window_s);
+  check_params(table(), *this, w);
   if (window_s * fs < 2.0 || window_s > 1.0)
     check::fail(w, "fallback_window_s", window_s, "must span at least 2 ticks and at most 1 s");
   if (frozen_s * fs < 2.0) check::fail(w, "fallback_frozen_s", frozen_s, "must span at least 2 ticks");
-  check::positive(w, "fallback_consistency_m_s", consistency_m_s);
-  check::half_open(w, "fallback_consistency_rel", consistency_rel, 0.0, 1.0);
-  check::positive(w, "fallback_acceleration_slew_m_s3", acceleration_slew_m_s3);
+}
+
+const ParamTable<SafetyOptions>& SafetyOptions::table() {
+  using S = SafetyOptions;
+  static const ParamTable<S> t{
+      number("stop_ramp_s", &S::stop_ramp_s, "s", Range::at_least(0.0), "controlled stop: the drive ramped to zero"),
+      number("after_stop_s", &S::after_stop_s, "s", Range::at_least(0.0), "logged after the drive reaches zero"),
+  };
+  return t;
 }
 
 void SafetyOptions::validate(int n_tables) const {
-  check::non_negative("safety", "stop_ramp_s", stop_ramp_s);
-  check::non_negative("safety", "after_stop_s", after_stop_s);
+  check_params(table(), *this, "safety");
   for (const InterlockLimit& l : interlocks) {
     const std::string w = "interlock." + l.name;
     check::positive(w, "limit", l.limit);

@@ -46,6 +46,7 @@
 
 #include <Eigen/Dense>
 
+#include "shakearray/core/param_table.hpp"
 #include "shakearray/core/compensator.hpp"
 
 namespace shakearray {
@@ -101,6 +102,8 @@ struct FallbackRule {
   double consistency_m_s = 2e-3;        // its absolute tolerance
   double consistency_rel = 0.35;        // and relative, of the window's integral of |a|
   double acceleration_slew_m_s3 = 4e4;  // the largest plausible change of a_m per second
+  /// The [safety] keys fallback, fallback_ramp_s, ... of these fields.
+  [[nodiscard]] static const ParamTable<FallbackRule>& table();
   void validate(double sample_rate_hz) const;
 };
 
@@ -110,6 +113,8 @@ struct SafetyOptions {
   double stop_ramp_s = 0.5;   // controlled stop
   double after_stop_s = 0.5;  // logged after the drive reaches zero
   FallbackRule fallback;
+  /// The [safety] keys stop_ramp_s and after_stop_s.
+  [[nodiscard]] static const ParamTable<SafetyOptions>& table();
   /// Throws std::invalid_argument naming the interlock or fault, the field and the limit.
   void validate(int n_tables) const;
 };

@@ -79,16 +79,8 @@ class Fields {
 SafetyOptions Config::safety_options() const {
   const Impl& c = *impl_;
   SafetyOptions o;
-  o.stop_ramp_s = c.number("safety.stop_ramp_s");
-  o.after_stop_s = c.number("safety.after_stop_s");
-  FallbackRule& f = o.fallback;
-  f.enabled = c.flag("safety.fallback");
-  f.ramp_s = c.number("safety.fallback_ramp_s");
-  f.frozen_s = c.number("safety.fallback_frozen_s");
-  f.window_s = c.number("safety.fallback_window_s");
-  f.consistency_m_s = c.number("safety.fallback_consistency_m_s");
-  f.consistency_rel = c.number("safety.fallback_consistency_rel");
-  f.acceleration_slew_m_s3 = c.number("safety.fallback_acceleration_slew_m_s3");
+  c.read_fields("safety", o);
+  c.read_fields("safety", o.fallback);
   rethrow_as_config_error([&] {
     for (const auto& [name, fields] :
          named_sections(c.values, "interlock.", "an interlock is [interlock.NAME] with signal, limit, action, table")) {

@@ -5,6 +5,7 @@
 
 #include <cstdint>
 
+#include "shakearray/core/param_table.hpp"
 #include "shakearray/core/safety.hpp"
 
 namespace shakearray {
@@ -31,6 +32,9 @@ struct SimulationOptions {
   double adc_range_delta_p_pa = 21.0e6;
   int rk4_substeps = 4;
   SafetyOptions safety;  // interlocks and sensor faults (safety.hpp); checked against the tables by Simulator
+  /// The [simulate] keys of these fields, with their units, limits and help (the delta-P
+  /// sensor's noise and range, stroke_m and safety are set by their owners).
+  [[nodiscard]] static const ParamTable<SimulationOptions>& table();
   void validate() const;
 };
 

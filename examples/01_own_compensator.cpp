@@ -5,8 +5,8 @@
 // default gain it acts; and the conformance suite passes on it.
 #include <cstdio>
 
-#include "shakearray/experiments/conformance.hpp"
-#include "shakearray/experiments/config_run.hpp"
+#include "shakearray/experiments/runs/conformance.hpp"
+#include "shakearray/experiments/runs/config_run.hpp"
 
 namespace sa = shakearray;
 

@@ -10,9 +10,9 @@
 #include <filesystem>
 #include <string>
 
-#include "shakearray/experiments/iterate_report.hpp"
-#include "shakearray/experiments/iterate_run.hpp"
-#include "shakearray/experiments/config_run.hpp"
+#include "shakearray/experiments/runs/iterate_report.hpp"
+#include "shakearray/experiments/runs/iterate_run.hpp"
+#include "shakearray/experiments/runs/config_run.hpp"
 
 namespace sa = shakearray;
 

@@ -7,8 +7,8 @@
 #include <cstdio>
 
 #include "shakearray/core/loop.hpp"
-#include "shakearray/experiments/config_run.hpp"
-#include "shakearray/experiments/tune_run.hpp"
+#include "shakearray/experiments/runs/config_run.hpp"
+#include "shakearray/experiments/runs/tune_run.hpp"
 #include "shakearray/tune/loop_measures.hpp"
 #include "shakearray/tune/optimizer.hpp"
 

@@ -6,27 +6,30 @@ set(fault_suite_toml "${PROJECT_SOURCE_DIR}/configs/suite_faults.toml")
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS "${suite_toml}" "${fault_suite_toml}")
 file(READ "${suite_toml}" SHAKEARRAY_SUITE_TOML)
 file(READ "${fault_suite_toml}" SHAKEARRAY_FAULT_SUITE_TOML)
-configure_file(suite_default.cpp.in "${CMAKE_CURRENT_BINARY_DIR}/suite_default.cpp" @ONLY)
+configure_file(suite/suite_default.cpp.in "${CMAKE_CURRENT_BINARY_DIR}/suite_default.cpp" @ONLY)
 # The calibrated TVC preset `paper` reports beside the designed TVC: configs/paper_calibrated.toml.
 set(calibrated_toml "${PROJECT_SOURCE_DIR}/configs/paper_calibrated.toml")
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS "${calibrated_toml}")
 file(READ "${calibrated_toml}" SHAKEARRAY_PAPER_CALIBRATED_TOML)
-configure_file(paper_calibrated.cpp.in "${CMAKE_CURRENT_BINARY_DIR}/paper_calibrated.cpp" @ONLY)
+configure_file(paper/paper_calibrated.cpp.in "${CMAKE_CURRENT_BINARY_DIR}/paper_calibrated.cpp" @ONLY)
+# Its rooms: runs/ (a run built from a configuration, for each subcommand, and its writers),
+# paper/ (the seed paper's sections, computed, and the report), suite/ (the benchmark suite
+# engine and its summary), output/ (folders, files and figures every room writes with).
 add_library(shakearray_experiments STATIC
-  conformance.cpp
-  figures.cpp
-  identify_run.cpp
-  iterate_report.cpp
-  iterate_run.cpp
-  plant_change_runs.cpp
-  output.cpp
-  paper.cpp
-  paper_report.cpp
-  config_run.cpp
-  suite.cpp
-  suite_report.cpp
-  tune_report.cpp
-  tune_run.cpp
+  output/figures.cpp
+  output/output.cpp
+  paper/paper.cpp
+  paper/paper_report.cpp
+  runs/config_run.cpp
+  runs/conformance.cpp
+  runs/identify_run.cpp
+  runs/iterate_report.cpp
+  runs/iterate_run.cpp
+  runs/plant_change_runs.cpp
+  runs/tune_report.cpp
+  runs/tune_run.cpp
+  suite/suite.cpp
+  suite/suite_report.cpp
   "${CMAKE_CURRENT_BINARY_DIR}/suite_default.cpp"
   "${CMAKE_CURRENT_BINARY_DIR}/paper_calibrated.cpp")
 shakearray_library(shakearray_experiments experiments)

@@ -11,7 +11,7 @@
 #include "shakearray/core/config.hpp"
 #include "shakearray/core/motion.hpp"
 #include "shakearray/core/record.hpp"
-#include "shakearray/experiments/suite.hpp"
+#include "shakearray/experiments/suite/suite.hpp"
 #include "shakearray/identify/lab_data.hpp"
 #include "shakearray/iterate/drive_file.hpp"
 #include "shakearray/identify/options.hpp"

@@ -24,7 +24,7 @@ void lab_text(const std::uint8_t* data, std::size_t size);
 /// The bytes as a drive file (iterate/drive_file.hpp) of 1 and of 2 tables.
 void drive(const std::uint8_t* data, std::size_t size);
 
-/// The bytes as a benchmark suite (experiments/suite.hpp), expanded and every run checked
+/// The bytes as a benchmark suite (experiments/suite/suite.hpp), expanded and every run checked
 /// when it has at most 200 runs.
 void suite(const std::uint8_t* data, std::size_t size);
 

@@ -1,4 +1,4 @@
-// libFuzzer target: benchmark suites (experiments/suite.hpp). scripts/fuzz.sh runs it.
+// libFuzzer target: benchmark suites (experiments/suite/suite.hpp). scripts/fuzz.sh runs it.
 #include "entries.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {

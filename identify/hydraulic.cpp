@@ -122,6 +122,17 @@ std::array<double, kAll> values_of(const TableParams& t, double delay) {
           delay};
 }
 
+}  // namespace
+
+double hydraulic_parameter_value(const TableParams& t, const std::string& name, double delay_s) {
+  const std::array<double, kAll> v = values_of(t, delay_s);
+  for (std::size_t i = 0; i < kAll; ++i)
+    if (name == kHydraulicParameters[i]) return v[i];
+  return std::nan("");
+}
+
+namespace {
+
 ParameterSpec spec_of(std::size_t i, double start) {
   static const char* units[kAll] = {"kg", "Pa/m^3", "m^5/(N s)", "m^3/s", "Hz", "1", "Hz", "1", "s"};
   ParameterSpec s;

@@ -133,6 +133,10 @@ struct FitResult {
 
 /// The hydraulic model's measured outputs as a state space (for the time view and tests).
 /// `roles` in output order; `values` in the order of kHydraulicParameters.
+/// The value of the hydraulic fit's parameter `name` (one of kHydraulicParameters) for the
+/// table `t` (and the delay `delay_s`): oil_stiffness_pa_per_m3 is beta / V, kce_m5_per_n_s
+/// K_c + C_c. NaN for a name the fit does not have.
+[[nodiscard]] double hydraulic_parameter_value(const TableParams& t, const std::string& name, double delay_s = 0.0);
 inline constexpr const char* kHydraulicParameters[] = {"mass_kg",    "oil_stiffness_pa_per_m3", "kce_m5_per_n_s",
                                                        "flow_gain_m3_per_s", "valve_hz", "valve_zeta",
                                                        "sensor_hz",  "sensor_zeta",  "delay_s"};

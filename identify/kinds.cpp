@@ -139,44 +139,42 @@ std::string transfer_fragment(const FitResult& f) {
 }  // namespace
 
 void register_builtin_kinds(KindRegistry& registry) {
-  IdentifyKind h;
-  h.name = "hydraulic";
-  h.summary = "one table's own model (paper eqs. 1-3, servo-valve, sensors) from the drive";
-  h.fit = [](const LabRecord& record, const FitContext& ctx) {
-    HydraulicSpec spec;
-    spec.common = ctx.common;
-    spec.start = ctx.model->tables.at(0);
-    spec.fit = ctx.options->fit;
-    spec.delay_start_s = ctx.options->delay_s;
-    return fit_hydraulic(record, spec);
+  const auto add = [&](const char* name, const char* summary, auto fit,
+                       std::function<std::string(const FitResult&)> fragment) {
+    IdentifyKind k;
+    k.name = name;
+    k.summary = summary;
+    k.fit = fit;
+    k.model_fragment = std::move(fragment);
+    registry.add(std::move(k));
   };
-  h.model_fragment = hydraulic_fragment;
-  registry.add(std::move(h));
-
-  IdentifyKind m;
-  m.name = "specimen_modal";
-  m.summary = "a classically damped specimen's modes from its base acceleration";
-  m.fit = [](const LabRecord& record, const FitContext& ctx) {
-    ModalSpec spec;
-    spec.common = ctx.common;
-    spec.modes = ctx.options->modes;
-    return fit_modal(record, spec);
-  };
-  m.model_fragment = modal_fragment;
-  registry.add(std::move(m));
-
-  IdentifyKind t;
-  t.name = "transfer";
-  t.summary = "gain, poles and a pure delay from any channel to any channel (frequency domain)";
-  t.fit = [](const LabRecord& record, const FitContext& ctx) {
-    TransferSpec spec;
-    spec.common = ctx.common;
-    spec.poles = ctx.options->poles;
-    spec.max_delay_s = ctx.options->max_delay_s;
-    return fit_transfer(record, spec);
-  };
-  t.model_fragment = transfer_fragment;
-  registry.add(std::move(t));
+  add("hydraulic", "one table's own model (paper eqs. 1-3, servo-valve, sensors) from the drive",
+      [](const LabRecord& record, const FitContext& ctx) {
+        HydraulicSpec spec;
+        spec.common = ctx.common;
+        spec.start = ctx.model->tables.at(0);
+        spec.fit = ctx.options->fit;
+        spec.delay_start_s = ctx.options->delay_s;
+        return fit_hydraulic(record, spec);
+      },
+      hydraulic_fragment);
+  add("specimen_modal", "a classically damped specimen's modes from its base acceleration",
+      [](const LabRecord& record, const FitContext& ctx) {
+        ModalSpec spec;
+        spec.common = ctx.common;
+        spec.modes = ctx.options->modes;
+        return fit_modal(record, spec);
+      },
+      modal_fragment);
+  add("transfer", "gain, poles and a pure delay from any channel to any channel (frequency domain)",
+      [](const LabRecord& record, const FitContext& ctx) {
+        TransferSpec spec;
+        spec.common = ctx.common;
+        spec.poles = ctx.options->poles;
+        spec.max_delay_s = ctx.options->max_delay_s;
+        return fit_transfer(record, spec);
+      },
+      transfer_fragment);
 }
 
 }  // namespace shakearray::identify

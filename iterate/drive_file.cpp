@@ -2,6 +2,8 @@
 
 #include <cmath>
 #include <cstdlib>
+#include <fstream>
+#include <sstream>
 #include <stdexcept>
 
 #include "shakearray/core/validate.hpp"
@@ -79,6 +81,14 @@ std::vector<Reference> parse_drive(std::string_view text, const std::string& nam
   }
   if (out[0].acceleration_m_s2.size() < 2) fail("fewer than 2 samples");
   return out;
+}
+
+std::vector<Reference> load_drive_file(const std::filesystem::path& path, int n_tables, double fs) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error("simulate.drive: cannot read " + path.string());
+  std::stringstream text;
+  text << in.rdbuf();
+  return parse_drive(text.str(), path.string(), n_tables, fs);
 }
 
 }  // namespace shakearray::iterate

@@ -4,6 +4,7 @@
 // `table{i}.drive_velocity_m_s`, `table{i}.drive_displacement_m`; then one row per
 // controller tick, comma-separated finite numbers, t_s rising by 1 / fs.
 
+#include <filesystem>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -21,5 +22,9 @@ namespace shakearray::iterate {
 /// fewer than 2 rows.
 [[nodiscard]] std::vector<Reference> parse_drive(std::string_view text, const std::string& name, int n_tables,
                                                  double fs_hz);
+
+/// The drive file of `simulate.drive` (the format above) read from `path`. Throws
+/// std::runtime_error naming the file (and line).
+[[nodiscard]] std::vector<Reference> load_drive_file(const std::filesystem::path& path, int n_tables, double fs_hz);
 
 }  // namespace shakearray::iterate

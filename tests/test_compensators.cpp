@@ -11,7 +11,7 @@
 #include "shakearray/core/analytic.hpp"
 #include "shakearray/core/loop.hpp"
 #include "shakearray/core/signal.hpp"
-#include "shakearray/experiments/config_run.hpp"
+#include "shakearray/experiments/runs/config_run.hpp"
 #include "test_support.hpp"
 
 namespace shakearray {

@@ -229,22 +229,20 @@ TEST(Config, EachLayersSectionDefaultsAreTheDefaultToml) {
 }
 
 TEST(Config, ASectionsLimitIsRefusedNamingTheKeyValueAndLimit) {
-  Config c;
-  c.set("iterate.max_iterations=0");
-  try {
-    (void)iterate::read_iterate_options(c);
-    FAIL();
-  } catch (const ConfigError& e) {
-    EXPECT_STREQ(e.what(), "iterate.max_iterations = 0 must be in [1, 100]");
-  }
-  Config t;
-  t.set("tune.rel_tol=2");
-  try {
-    (void)tune::read_tune_options(t);
-    FAIL();
-  } catch (const ConfigError& e) {
-    EXPECT_STREQ(e.what(), "tune.rel_tol = 2 must be in (0, 1)");
-  }
+  const auto refusal = [](const std::string& assignment, auto read) {
+    Config c;
+    c.set(assignment);
+    try {
+      (void)read(c);
+    } catch (const ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string("(taken)");
+  };
+  EXPECT_EQ(refusal("iterate.max_iterations=0", iterate::read_iterate_options),
+            "iterate.max_iterations = 0 must be in [1, 100]");
+  EXPECT_EQ(refusal("tune.rel_tol=2", tune::read_tune_options), "tune.rel_tol = 2 must be in (0, 1)");
+  EXPECT_EQ(refusal("identify.modes=0", identify::read_identify_options), "identify.modes = 0 must be in [1, 1000]");
 }
 
 TEST(Config, TypedSetEqualsTheSameValueSetAsText) {

@@ -1,11 +1,11 @@
-// The conformance suite (experiments/conformance.hpp) over every registered compensator,
+// The conformance suite (experiments/runs/conformance.hpp) over every registered compensator,
 // and on compensators built to break each rule, so that each check is seen to fail.
 #include <gtest/gtest.h>
 
 #include "alloc_counter.hpp"
 #include "shakearray/compensators/framework/lti.hpp"
-#include "shakearray/experiments/conformance.hpp"
-#include "shakearray/experiments/config_run.hpp"
+#include "shakearray/experiments/runs/conformance.hpp"
+#include "shakearray/experiments/runs/config_run.hpp"
 
 namespace shakearray {
 namespace {

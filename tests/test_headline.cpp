@@ -8,8 +8,8 @@
 #include <fstream>
 #include <sstream>
 
-#include "shakearray/experiments/paper.hpp"
-#include "shakearray/experiments/paper_report.hpp"
+#include "shakearray/experiments/paper/paper.hpp"
+#include "shakearray/experiments/paper/paper_report.hpp"
 
 namespace shakearray::paper {
 namespace {

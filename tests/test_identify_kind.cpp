@@ -7,7 +7,7 @@
 #include <fstream>
 #include <random>
 
-#include "shakearray/experiments/identify_run.hpp"
+#include "shakearray/experiments/runs/identify_run.hpp"
 #include "static_gain_kind.hpp"
 #include "temp_folder.hpp"
 

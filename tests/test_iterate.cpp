@@ -11,9 +11,9 @@
 #include "shakearray/core/record.hpp"
 #include "shakearray/core/signal.hpp"
 #include "shakearray/core/simulator.hpp"
-#include "shakearray/experiments/iterate_report.hpp"
-#include "shakearray/experiments/iterate_run.hpp"
-#include "shakearray/experiments/config_run.hpp"
+#include "shakearray/experiments/runs/iterate_report.hpp"
+#include "shakearray/experiments/runs/iterate_run.hpp"
+#include "shakearray/experiments/runs/config_run.hpp"
 #include "shakearray/iterate/drive_file.hpp"
 #include "shakearray/iterate/drive_iteration.hpp"
 #include "temp_folder.hpp"
@@ -321,7 +321,7 @@ TEST_F(IterateGoal, TracksTheDefaultRunWithinFivePercentAndPlaysTheDriveBack) {
   // The drive file played back.
   const std::filesystem::path drive = dir_ / "drive.csv";
   write_drive_csv(drive, full.result.best_drive, full.fs_hz);
-  const std::vector<Reference> back = load_drive_file(drive, 2, full.fs_hz);
+  const std::vector<Reference> back = iterate::load_drive_file(drive, 2, full.fs_hz);
   ASSERT_EQ(back.size(), 2u);
   EXPECT_EQ(back[1].acceleration_m_s2, full.result.best_drive.a[1]);
   EXPECT_EQ(back[0].displacement_m, full.result.best_drive.d[0]);

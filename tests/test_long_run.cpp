@@ -16,7 +16,7 @@
 #include <thread>
 
 #include "cli_fixture.hpp"
-#include "shakearray/experiments/output.hpp"
+#include "shakearray/experiments/output/output.hpp"
 
 namespace shakearray {
 namespace {

@@ -7,8 +7,8 @@
 #include "shakearray/compensators/ffc_adaptive.hpp"
 #include "shakearray/compensators/rfc_adaptive.hpp"
 #include "shakearray/core/simulator.hpp"
-#include "shakearray/experiments/plant_change_runs.hpp"
-#include "shakearray/experiments/config_run.hpp"
+#include "shakearray/experiments/runs/plant_change_runs.hpp"
+#include "shakearray/experiments/runs/config_run.hpp"
 #include "test_support.hpp"
 
 namespace shakearray {

@@ -1,4 +1,4 @@
-// The sinks a run streams its rows into (experiments/output.hpp): the CSV as it is written,
+// The sinks a run streams its rows into (experiments/output/output.hpp): the CSV as it is written,
 // and the bounded figure data that keeps a long run's envelope.
 #include <gtest/gtest.h>
 
@@ -6,7 +6,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "shakearray/experiments/output.hpp"
+#include "shakearray/experiments/output/output.hpp"
 #include "temp_folder.hpp"
 
 namespace shakearray {

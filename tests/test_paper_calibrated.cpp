@@ -11,7 +11,7 @@
 #include "shakearray/core/analytic.hpp"
 #include "shakearray/core/frf_features.hpp"
 #include "shakearray/core/loop.hpp"
-#include "shakearray/experiments/paper.hpp"
+#include "shakearray/experiments/paper/paper.hpp"
 #include "shakearray/tune/loop_measures.hpp"
 
 namespace shakearray::paper {

@@ -2,7 +2,7 @@
 // `shakearray paper` reports.
 #include <gtest/gtest.h>
 
-#include "shakearray/experiments/paper.hpp"
+#include "shakearray/experiments/paper/paper.hpp"
 
 namespace shakearray::paper {
 namespace {

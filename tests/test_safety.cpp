@@ -13,7 +13,7 @@
 #include "shakearray/core/loop_signals.hpp"
 #include "shakearray/core/safety.hpp"
 #include "shakearray/core/simulator.hpp"
-#include "shakearray/experiments/config_run.hpp"
+#include "shakearray/experiments/runs/config_run.hpp"
 #include "test_support.hpp"
 
 namespace shakearray {

@@ -1,4 +1,4 @@
-// The robustness suite (experiments/suite.hpp): its expansion, a stored results.csv
+// The robustness suite (experiments/suite/suite.hpp): its expansion, a stored results.csv
 // reproduced byte for byte, resume after a kill, shards merged, unstable runs recorded,
 // and the sensor errors every compensator reads against FFC's own.
 #include <gtest/gtest.h>
@@ -8,10 +8,10 @@
 #include <sstream>
 
 #include "shakearray/core/loop.hpp"
-#include "shakearray/experiments/output.hpp"
-#include "shakearray/experiments/config_run.hpp"
-#include "shakearray/experiments/suite.hpp"
-#include "shakearray/experiments/suite_report.hpp"
+#include "shakearray/experiments/output/output.hpp"
+#include "shakearray/experiments/runs/config_run.hpp"
+#include "shakearray/experiments/suite/suite.hpp"
+#include "shakearray/experiments/suite/suite_report.hpp"
 #include "temp_folder.hpp"
 
 namespace shakearray {

@@ -11,8 +11,8 @@
 #include "shakearray/core/analytic.hpp"
 #include "shakearray/core/loop.hpp"
 #include "shakearray/core/tvc.hpp"
-#include "shakearray/experiments/paper.hpp"
-#include "shakearray/experiments/tune_run.hpp"
+#include "shakearray/experiments/paper/paper.hpp"
+#include "shakearray/experiments/runs/tune_run.hpp"
 #include "shakearray/tune/loop_measures.hpp"
 #include "shakearray/tune/optimizer.hpp"
 

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Figures of a benchmark suite's results.csv (experiments/suite.hpp).
+"""Figures of a benchmark suite's results.csv (experiments/suite/suite.hpp).
 
 heatmap: one panel per compensator, the median of METRIC over the runs of STUDY at each
          (alpha_pct, gamma_pct), the other axes pooled; runs that did not complete

@@ -78,7 +78,7 @@ class LoopResponse {
 /// band_response on a loop already decomposed (its checks are the caller's).
 [[nodiscard]] BandResponse band_response(const LoopResponse& response, const Band& band, bool diagonal_only = false);
 
-/// The features of the seed paper's curves (experiments/paper.hpp defines them alike) on a
+/// The features of the seed paper's curves (experiments/paper/paper.hpp defines them alike) on a
 /// loop with a specimen, for table 1's reference: H11 = table 1's acceleration, H12 = table
 /// 2's. f_p is the specimen's frequency:
 ///   h11_peak, h11_notch   highest local maximum and deepest local minimum of |H11| in

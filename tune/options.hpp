@@ -3,7 +3,7 @@
 // TuneOptions::table() (name, unit, limits, help). Its keys and defaults are also in
 // configs/default.toml, the commented file users copy from; a test holds the two equal.
 // Parameter names, algorithms and the assignments of the cases are checked by the tune run
-// (experiments/tune_run.hpp), which knows the configuration they apply to.
+// (experiments/runs/tune_run.hpp), which knows the configuration they apply to.
 
 #include <cstdint>
 #include <string>

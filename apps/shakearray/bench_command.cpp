@@ -6,9 +6,9 @@
 #include <string>
 
 #include "commands.hpp"
-#include "shakearray/experiments/output.hpp"
-#include "shakearray/experiments/suite.hpp"
-#include "shakearray/experiments/suite_report.hpp"
+#include "shakearray/experiments/output/output.hpp"
+#include "shakearray/experiments/suite/suite.hpp"
+#include "shakearray/experiments/suite/suite_report.hpp"
 
 namespace shakearray::app {
 

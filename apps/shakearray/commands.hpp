@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "shakearray/core/config.hpp"
-#include "shakearray/experiments/output.hpp"
+#include "shakearray/experiments/output/output.hpp"
 
 namespace shakearray::app {
 

@@ -2,7 +2,7 @@
 #include <cstdio>
 
 #include "commands.hpp"
-#include "shakearray/experiments/identify_run.hpp"
+#include "shakearray/experiments/runs/identify_run.hpp"
 
 namespace shakearray::app {
 

@@ -1,8 +1,8 @@
 #include <cstdio>
 
 #include "commands.hpp"
-#include "shakearray/experiments/iterate_report.hpp"
-#include "shakearray/experiments/config_run.hpp"
+#include "shakearray/experiments/runs/iterate_report.hpp"
+#include "shakearray/experiments/runs/config_run.hpp"
 
 namespace shakearray::app {
 

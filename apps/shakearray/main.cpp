@@ -7,8 +7,8 @@
 #include <string_view>
 
 #include "commands.hpp"
-#include "shakearray/experiments/output.hpp"
-#include "shakearray/experiments/config_run.hpp"
+#include "shakearray/experiments/output/output.hpp"
+#include "shakearray/experiments/runs/config_run.hpp"
 
 namespace {
 

@@ -1,8 +1,8 @@
 #include <iostream>
 
 #include "commands.hpp"
-#include "shakearray/experiments/paper.hpp"
-#include "shakearray/experiments/paper_report.hpp"
+#include "shakearray/experiments/paper/paper.hpp"
+#include "shakearray/experiments/paper/paper_report.hpp"
 
 namespace shakearray::app {
 

@@ -4,9 +4,9 @@
 #include <vector>
 
 #include "commands.hpp"
-#include "shakearray/experiments/figures.hpp"
-#include "shakearray/experiments/output.hpp"
-#include "shakearray/experiments/config_run.hpp"
+#include "shakearray/experiments/output/figures.hpp"
+#include "shakearray/experiments/output/output.hpp"
+#include "shakearray/experiments/runs/config_run.hpp"
 
 namespace shakearray::app {
 

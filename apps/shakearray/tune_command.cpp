@@ -1,8 +1,8 @@
 #include <cstdio>
 
 #include "commands.hpp"
-#include "shakearray/experiments/config_run.hpp"
-#include "shakearray/experiments/tune_report.hpp"
+#include "shakearray/experiments/runs/config_run.hpp"
+#include "shakearray/experiments/runs/tune_report.hpp"
 
 namespace shakearray::app {
 

@@ -24,7 +24,7 @@ namespace shakearray {
 /// What a factory may use: the model (nominal parameters), the controller rate, the
 /// signals the loop measures.
 /// A compensator's string parameter named `model` is a model file (fit.toml) that
-/// make_compensator (experiments/config_run.hpp) overlays on the configuration to give `model`.
+/// make_compensator (experiments/runs/config_run.hpp) overlays on the configuration to give `model`.
 struct CompensatorContext {
   const ModelParams* model = nullptr;
   double sample_rate_hz = 4096.0;

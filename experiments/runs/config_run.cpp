@@ -1,10 +1,12 @@
-#include "shakearray/experiments/config_run.hpp"
+#include "shakearray/experiments/runs/config_run.hpp"
+
+#include "shakearray/iterate/drive_file.hpp"
 
 #include "shakearray/compensators/framework/fallback.hpp"
 
 #include "shakearray/core/loop.hpp"
-#include "shakearray/experiments/iterate_run.hpp"
-#include "shakearray/experiments/output.hpp"
+#include "shakearray/experiments/runs/iterate_run.hpp"
+#include "shakearray/experiments/output/output.hpp"
 
 #include <cstdio>
 
@@ -241,7 +243,7 @@ SimulationRun run_simulation(const Config& config, std::unique_ptr<Compensator> 
     // The loop is fed the drive; the record's references are the target.
     run.reference = prepare_reference(run.record, processing, options.sample_rate_hz);
     run.reference_summary = summarize(run.reference);
-    const std::vector<Reference> drive = load_drive_file(drive_file, params.n_tables(), options.sample_rate_hz);
+    const std::vector<Reference> drive = iterate::load_drive_file(drive_file, params.n_tables(), options.sample_rate_hz);
     if (drive[0].size() != run.reference.size())
       throw std::invalid_argument("simulate.drive: " + drive_file.string() + " has " + std::to_string(drive[0].size()) +
                                   " samples, the record's references " + std::to_string(run.reference.size()) +

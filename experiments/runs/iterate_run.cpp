@@ -1,4 +1,4 @@
-#include "shakearray/experiments/iterate_run.hpp"
+#include "shakearray/experiments/runs/iterate_run.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -9,7 +9,7 @@
 #include "shakearray/compensators/aic.hpp"
 #include "shakearray/compensators/framework/fallback.hpp"
 #include "shakearray/core/signal.hpp"
-#include "shakearray/experiments/config_run.hpp"
+#include "shakearray/experiments/runs/config_run.hpp"
 #include "shakearray/iterate/drive_file.hpp"
 
 namespace shakearray {
@@ -96,14 +96,6 @@ std::vector<Reference> drive_references(const iterate::Drive& drive, double fs) 
     out[i].displacement_m = drive.d[i];
   }
   return out;
-}
-
-std::vector<Reference> load_drive_file(const std::filesystem::path& path, int n_tables, double fs) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error("simulate.drive: cannot read " + path.string());
-  std::stringstream text;
-  text << in.rdbuf();
-  return iterate::parse_drive(text.str(), path.string(), n_tables, fs);
 }
 
 MeasuredMatrix measure_transfer_matrix(const Config& config, double target_rms) {

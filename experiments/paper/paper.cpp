@@ -1,4 +1,4 @@
-#include "shakearray/experiments/paper.hpp"
+#include "shakearray/experiments/paper/paper.hpp"
 
 #include <chrono>
 #include <cmath>
@@ -13,8 +13,8 @@
 #include "shakearray/core/analytic.hpp"
 #include "shakearray/core/loop.hpp"
 #include "shakearray/core/validate.hpp"
-#include "shakearray/experiments/identify_run.hpp"
-#include "shakearray/experiments/output.hpp"
+#include "shakearray/experiments/runs/identify_run.hpp"
+#include "shakearray/experiments/output/output.hpp"
 #include "shakearray/identify/synthetic.hpp"
 #include "shakearray/tune/loop_measures.hpp"
 

@@ -1,4 +1,4 @@
-#include "shakearray/experiments/tune_run.hpp"
+#include "shakearray/experiments/runs/tune_run.hpp"
 
 #include <algorithm>
 #include <charconv>
@@ -9,7 +9,7 @@
 #include "shakearray/core/suggest.hpp"
 #include "shakearray/core/tvc.hpp"
 #include "shakearray/core/validate.hpp"
-#include "shakearray/experiments/config_run.hpp"
+#include "shakearray/experiments/runs/config_run.hpp"
 
 namespace shakearray {
 

@@ -1,4 +1,4 @@
-#include "shakearray/experiments/suite_report.hpp"
+#include "shakearray/experiments/suite/suite_report.hpp"
 
 #include <unistd.h>
 
@@ -7,8 +7,8 @@
 #include <map>
 #include <stdexcept>
 
-#include "shakearray/experiments/figures.hpp"
-#include "shakearray/experiments/output.hpp"
+#include "shakearray/experiments/output/figures.hpp"
+#include "shakearray/experiments/output/output.hpp"
 
 namespace fs = std::filesystem;
 
@@ -236,7 +236,7 @@ std::string suite_summary_markdown(const SuiteTable& t, const std::string& suite
   for (const auto& r : t.rows) all.push_back(&r);
   std::string md = "# Robustness suite \"" + suite_name + "\": " + std::to_string(t.rows.size()) + " runs\n\n";
   md +=
-      "Every row of `results.csv` is one run (experiments/suite.hpp says what each column means). The "
+      "Every row of `results.csv` is one run (experiments/suite/suite.hpp says what each column means). The "
       "medians and worst cases are over the runs that completed (ok or saturated) and have a value; the "
       "frequency-view metrics exist only where the loop is LTI and stable (not under an adaptive "
       "compensator). α and γ are the errors of the acceleration and force (ΔP) signals as the compensator "

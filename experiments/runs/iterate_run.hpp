@@ -88,8 +88,5 @@ struct MeasuredMatrix {
 /// Per-table references from a drive (a, v, d each per table) at fs.
 [[nodiscard]] std::vector<Reference> drive_references(const iterate::Drive& drive, double fs_hz);
 
-/// The drive file of `simulate.drive` (iterate/drive_file.hpp) read from `path`. Throws
-/// std::runtime_error naming the file (and line).
-[[nodiscard]] std::vector<Reference> load_drive_file(const std::filesystem::path& path, int n_tables, double fs_hz);
 
 }  // namespace shakearray

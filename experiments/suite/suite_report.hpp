@@ -13,7 +13,7 @@
 #include <string>
 #include <vector>
 
-#include "shakearray/experiments/suite.hpp"
+#include "shakearray/experiments/suite/suite.hpp"
 
 namespace shakearray {
 

@@ -5,8 +5,8 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "shakearray/experiments/output.hpp"
-#include "shakearray/experiments/paper.hpp"
+#include "shakearray/experiments/output/output.hpp"
+#include "shakearray/experiments/paper/paper.hpp"
 
 namespace shakearray::paper {
 

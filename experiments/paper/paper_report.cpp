@@ -1,4 +1,4 @@
-#include "shakearray/experiments/paper_report.hpp"
+#include "shakearray/experiments/paper/paper_report.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -6,8 +6,8 @@
 #include <functional>
 #include <numbers>
 
-#include "shakearray/experiments/figures.hpp"
-#include "shakearray/experiments/iterate_report.hpp"
+#include "shakearray/experiments/output/figures.hpp"
+#include "shakearray/experiments/runs/iterate_report.hpp"
 
 namespace shakearray::paper {
 
@@ -414,17 +414,7 @@ std::string write_fit_built(const FitBuiltSection& fb, const Headline& h, const 
       "compensator.lag_compensation=true` runs the same FFC.\n\n";
   md += "| parameter | truth | fitted | std | identifiable |\n|---|---|---|---|---|\n";
   const TableParams& t = fb.truth;
-  const auto truth_of = [&](const std::string& name) {
-    if (name == "mass_kg") return t.mass_kg;
-    if (name == "oil_stiffness_pa_per_m3") return t.bulk_modulus_pa / t.oil_volume_m3;
-    if (name == "kce_m5_per_n_s") return t.total_flow_pressure_coefficient();
-    if (name == "flow_gain_m3_per_s") return t.flow_gain_m3_per_s;
-    if (name == "valve_hz") return t.valve.natural_frequency_hz;
-    if (name == "valve_zeta") return t.valve.damping_ratio;
-    if (name == "sensor_hz") return t.sensor.natural_frequency_hz;
-    if (name == "sensor_zeta") return t.sensor.damping_ratio;
-    return std::nan("");
-  };
+  const auto truth_of = [&](const std::string& name) { return identify::hydraulic_parameter_value(t, name); };
   for (const auto& p : fb.fit.parameters)
     md += "| " + p.name + " | " + num(truth_of(p.name), "%.6g") + " | " + num(p.value, "%.6g") + " | " +
           (std::isfinite(p.std) ? num(p.std, "%.2g") : "-") + " | " + (p.identifiable ? "yes" : "no: " + p.note) +
@@ -873,7 +863,7 @@ std::string write_lab_section(const LabSection& lab, const StagedOutput& out, bo
       "FRF: offline drive iteration (time waveform replication) and online adaptive inverse control. On a table array "
       "the FRF is an N x N matrix whose off-diagonal terms are the specimen's interaction; iterating on the full "
       "matrix corrects the interaction with no model of it. Here the matrix is measured as a lab measures it "
-      "(iterate/, experiments/iterate_run.hpp): every table driven at once by its own seeded noise at the test's RMS "
+      "(iterate/, experiments/runs/iterate_run.hpp): every table driven at once by its own seeded noise at the test's RMS "
       "(" +
       num(it.identification_rms_m_s2, "%.3g") + " m/s^2), " + num(s.identification_s, "%g") +
       " s with sensor noise, the H1 estimate of the 2 x 2 matrix from the drives to the measured accelerations "

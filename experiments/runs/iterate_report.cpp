@@ -1,12 +1,12 @@
-#include "shakearray/experiments/iterate_report.hpp"
+#include "shakearray/experiments/runs/iterate_report.hpp"
 
 #include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
 
-#include "shakearray/experiments/figures.hpp"
-#include "shakearray/experiments/output.hpp"
+#include "shakearray/experiments/output/figures.hpp"
+#include "shakearray/experiments/output/output.hpp"
 #include "shakearray/iterate/drive_file.hpp"
 
 namespace shakearray {

@@ -20,7 +20,7 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
-#include "shakearray/experiments/iterate_run.hpp"
+#include "shakearray/experiments/runs/iterate_run.hpp"
 
 namespace shakearray {
 

@@ -15,7 +15,7 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
-#include "shakearray/experiments/tune_run.hpp"
+#include "shakearray/experiments/runs/tune_run.hpp"
 
 namespace shakearray {
 

@@ -1,12 +1,12 @@
-#include "shakearray/experiments/identify_run.hpp"
+#include "shakearray/experiments/runs/identify_run.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <sstream>
 
-#include "shakearray/experiments/figures.hpp"
+#include "shakearray/experiments/output/figures.hpp"
 #include "shakearray/identify/kinds.hpp"
-#include "shakearray/experiments/output.hpp"
+#include "shakearray/experiments/output/output.hpp"
 
 namespace shakearray {
 namespace {

@@ -22,7 +22,7 @@
 #include <string>
 #include <vector>
 
-#include "shakearray/experiments/config_run.hpp"
+#include "shakearray/experiments/runs/config_run.hpp"
 
 namespace shakearray {
 

@@ -1,4 +1,4 @@
-#include "shakearray/experiments/suite.hpp"
+#include "shakearray/experiments/suite/suite.hpp"
 
 #include <fcntl.h>
 #include <sys/file.h>
@@ -19,9 +19,9 @@
 
 #include "shakearray/core/loop.hpp"
 #include "shakearray/core/suggest.hpp"
-#include "shakearray/experiments/output.hpp"
-#include "shakearray/experiments/config_run.hpp"
-#include "shakearray/experiments/tune_run.hpp"
+#include "shakearray/experiments/output/output.hpp"
+#include "shakearray/experiments/runs/config_run.hpp"
+#include "shakearray/experiments/runs/tune_run.hpp"
 #include "shakearray/tune/loop_measures.hpp"
 
 namespace fs = std::filesystem;

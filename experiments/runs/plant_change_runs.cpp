@@ -1,4 +1,4 @@
-#include "shakearray/experiments/plant_change_runs.hpp"
+#include "shakearray/experiments/runs/plant_change_runs.hpp"
 
 #include <cmath>
 #include <stdexcept>
@@ -7,7 +7,7 @@
 #include "shakearray/core/record.hpp"
 #include "shakearray/core/signal.hpp"
 #include "shakearray/core/validate.hpp"
-#include "shakearray/experiments/output.hpp"
+#include "shakearray/experiments/output/output.hpp"
 
 namespace shakearray {
 

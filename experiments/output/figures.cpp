@@ -1,4 +1,4 @@
-#include "shakearray/experiments/figures.hpp"
+#include "shakearray/experiments/output/figures.hpp"
 
 #include <signal.h>
 #include <spawn.h>
@@ -8,7 +8,7 @@
 #include <stdexcept>
 
 #include "shakearray/core/resources.hpp"
-#include "shakearray/experiments/output.hpp"
+#include "shakearray/experiments/output/output.hpp"
 #include "shakearray/core/validate.hpp"
 
 extern char** environ;

@@ -1,4 +1,4 @@
-#include "shakearray/experiments/output.hpp"
+#include "shakearray/experiments/output/output.hpp"
 
 #include <cmath>
 #include <cstdio>

@@ -1,10 +1,10 @@
-#include "shakearray/experiments/tune_report.hpp"
+#include "shakearray/experiments/runs/tune_report.hpp"
 
 #include <cmath>
 #include <numbers>
 
-#include "shakearray/experiments/figures.hpp"
-#include "shakearray/experiments/output.hpp"
+#include "shakearray/experiments/output/figures.hpp"
+#include "shakearray/experiments/output/output.hpp"
 
 namespace shakearray {
 
@@ -148,7 +148,7 @@ void write_tune_outputs(const TuneRun& run, const fs::path& dir, bool plots) {
   std::string objective;
   for (std::size_t i = 0; i < s.objectives.size(); ++i)
     objective += (i ? " + " : "") + num(s.weights[i], "%g") + " " + s.objectives[i];
-  md += "Objective **" + objective + "** (tune/loop_measures.hpp, experiments/tune_run.hpp), band " +
+  md += "Objective **" + objective + "** (tune/loop_measures.hpp, experiments/runs/tune_run.hpp), band " +
         num(s.band_lo_hz, "%g") + "-" + num(s.band_hi_hz, "%g") + " Hz. NLopt **" + s.algorithm +
         (s.algorithm.rfind("AUGLAG", 0) == 0 ? " (" + s.local_algorithm + ")" : std::string()) + "**, constraints as " +
         (run.result.constrained ? "inequality constraints" : "a penalty (the algorithm takes none)") + ", " +

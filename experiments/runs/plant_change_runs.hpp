@@ -19,7 +19,7 @@
 
 #include "shakearray/core/config.hpp"
 #include "shakearray/core/simulator.hpp"
-#include "shakearray/experiments/config_run.hpp"
+#include "shakearray/experiments/runs/config_run.hpp"
 
 namespace shakearray {
 

@@ -31,10 +31,10 @@
 #include "shakearray/core/config.hpp"
 #include "shakearray/core/frf_features.hpp"
 #include "shakearray/core/state_space.hpp"
-#include "shakearray/experiments/iterate_run.hpp"
-#include "shakearray/experiments/plant_change_runs.hpp"
-#include "shakearray/experiments/config_run.hpp"
-#include "shakearray/experiments/tune_run.hpp"
+#include "shakearray/experiments/runs/iterate_run.hpp"
+#include "shakearray/experiments/runs/plant_change_runs.hpp"
+#include "shakearray/experiments/runs/config_run.hpp"
+#include "shakearray/experiments/runs/tune_run.hpp"
 #include "shakearray/identify/identify.hpp"
 
 namespace shakearray::paper {
@@ -190,7 +190,7 @@ struct CompensationSection {
 /// Sections 3-5 on top of `base` (a lumped specimen); `tvc` supplies the TVC runs.
 [[nodiscard]] CompensationSection compute_compensation_section(const Config& base, const TimeSection& tvc);
 
-/// The two online demonstrations (experiments/plant_change_runs.hpp), both on the fit-built model of
+/// The two online demonstrations (experiments/runs/plant_change_runs.hpp), both on the fit-built model of
 /// the tables: the oil's bulk modulus falls 30 % (FFC fit-built, fixed and adaptive), the
 /// specimen's stiffness falls 30 % with its damping unchanged (RFC, fixed and adaptive).
 struct OnlineSection {
@@ -204,7 +204,7 @@ struct OnlineSection {
 
 /// "What a lab would do next": the paper's specimen and El Centro run under TVC, TVC + FFC
 /// (the paper's, as configured by default), TVC + drive iteration (the full matrix and the
-/// diagonal only) and TVC + FFC + iteration (experiments/iterate_run.hpp, the matrix
+/// diagonal only) and TVC + FFC + iteration (experiments/runs/iterate_run.hpp, the matrix
 /// measured from a noise run with sensor noise), and the online inverse (aic) beside them;
 /// and the full iteration with the valve-flow nonlinearity on, its matrix measured at a
 /// tenth of the test's level.

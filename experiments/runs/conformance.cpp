@@ -1,4 +1,4 @@
-#include "shakearray/experiments/conformance.hpp"
+#include "shakearray/experiments/runs/conformance.hpp"
 
 #include <cmath>
 #include <cstdio>
