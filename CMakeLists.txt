@@ -20,9 +20,14 @@ set(SHAKEARRAY_SANITIZE "" CACHE STRING "Sanitizers for every target, e.g. addre
 option(SHAKEARRAY_PYTHON_MODULE "Build the Python module (python/), when pybind11 is found" ON)
 option(SHAKEARRAY_FUZZ "Build the libFuzzer targets in fuzz/ (clang; instruments everything for coverage)" OFF)
 
+# Precompiled headers for the heaviest third-party headers (Eigen, Ceres, GoogleTest,
+# nlohmann-json), which nearly every unit of a layer parses: a fresh build about a minute
+# faster on 2 cores. Off in sanitizer and fuzzing builds, whose per-file options differ.
+option(SHAKEARRAY_PCH "Precompile the heavy third-party headers" ON)
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)
-  set(CMAKE_CXX_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
+  # ccache caches units built with a precompiled header only with this sloppiness.
+  set(CMAKE_CXX_COMPILER_LAUNCHER "${CMAKE_COMMAND};-E;env;CCACHE_SLOPPINESS=pch_defines,time_macros,include_file_mtime,include_file_ctime;${CCACHE_PROGRAM}")
 endif()
 
 # The fuzz build is a sanitizer build too (one build for both in CI): ASan and UBSan on
@@ -88,6 +93,12 @@ function(shakearray_library name)
   target_link_libraries(${name} PRIVATE $<BUILD_INTERFACE:shakearray_warnings>)
   set_target_properties(${name} PROPERTIES OUTPUT_NAME shakearray_${ARGV1} EXPORT_NAME ${ARGV1})
   add_library(ShakeArray::${ARGV1} ALIAS ${name})
+endfunction()
+
+function(shakearray_precompile target)
+  if(SHAKEARRAY_PCH AND NOT SHAKEARRAY_SANITIZE AND NOT SHAKEARRAY_FUZZ)
+    target_precompile_headers(${target} PRIVATE ${ARGN})
+  endif()
 endfunction()
 
 add_subdirectory(core)

@@ -17,3 +17,4 @@ add_library(shakearray_compensators STATIC
 shakearray_library(shakearray_compensators compensators)
 find_package(Threads REQUIRED)
 target_link_libraries(shakearray_compensators PUBLIC shakearray_core Threads::Threads)
+shakearray_precompile(shakearray_compensators <Eigen/Dense>)

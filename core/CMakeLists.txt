@@ -40,3 +40,4 @@ target_include_directories(shakearray_core PRIVATE "${LAPACKE_INCLUDE_DIR}")
 # place searched, for programs linked against the installed package.
 target_compile_definitions(shakearray_core PRIVATE
   SHAKEARRAY_INSTALL_DATA_DIR="${CMAKE_INSTALL_FULL_DATADIR}/shakearray")
+shakearray_precompile(shakearray_core <Eigen/Dense> <nlohmann/json.hpp>)

@@ -9,6 +9,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "shakearray/core/resources.hpp"
+
 namespace shakearray {
 
 AccelerationUnit parse_acceleration_unit(const std::string& t) {
@@ -199,7 +201,8 @@ int column_index(const RecordSpec& spec, const std::vector<std::string>& header)
 GroundMotion load_record(const RecordSpec& spec) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(spec.path, ec))
-    throw std::runtime_error("record '" + spec.path.string() + "' does not exist or is not a file");
+    throw std::runtime_error("record '" + spec.path.string() + "' does not exist or is not a file" +
+                             data_search_text(spec.path));
   const auto size = std::filesystem::file_size(spec.path, ec);
   if (ec || size > kMaxRecordBytes)
     throw std::runtime_error("record '" + spec.path.string() + "' is larger than " +

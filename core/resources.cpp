@@ -52,6 +52,13 @@ fs::path data_path(const fs::path& given) {
   return given;
 }
 
+std::string data_search_text(const fs::path& given) {
+  if (!given.is_relative()) return "";
+  std::string s = " (looked in the current folder";
+  for (const fs::path& c : candidates()) s += ", " + (c / "datasets").string();
+  return s + "; set SHAKEARRAY_DATA_DIR to the folder that holds datasets/)";
+}
+
 void add_resource_root(const fs::path& root) {
   const std::lock_guard<std::mutex> lock(roots_mutex);
   added_roots().push_back(root);

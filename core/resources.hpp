@@ -27,6 +27,10 @@ namespace shakearray {
 /// datasets/ folder if it is there; otherwise as given, so that reading it names it.
 [[nodiscard]] std::filesystem::path data_path(const std::filesystem::path& given);
 
+/// For a message about a data file that was not found: "" for an absolute path, else
+/// " (looked in the current folder, DIR/datasets, ...)" with every place data_path() tried.
+[[nodiscard]] std::string data_search_text(const std::filesystem::path& given);
+
 /// Adds a folder to search after $SHAKEARRAY_DATA_DIR (thread-safe; for a program that is
 /// not in <prefix>/bin, such as the Python interpreter that loads the module).
 void add_resource_root(const std::filesystem::path& root);

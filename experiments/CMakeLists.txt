@@ -37,3 +37,4 @@ find_package(Threads REQUIRED)
 target_link_libraries(shakearray_experiments PUBLIC shakearray_compensators shakearray_identify shakearray_iterate shakearray_tune Threads::Threads
   PRIVATE tomlplusplus::tomlplusplus)
 target_compile_definitions(shakearray_experiments PRIVATE SHAKEARRAY_DEFAULT_PYTHON="${SHAKEARRAY_PYTHON}")
+shakearray_precompile(shakearray_experiments <Eigen/Dense> <nlohmann/json.hpp>)

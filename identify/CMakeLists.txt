@@ -15,3 +15,4 @@ add_library(shakearray_identify STATIC
   transfer.cpp)
 shakearray_library(shakearray_identify identify)
 target_link_libraries(shakearray_identify PUBLIC shakearray_core Ceres::ceres PRIVATE PkgConfig::MATIO)
+shakearray_precompile(shakearray_identify <ceres/ceres.h> <Eigen/Dense>)

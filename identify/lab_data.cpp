@@ -13,6 +13,7 @@
 #include <sstream>
 
 #include "shakearray/core/record.hpp"
+#include "shakearray/core/resources.hpp"
 #include "shakearray/core/signal.hpp"
 
 namespace shakearray::identify {
@@ -608,7 +609,8 @@ LabRecord read_lab_data(const LabDataSpec& spec) {
   const std::string file = spec.file.string();
   if (spec.file.empty()) throw LabDataError("identify.data: no record file given");
   std::error_code ec;
-  if (!std::filesystem::is_regular_file(spec.file, ec)) throw LabDataError(file + ": no such file");
+  if (!std::filesystem::is_regular_file(spec.file, ec))
+    throw LabDataError(file + ": no such file" + data_search_text(spec.file));
   if (spec.channels.empty()) throw LabDataError("identify.channels: no channel given");
   const std::string format = resolve_format(spec);
   if (format == "mat") {

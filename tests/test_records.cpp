@@ -8,6 +8,7 @@
 
 #include "shakearray/core/motion.hpp"
 #include "shakearray/core/record.hpp"
+#include "shakearray/core/resources.hpp"
 #include "shakearray/core/signal.hpp"
 
 namespace shakearray {
@@ -79,6 +80,15 @@ class BadRecord : public ::testing::Test {
     return "";
   }
 };
+
+TEST_F(BadRecord, AMissingRecordSaysWhereItWasLookedFor) {
+  const std::string msg = error_of("no_such_record_20261221.dat");
+  EXPECT_NE(msg.find("record 'no_such_record_20261221.dat' does not exist"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("looked in the current folder, "), std::string::npos) << msg;
+  EXPECT_NE(msg.find(resource_dir("datasets").string()), std::string::npos) << msg;
+  // An absolute path was looked for only where it says.
+  EXPECT_EQ(error_of("/nonexistent/x.dat").find("looked in"), std::string::npos);
+}
 
 TEST_F(BadRecord, TruncatedAt2SaysHowManyValuesItHas) {
   const auto p = write("trunc.at2", "PEER\nEvent\nUNITS OF G\nNPTS=   6, DT=   .0100 SEC,\n 0.1 0.2 0.3\n 0.4\n");
