@@ -21,13 +21,18 @@ option(SHAKEARRAY_PYTHON_MODULE "Build the Python module (python/), when pybind1
 option(SHAKEARRAY_FUZZ "Build the libFuzzer targets in fuzz/ (clang; instruments everything for coverage)" OFF)
 
 # Precompiled headers for the heaviest third-party headers (Eigen, Ceres, GoogleTest,
-# nlohmann-json), which nearly every unit of a layer parses: a fresh build about a minute
-# faster on 2 cores. Off in sanitizer and fuzzing builds, whose per-file options differ.
-option(SHAKEARRAY_PCH "Precompile the heavy third-party headers" ON)
+# nlohmann-json), which nearly every unit of a layer parses: a fresh build 7.2 minutes
+# instead of 8.6 on 2 cores. Off by default: with them GCC 12 at -O3 reports false
+# positives inside libstdc++'s std::string (-Wstringop-overflow, -Warray-bounds, 22 of them),
+# which a warnings-as-errors build cannot take. Never in sanitizer and fuzzing builds, whose
+# per-file options differ.
+option(SHAKEARRAY_PCH "Precompile the heavy third-party headers (faster; GCC 12 warns falsely)" OFF)
 find_program(CCACHE_PROGRAM ccache)
-if(CCACHE_PROGRAM)
+if(CCACHE_PROGRAM AND SHAKEARRAY_PCH)
   # ccache caches units built with a precompiled header only with this sloppiness.
-  set(CMAKE_CXX_COMPILER_LAUNCHER "${CMAKE_COMMAND};-E;env;CCACHE_SLOPPINESS=pch_defines,time_macros,include_file_mtime,include_file_ctime;${CCACHE_PROGRAM}")
+  set(CMAKE_CXX_COMPILER_LAUNCHER "${CMAKE_COMMAND};-E;env;CCACHE_SLOPPINESS=pch_defines,time_macros;${CCACHE_PROGRAM}")
+elseif(CCACHE_PROGRAM)
+  set(CMAKE_CXX_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
 endif()
 
 # The fuzz build is a sanitizer build too (one build for both in CI): ASan and UBSan on
