@@ -200,6 +200,18 @@ std::map<std::string, ParamMap> Config::subsections(std::string_view prefix, std
   return out;
 }
 
+std::vector<std::string> Config::subsection_names(std::string_view section) const {
+  const std::string p = std::string(section) + ".";
+  std::vector<std::string> out;
+  for (auto it = impl_->values.lower_bound(p); it != impl_->values.end() && it->first.starts_with(p); ++it) {
+    const std::string rest = it->first.substr(p.size());
+    const std::size_t dot = rest.find('.');
+    if (dot != std::string::npos && (out.empty() || out.back() != rest.substr(0, dot)))
+      out.push_back(rest.substr(0, dot));
+  }
+  return out;
+}
+
 std::string Config::origin(std::string_view key) const {
   const Value* v = impl_->find(std::string(key));
   return v ? v->origin : std::string();

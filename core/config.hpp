@@ -63,6 +63,9 @@ class Config {
   /// subsections("identify.channels"). Throws ConfigError for a key of another shape
   /// (`shape` says what a sub-table holds).
   [[nodiscard]] std::map<std::string, ParamMap> subsections(std::string_view prefix, std::string_view shape) const;
+  /// The names NAME of the sub-tables [section.NAME] that hold a key (identify.channels,
+  /// identify.KIND), so that their owner can refuse one it does not know.
+  [[nodiscard]] std::vector<std::string> subsection_names(std::string_view section) const;
   /// Where a key's value came from: "FILE:LINE", "--set", "built-in default:LINE"
   /// ("" for a key without a value).
   [[nodiscard]] std::string origin(std::string_view key) const;

@@ -82,6 +82,13 @@ TEST_F(IdentifyKindTest, UnknownKindsOptionsAndDuplicatesAreRefusedNamingThem) {
               std::string::npos)
         << e.what();
   }
+  try {
+    (void)run_identify(record_config("[identify.statc_gain]\noffset = true\n"));
+    FAIL() << "a misspelt sub-table was taken";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("[identify.statc_gain] is neither [identify.channels.NAME]"), std::string::npos)
+        << e.what();
+  }
   Config typo = record_config("");
   typo.set("identify.kind=static_gian");
   try {

@@ -74,10 +74,15 @@ IdentifyRun run_identify(const Config& config) {
   } catch (const std::invalid_argument& e) {
     throw ConfigError(e.what());
   }
-  // Only the chosen kind's own sub-table may be set.
-  for (const std::string& other : identify::kinds().names())
-    if (other != s.kind && !config.section("identify." + other).empty())
-      throw ConfigError("[identify." + other + "] is set but identify.kind = \"" + s.kind + "\"");
+  // A sub-table of [identify] is the channels' or the chosen kind's options.
+  const std::vector<std::string> kinds = identify::kinds().names();
+  for (const std::string& table : config.subsection_names("identify")) {
+    if (table == "channels" || table == s.kind) continue;
+    if (std::find(kinds.begin(), kinds.end(), table) != kinds.end())
+      throw ConfigError("[identify." + table + "] is set but identify.kind = \"" + s.kind + "\"");
+    throw ConfigError("[identify." + table + "] is neither [identify.channels.NAME] nor the options of a kind (" +
+                      "identify.kind = \"" + s.kind + "\"; [identify." + s.kind + "])");
+  }
   const ModelParams model = config.model();
   identify::FitContext ctx;
   ctx.options = &s;
