@@ -91,7 +91,7 @@ IdentifyRun run_identify(const Config& config) {
   ctx.own = config.section("identify." + s.kind);
   run.record = identify::read_lab_data(run.data);
   run.fit = kind->fit(run.record, ctx);
-  if (run.fit.kind.empty()) run.fit.kind = s.kind;
+  run.fit.kind = s.kind;  // fit.json and fit.toml name the kind as it is registered
   return run;
 }
 
