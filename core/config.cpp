@@ -148,34 +148,6 @@ void Config::set_value(std::string_view key, const ParamValue& value) {
   impl_->merge({{std::string(key), v}});
 }
 
-namespace {
-ParamValue param_value(const Value& v) {
-  switch (v.kind) {
-    case Value::Kind::kBool:
-      return v.flag;
-    case Value::Kind::kInt:
-    case Value::Kind::kFloat:
-      return v.number;
-    case Value::Kind::kString:
-      return v.text;
-    case Value::Kind::kArray:
-      break;
-  }
-  // A list of numbers, a list of words, or (empty, or mixed) a list of words that a number
-  // field refuses naming the value.
-  const bool numbers = !v.items.empty() && std::all_of(v.items.begin(), v.items.end(), [](const Value& x) {
-    return x.kind == Value::Kind::kInt || x.kind == Value::Kind::kFloat;
-  });
-  if (numbers) {
-    std::vector<double> out;
-    for (const Value& x : v.items) out.push_back(x.number);
-    return out;
-  }
-  std::vector<std::string> out;
-  for (const Value& x : v.items) out.push_back(x.kind == Value::Kind::kString ? x.text : show(x));
-  return out;
-}
-}  // namespace
 
 ParamMap Config::section(std::string_view name) const {
   const std::string prefix = std::string(name) + ".";
@@ -408,24 +380,9 @@ Config::PlantChange Config::plant_change(double at, const std::vector<std::strin
 Config::CompensatorSpec Config::compensator_spec() const {
   CompensatorSpec spec;
   spec.name = impl_->text("compensator.name");
-  for (const auto& [k, v] : impl_->values) {
-    if (k.rfind("compensator.", 0) != 0 || k == "compensator.name") continue;
-    const std::string name = k.substr(12);
-    switch (v.kind) {
-      case Value::Kind::kBool:
-        spec.params[name] = v.flag;
-        break;
-      case Value::Kind::kInt:
-      case Value::Kind::kFloat:
-        spec.params[name] = v.number;
-        break;
-      case Value::Kind::kString:
-        spec.params[name] = v.text;
-        break;
-      case Value::Kind::kArray:
-        break;
-    }
-  }
+  // The other keys of [compensator] are its parameters (arrays are refused when merged).
+  spec.params = section("compensator");
+  spec.params.erase("name");
   if (spec.name == "none" && !spec.params.empty())
     throw ConfigError("config key 'compensator." + spec.params.begin()->first +
                       "' is set but compensator.name = \"none\"");

@@ -140,6 +140,33 @@ inline auto rethrow_as_config_error(F&& f) {
   }
 }
 
+// A value as a parameter value: a whole number as a number; a list of numbers, or else
+// (empty or mixed) a list of words, which a number field refuses naming the value.
+inline ParamValue param_value(const Value& v) {
+  switch (v.kind) {
+    case Value::Kind::kBool:
+      return v.flag;
+    case Value::Kind::kInt:
+    case Value::Kind::kFloat:
+      return v.number;
+    case Value::Kind::kString:
+      return v.text;
+    case Value::Kind::kArray:
+      break;
+  }
+  const bool numbers = !v.items.empty() && std::all_of(v.items.begin(), v.items.end(), [](const Value& x) {
+    return x.kind == Value::Kind::kInt || x.kind == Value::Kind::kFloat;
+  });
+  if (numbers) {
+    std::vector<double> out;
+    for (const Value& x : v.items) out.push_back(x.number);
+    return out;
+  }
+  std::vector<std::string> out;
+  for (const Value& x : v.items) out.push_back(x.kind == Value::Kind::kString ? x.text : show(x));
+  return out;
+}
+
 }  // namespace config_detail
 
 using namespace config_detail;
@@ -259,10 +286,7 @@ struct Config::Impl {
     for (const ParamField<P>& f : P::table())
       if (const Value* v = find(section + "." + f.name))
         rethrow_as_config_error([&] {
-          f.set(p, v->kind == Value::Kind::kBool ? ParamValue(v->flag)
-                   : v->kind == Value::Kind::kString ? ParamValue(v->text)
-                                                     : ParamValue(v->number),
-                section);
+          f.set(p, param_value(*v), section);
           return 0;
         });
   }

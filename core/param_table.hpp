@@ -23,11 +23,11 @@
 //   };
 
 #include <cmath>
+#include <cstdint>
 #include <functional>
 #include <limits>
 #include <map>
 #include <stdexcept>
-#include <cstdint>
 #include <string>
 #include <type_traits>
 #include <variant>
