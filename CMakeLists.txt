@@ -169,6 +169,7 @@ set(shakearray_public_core
   core/frf_features.hpp
   core/loop.hpp
   core/loop_signals.hpp
+  core/lti_table.hpp
   core/metrics.hpp
   core/model.hpp
   core/motion.hpp

@@ -12,9 +12,11 @@ add_library(shakearray_core STATIC
   frf_features.cpp
   loop.cpp
   loop_signals.cpp
+  lti_table.cpp
   metrics.cpp
   motion.cpp
   param_table.cpp
+  table_model_config.cpp
   table_params.cpp
   plant.cpp
   record.cpp

@@ -202,6 +202,7 @@ ModelParams Config::model() const {
   c.read_fields("sensor", t.sensor);
   p.tables.assign(static_cast<std::size_t>(N), t);
   c.read_fields("tvc", p.tvc);
+  p.lti = table_model(N);
   p.compensator_sensor_errors.acceleration = c.number("sensors.compensator_acceleration_error");
   p.compensator_sensor_errors.force = c.number("sensors.compensator_force_error");
 

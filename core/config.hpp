@@ -82,6 +82,10 @@ class Config {
   /// The model; throws ConfigError naming the key on a wrong or out-of-range value, or a
   /// specimen key the user set for a specimen model that does not use it.
   [[nodiscard]] ModelParams model() const;
+  /// [table] model and its sub-tables (lti_table.hpp) for `n_tables` tables: none for the
+  /// hydraulic model. Throws ConfigError naming the key; a hydraulic, valve, sensor or TVC key
+  /// set for a linear model, or a sub-table the chosen model does not read, is refused.
+  [[nodiscard]] std::optional<LtiTables> table_model(int n_tables) const;
   [[nodiscard]] FrequencyGrid frequency_grid() const;
 
   /// The [simulate] section. The record path is resolved: as given if it exists, else

@@ -216,6 +216,11 @@ struct Config::Impl {
         values[key] = v;
         continue;
       }
+      // table.SUB.FIELD: the sub-tables of a linear table model, checked by Config::table_model.
+      if (key.rfind("table.", 0) == 0 && std::count(key.begin(), key.end(), '.') == 2) {
+        values[key] = v;
+        continue;
+      }
       if (key.rfind("identify.", 0) == 0 && std::count(key.begin(), key.end(), '.') == 2) {
         values[key] = v;
         continue;

@@ -63,7 +63,7 @@ StateSpace controller_with(const LoopSignalLayout& L, const StateSpace& plant, c
 StateSpace feedback_loop(const ModelParams& params, const StateSpace* compensator) {
   params.validate();
   const StateSpace plant = plant_state_space(params);
-  const LoopSignalLayout layout = loop_signal_layout(params.n_tables(), params.tvc, params.compensator_sensor_errors);
+  const LoopSignalLayout layout = loop_signal_layout(params.n_tables(), params.control_gains(), params.compensator_sensor_errors);
   return close_loop(plant, controller_with(layout, plant, compensator), layout.measured_outputs);
 }
 
@@ -71,6 +71,7 @@ ClosedLoop build_closed_loop(const ModelParams& params, const StateSpace* compen
   const int N = params.n_tables();
   ClosedLoop loop;
   loop.n_tables = N;
+  loop.integrators_allowed = params.lti && params.lti->command == TableCommand::kAcceleration;
   loop.feedback_loop = feedback_loop(params, compensator);
   loop.system = series(reference_generator(N), loop.feedback_loop);
   if (!loop.feedback_loop.A.allFinite())
@@ -86,7 +87,7 @@ StateSpace valve_return_ratio(const ModelParams& params, const StateSpace* compe
   params.validate();
   const int N = params.n_tables();
   const StateSpace plant = plant_state_space(params);
-  const LoopSignalLayout layout = loop_signal_layout(N, params.tvc, params.compensator_sensor_errors);
+  const LoopSignalLayout layout = loop_signal_layout(N, params.control_gains(), params.compensator_sensor_errors);
   const StateSpace c = controller_with(layout, plant, compensator);
   // The controller's measurement inputs only (the references are at zero).
   const Eigen::Index nr = layout.from_reference.cols(), nm = layout.from_measurement.cols();
@@ -104,7 +105,8 @@ StateSpace valve_return_ratio(const ModelParams& params, const StateSpace* compe
 std::vector<std::complex<double>> ClosedLoop::unstable_poles() const {
   std::vector<std::complex<double>> bad;
   for (const auto& p : loop_poles)
-    if (!(p.real() < -1e-9 * std::abs(p))) bad.push_back(p);  // a NaN pole is never stable
+    if (!(p.real() < -1e-9 * std::abs(p)) && !(integrators_allowed && std::abs(p) <= 1e-9))
+      bad.push_back(p);  // a NaN pole is never stable
   return bad;
 }
 

@@ -33,6 +33,9 @@ struct ClosedLoop {
   // transfer as `system`, without the generator's integrators in the solve).
   FrequencyEvaluator acceleration_response;
   int n_tables = 0;
+  /// An acceleration-commanded table model's own integrators (poles at s = 0, |s| <= 1e-9,
+  /// outside every loop) are not counted unstable.
+  bool integrators_allowed = false;
 
   /// Unstable poles: real part >= -1e-9 |lambda| (marginal poles count as unstable).
   [[nodiscard]] std::vector<std::complex<double>> unstable_poles() const;

@@ -13,13 +13,24 @@ std::string table_name(int i) { return "table" + std::to_string(i + 1); }
 std::vector<StateBlock> plant_state_blocks(const ModelParams& params) {
   std::vector<StateBlock> blocks;
   const int N = params.n_tables();
+  if (params.lti) {
+    blocks = params.lti->blocks;
+    const Eigen::Index specimen = 2 * params.specimen.interior_dofs();
+    if (specimen > 0) blocks.push_back({params.lti->sys.nx(), specimen});
+    return blocks;
+  }
   for (int i = 0; i < N; ++i) blocks.push_back({plant_state(i, PlantState::kDisplacement), kStatesPerTable});
   const Eigen::Index specimen = 2 * params.specimen.interior_dofs();
   if (specimen > 0) blocks.push_back({static_cast<Eigen::Index>(N) * kStatesPerTable, specimen});
   return blocks;
 }
 
-StateSpace plant_state_space(const ModelParams& params) {
+namespace {
+StateSpace lti_plant_state_space(const ModelParams& params, PlantDelay delay);
+}  // namespace
+
+StateSpace plant_state_space(const ModelParams& params, PlantDelay delay) {
+  if (params.lti) return lti_plant_state_space(params, delay);
   const int N = params.n_tables();
   const Specimen& sp = params.specimen;
   const Eigen::Index n = sp.interior_dofs();
@@ -156,5 +167,117 @@ StateSpace plant_state_space(const ModelParams& params) {
   s.check_dimensions();
   return s;
 }
+
+namespace {
+
+// The plant output names and units per table, in PlantOutput order.
+constexpr std::pair<const char*, const char*> kOutputNames[] = {
+    {"measured_displacement", "m"}, {"measured_velocity", "m/s"}, {"measured_acceleration", "m/s^2"},
+    {"acceleration", "m/s^2"},      {"displacement", "m"},        {"velocity", "m/s"},
+    {"actuator_force", "N"},        {"delta_p", "Pa"},            {"measured_delta_p", "Pa"},
+    {"measured_force", "N"}};
+
+StateSpace lti_plant_state_space(const ModelParams& params, PlantDelay delay) {
+  const LtiTables& lt = *params.lti;
+  const int N = params.n_tables();
+  // The tables' model, each command through its Pade delay in the continuous view.
+  StateSpace T = lt.sys;
+  if (delay == PlantDelay::kPade) {
+    std::vector<StateSpace> front;
+    for (int i = 0; i < N; ++i) {
+      StateSpace d = pade_delay(lt.delay_s[static_cast<std::size_t>(i)], lt.delay_pade_order)
+                         .realize(table_name(i) + ".delay");
+      front.push_back(named(std::move(d), {T.inputs[static_cast<std::size_t>(i)]}, {T.inputs[static_cast<std::size_t>(i)]}));
+    }
+    if (lt.coupled)
+      for (int i = 0; i < N; ++i)
+        front.push_back(named(gain(1.0), {T.inputs[static_cast<std::size_t>(N + i)]},
+                              {T.inputs[static_cast<std::size_t>(N + i)]}));
+    T = series(append(front), T);
+  }
+  const Specimen& sp = params.specimen;
+  const Eigen::Index nt = T.nx(), n = sp.interior_dofs(), nb = sp.boundary_dofs();
+  const Eigen::Index nx = nt + 2 * n, q0 = nt, qd0 = nt + n;
+  const Eigen::Index ny = static_cast<Eigen::Index>(N) * kOutputsPerTable + n;
+  StateSpace s;
+  s.A = Eigen::MatrixXd::Zero(nx, nx);
+  s.B = Eigen::MatrixXd::Zero(nx, N);
+  s.C = Eigen::MatrixXd::Zero(ny, nx);
+  s.D = Eigen::MatrixXd::Zero(ny, N);
+  s.A.topLeftCorner(nt, nt) = T.A;
+  s.B.topRows(nt) = T.B.leftCols(N);
+  // Each table's displacement and velocity as rows over the plant's states (no feedthrough:
+  // LtiTables::validate holds the displacement to relative degree 2).
+  Eigen::MatrixXd X = Eigen::MatrixXd::Zero(N, nx), V = Eigen::MatrixXd::Zero(N, nx);
+  for (int i = 0; i < N; ++i) {
+    X.row(i).head(nt) = T.C.row(lt.displacement[static_cast<std::size_t>(i)]);
+    const Eigen::Index v = lt.velocity[static_cast<std::size_t>(i)];
+    if (v >= 0)
+      V.row(i).head(nt) = T.C.row(v);
+    else
+      V.row(i) = X.row(i) * s.A;
+  }
+  // The specimen, on the tables' displacements and velocities; its forces on the tables
+  // move them through the compliance inputs.
+  Eigen::MatrixXd table_force = Eigen::MatrixXd::Zero(N, nx);  // force of the specimen on table i
+  if (n + nb > 0) {
+    Eigen::MatrixXd Tz = Eigen::MatrixXd::Zero(n + nb, nx), Tzd = Eigen::MatrixXd::Zero(n + nb, nx);
+    for (Eigen::Index j = 0; j < n; ++j) {
+      Tz(j, q0 + j) = 1.0;
+      Tzd(j, qd0 + j) = 1.0;
+    }
+    for (Eigen::Index b = 0; b < nb; ++b) {
+      const int tb = sp.attachment_tables[static_cast<std::size_t>(b)];
+      Tz.row(n + b) = X.row(tb);
+      Tzd.row(n + b) = V.row(tb);
+    }
+    const Eigen::MatrixXd force = -(sp.stiffness_n_per_m * Tz + sp.damping_n_s_per_m * Tzd);
+    if (n > 0) {
+      const Eigen::MatrixXd Minv = sp.mass_kg.llt().solve(Eigen::MatrixXd::Identity(n, n));
+      s.A.block(q0, qd0, n, n).setIdentity();
+      s.A.middleRows(qd0, n) += Minv * force.topRows(n);
+    }
+    for (Eigen::Index b = 0; b < nb; ++b)
+      table_force.row(sp.attachment_tables[static_cast<std::size_t>(b)]) += force.row(n + b);
+    if (lt.coupled) s.A.topRows(nt) += T.B.rightCols(N) * table_force;
+  }
+  for (int i = 0; i < N; ++i) {
+    const Eigen::Index a = lt.acceleration[static_cast<std::size_t>(i)];
+    Eigen::RowVectorXd acc, acc_d;
+    if (a >= 0) {
+      acc = Eigen::RowVectorXd::Zero(nx);
+      acc.head(nt) = T.C.row(a);
+      acc_d = T.D.row(a).head(N);
+      if (lt.coupled) acc += T.D.row(a).tail(N) * table_force;
+    } else {
+      acc = V.row(i) * s.A;
+      acc_d = V.row(i) * s.B;
+    }
+    const auto row = [&](PlantOutput o) { return plant_output(i, o); };
+    for (PlantOutput o : {PlantOutput::kMeasuredDisplacement, PlantOutput::kDisplacement}) s.C.row(row(o)) = X.row(i);
+    for (PlantOutput o : {PlantOutput::kMeasuredVelocity, PlantOutput::kVelocity}) s.C.row(row(o)) = V.row(i);
+    for (PlantOutput o : {PlantOutput::kMeasuredAcceleration, PlantOutput::kAcceleration}) {
+      s.C.row(row(o)) = acc;
+      s.D.row(row(o)) = acc_d;
+    }
+    for (PlantOutput o : {PlantOutput::kActuatorForce, PlantOutput::kMeasuredForce})
+      s.C.row(row(o)) = -table_force.row(i);
+  }
+  for (Eigen::Index j = 0; j < n; ++j) s.C(static_cast<Eigen::Index>(N) * kOutputsPerTable + j, q0 + j) = 1.0;
+  s.states = T.states;
+  for (Eigen::Index j = 0; j < n; ++j)
+    s.states.push_back({"specimen." + sp.dof_names[static_cast<std::size_t>(j)] + ".displacement", "m"});
+  for (Eigen::Index j = 0; j < n; ++j)
+    s.states.push_back({"specimen." + sp.dof_names[static_cast<std::size_t>(j)] + ".velocity", "m/s"});
+  for (int i = 0; i < N; ++i) s.inputs.push_back({table_name(i) + ".command", lt.command_unit()});
+  for (int i = 0; i < N; ++i)
+    for (const auto& [name, unit] : kOutputNames) s.outputs.push_back({table_name(i) + "." + name, unit});
+  for (Eigen::Index j = 0; j < n; ++j)
+    s.outputs.push_back({"specimen." + sp.dof_names[static_cast<std::size_t>(j)] + ".displacement", "m"});
+  s.check_dimensions();
+  return s;
+}
+
+}  // namespace
 
 }  // namespace shakearray

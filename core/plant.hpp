@@ -22,6 +22,14 @@
 //
 // Outputs, per table i (kOutputsPerTable each, table-major, order of PlantOutput), then
 // per specimen DOF j: specimen.{name}.displacement [m]. No output feeds through (D = 0).
+//
+// Tables given as a linear model (ModelParams::lti, lti_table.hpp): inputs table{i}.command
+// [m, or m/s^2 for an acceleration command]; states the model's (with, in the continuous
+// view, each table's Pade delay in front), then the specimen's q and q'. The outputs keep
+// the layout above: measured = true motion (the model is of what the lab measures), the
+// velocity and acceleration the model's derivatives (the acceleration feeds through from
+// the command where the displacement falls as 1/s^2 only), actuator and measured force the
+// force the table applies to the specimen, delta-P zero.
 
 #include <Eigen/Dense>
 
@@ -67,10 +75,15 @@ inline constexpr int kOutputsPerTable = static_cast<int>(PlantOutput::kCount);
   return static_cast<Eigen::Index>(table) * kOutputsPerTable + static_cast<int>(o);
 }
 
-/// The plant's states in blocks, for zoh_step.hpp: one per table, then the specimen's.
+/// The plant's states in blocks, for zoh_step.hpp: one per table, then the specimen's (a
+/// linear table model without its delays: the time view's plant).
 [[nodiscard]] std::vector<StateBlock> plant_state_blocks(const ModelParams& params);
 
+/// How a linear table model's command delays enter the plant: as Pade approximants (the
+/// continuous views), or not at all (the time view, which delays the commands exactly).
+enum class PlantDelay { kPade, kNone };
+
 /// Assembles the plant above. `params` must be valid (ModelParams::validate()).
-[[nodiscard]] StateSpace plant_state_space(const ModelParams& params);
+[[nodiscard]] StateSpace plant_state_space(const ModelParams& params, PlantDelay delay = PlantDelay::kPade);
 
 }  // namespace shakearray

@@ -44,10 +44,37 @@ Simulator::Simulator(const ModelParams& params, const SimulationOptions& options
   after_ticks_ = std::llround(opt_.safety.after_stop_s * opt_.sample_rate_hz);
   const int N = n_tables_;
   T_ = 1.0 / opt_.sample_rate_hz;
+  lti_ = params_.lti.has_value();
+  if (lti_) {
+    if (opt_.valve_flow_nonlinearity)
+      throw std::invalid_argument("simulate.valve_flow_nonlinearity needs the hydraulic table model (table.model = \"" +
+                                  params_.lti->model + "\" has no valve)");
+    for (const SensorFault& f : opt_.safety.faults)
+      if (f.sensor == LoopSignal::kMeasuredDeltaP)
+        throw std::invalid_argument("fault '" + f.name + "' acts on delta_p, which table.model = \"" +
+                                    params_.lti->model + "\" does not have");
+    for (const InterlockLimit& l : opt_.safety.interlocks)
+      if (l.signal == InterlockSignal::kDeltaP)
+        throw std::invalid_argument("interlock '" + l.name + "' watches delta_p, which table.model = \"" +
+                                    params_.lti->model + "\" does not have");
+    int most = 0;
+    for (int i = 0; i < N; ++i) {
+      const double ticks = params_.lti->delay_s[static_cast<std::size_t>(i)] / T_;
+      // A delay within 1e-9 of a whole tick is that tick (no fraction).
+      const double whole = std::abs(ticks - std::round(ticks)) < 1e-9 ? std::round(ticks) : std::floor(ticks);
+      input_delay_.push_back(opt_.delay_samples + static_cast<int>(whole));
+      fractional_ |= ticks - whole > 1e-9;
+      most = std::max(most, input_delay_.back());
+    }
+    ring_ = Eigen::MatrixXd::Zero(N, most + 2);
+    u_old_.setZero(N);
+    motion_.setZero(2 * N);
+  }
   before_ = plant_terms(params_, &C_meas_, &C_log_, &A_, &B_);
+  feedthrough_ = lti_ && before_.D_meas.cwiseAbs().maxCoeff() > 0.0;
   balance_ = balancing_scale(A_);
   const Eigen::Index nx = A_.rows();
-  const LoopSignalLayout layout = loop_signal_layout(N, params_.tvc, params_.compensator_sensor_errors);
+  const LoopSignalLayout layout = loop_signal_layout(N, params_.control_gains(), params_.compensator_sensor_errors);
   K_ref_ = layout.tvc_reference;
   K_fb_ = layout.tvc_feedback;
   S_ref_ = layout.from_reference;
@@ -75,14 +102,44 @@ Simulator::Simulator(const ModelParams& params, const SimulationOptions& options
 Simulator::PlantTerms Simulator::plant_terms(const ModelParams& p, Eigen::MatrixXd* C_meas, Eigen::MatrixXd* C_log,
                                              Eigen::MatrixXd* A, Eigen::MatrixXd* B) const {
   const int N = p.n_tables();
-  const StateSpace plant = plant_state_space(p);
+  const StateSpace plant = plant_state_space(p, PlantDelay::kNone);
   std::vector<int> input_block;
-  for (int i = 0; i < N; ++i) input_block.push_back(i);  // table i's valve drive
+  for (int i = 0; i < N; ++i) input_block.push_back(p.lti ? p.lti->command_block[static_cast<std::size_t>(i)] : i);
   PlantTerms t;
   t.step = ZohStep(plant, T_, plant_state_blocks(p), input_block);
+  if (p.lti) {
+    // Gamma = Gamma_tail + Gamma_head: a delay of (m + phi) T holds the drive of the tick
+    // before over the first phi T of each period, int_{(1 - phi) T}^{T}, and this tick's
+    // drive over the rest, int_0^{(1 - phi) T} = Gamma((1 - phi) T).
+    t.gamma_head = Eigen::MatrixXd::Zero(plant.nx(), N);
+    for (int i = 0; i < N; ++i) {
+      const double ticks = p.lti->delay_s[static_cast<std::size_t>(i)] / T_;
+      const double phi = ticks - std::floor(ticks);
+      if (std::abs(ticks - std::round(ticks)) < 1e-9 || phi <= 1e-9) continue;
+      StateSpace col = plant;
+      col.B = plant.B.col(i);
+      col.C.resize(0, plant.nx());
+      col.D.resize(0, 1);
+      col.inputs = {plant.inputs[static_cast<std::size_t>(i)]};
+      col.outputs.clear();
+      t.gamma_head.col(i) = t.step.gamma().col(i) - discretize_zoh(col, (1.0 - phi) * T_).Gamma;
+    }
+    const LoopSignalLayout lay = loop_signal_layout(N, p.control_gains());
+    t.D_meas.resize(static_cast<Eigen::Index>(lay.measured_outputs.size()), N);
+    for (std::size_t k = 0; k < lay.measured_outputs.size(); ++k)
+      t.D_meas.row(static_cast<Eigen::Index>(k)) = plant.D.row(lay.measured_outputs[k]);
+    t.D_log = Eigen::MatrixXd::Zero(3 * N, N);
+    Eigen::MatrixXd motion(2 * N, plant.nx());
+    for (int i = 0; i < N; ++i) {
+      t.D_log.row(3 * i) = plant.D.row(plant_output(i, PlantOutput::kAcceleration));
+      motion.row(2 * i) = plant.C.row(plant_output(i, PlantOutput::kDisplacement));
+      motion.row(2 * i + 1) = plant.C.row(plant_output(i, PlantOutput::kVelocity));
+    }
+    t.C_motion = motion.sparseView(0.0, 0.0);
+  }
   *A = plant.A;
   *B = plant.B;
-  *C_meas = loop_signal_layout(N, p.tvc).measurement_matrix(plant);
+  *C_meas = loop_signal_layout(N, p.control_gains()).measurement_matrix(plant);
   C_log->resize(3 * N, plant.nx());
   for (int i = 0; i < N; ++i) {
     C_log->row(3 * i) = plant.C.row(plant_output(i, PlantOutput::kAcceleration));
@@ -105,6 +162,10 @@ void Simulator::change_plant_at(double t_s, const ModelParams& after) {
     throw std::invalid_argument("change_plant_at: the time " + check::format_value(t_s) + " s must be >= 0");
   ModelParams a = after;
   a.validate();
+  if (a.lti.has_value() != lti_ || (lti_ && (a.lti->sys.nx() != params_.lti->sys.nx() ||
+                                              a.lti->delay_s != params_.lti->delay_s)))
+    throw std::invalid_argument(
+        "change_plant_at: the plant after the change must be of the same table model, with the same states and delays");
   if (a.n_tables() != n_tables_ || a.specimen.interior_dofs() != params_.specimen.interior_dofs() ||
       a.specimen.boundary_dofs() != params_.specimen.boundary_dofs())
     throw std::invalid_argument(
@@ -121,6 +182,11 @@ void Simulator::reset() noexcept {
   u_applied_.setZero();
   delay_line_.setZero();
   delay_head_ = 0;
+  if (lti_) {
+    ring_.setZero();
+    ring_head_ = 0;
+    u_old_.setZero();
+  }
   rng_.seed(opt_.seed);
   normal_.reset();
   faults_.reset();
@@ -267,6 +333,15 @@ Simulator::TickResult Simulator::tick(std::size_t k, std::size_t slot, bool shar
   //    sees A_p times the same measured pressure) only when something reads them: a
   //    compensator, or a delta-P or force interlock or fault (its noise is drawn only then)
   y_.noalias() = pt.C_meas * x_;
+  if (lti_) {
+    // the drive each table's model felt just before t_k (its delayed drive of the tick before)
+    const auto L = static_cast<std::size_t>(ring_.cols());
+    for (int i = 0; i < N; ++i)
+      u_old_(i) = ring_(i, static_cast<Eigen::Index>(
+                               (ring_head_ + L - static_cast<std::size_t>(input_delay_[static_cast<std::size_t>(i)]) - 1) %
+                               L));
+    if (feedthrough_) y_.noalias() += pt.D_meas * u_old_;
+  }
   for (int i = 0; i < N; ++i) {
     const auto x = measurement_index(i, LoopSignal::kMeasuredDisplacement),
                v = measurement_index(i, LoopSignal::kMeasuredVelocity),
@@ -281,7 +356,7 @@ Simulator::TickResult Simulator::tick(std::size_t k, std::size_t slot, bool shar
     y_(x) = quantize(y_(x), opt_.adc_range_displacement_m);
     y_(v) = quantize(y_(v), opt_.adc_range_velocity_m_s);
     y_(a) = quantize(y_(a), opt_.adc_range_acceleration_m_s2);
-    if (need_pressure_) {
+    if (need_pressure_ && !lti_) {
       if (opt_.sensor_noise) y_(p) += opt_.noise_delta_p_pa * normal_(rng_);
       y_(p) = quantize(y_(p), opt_.adc_range_delta_p_pa);
       y_(f) = pt.area[static_cast<std::size_t>(i)] * y_(p);
@@ -314,7 +389,14 @@ Simulator::TickResult Simulator::tick(std::size_t k, std::size_t slot, bool shar
         u_(i) = std::copysign(opt_.drive_limit, u_(i));
         res.saturated = true;
       }
-  if (opt_.delay_samples == 0) {
+  if (lti_) {
+    const auto L = static_cast<std::size_t>(ring_.cols());
+    ring_.col(static_cast<Eigen::Index>(ring_head_)) = u_;
+    for (int i = 0; i < N; ++i)
+      u_applied_(i) = ring_(
+          i, static_cast<Eigen::Index>((ring_head_ + L - static_cast<std::size_t>(input_delay_[static_cast<std::size_t>(i)])) % L));
+    ring_head_ = (ring_head_ + 1) % L;
+  } else if (opt_.delay_samples == 0) {
     u_applied_ = u_;
   } else {
     delay_line_.col(static_cast<Eigen::Index>(delay_head_)) = u_;
@@ -323,12 +405,14 @@ Simulator::TickResult Simulator::tick(std::size_t k, std::size_t slot, bool shar
   }
   // 5. log
   logv_.noalias() = pt.C_log * x_;
+  if (feedthrough_) logv_.noalias() += pt.D_log * u_old_;
+  if (lti_) motion_.noalias() = pt.C_motion * x_;
   for (int i = 0; i < N; ++i) {
     double* c = row + static_cast<std::ptrdiff_t>(i) * kChannelsPerTable;
     c[static_cast<int>(Channel::kReferenceAcceleration)] = r_(reference_index(i, 0));
     c[static_cast<int>(Channel::kReferenceDisplacement)] = r_(reference_index(i, 2));
-    c[static_cast<int>(Channel::kDisplacement)] = x_(plant_state(i, PlantState::kDisplacement));
-    c[static_cast<int>(Channel::kVelocity)] = x_(plant_state(i, PlantState::kVelocity));
+    c[static_cast<int>(Channel::kDisplacement)] = lti_ ? motion_(2 * i) : x_(plant_state(i, PlantState::kDisplacement));
+    c[static_cast<int>(Channel::kVelocity)] = lti_ ? motion_(2 * i + 1) : x_(plant_state(i, PlantState::kVelocity));
     c[static_cast<int>(Channel::kAcceleration)] = logv_(3 * i);
     c[static_cast<int>(Channel::kMeasuredAcceleration)] = y_(measurement_index(i, LoopSignal::kMeasuredAcceleration));
     c[static_cast<int>(Channel::kDrive)] = u_applied_(i);
@@ -338,6 +422,7 @@ Simulator::TickResult Simulator::tick(std::size_t k, std::size_t slot, bool shar
   // 6. plant over one period, drive held
   if (!opt_.valve_flow_nonlinearity) {
     pt.step.apply(x_, u_applied_, &xt_);
+    if (fractional_) xt_.noalias() += pt.gamma_head * (u_old_ - u_applied_);
     x_.swap(xt_);
   } else {
     const double h = T_ / opt_.rk4_substeps;
@@ -356,6 +441,7 @@ Simulator::TickResult Simulator::tick(std::size_t k, std::size_t slot, bool shar
 }
 
 Eigen::MatrixXcd Simulator::digital_frf(double f_hz) const {
+  if (lti_) return lti_digital_frf(f_hz);
   using cd = std::complex<double>;
   const int N = n_tables_;
   const double w = 2.0 * 3.14159265358979323846 * f_hz;
@@ -404,6 +490,7 @@ Eigen::MatrixXcd Simulator::digital_frf(double f_hz) const {
 }
 
 StateSpace Simulator::digital_loop() const {
+  if (lti_) return lti_digital_loop();
   const int N = n_tables_;
   const Eigen::Index n = before_.step.phi().rows();
   const Eigen::Index d = opt_.delay_samples;
@@ -463,6 +550,134 @@ StateSpace Simulator::digital_loop() const {
   return sys;
 }
 
+namespace {
+// The compensator's input selection P (inputs x loop signals) and output map G (tables x outputs).
+std::pair<Eigen::MatrixXd, Eigen::MatrixXd> realization_maps(const DiscreteRealization& dr, Eigen::Index n_signals,
+                                                             int n_tables) {
+  Eigen::MatrixXd P = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(dr.input_indices.size()), n_signals);
+  for (std::size_t k = 0; k < dr.input_indices.size(); ++k)
+    P(static_cast<Eigen::Index>(k), static_cast<Eigen::Index>(dr.input_indices[k])) = 1.0;
+  Eigen::MatrixXd G = Eigen::MatrixXd::Zero(n_tables, static_cast<Eigen::Index>(dr.output_tables.size()));
+  for (std::size_t j = 0; j < dr.output_tables.size(); ++j)
+    G(static_cast<Eigen::Index>(dr.output_tables[j]), static_cast<Eigen::Index>(j)) = 1.0;
+  return {P, G};
+}
+}  // namespace
+
+// A linear table model's digital loop: each table's drive delayed by input_delay_ whole
+// ticks, then held phi T late within the tick (Gamma_head), and the measurements' feedthrough
+// of the drive held just before the sample (u_old, one tick further back):
+//   y = C_m x + D_m Z1 u,  Z1 = diag(z^{-D_i - 1}),  z x = Phi x + Gamma(z) u,
+//   Gamma(z) e_i = z^{-D_i} (Gamma_i + (z^{-1} - 1) Gamma_head_i),
+//   u = ff R - fb x - fbD Z1 u   (fb, ff the law and the compensator, on x and r; fbD on u_old).
+Eigen::MatrixXcd Simulator::lti_digital_frf(double f_hz) const {
+  using cd = std::complex<double>;
+  const int N = n_tables_;
+  const double w = 2.0 * 3.14159265358979323846 * f_hz;
+  const cd z = std::exp(cd(0.0, w * T_));
+  const Eigen::VectorXd& sc = balance_;
+  const Eigen::MatrixXd Phi = sc.cwiseInverse().asDiagonal() * before_.step.phi() * sc.asDiagonal();
+  const Eigen::MatrixXd Gam = sc.cwiseInverse().asDiagonal() * before_.step.gamma();
+  const Eigen::MatrixXd Gh = sc.cwiseInverse().asDiagonal() * before_.gamma_head;
+  const Eigen::MatrixXd Cm = C_meas_ * sc.asDiagonal(), Ca = C_log_ * sc.asDiagonal();
+  Eigen::MatrixXcd fby = K_fb_.cast<cd>(), ff = K_ref_.cast<cd>();  // on y and r
+  if (const DiscreteRealization dr = compensator_ ? compensator_->discrete_realization() : DiscreteRealization{};
+      dr.Ad != nullptr) {
+    const auto [P, G] = realization_maps(dr, N * kLoopSignalsPerTable, N);
+    Eigen::MatrixXcd zA = -dr.Ad->cast<cd>();
+    zA.diagonal().array() += z;
+    const Eigen::MatrixXcd Kc = dr.Cd->cast<cd>() * zA.partialPivLu().solve(dr.Bd->cast<cd>()) + dr.Dd->cast<cd>();
+    const Eigen::MatrixXcd GKP = G.cast<cd>() * Kc * P.cast<cd>();
+    fby -= GKP * S_meas_.cast<cd>();
+    ff += GKP * S_ref_.cast<cd>();
+  }
+  Eigen::MatrixXcd Gz(Phi.rows(), N), Z1 = Eigen::MatrixXcd::Zero(N, N);
+  for (int i = 0; i < N; ++i) {
+    const int d = input_delay_[static_cast<std::size_t>(i)];
+    Gz.col(i) = std::pow(z, -d) * (Gam.col(i).cast<cd>() + (1.0 / z - 1.0) * Gh.col(i).cast<cd>());
+    Z1(i, i) = std::pow(z, -d - 1);
+  }
+  Eigen::MatrixXcd Q = Eigen::MatrixXcd::Identity(N, N) + fby * before_.D_meas.cast<cd>() * Z1;
+  Q = Q.partialPivLu().inverse();
+  const Eigen::MatrixXcd fb = fby * Cm.cast<cd>();
+  Eigen::MatrixXcd M = -Phi.cast<cd>() + Gz * Q * fb;
+  M.diagonal().array() += z;
+  Eigen::MatrixXcd R = Eigen::MatrixXcd::Zero(3 * N, N);
+  const cd jw(0.0, w);
+  for (int j = 0; j < N; ++j) {
+    R(reference_index(j, 0), j) = 1.0;
+    R(reference_index(j, 1), j) = 1.0 / jw;
+    R(reference_index(j, 2), j) = 1.0 / (jw * jw);
+  }
+  const Eigen::MatrixXcd X = M.partialPivLu().solve(Gz * Q * ff * R);
+  const Eigen::MatrixXcd U = Q * (ff * R - fb * X);  // the drives
+  Eigen::MatrixXcd H(N, N);
+  for (int i = 0; i < N; ++i)
+    H.row(i) = Ca.row(3 * i).cast<cd>() * X + before_.D_log.row(3 * i).cast<cd>() * Z1 * U;
+  return H;
+}
+
+// The same loop as a discrete state space, one tick a step: state [x; compensator; slots],
+// slot k holding every table's drive of k + 1 ticks ago (k < max delay + 1).
+StateSpace Simulator::lti_digital_loop() const {
+  const int N = n_tables_;
+  const Eigen::MatrixXd& Phi = before_.step.phi();
+  const Eigen::MatrixXd& Gam = before_.step.gamma();
+  const Eigen::MatrixXd& Gh = before_.gamma_head;
+  const Eigen::Index n = Phi.rows();
+  int most = 0;
+  for (int d : input_delay_) most = std::max(most, d);
+  const Eigen::Index L = most + 1;
+  // u = Ky y + Fc xc; y = Cm x + Dm E w (E picks each table's u_old from the slots).
+  Eigen::MatrixXd Ky = -K_fb_, Fc(N, 0), Ac(0, 0), By(0, S_meas_.cols());
+  if (const DiscreteRealization dr = compensator_ ? compensator_->discrete_realization() : DiscreteRealization{};
+      dr.Ad != nullptr) {
+    const auto [P, G] = realization_maps(dr, S_meas_.rows(), N);
+    Ky += G * (*dr.Dd) * P * S_meas_;
+    Fc = G * (*dr.Cd);
+    Ac = *dr.Ad;
+    By = (*dr.Bd) * P * S_meas_;
+  }
+  const Eigen::Index nc = Ac.rows(), s0 = n + nc, nz = s0 + L * N;
+  Eigen::MatrixXd Y = Eigen::MatrixXd::Zero(C_meas_.rows(), nz);  // y over the state
+  Y.leftCols(n) = C_meas_;
+  for (int i = 0; i < N; ++i)
+    Y.col(s0 + static_cast<Eigen::Index>(input_delay_[static_cast<std::size_t>(i)]) * N + i) += before_.D_meas.col(i);
+  Eigen::MatrixXd U = Ky * Y;  // the drive of this tick over the state
+  U.middleCols(n, nc) += Fc;
+  Eigen::MatrixXd M = Eigen::MatrixXd::Zero(nz, nz);
+  Eigen::MatrixXd Bc = Eigen::MatrixXd::Zero(nz, N);
+  M.topLeftCorner(n, n) = Phi;
+  for (int i = 0; i < N; ++i) {
+    const Eigen::Index d = input_delay_[static_cast<std::size_t>(i)];
+    const Eigen::VectorXd tail = Gam.col(i) - Gh.col(i);
+    if (d == 0) {
+      M.topRows(n) += tail * U.row(i);
+      Bc.block(0, i, n, 1) += tail;
+    } else {
+      M.block(0, s0 + (d - 1) * N + i, n, 1) += tail;
+    }
+    M.block(0, s0 + d * N + i, n, 1) += Gh.col(i);
+  }
+  M.middleRows(n, nc) = By * Y;
+  M.block(n, n, nc, nc) += Ac;
+  M.middleRows(s0, N) = U;
+  Bc.block(s0, 0, N, N).setIdentity();
+  for (Eigen::Index k = 1; k < L; ++k) M.block(s0 + k * N, s0 + (k - 1) * N, N, N).setIdentity();
+  StateSpace sys;
+  sys.A = M;
+  sys.B = Bc;
+  sys.C = Eigen::MatrixXd::Zero(N, nz);
+  for (int i = 0; i < N; ++i) sys.C.row(i) = Y.row(measurement_index(i, LoopSignal::kMeasuredAcceleration));
+  sys.D = Eigen::MatrixXd::Zero(N, N);
+  sys.states.resize(static_cast<std::size_t>(nz));
+  for (int i = 0; i < N; ++i) {
+    sys.inputs.push_back({"table" + std::to_string(i + 1) + ".drive_correction", "1"});
+    sys.outputs.push_back({"table" + std::to_string(i + 1) + ".measured_acceleration", "m/s^2"});
+  }
+  return sys;
+}
+
 Eigen::VectorXcd Simulator::digital_loop_poles() const {
   StateSpace sys = digital_loop();
   sys.B.resize(sys.A.rows(), 0);
@@ -477,8 +692,10 @@ void Simulator::require_digital_stable() const {
   const Eigen::VectorXcd z = digital_loop_poles();
   std::string list;
   int bad = 0;
+  const bool integrators = lti_ && params_.lti->command == TableCommand::kAcceleration;
   for (const auto& p : z) {
     if (std::abs(p) < 1.0 - 1e-9) continue;
+    if (integrators && std::abs(p - 1.0) < 1e-6) continue;  // the model's own integrators (lti_table.hpp)
     ++bad;
     if (p.imag() < 0.0 || bad > 6) continue;  // a conjugate pair once; the first few
     char buf[96];
@@ -555,8 +772,10 @@ RunReport Simulator::run(std::span<ReferenceSource* const> refs, RunSink& sink) 
     // 7. checks on the state at t_{k+1}
     const bool finite = x_.allFinite();
     int beyond = -1;
+    if (lti_) motion_.noalias() = pt_now().C_motion * x_;
+    const auto displacement = [&](int i) { return lti_ ? motion_(2 * i) : x_(plant_state(i, PlantState::kDisplacement)); };
     for (int i = 0; i < N && beyond < 0; ++i)
-      if (!(std::abs(x_(plant_state(i, PlantState::kDisplacement))) <= max_disp)) beyond = i;
+      if (!(std::abs(displacement(i)) <= max_disp)) beyond = i;
     if (finite && beyond < 0) continue;
     rep.stopped_at_s = static_cast<double>(k + 1) * T_;
     char buf[256];
@@ -567,7 +786,7 @@ RunReport Simulator::run(std::span<ReferenceSource* const> refs, RunSink& sink) 
     } else {
       rep.status = RunStatus::kInterlock;
       std::snprintf(buf, sizeof buf, "interlock tripped at t = %.4f s: table %d at %.4g m, beyond its stroke of %.4g m",
-                    rep.stopped_at_s, beyond + 1, x_(plant_state(beyond, PlantState::kDisplacement)), opt_.stroke_m);
+                    rep.stopped_at_s, beyond + 1, displacement(beyond), opt_.stroke_m);
     }
     rep.message = buf;
     break;

@@ -142,12 +142,19 @@ class Simulator {
     Sparse C_meas, C_log;             // C_meas_, C_log_ below, sparse
     std::vector<double> flow_coeff;   // c_h k_q per table (nonlinear flow)
     std::vector<double> area;         // A_p per table
+    // A linear table model (lti_table.hpp) only:
+    Eigen::MatrixXd gamma_head;       // n x N: the part of Gamma the previous drive acts over (fractional delay)
+    Eigen::MatrixXd D_meas, D_log;    // 5N x N, 3N x N: feedthrough of the drive held at t_k^- (u_old)
+    Sparse C_motion;                  // 2N x n: each table's displacement and velocity
   };
   [[nodiscard]] PlantTerms plant_terms(const ModelParams& p, Eigen::MatrixXd* C_meas, Eigen::MatrixXd* C_log,
                                        Eigen::MatrixXd* A, Eigen::MatrixXd* B) const;
   void derivatives(const PlantTerms& p, const Eigen::VectorXd& x, const Eigen::VectorXd& u,
                    Eigen::VectorXd* xdot) const noexcept;
   [[nodiscard]] double quantize(double v, double range) const noexcept;
+  [[nodiscard]] const PlantTerms& pt_now() const noexcept { return changed_ ? *after_ : before_; }
+  [[nodiscard]] Eigen::MatrixXcd lti_digital_frf(double f_hz) const;
+  [[nodiscard]] StateSpace lti_digital_loop() const;
 
   ModelParams params_;
   SimulationOptions opt_;
@@ -168,6 +175,15 @@ class Simulator {
   // Run state, sized in the constructor.
   Eigen::VectorXd x_, y_, r_, u_, u_applied_, k1_, k2_, k3_, k4_, xt_, logv_;
   Eigen::MatrixXd delay_line_;                 // N x (delay + 1), ring buffer
+  // A linear table model: every drive delayed by its table's whole ticks (delay_samples plus
+  // the command delay's), and the drive of the tick before (u_old) kept for the fractional
+  // part and the feedthrough; ring of N x (max delay + 2).
+  bool lti_ = false;
+  bool fractional_ = false, feedthrough_ = false;
+  std::vector<int> input_delay_;               // per table, whole ticks
+  Eigen::MatrixXd ring_;
+  std::size_t ring_head_ = 0;
+  Eigen::VectorXd u_old_, motion_;
   std::vector<double> block_;                  // kBlockRows rows for the sink
   std::vector<double> ref_a_, ref_v_, ref_d_;  // per source, kBlockRows references
   std::vector<std::string> channels_;

@@ -237,20 +237,48 @@ StateSpace close_loop(const StateSpace& plant, const StateSpace& controller, std
     throw std::logic_error("close_loop: controller with " + std::to_string(controller.nu()) + " inputs and " +
                            std::to_string(controller.ny()) + " outputs does not fit a plant with " +
                            std::to_string(plant.nu()) + " inputs and " + std::to_string(nm) + " measurements");
-  Eigen::MatrixXd Cm(nm, plant.nx());
+  Eigen::MatrixXd Cm(nm, plant.nx()), Dm(nm, plant.nu());
   for (Eigen::Index k = 0; k < nm; ++k) {
-    if (plant.D.row(measured[static_cast<std::size_t>(k)]).cwiseAbs().maxCoeff() != 0.0)
-      throw std::logic_error("close_loop: measured output '" +
-                             plant.outputs[static_cast<std::size_t>(measured[static_cast<std::size_t>(k)])].name +
-                             "' feeds through");
     Cm.row(k) = plant.C.row(measured[static_cast<std::size_t>(k)]);
+    Dm.row(k) = plant.D.row(measured[static_cast<std::size_t>(k)]);
   }
+  const bool feeds_through = Dm.size() > 0 && Dm.cwiseAbs().maxCoeff() != 0.0;
   const Eigen::Index np = plant.nx(), nc = controller.nx();
-  const Eigen::MatrixXd Bcr = controller.B.leftCols(nr), Bcy = controller.B.rightCols(nm);
-  const Eigen::MatrixXd Dcr = controller.D.leftCols(nr), Dcy = controller.D.rightCols(nm);
+  Eigen::MatrixXd Bcr = controller.B.leftCols(nr), Bcy = controller.B.rightCols(nm);
+  Eigen::MatrixXd Dcr = controller.D.leftCols(nr), Dcy = controller.D.rightCols(nm);
   // u = K x + Dcr r with K = [Dcy Cm, Cc]
   Eigen::MatrixXd K(plant.nu(), np + nc);
   K << Dcy * Cm, controller.C;
+  if (feeds_through) {
+    // y_m = Cm x + Dm u: u = (I - Dcy Dm)^-1 (Dcy Cm x + Cc xc + Dcr r), and the controller's
+    // state sees y_m with that u.
+    const Eigen::MatrixXd I_DD = Eigen::MatrixXd::Identity(plant.nu(), plant.nu()) - Dcy * Dm;
+    const Eigen::FullPivLU<Eigen::MatrixXd> lu(I_DD);
+    if (!lu.isInvertible())
+      throw std::invalid_argument("close_loop: the loop is algebraic (I - D_c D_p is singular): a measured signal "
+                                  "feeds through the plant and back through the controller with unit gain");
+    K = lu.solve(K);
+    Dcr = lu.solve(Dcr);
+    Eigen::MatrixXd KC(nc, np + nc);
+    KC << Bcy * Cm, Eigen::MatrixXd::Zero(nc, nc);
+    KC += Bcy * Dm * K;
+    StateSpace s;
+    s.A = Eigen::MatrixXd::Zero(np + nc, np + nc);
+    s.A.topRows(np) = plant.B * K;
+    s.A.topLeftCorner(np, np) += plant.A;
+    s.A.bottomRows(nc) = KC;
+    s.A.bottomRightCorner(nc, nc) += controller.A;
+    s.B.resize(np + nc, nr);
+    s.B << plant.B * Dcr, Bcr + Bcy * Dm * Dcr;
+    s.C = plant.D * K;
+    s.C.leftCols(np) += plant.C;
+    s.D = plant.D * Dcr;
+    s.states = plant.states;
+    s.states.insert(s.states.end(), controller.states.begin(), controller.states.end());
+    s.inputs.assign(controller.inputs.begin(), controller.inputs.begin() + nr);
+    s.outputs = plant.outputs;
+    return s;
+  }
 
   StateSpace s;
   s.A = Eigen::MatrixXd::Zero(np + nc, np + nc);

@@ -151,8 +151,9 @@ namespace shakearray {
 ///   u = Cc xc + Dc [r; y_m],   xc' = Ac xc + Bc [r; y_m],   y_m = plant outputs `measured`.
 /// The controller's inputs are the external references r (its first nu_c - |measured|
 /// inputs) followed by the measurements. The result has inputs r, the plant's outputs,
-/// and states [plant..., controller...]. The measured outputs must not feed through
-/// (their rows of plant.D are zero), so there is no algebraic loop.
+/// and states [plant..., controller...]. A measured output that feeds through (a row of
+/// plant.D not zero: a linear table's acceleration) makes the loop algebraic, solved through
+/// (I - D_c D_p)^-1; std::invalid_argument when that is singular.
 [[nodiscard]] StateSpace close_loop(const StateSpace& plant, const StateSpace& controller,
                                     std::span<const Eigen::Index> measured);
 
