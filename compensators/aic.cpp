@@ -36,7 +36,10 @@ void AicParams::validate(double fs) const {
 
 AdaptiveInverseControl::AdaptiveInverseControl(const ModelParams& model, const AicParams& p, double fs,
                                                int delay_samples)
-    : p_(p), N_(model.n_tables()), ka_ref_(model.tvc.ka_ref_s2_per_m) {
+    : p_(p),
+      N_(model.n_tables()),
+      ka_ref_(model.control_gains().ka_ref_s2_per_m),
+      kd_ref_(model.lti ? model.control_gains().kd_ref_per_m : 0.0) {
   p_.validate(fs);
   L_ = static_cast<std::size_t>(p_.taps);
   D_ = static_cast<std::size_t>(std::llround(p_.tap_spacing_s * fs));
@@ -61,7 +64,9 @@ AdaptiveInverseControl::AdaptiveInverseControl(const ModelParams& model, const A
   slot_.assign(L_, 0);
   x_.assign(span_ * static_cast<std::size_t>(N_ * N_ * N_), 0.0);
   w_.assign(static_cast<std::size_t>(N_ * N_) * L_, 0.0);
-  for (int i = 0; i < N_; ++i) sensor_.emplace_back(second_order(model.tables[static_cast<std::size_t>(i)].sensor), fs);
+  // A black-box table's measured motion is its model's own (lti_table.hpp): no sensor.
+  for (int i = 0; i < N_; ++i)
+    sensor_.emplace_back(model.lti ? gain(1.0) : second_order(model.tables[static_cast<std::size_t>(i)].sensor), fs);
   one_ = Eigen::VectorXd::Zero(1);
   e_.assign(static_cast<std::size_t>(N_), 0.0);
   eps_ = static_cast<double>(L_) * static_cast<double>(N_ * N_) * 1e-6;
@@ -91,7 +96,7 @@ void AdaptiveInverseControl::reset() noexcept {
 }
 
 std::vector<std::string> AdaptiveInverseControl::required_signals() const {
-  return {"reference_acceleration", "measured_acceleration"};
+  return {"reference_acceleration", "reference_displacement", "measured_acceleration"};
 }
 
 void AdaptiveInverseControl::step(const LoopSignals& in, std::span<double> drive) noexcept {
@@ -101,7 +106,8 @@ void AdaptiveInverseControl::step(const LoopSignals& in, std::span<double> drive
   // This tick's regressors and the filtered ones (the path's output from the inputs so far).
   double* phi = &phi_[head_ * N];
   for (std::size_t j = 0; j < N; ++j) {
-    phi[j] = ka_ref_ * in.get(static_cast<int>(j), LoopSignal::kReferenceAcceleration);
+    phi[j] = ka_ref_ * in.get(static_cast<int>(j), LoopSignal::kReferenceAcceleration) +
+             kd_ref_ * in.get(static_cast<int>(j), LoopSignal::kReferenceDisplacement);
   }
   F_.noalias() = C_ * Z_;
   double* x = &x_[head_ * X];

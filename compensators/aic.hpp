@@ -74,7 +74,8 @@ class AdaptiveInverseControl final : public Compensator {
   AicParams p_;
   int N_ = 0;
   std::size_t L_ = 0, D_ = 1, span_ = 1;  // taps, spacing, history length (L - 1) D + 1
-  double ka_ref_ = 0.0;                   // TVC's acceleration reference gain
+  double ka_ref_ = 0.0;                   // the loop's acceleration reference gain (TVC's)
+  double kd_ref_ = 0.0;                   // a black-box table's displacement command gain (lti_table.hpp)
   Eigen::MatrixXd A_, B_, C_;             // the correction path S, one tick a step
   Eigen::MatrixXd Z_, Zn_;                // its state per (i, j) pair: nz x N^2
   Eigen::MatrixXd F_;                     // this tick's filtered regressors: N x N^2, (k, i N + j)

@@ -64,13 +64,15 @@ StateSpace dob_realization(const ModelParams& model, const DobParams& p) {
 }
 
 void register_dob(CompensatorRegistry& r) {
-  r.add(compensator_entry<DobParams>(
+  r.add(needs_hydraulic_model(
+      "its nominal model is the table's mass and piston area",
+      compensator_entry<DobParams>(
       "dob",
       "disturbance observer (after Iwasaki et al.): the specimen's reaction as an input disturbance, from the "
       "measured velocity and the drive through a nominal bare-table model and a Q-filter",
       DobParams::table(), [](const DobParams& p, const CompensatorContext& ctx) {
         return std::make_unique<DisturbanceObserver>(*ctx.model, p, ctx.sample_rate_hz);
-      }));
+      })));
 }
 
 }  // namespace shakearray

@@ -180,13 +180,15 @@ ForceFeedbackCompensator::ForceFeedbackCompensator(const ModelParams& model, con
     : LtiCompensator(ffc_realization(model, p, delay_samples, fs), fs), p_(p) {}
 
 void register_ffc(CompensatorRegistry& r) {
-  r.add(compensator_entry<FfcParams>(
+  r.add(needs_hydraulic_model(
+      "its inverse uses the table's mass, piston area, oil column and valve",
+      compensator_entry<FfcParams>(
       "ffc",
       "force feedback compensation (paper eqs. 12-15): the interaction force from the measured acceleration and "
       "delta-P or force, through an inverse of the valve-to-force path, fed back to the drive",
       FfcParams::table(), [](const FfcParams& p, const CompensatorContext& ctx) {
         return std::make_unique<ForceFeedbackCompensator>(*ctx.model, p, ctx.sample_rate_hz, ctx.delay_samples);
-      }));
+      })));
 }
 
 }  // namespace shakearray

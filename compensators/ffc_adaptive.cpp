@@ -191,13 +191,15 @@ std::vector<EstimateTrack> AdaptiveForceFeedback::estimates() const {
 }
 
 void register_adaptive_ffc(CompensatorRegistry& r) {
-  r.add(compensator_entry<AdaptiveFfcParams>(
+  r.add(needs_hydraulic_model(
+      "it estimates the table's hydraulic parameters online",
+      compensator_entry<AdaptiveFfcParams>(
       "ffc_adaptive",
       "FFC whose hydraulic inverse is kept current online: recursive least squares on the pressure equation, on a "
       "worker thread, the estimate swapped in between ticks",
       AdaptiveFfcParams::table(), [](const AdaptiveFfcParams& p, const CompensatorContext& ctx) {
         return std::make_unique<AdaptiveForceFeedback>(*ctx.model, p, ctx.sample_rate_hz, ctx.delay_samples);
-      }));
+      })));
 }
 
 }  // namespace shakearray

@@ -106,14 +106,16 @@ void AdaptiveNotchCompensator::step(const LoopSignals& in, std::span<double> out
 }
 
 void register_notch(CompensatorRegistry& r) {
-  r.add(compensator_entry<NotchParams>(
+  r.add(needs_hydraulic_model(
+      "it tracks the table's oil-column resonance",
+      compensator_entry<NotchParams>(
       "notch",
       "adaptive notch compensation (after Seki et al.): an adaptive notch filter identifies the interaction "
       "frequency online from the measured interaction force; a resonant feedback on the acceleration error at that "
       "frequency suppresses it",
       NotchParams::table(), [](const NotchParams& p, const CompensatorContext& ctx) {
         return std::make_unique<AdaptiveNotchCompensator>(*ctx.model, p, ctx.sample_rate_hz);
-      }));
+      })));
 }
 
 }  // namespace shakearray

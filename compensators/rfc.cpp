@@ -84,13 +84,15 @@ StateSpace rfc_realization(const ModelParams& model, const RfcParams& p, int del
 }
 
 void register_rfc(CompensatorRegistry& r) {
-  r.add(compensator_entry<RfcParams>(
+  r.add(needs_hydraulic_model(
+      "its inverse chain uses the table's hydraulics",
+      compensator_entry<RfcParams>(
       "rfc",
       "reaction force compensation (after Tang et al.): the specimen's force on each table from the theoretical "
       "specimen model and the measured table motion, through the FFC inverse",
       RfcParams::table(), [](const RfcParams& p, const CompensatorContext& ctx) {
         return std::make_unique<ReactionForceCompensator>(*ctx.model, p, ctx.sample_rate_hz, ctx.delay_samples);
-      }));
+      })));
 }
 
 }  // namespace shakearray

@@ -180,13 +180,15 @@ std::vector<EstimateTrack> AdaptiveReactionForce::estimates() const {
 }
 
 void register_adaptive_rfc(CompensatorRegistry& r) {
-  r.add(compensator_entry<AdaptiveRfcParams>(
+  r.add(needs_hydraulic_model(
+      "it estimates the table's hydraulic parameters online",
+      compensator_entry<AdaptiveRfcParams>(
       "rfc_adaptive",
       "RFC whose specimen model is kept current online: recursive least squares on the specimen's equation from the "
       "measured interaction force, on a worker thread, the model swapped in between ticks",
       AdaptiveRfcParams::table(), [](const AdaptiveRfcParams& p, const CompensatorContext& ctx) {
         return std::make_unique<AdaptiveReactionForce>(*ctx.model, p, ctx.sample_rate_hz, ctx.delay_samples);
-      }));
+      })));
 }
 
 }  // namespace shakearray

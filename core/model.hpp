@@ -3,6 +3,7 @@
 // the time view.
 
 #include <optional>
+#include <string>
 #include <stdexcept>
 #include <vector>
 
@@ -31,6 +32,8 @@ struct ModelParams {
 
   [[nodiscard]] int n_tables() const noexcept { return static_cast<int>(tables.size()); }
   [[nodiscard]] bool hydraulic() const noexcept { return !lti.has_value(); }
+  /// How the loop is named in figures: "TVC", or "transfer table" and so on.
+  [[nodiscard]] std::string loop_name() const { return lti ? lti->model + " table" : "TVC"; }
   /// The reference and feedback gains of the loop's static law (loop_signals.hpp): TVC's on
   /// the hydraulic table; on a linear table model, the command is the displacement (or
   /// acceleration) reference itself, unit gain and no feedback.

@@ -45,12 +45,17 @@ class Inject final : public Compensator {
 // accelerations: its state space, stepped, gives the logged sensor signals of a run whose
 // only input is that correction (the linear model, exact to rounding), with and without a
 // computational delay.
+// A black-box table too (core/lti_table.hpp): a fractional command delay and a compliance
+// coupling it to the lumped specimen.
 TEST(CorrectionPath, TheStateSpaceIsTheTimeViewsResponse) {
-  for (int delay : {0, 2}) {
+  const std::vector<std::string> transfer{"table.model=transfer", "table.transfer.pole_pairs=[[20.0, 0.6]]",
+                                          "table.delay_s=0.0043", "table.compliance.num=[1.0]",
+                                          "table.compliance.den=[6000.0, 2.0e5, 4.0e7]"};
+  for (int delay : {0, 2, 10, 12}) {
     SimulationOptions o;
     o.sample_rate_hz = 1024.0;
-    o.delay_samples = delay;
-    const ModelParams m = model_with();
+    o.delay_samples = delay % 10;
+    const ModelParams m = delay >= 10 ? model_with(transfer) : model_with();
     const std::size_t n = 2048;
     std::vector<double> u(n, 0.0);
     for (std::size_t k = 0; k < n; ++k) u[k] = 0.01 * std::sin(0.05 * static_cast<double>(k)) * (k < 1500);

@@ -109,18 +109,27 @@ TEST(StateSpace, CloseLoopWithStaticGainMovesThePole) {
   EXPECT_EQ(cl.inputs[0].name, "r");
 }
 
-TEST(StateSpace, CloseLoopRejectsFeedthroughMeasurement) {
+TEST(StateSpace, CloseLoopSolvesAMeasuredFeedthroughAndRefusesASingularOne) {
+  // y = P u with P = 1 / (s + 1) + 0.5 feeding through; u = r - y: y / r = P / (1 + P).
   StateSpace plant = first_order(-1.0, 1.0, 1.0, "p");
-  plant.D(0, 0) = 0.5;
+  plant.D(0, 0) += 0.5;
   StateSpace ctrl;
   ctrl.A.resize(0, 0);
-  ctrl.B.resize(0, 1);
+  ctrl.B.resize(0, 2);
   ctrl.C.resize(1, 0);
-  ctrl.D = Eigen::MatrixXd::Constant(1, 1, -1.0);
-  ctrl.inputs = {{"y", "1"}};
+  ctrl.D = Eigen::MatrixXd(1, 2);
+  ctrl.D << 1.0, -1.0;
+  ctrl.inputs = {{"r", "1"}, {"y", "1"}};
   ctrl.outputs = {{"u", "1"}};
   const std::vector<Eigen::Index> measured{0};
-  EXPECT_THROW((void)close_loop(plant, ctrl, measured), std::logic_error);
+  const StateSpace loop = close_loop(plant, ctrl, measured);
+  for (double f : {0.01, 0.2, 3.0}) {
+    const std::complex<double> P = frequency_response(plant, f)(0, 0);
+    EXPECT_LT(std::abs(frequency_response(loop, f)(0, 0) - P / (1.0 + P)), 1e-13 * std::abs(P / (1.0 + P)));
+  }
+  // u = r + 2 y: 1 - D_c D_p = 1 - 2 (0.5) = 0, an algebraic loop with no solution.
+  ctrl.D << 1.0, 1.0 / plant.D(0, 0);
+  EXPECT_THROW((void)close_loop(plant, ctrl, measured), std::invalid_argument);
 }
 
 TEST(StateSpace, PolesOfBadlyScaledMatrixNeedBalancing) {

@@ -34,7 +34,8 @@ int run_freq(const CommandLine& cl) {
   write_text(out.file("config.json"), cfg.dump(2) + "\n");
   if (cl.plots)
     draw_loop_bodes(out.staging(), out.file("frequency_response.csv"), f, cols, loop.n_tables,
-                    configured.compensator.empty() ? std::string("TVC") : "TVC + " + configured.compensator,
+                    configured.compensator.empty() ? configured.model.loop_name()
+                                                   : configured.model.loop_name() + " + " + configured.compensator,
                     grid.f_min_hz, grid.f_max_hz);
   out.commit();
   // The state-space export sits outside DIR, written once DIR is complete (a device or a

@@ -27,7 +27,12 @@ const CompensatorEntry& CompensatorRegistry::entry(const std::string& name) cons
 
 std::unique_ptr<Compensator> CompensatorRegistry::create(const std::string& name, const ParamMap& params,
                                                          const CompensatorContext& ctx) const {
-  std::unique_ptr<Compensator> c = entry(name).make(params, ctx);
+  const CompensatorEntry& e = entry(name);
+  if (!e.needs_hydraulic_model.empty() && ctx.model && ctx.model->lti)
+    throw std::invalid_argument("compensator '" + name + "' needs the hydraulic table model (" +
+                                e.needs_hydraulic_model + "), but table.model = \"" + ctx.model->lti->model +
+                                "\" is a black box; drive iteration, aic and compensators that need no model run on it");
+  std::unique_ptr<Compensator> c = e.make(params, ctx);
   require_measured(*c, name, ctx);
   return c;
 }

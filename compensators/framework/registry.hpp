@@ -40,7 +40,17 @@ struct CompensatorEntry {
   std::function<ParamMap(const ParamMap& given, double sample_rate_hz)> resolve;
   /// Builds the compensator from the given parameters (checked as by resolve).
   std::function<std::unique_ptr<Compensator>(const ParamMap& given, const CompensatorContext&)> make;
+  /// The model knowledge it uses: empty for none (it runs on any plant, a black-box table
+  /// model of core/lti_table.hpp too); else why it needs the hydraulic table model, and
+  /// create() refuses it on a black-box table saying so.
+  std::string needs_hydraulic_model;
 };
+
+/// `entry` marked as needing the hydraulic table model, `why` in the refusal.
+[[nodiscard]] inline CompensatorEntry needs_hydraulic_model(std::string why, CompensatorEntry entry) {
+  entry.needs_hydraulic_model = std::move(why);
+  return entry;
+}
 
 /// The entry of a compensator whose parameters are the struct P described by `table`;
 /// `factory(const P&, const CompensatorContext&)` returns std::unique_ptr<Compensator>.

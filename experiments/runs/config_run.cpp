@@ -115,7 +115,7 @@ ConfiguredLoop configured_loop(const Config& config) {
                                 "' is adaptive and has no fixed realization: its frequency view is an H1 estimate from "
                                 "the time view (`shakearray paper` reports it), not `freq`");
   ConfiguredLoop out{build_closed_loop(params, comp ? comp->realization() : nullptr),
-                     comp ? std::string(comp->name()) : std::string()};
+                     comp ? std::string(comp->name()) : std::string(), params};
   require_stable(out.loop);
   return out;
 }

@@ -66,6 +66,7 @@ namespace shakearray {
 struct ConfiguredLoop {
   ClosedLoop loop;
   std::string compensator;  // its name, empty for none
+  ModelParams model;
 };
 [[nodiscard]] ConfiguredLoop configured_loop(const Config& config);
 
