@@ -189,6 +189,59 @@ std::string Config::origin(std::string_view key) const {
   return v ? v->origin : std::string();
 }
 
+ModalSpecimen Config::modal_specimen(int N) const {
+  const Impl& c = *impl_;
+  ModalSpecimen m;
+  const auto numbers = [&](const char* key) {
+    std::vector<double> out;
+    if (const Value* v = c.find(key)) {
+      for (const Value& x : v->items) {
+        if (x.kind != Value::Kind::kInt && x.kind != Value::Kind::kFloat)
+          throw ConfigError("config key '" + std::string(key) + "' = " + show(*v) + " must be a list of numbers");
+        out.push_back(x.number);
+      }
+    }
+    return out;
+  };
+  if (!c.find("specimen.total_mass_kg"))
+    throw ConfigError("specimen.model = \"modal\" needs specimen.total_mass_kg (accelerations do not give a mass)");
+  m.total_mass_kg = c.number("specimen.total_mass_kg");
+  m.frequency_hz = numbers("specimen.modal_frequencies_hz");
+  m.damping_ratio = numbers("specimen.modal_damping_ratios");
+  const bool masses = c.find("specimen.modal_masses_kg") != nullptr, fractions = c.find("specimen.modal_mass_fractions") != nullptr;
+  if (masses == fractions)
+    throw ConfigError("specimen.model = \"modal\" needs one of specimen.modal_masses_kg and specimen.modal_mass_fractions");
+  m.effective_mass_kg = masses ? numbers("specimen.modal_masses_kg") : numbers("specimen.modal_mass_fractions");
+  if (fractions)
+    for (double& x : m.effective_mass_kg) x *= m.total_mass_kg;
+  if (c.find("specimen.outputs")) m.outputs = c.string_list("specimen.outputs");
+  if (!m.outputs.empty() || c.find("specimen.modal_residues")) {
+    if (!c.find("specimen.modal_residues"))
+      throw ConfigError("specimen.outputs needs specimen.modal_residues (one row per output, one column per mode)");
+    m.residues = c.matrix("specimen.modal_residues");
+  } else {
+    m.residues.resize(0, static_cast<Eigen::Index>(m.frequency_hz.size()));
+  }
+  const Value& at = c.get("specimen.attached_to");
+  if (at.kind == Value::Kind::kString && at.text == "all") {
+    if (N != 1)
+      throw ConfigError("specimen.model = \"modal\" stands on one table: set specimen.attached_to = [\"table1\"] (or "
+                        "another) for array.tables = " + std::to_string(N));
+    m.table = 0;
+  } else {
+    const std::vector<std::string> t = c.string_list("specimen.attached_to");
+    if (t.size() != 1)
+      throw ConfigError("specimen.model = \"modal\" stands on one table: specimen.attached_to lists " +
+                        std::to_string(t.size()));
+    m.table = c.table_index("specimen.attached_to", t[0], N);
+  }
+  rethrow_as_config_error([&] {
+    m.validate(N);
+    return 0;
+  });
+  return m;
+}
+
 ModelParams Config::model() const {
   const Impl& c = *impl_;
   ModelParams p;
@@ -215,11 +268,15 @@ ModelParams Config::model() const {
                           model + "\", which does not use it");
   };
   if (model != "lumped")
-    refuse_foreign(
-        {"specimen.mass_kg", "specimen.natural_frequency_hz", "specimen.damping_ratio", "specimen.attached_to"});
+    refuse_foreign({"specimen.mass_kg", "specimen.natural_frequency_hz", "specimen.damping_ratio"});
+  if (model != "lumped" && model != "modal") refuse_foreign({"specimen.attached_to"});
   if (model != "matrices")
     refuse_foreign({"specimen.dofs", "specimen.attachments", "specimen.attachment_names", "specimen.mass_matrix_kg",
                     "specimen.stiffness_matrix_n_per_m", "specimen.damping_matrix_n_s_per_m"});
+  if (model != "modal")
+    refuse_foreign({"specimen.total_mass_kg", "specimen.modal_frequencies_hz", "specimen.modal_damping_ratios",
+                    "specimen.modal_masses_kg", "specimen.modal_mass_fractions", "specimen.outputs",
+                    "specimen.modal_residues"});
   if (model == "lumped") {
     LumpedSpecimen ls;
     c.read_fields("specimen", ls);
@@ -258,9 +315,12 @@ ModelParams Config::model() const {
     s.mass_kg = c.matrix("specimen.mass_matrix_kg");
     s.stiffness_n_per_m = c.matrix("specimen.stiffness_matrix_n_per_m");
     s.damping_n_s_per_m = c.matrix("specimen.damping_matrix_n_s_per_m");
+  } else if (model == "modal") {
+    p.lumped.reset();
+    p.specimen = modal_specimen(N).to_specimen();
   } else {
     throw ConfigError("config key 'specimen.model' = \"" + model +
-                      "\" must be one of \"lumped\", \"matrices\", \"none\"");
+                      "\" must be one of \"lumped\", \"matrices\", \"modal\", \"none\"");
   }
   rethrow_as_config_error([&] {
     p.validate();
@@ -443,7 +503,9 @@ nlohmann::json to_json(const ModelParams& p) {
   };
   const Specimen& s = p.specimen;
   json spec = {
-      {"model", p.lumped ? "lumped" : (s.empty() ? "none" : "matrices")},
+      {"model", p.lumped ? "lumped" : (s.empty() ? "none" : (s.output_names.empty() && s.boundary_mass_kg.empty()
+                                                                  ? "matrices"
+                                                                  : "modal"))},
       {"dofs", s.dof_names},
       {"attachment_names", s.attachment_names},
       {"attachment_tables", json::array()},
@@ -460,13 +522,34 @@ nlohmann::json to_json(const ModelParams& p) {
         "sqrt(k M_p / n_a)";
     spec["derived"] = {{"stiffness_n_per_m", l.stiffness_n_per_m()}, {"damping_n_s_per_m", l.damping_n_s_per_m()}};
   }
-  return {
+  if (!s.boundary_mass_kg.empty()) spec["boundary_mass_kg"] = s.boundary_mass_kg;
+  if (!s.output_names.empty()) {
+    spec["outputs"] = s.output_names;
+    spec["output_matrix"] = matrix(s.output_matrix);
+  }
+  json out = {
       {"units", "SI"},
       {"array", {{"tables", p.n_tables()}}},
       {"tables", tables},
       {"specimen", spec},
       {"tvc", params_json(p.tvc)},
   };
+  if (p.lti) {
+    const LtiTables& l = *p.lti;
+    out["table_model"] = {{"model", l.model},
+                          {"command", l.command == TableCommand::kDisplacement ? "displacement" : "acceleration"},
+                          {"delay_s", l.delay_s},
+                          {"delay_pade_order", l.delay_pade_order},
+                          {"coupled_through_compliance", l.coupled},
+                          {"states", static_cast<int>(l.sys.nx())},
+                          {"A", matrix(l.sys.A)},
+                          {"B", matrix(l.sys.B)},
+                          {"C", matrix(l.sys.C)},
+                          {"D", matrix(l.sys.D)},
+                          {"note", "TVC does not act on this model (the tvc values above are unused); the "
+                                   "realization is without the command delays"}};
+  }
+  return out;
 }
 
 nlohmann::json Config::resolved_json() const {

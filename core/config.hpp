@@ -86,6 +86,8 @@ class Config {
   /// hydraulic model. Throws ConfigError naming the key; a hydraulic, valve, sensor or TVC key
   /// set for a linear model, or a sub-table the chosen model does not read, is refused.
   [[nodiscard]] std::optional<LtiTables> table_model(int n_tables) const;
+  /// specimen.model = "modal": its modes, masses and response points (specimen.hpp).
+  [[nodiscard]] ModalSpecimen modal_specimen(int n_tables) const;
   [[nodiscard]] FrequencyGrid frequency_grid() const;
 
   /// The [simulate] section. The record path is resolved: as given if it exists, else

@@ -126,6 +126,13 @@ inline const std::map<std::string, Value::Kind>& optional_keys() {
       {"specimen.mass_matrix_kg", Value::Kind::kArray},
       {"specimen.stiffness_matrix_n_per_m", Value::Kind::kArray},
       {"specimen.damping_matrix_n_s_per_m", Value::Kind::kArray},
+      {"specimen.total_mass_kg", Value::Kind::kFloat},
+      {"specimen.modal_frequencies_hz", Value::Kind::kArray},
+      {"specimen.modal_damping_ratios", Value::Kind::kArray},
+      {"specimen.modal_masses_kg", Value::Kind::kArray},
+      {"specimen.modal_mass_fractions", Value::Kind::kArray},
+      {"specimen.outputs", Value::Kind::kArray},
+      {"specimen.modal_residues", Value::Kind::kArray},
   };
   return keys;
 }

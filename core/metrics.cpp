@@ -192,7 +192,8 @@ void MetricsAccumulator::begin(const std::vector<std::string>& channels, double 
   N_ = n_tables;
   width_ = channels.size();
   rows_ = 0;
-  if (width_ != static_cast<std::size_t>(n_tables) * kChannelsPerTable)
+  // the tables' channels first; a specimen's points (simulator.hpp) may follow
+  if (width_ < static_cast<std::size_t>(n_tables) * kChannelsPerTable)
     throw std::logic_error("MetricsAccumulator: rows of " + std::to_string(width_) + " values for " +
                            std::to_string(n_tables) + " tables");
   tables_.clear();

@@ -1,6 +1,10 @@
 #include "shakearray/core/plant.hpp"
 
 #include <numbers>
+#include <stdexcept>
+#include <tuple>
+
+#include "shakearray/core/validate.hpp"
 
 namespace shakearray {
 
@@ -27,6 +31,40 @@ std::vector<StateBlock> plant_state_blocks(const ModelParams& params) {
 
 namespace {
 StateSpace lti_plant_state_space(const ModelParams& params, PlantDelay delay);
+
+// The specimen's named response points (Specimen::output_names): displacement and absolute
+// acceleration of each, from [q; x_b] and their second derivatives (q'' a row of A, the
+// boundary's the table's acceleration output), appended to the outputs.
+void add_specimen_points(StateSpace& s, const Specimen& sp, int N, Eigen::Index q0) {
+  const Eigen::Index n = sp.interior_dofs(), qd0 = q0 + n;
+  for (Eigen::Index j = 0; j < sp.output_matrix.rows(); ++j) {
+    Eigen::RowVectorXd x = Eigen::RowVectorXd::Zero(s.nx()), a = Eigen::RowVectorXd::Zero(s.nx()),
+                       ad = Eigen::RowVectorXd::Zero(s.nu());
+    for (Eigen::Index d = 0; d < n; ++d) {
+      const double c = sp.output_matrix(j, d);
+      x(q0 + d) += c;
+      a += c * s.A.row(qd0 + d);
+    }
+    for (Eigen::Index b = 0; b < sp.boundary_dofs(); ++b) {
+      const double c = sp.output_matrix(j, n + b);
+      const int tb = sp.attachment_tables[static_cast<std::size_t>(b)];
+      x += c * s.C.row(plant_output(tb, PlantOutput::kDisplacement));
+      a += c * s.C.row(plant_output(tb, PlantOutput::kAcceleration));
+      ad += c * s.D.row(plant_output(tb, PlantOutput::kAcceleration));
+    }
+    const std::string name = "specimen." + sp.output_names[static_cast<std::size_t>(j)];
+    for (const auto& [row, d, what, unit] :
+         {std::tuple{x, Eigen::RowVectorXd(Eigen::RowVectorXd::Zero(s.nu())), ".displacement", "m"},
+          std::tuple{a, ad, ".acceleration", "m/s^2"}}) {
+      s.C.conservativeResize(s.C.rows() + 1, Eigen::NoChange);
+      s.D.conservativeResize(s.D.rows() + 1, Eigen::NoChange);
+      s.C.row(s.C.rows() - 1) = row;
+      s.D.row(s.D.rows() - 1) = d;
+      s.outputs.push_back({name + what, unit});
+    }
+  }
+  (void)N;
+}
 }  // namespace
 
 StateSpace plant_state_space(const ModelParams& params, PlantDelay delay) {
@@ -58,8 +96,9 @@ StateSpace plant_state_space(const ModelParams& params, PlantDelay delay) {
     const double wv = kTwoPi * t.valve.natural_frequency_hz, zv = t.valve.damping_ratio;
     const double ws = kTwoPi * t.sensor.natural_frequency_hz, zs = t.sensor.damping_ratio;
 
+    const double mt = t.mass_kg + sp.boundary_mass_on(i);  // a rigid part of the specimen moves with the table
     s.A(X, V) = 1.0;
-    s.A(V, P) = t.piston_area_m2 / t.mass_kg;
+    s.A(V, P) = t.piston_area_m2 / mt;
     s.A(P, XV) = c_h * t.flow_gain_m3_per_s;
     s.A(P, P) = -c_h * t.total_flow_pressure_coefficient();
     s.A(P, V) = -c_h * t.piston_area_m2;
@@ -99,7 +138,7 @@ StateSpace plant_state_space(const ModelParams& params, PlantDelay delay) {
     }
     for (Eigen::Index b = 0; b < nb; ++b) {
       const int tb = sp.attachment_tables[static_cast<std::size_t>(b)];
-      const double mt = params.tables[static_cast<std::size_t>(tb)].mass_kg;
+      const double mt = params.tables[static_cast<std::size_t>(tb)].mass_kg + sp.boundary_mass_on(tb);
       s.A.row(plant_state(tb, PlantState::kVelocity)) += force.row(n + b) / mt;
     }
   }
@@ -164,6 +203,7 @@ StateSpace plant_state_space(const ModelParams& params, PlantDelay delay) {
   }
   for (Eigen::Index j = 0; j < n; ++j)
     s.outputs.push_back({"specimen." + sp.dof_names[static_cast<std::size_t>(j)] + ".displacement", "m"});
+  add_specimen_points(s, sp, N, q0);
   s.check_dimensions();
   return s;
 }
@@ -239,7 +279,15 @@ StateSpace lti_plant_state_space(const ModelParams& params, PlantDelay delay) {
     }
     for (Eigen::Index b = 0; b < nb; ++b)
       table_force.row(sp.attachment_tables[static_cast<std::size_t>(b)]) += force.row(n + b);
-    if (lt.coupled) s.A.topRows(nt) += T.B.rightCols(N) * table_force;
+    if (lt.coupled) {
+      for (int i = 0; i < N; ++i)
+        if (sp.boundary_mass_on(i) > 0.0)
+          throw std::invalid_argument("specimen: a rigid mass of " + check::format_value(sp.boundary_mass_on(i)) +
+                                      " kg on table" + std::to_string(i + 1) +
+                                      " (a modal specimen's mass beyond its modes' effective masses) cannot ride a "
+                                      "compliant black-box table: give modal masses that sum to the total");
+      s.A.topRows(nt) += T.B.rightCols(N) * table_force;
+    }
   }
   for (int i = 0; i < N; ++i) {
     const Eigen::Index a = lt.acceleration[static_cast<std::size_t>(i)];
@@ -260,8 +308,13 @@ StateSpace lti_plant_state_space(const ModelParams& params, PlantDelay delay) {
       s.C.row(row(o)) = acc;
       s.D.row(row(o)) = acc_d;
     }
-    for (PlantOutput o : {PlantOutput::kActuatorForce, PlantOutput::kMeasuredForce})
-      s.C.row(row(o)) = -table_force.row(i);
+    // The force the table applies to the specimen: the elastic and damping forces, and the
+    // rigid part's inertia.
+    const double m0 = sp.boundary_mass_on(i);
+    for (PlantOutput o : {PlantOutput::kActuatorForce, PlantOutput::kMeasuredForce}) {
+      s.C.row(row(o)) = -table_force.row(i) + m0 * acc;
+      s.D.row(row(o)) = m0 * acc_d;
+    }
   }
   for (Eigen::Index j = 0; j < n; ++j) s.C(static_cast<Eigen::Index>(N) * kOutputsPerTable + j, q0 + j) = 1.0;
   s.states = T.states;
@@ -274,6 +327,7 @@ StateSpace lti_plant_state_space(const ModelParams& params, PlantDelay delay) {
     for (const auto& [name, unit] : kOutputNames) s.outputs.push_back({table_name(i) + "." + name, unit});
   for (Eigen::Index j = 0; j < n; ++j)
     s.outputs.push_back({"specimen." + sp.dof_names[static_cast<std::size_t>(j)] + ".displacement", "m"});
+  add_specimen_points(s, sp, N, q0);
   s.check_dimensions();
   return s;
 }

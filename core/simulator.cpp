@@ -94,6 +94,10 @@ Simulator::Simulator(const ModelParams& params, const SimulationOptions& options
   signals_.setZero(N * kLoopSignalsPerTable);
   for (int i = 0; i < N; ++i)
     for (int c = 0; c < kChannelsPerTable; ++c) channels_.push_back(channel_name(i, static_cast<Channel>(c)));
+  // then the specimen's named points (a modal specimen's floors), absolute acceleration
+  for (const std::string& name : params_.specimen.output_names)
+    channels_.push_back("specimen." + name + ".acceleration_m_s2");
+  points_.setZero(static_cast<Eigen::Index>(params_.specimen.output_names.size()));
   block_.assign(kBlockRows * channels_.size(), 0.0);
   for (auto* b : {&ref_a_, &ref_v_, &ref_d_}) b->assign(kBlockRows * static_cast<std::size_t>(N), 0.0);
   correction_.assign(static_cast<std::size_t>(N), 0.0);
@@ -148,6 +152,14 @@ Simulator::PlantTerms Simulator::plant_terms(const ModelParams& p, Eigen::Matrix
     const TableParams& tp = p.tables[static_cast<std::size_t>(i)];
     t.area.push_back(tp.piston_area_m2);
     t.flow_coeff.push_back(4.0 * tp.bulk_modulus_pa / tp.oil_volume_m3 * tp.flow_gain_m3_per_s);
+  }
+  const Specimen& sp = p.specimen;
+  t.C_points.resize(static_cast<Eigen::Index>(sp.output_names.size()), plant.nx());
+  t.D_points.resize(t.C_points.rows(), N);
+  for (std::size_t j = 0; j < sp.output_names.size(); ++j) {
+    const Eigen::Index o = plant.output_index("specimen." + sp.output_names[j] + ".acceleration");
+    t.C_points.row(static_cast<Eigen::Index>(j)) = plant.C.row(o);
+    t.D_points.row(static_cast<Eigen::Index>(j)) = plant.D.row(o);
   }
   const auto sparse = [](const Eigen::MatrixXd& m) -> Sparse { return m.sparseView(0.0, 0.0); };
   t.A = sparse(*A);
@@ -418,6 +430,13 @@ Simulator::TickResult Simulator::tick(std::size_t k, std::size_t slot, bool shar
     c[static_cast<int>(Channel::kDrive)] = u_applied_(i);
     c[static_cast<int>(Channel::kActuatorForce)] = logv_(3 * i + 1);
     c[static_cast<int>(Channel::kDeltaP)] = logv_(3 * i + 2);
+  }
+  if (points_.size() > 0) {
+    points_.noalias() = pt.C_points * x_;
+    // the plant's feedthrough at t_k^-: the drive held just before (a black-box table's), or
+    // none (the hydraulic plant's D is zero)
+    if (lti_) points_.noalias() += pt.D_points * u_old_;
+    for (Eigen::Index j = 0; j < points_.size(); ++j) row[static_cast<std::ptrdiff_t>(N) * kChannelsPerTable + j] = points_(j);
   }
   // 6. plant over one period, drive held
   if (!opt_.valve_flow_nonlinearity) {

@@ -146,6 +146,8 @@ class Simulator {
     Eigen::MatrixXd gamma_head;       // n x N: the part of Gamma the previous drive acts over (fractional delay)
     Eigen::MatrixXd D_meas, D_log;    // 5N x N, 3N x N: feedthrough of the drive held at t_k^- (u_old)
     Sparse C_motion;                  // 2N x n: each table's displacement and velocity
+    // The specimen's named points (Specimen::output_names): their absolute accelerations.
+    Eigen::MatrixXd C_points, D_points;
   };
   [[nodiscard]] PlantTerms plant_terms(const ModelParams& p, Eigen::MatrixXd* C_meas, Eigen::MatrixXd* C_log,
                                        Eigen::MatrixXd* A, Eigen::MatrixXd* B) const;
@@ -183,7 +185,7 @@ class Simulator {
   std::vector<int> input_delay_;               // per table, whole ticks
   Eigen::MatrixXd ring_;
   std::size_t ring_head_ = 0;
-  Eigen::VectorXd u_old_, motion_;
+  Eigen::VectorXd u_old_, motion_, points_;
   std::vector<double> block_;                  // kBlockRows rows for the sink
   std::vector<double> ref_a_, ref_v_, ref_d_;  // per source, kBlockRows references
   std::vector<std::string> channels_;

@@ -49,6 +49,18 @@ void Specimen::validate(int n_tables) const {
   check_symmetric_psd(stiffness_n_per_m, "specimen.stiffness_matrix_n_per_m");
   check_symmetric_psd(damping_n_s_per_m, "specimen.damping_matrix_n_s_per_m");
   check_symmetric_psd(mass_kg, "specimen.mass_matrix_kg");
+  if (!boundary_mass_kg.empty() && boundary_mass_kg.size() != attachment_tables.size())
+    throw std::invalid_argument("specimen: " + std::to_string(boundary_mass_kg.size()) + " boundary masses for " +
+                                std::to_string(attachment_tables.size()) + " attachment points");
+  for (double m : boundary_mass_kg)
+    if (!(m >= 0.0) || !std::isfinite(m))
+      throw std::invalid_argument("specimen: a boundary mass of " + check::format_value(m) + " kg must be >= 0");
+  if (output_names.size() != static_cast<std::size_t>(output_matrix.rows()) ||
+      (output_matrix.rows() > 0 && output_matrix.cols() != nt))
+    throw std::invalid_argument("specimen: " + std::to_string(output_names.size()) + " output names for an output matrix of " +
+                                dims(output_matrix) + " (expected one row per output, " + std::to_string(nt) +
+                                " columns)");
+  if (!output_matrix.allFinite()) throw std::invalid_argument("specimen.modal_residues has a non-finite entry");
   if (n > 0) {
     Eigen::LLT<Eigen::MatrixXd> llt(mass_kg);
     if (llt.info() != Eigen::Success)
@@ -109,6 +121,79 @@ Specimen LumpedSpecimen::to_specimen() const {
   }
   s.stiffness_n_per_m = stiffness_n_per_m() * unit;
   s.damping_n_s_per_m = damping_n_s_per_m() * unit;
+  return s;
+}
+
+void ModalSpecimen::validate(int n_tables) const {
+  const std::size_t M = frequency_hz.size();
+  if (M == 0) throw std::invalid_argument("specimen.modal_frequencies_hz must list at least one mode");
+  if (damping_ratio.size() != M)
+    throw std::invalid_argument("specimen.modal_damping_ratios has " + std::to_string(damping_ratio.size()) +
+                                " entries for " + std::to_string(M) + " modes");
+  if (effective_mass_kg.size() != M)
+    throw std::invalid_argument("specimen.modal_masses_kg (or modal_mass_fractions) has " +
+                                std::to_string(effective_mass_kg.size()) + " entries for " + std::to_string(M) +
+                                " modes");
+  if (!(total_mass_kg > 0.0) || !std::isfinite(total_mass_kg))
+    throw std::invalid_argument("specimen.total_mass_kg = " + check::format_value(total_mass_kg) + " must be > 0");
+  double sum = 0.0;
+  for (std::size_t m = 0; m < M; ++m) {
+    if (!(frequency_hz[m] > 0.0) || !std::isfinite(frequency_hz[m]))
+      throw std::invalid_argument("specimen.modal_frequencies_hz has " + check::format_value(frequency_hz[m]) +
+                                  ": a mode's frequency must be > 0 Hz");
+    if (!(damping_ratio[m] >= 0.0 && damping_ratio[m] < 1.0))
+      throw std::invalid_argument("specimen.modal_damping_ratios has " + check::format_value(damping_ratio[m]) +
+                                  ": a mode's damping ratio must be in [0, 1)");
+    if (!(effective_mass_kg[m] > 0.0) || !std::isfinite(effective_mass_kg[m]))
+      throw std::invalid_argument("specimen.modal_masses_kg has " + check::format_value(effective_mass_kg[m]) +
+                                  " kg: a mode's effective mass must be > 0");
+    sum += effective_mass_kg[m];
+  }
+  if (sum > total_mass_kg * (1.0 + 1e-12))
+    throw std::invalid_argument("specimen.modal_masses_kg sum to " + check::format_value(sum) +
+                                " kg, more than specimen.total_mass_kg = " + check::format_value(total_mass_kg) +
+                                " kg: the modes' effective masses cannot exceed the total");
+  if (residues.rows() != static_cast<Eigen::Index>(outputs.size()) ||
+      (residues.rows() > 0 && residues.cols() != static_cast<Eigen::Index>(M)))
+    throw std::invalid_argument("specimen.modal_residues is " + dims(residues) + ", expected " +
+                                std::to_string(outputs.size()) + "x" + std::to_string(M) +
+                                " (one row per output in specimen.outputs, one column per mode)");
+  if (table < 0 || table >= n_tables)
+    throw std::invalid_argument("specimen.attached_to: table" + std::to_string(table + 1) +
+                                " does not exist (array.tables = " + std::to_string(n_tables) + ")");
+}
+
+Specimen ModalSpecimen::to_specimen() const {
+  const auto M = static_cast<Eigen::Index>(frequency_hz.size());
+  Specimen s;
+  for (Eigen::Index m = 0; m < M; ++m) s.dof_names.push_back("mode" + std::to_string(m + 1));
+  s.attachment_tables = {table};
+  s.attachment_names = {"table" + std::to_string(table + 1)};
+  s.mass_kg = Eigen::MatrixXd::Zero(M, M);
+  s.stiffness_n_per_m = Eigen::MatrixXd::Zero(M + 1, M + 1);
+  s.damping_n_s_per_m = Eigen::MatrixXd::Zero(M + 1, M + 1);
+  double residual = total_mass_kg;
+  for (Eigen::Index m = 0; m < M; ++m) {
+    const auto k = static_cast<std::size_t>(m);
+    const double mm = effective_mass_kg[k], w = 2.0 * std::numbers::pi * frequency_hz[k];
+    s.mass_kg(m, m) = mm;
+    // A spring and a damper between oscillator m and the table (the boundary DOF, index M).
+    for (auto [mat, v] : {std::pair{&s.stiffness_n_per_m, mm * w * w}, std::pair{&s.damping_n_s_per_m, 2.0 * damping_ratio[k] * mm * w}}) {
+      (*mat)(m, m) += v;
+      (*mat)(M, M) += v;
+      (*mat)(m, M) -= v;
+      (*mat)(M, m) -= v;
+    }
+    residual -= mm;
+  }
+  s.boundary_mass_kg = {std::max(0.0, residual)};
+  // Point j: x_b + sum_m r_jm (q_m - x_b).
+  s.output_names = outputs;
+  s.output_matrix = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(outputs.size()), M + 1);
+  for (Eigen::Index j = 0; j < s.output_matrix.rows(); ++j) {
+    s.output_matrix.row(j).head(M) = residues.row(j);
+    s.output_matrix(j, M) = 1.0 - residues.row(j).sum();
+  }
   return s;
 }
 

@@ -6,6 +6,7 @@
 
 #include "shakearray/core/config.hpp"
 #include "shakearray/core/loop.hpp"
+#include "shakearray/core/plant.hpp"
 #include "shakearray/core/simulator.hpp"
 #include "shakearray/experiments/runs/config_run.hpp"
 #include "temp_folder.hpp"
@@ -289,6 +290,132 @@ TEST(TableModels, ACompensatorThatNeedsTheHydraulicModelIsRefusedOnABlackBox) {
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("needs the hydraulic table model"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("table.model = \"transfer\""), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace shakearray
+
+namespace shakearray {
+namespace {
+
+// The synthetic 3-storey shear specimen (identify/synthetic.hpp) as matrices and as its modes.
+struct ShearBuilding {
+  Eigen::Vector3d m{2000.0, 2000.0, 1500.0}, k{8.0e6, 6.0e6, 4.0e6}, zeta{0.02, 0.03, 0.04};
+  Eigen::Matrix3d M, K, C, Phi;  // Phi mass-normalized, columns by frequency
+  Eigen::Vector3d w, L;
+  ShearBuilding() {
+    M = m.asDiagonal();
+    K << k(0) + k(1), -k(1), 0.0, -k(1), k(1) + k(2), -k(2), 0.0, -k(2), k(2);
+    Eigen::GeneralizedSelfAdjointEigenSolver<Eigen::Matrix3d> es(K, M);
+    w = es.eigenvalues().cwiseSqrt();
+    Phi = es.eigenvectors();
+    for (int j = 0; j < 3; ++j) Phi.col(j) /= std::sqrt(Phi.col(j).dot(M * Phi.col(j)));
+    L = Phi.transpose() * M * Eigen::Vector3d::Ones();
+    const Eigen::Vector3d c = (2.0 * zeta.array() * w.array()).matrix();
+    C = M * Phi * c.asDiagonal() * Phi.transpose() * M;
+  }
+  static std::string row(const Eigen::RowVectorXd& r) {
+    std::string s = "[";
+    for (Eigen::Index j = 0; j < r.size(); ++j) s += (j ? ", " : "") + num(r(j));
+    return s + "]";
+  }
+  static std::string rows(const Eigen::MatrixXd& a) {
+    std::string s = "[";
+    for (Eigen::Index i = 0; i < a.rows(); ++i) s += (i ? ", " : "") + row(a.row(i));
+    return s + "]";
+  }
+  // [q1 q2 q3 x_b]: forces from the relative motion q - x_b.
+  static Eigen::Matrix4d full(const Eigen::Matrix3d& a) {
+    Eigen::Matrix4d f;
+    const Eigen::Vector3d a1 = a * Eigen::Vector3d::Ones();
+    f << a, -a1, -a1.transpose(), a1.sum();
+    return f;
+  }
+  std::vector<std::string> as_matrices() const {
+    return {"specimen.model=matrices", "specimen.dofs=[\"floor1\", \"floor2\", \"floor3\"]",
+            "specimen.attachments=[\"table1\"]", "specimen.mass_matrix_kg=" + rows(M),
+            "specimen.stiffness_matrix_n_per_m=" + rows(full(K)), "specimen.damping_matrix_n_s_per_m=" + rows(full(C))};
+  }
+  std::vector<std::string> as_modes(int modes) const {
+    Eigen::Vector3d f = w / (2.0 * kPi);
+    Eigen::VectorXd meff = L.cwiseProduct(L).head(modes);
+    Eigen::MatrixXd r(3, modes);
+    for (int j = 0; j < modes; ++j) r.col(j) = Phi.col(j) * L(j);
+    return {"specimen.model=modal", "specimen.total_mass_kg=" + num(m.sum()),
+            "specimen.modal_frequencies_hz=" + row(f.head(modes).transpose()),
+            "specimen.modal_damping_ratios=" + row(zeta.head(modes).transpose()),
+            "specimen.modal_masses_kg=" + row(meff.transpose()), "specimen.outputs=[\"floor1\", \"floor2\", \"floor3\"]",
+            "specimen.modal_residues=" + rows(r), "specimen.attached_to=[\"table1\"]"};
+  }
+};
+
+TEST(ModalSpecimen, AllModesOnTheHydraulicTableAreTheStructureItselfAndTheFloorsMoveAsItsDofs) {
+  const ShearBuilding b;
+  auto base = std::vector<std::string>{"array.tables=1"};
+  auto mats = base, modes = base;
+  for (const auto& s : b.as_matrices()) mats.push_back(s);
+  for (const auto& s : b.as_modes(3)) modes.push_back(s);
+  const ModelParams pm = config_with(mats).model(), pq = config_with(modes).model();
+  const StateSpace sm = plant_state_space(pm), sq = plant_state_space(pq);
+  const ClosedLoop lm = build_closed_loop(pm), lq = build_closed_loop(pq);
+  for (double f : {0.5, 3.0, 7.7, 12.0, 25.0, 80.0}) {
+    SCOPED_TRACE(f);
+    EXPECT_LT(rel_err(lq.acceleration_frf(f)(0, 0), lm.acceleration_frf(f)(0, 0)), 1e-8);
+    // a floor's displacement per valve drive: the DOF of the matrices, the point of the modes
+    const Eigen::MatrixXcd hm = frequency_response(sm, f), hq = frequency_response(sq, f);
+    for (int j = 0; j < 3; ++j) {
+      const std::string floor = "floor" + std::to_string(j + 1);
+      EXPECT_LT(rel_err(hq(sq.output_index("specimen." + floor + ".displacement"), 0),
+                        hm(sm.output_index("specimen." + floor + ".displacement"), 0)),
+                1e-8);
+    }
+  }
+  EXPECT_EQ(config_with(modes).model().specimen.boundary_mass_kg.size(), 1U);
+  EXPECT_NEAR(pq.specimen.boundary_mass_kg[0], 0.0, 1e-9 * b.m.sum()) << "all modes carry the whole mass";
+}
+
+TEST(ModalSpecimen, TwoModesOfThreeLeaveTheRestAsARigidMassAndTheFloorsFollowTheModalFit) {
+  const ShearBuilding b;
+  auto sets = kTransfer;
+  sets.push_back("array.tables=1");
+  for (const auto& s : b.as_modes(2)) sets.push_back(s);
+  const ModelParams p = config_with(sets).model();
+  EXPECT_NEAR(p.specimen.boundary_mass_kg[0], b.L(2) * b.L(2), 1e-6);
+  const StateSpace s = plant_state_space(p);
+  const Eigen::Index a_table = s.output_index("table1.acceleration");
+  for (double f : {1.0, 7.0, 15.0, 30.0}) {
+    const cd jwf = jw(f);
+    const Eigen::MatrixXcd h = frequency_response(s, f);
+    for (int j = 0; j < 3; ++j) {
+      // identify's modal model: a_j / a_b = 1 - sum_m r_jm s^2 / (s^2 + 2 zeta w s + w^2)
+      cd want = 1.0;
+      for (int m = 0; m < 2; ++m)
+        want -= b.Phi(j, m) * b.L(m) * jwf * jwf /
+                (jwf * jwf + 2.0 * b.zeta(m) * b.w(m) * jwf + b.w(m) * b.w(m));
+      const cd got = h(s.output_index("specimen.floor" + std::to_string(j + 1) + ".acceleration"), 0) / h(a_table, 0);
+      EXPECT_LT(rel_err(got, want), 1e-9);
+    }
+  }
+  // The time view logs the floors.
+  SimulationOptions o;
+  Simulator sim(p, o);
+  const Reference refs[1] = {testing::sine_reference(5.0, o.sample_rate_hz, 4096)};
+  TimeHistory log;
+  ASSERT_EQ(sim.run(refs, &log).status, RunStatus::kOk);
+  EXPECT_GT(std::abs(log.channel("specimen.floor3.acceleration_m_s2").back()), 0.0);
+}
+
+TEST(ModalSpecimen, EffectiveMassesBeyondTheTotalAreRefused) {
+  try {
+    (void)config_with({"array.tables=1", "specimen.model=modal", "specimen.total_mass_kg=1000.0",
+                       "specimen.modal_frequencies_hz=[2.0, 6.0]", "specimen.modal_damping_ratios=[0.02, 0.02]",
+                       "specimen.modal_masses_kg=[800.0, 400.0]"})
+        .model();
+    ADD_FAILURE() << "accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("sum to 1200 kg, more than specimen.total_mass_kg = 1000"), std::string::npos)
+        << e.what();
   }
 }
 
