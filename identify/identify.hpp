@@ -114,6 +114,7 @@ struct OutputComparison {
 struct FitResult {
   std::string kind, domain, hold;
   std::string input;
+  std::string input_unit;  // the input channel's SI unit ("m", "m/s^2", ...)
   double fs_hz = 0.0;
   std::size_t samples = 0;
   double band_lo_hz = 0.0, band_hi_hz = 0.0;
@@ -125,6 +126,9 @@ struct FitResult {
   std::optional<TableParams> table;  // hydraulic: the config's table with the fitted values in
   std::vector<OutputComparison> outputs;
   std::vector<std::string> warnings;  // a fit that did not converge, a parameter not identifiable, ...
+  /// specimen_modal: the configured specimen's total mass [kg] (the modal specimen of
+  /// fit.toml takes its effective masses as fractions of it); 0 if none is configured.
+  double specimen_total_mass_kg = 0.0;
 };
 
 [[nodiscard]] FitResult fit_hydraulic(const LabRecord& record, const HydraulicSpec& spec);

@@ -22,10 +22,15 @@
 //   hydraulic       [table], [valve] and [sensor] keys of the fitted parameters (every table
 //                   of the array takes them); beta = (beta/V) V with the configured V; a
 //                   parameter the data could not pin down is written as a comment, with why.
-//   specimen_modal  [specimen] natural_frequency_hz and damping_ratio of the lowest mode,
-//                   for the lumped specimen (its mass stays as configured: accelerations
-//                   alone do not give it); the other modes as comments.
-//   transfer        comments only: no configuration key holds a transfer function. A kind's own options are the
+//   specimen_modal  [specimen] model = "modal" with every identifiable mode: frequencies,
+//                   damping ratios, residues at the measured points, and effective masses as
+//                   fractions of the configured specimen's mass (exact when the points carry
+//                   the whole mass in equal parts; the file says so).
+//   transfer        [table] model = "transfer" with the fitted gain, poles and delay, when the
+//                   input and output are the same quantity (displacement or acceleration)
+//                   and there are at least two poles; else comments that say why (and a
+//                   warning).
+//   A kind's own options are the
 // sub-table [identify.KIND], handed to fit() as ctx.own (read them with read_params and the
 // kind's table); the built-ins' options are flat keys of [identify] (options.hpp).
 

@@ -85,6 +85,7 @@ FitResult fit_transfer(const LabRecord& rec, const TransferSpec& spec) {
     throw LabDataError("identify.max_delay_s must be in (0, 1] s");
   FitResult result = begin_result("transfer", rec, c);
   const Signals sig = select_signals(rec, c, {}, {}, "the transfer fit");
+  result.input_unit = si_unit(sig.input->quantity);
   const MeasuredFrf frf = measured_frf(rec, c);
   TransferModel model;
   model.poles = spec.poles;

@@ -120,6 +120,28 @@ TEST_F(IdentifyCli, TransferFromAnMtsTextExport) {
   EXPECT_NEAR(j["poles"][0]["frequency_hz"].get<double>(), 20.0, 0.2);
   EXPECT_NEAR(j["delay_s"].get<double>(), 5.0 / 1024.0, 1e-4);
   EXPECT_GT(j["bandwidth_hz"].get<double>(), 20.0);
+  // Acceleration to acceleration: the table's tracking, so fit.toml is a transfer table that
+  // freq runs, with the fitted delay.
+  const std::string toml = slurp(out / "fit.toml");
+  EXPECT_NE(toml.find("[table]\nmodel = \"transfer\"\ndelay_s = "), std::string::npos) << toml;
+  Config fitted;
+  fitted.merge_model_file(out / "fit.toml");
+  const ModelParams m = fitted.model();
+  ASSERT_TRUE(m.lti.has_value());
+  EXPECT_NEAR(m.lti->delay_s[0], 5.0 / 1024.0, 1e-4);
+  const RunResult f = run({"freq", "--no-plots", "--config", (out / "fit.toml").string(), "--set", "freq.points=5",
+                           "--out", (dir_ / "freq").string()});
+  EXPECT_EQ(f.rc, 0) << f.err;
+  // From the command to a force: no table model, said in one line.
+  std::string force_cfg = slurp(dir_ / "t.toml");
+  force_cfg.replace(force_cfg.rfind("role = \"acceleration\""), 21, "role = \"force\"\nunit = \"N\"");
+  std::ofstream(dir_ / "t2.toml") << force_cfg;
+  const RunResult r2 = run({"identify", "--no-plots", "--config", (dir_ / "t2.toml").string(), "--out",
+                            (dir_ / "tf2").string()});
+  ASSERT_EQ(r2.rc, 0) << r2.err;
+  EXPECT_NE(slurp(dir_ / "tf2" / "fit.toml").find("# This transfer cannot be a table's model: its input"),
+            std::string::npos);
+  EXPECT_NE((r2.out + r2.err).find("fit.toml holds no table model"), std::string::npos) << r2.out << r2.err;
 }
 
 TEST_F(IdentifyCli, SpecimenModesFromAMatFile) {
@@ -156,9 +178,22 @@ TEST_F(IdentifyCli, SpecimenModesFromAMatFile) {
     EXPECT_NEAR(j["modes"][m]["frequency_hz"].get<double>() / truth.frequency_hz[m], 1.0, 0.01) << m;
     EXPECT_NEAR(j["modes"][m]["damping_ratio"].get<double>() / truth.damping_ratio[m], 1.0, 0.10) << m;
   }
-  // The lowest mode becomes the lumped specimen's, which simulate and freq take.
+  // Every mode becomes the modal specimen's, which simulate and freq take: its floors are the
+  // fit's outputs, the mass fractions of all modes sum to one (sum_m r_jm = 1 at every point).
   const std::string toml = slurp(out / "fit.toml");
-  EXPECT_NE(toml.find("[specimen]\nnatural_frequency_hz = "), std::string::npos) << toml;
+  EXPECT_NE(toml.find("[specimen]\nmodel = \"modal\""), std::string::npos) << toml;
+  Config fitted;
+  fitted.merge_model_file(out / "fit.toml");
+  fitted.set("array.tables=1");
+  const ModalSpecimen ms = fitted.modal_specimen(1);
+  ASSERT_EQ(ms.frequency_hz.size(), 3u);
+  double fractions = 0.0;
+  for (std::size_t m = 0; m < 3; ++m) {
+    EXPECT_NEAR(ms.frequency_hz[m] / truth.frequency_hz[m], 1.0, 0.01) << m;
+    fractions += ms.effective_mass_kg[m] / ms.total_mass_kg;
+  }
+  EXPECT_NEAR(fractions, 1.0, 0.02);
+  EXPECT_EQ(ms.outputs, (std::vector<std::string>{"floor1", "floor2", "floor3"}));
   const RunResult f = run({"freq", "--no-plots", "--config", (out / "fit.toml").string(), "--set", "freq.points=5",
                            "--out", (dir_ / "freq").string()});
   EXPECT_EQ(f.rc, 0) << f.err;
