@@ -237,6 +237,7 @@ set(shakearray_public_experiments_runs
   experiments/runs/config_run.hpp
   experiments/runs/conformance.hpp
   experiments/runs/identify_run.hpp
+  experiments/runs/validate_run.hpp
   experiments/runs/iterate_report.hpp
   experiments/runs/iterate_run.hpp
   experiments/runs/plant_change_runs.hpp

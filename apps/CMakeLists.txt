@@ -7,5 +7,6 @@ add_executable(shakearray
   shakearray/iterate_command.cpp
   shakearray/tune_command.cpp
   shakearray/paper_command.cpp
-  shakearray/simulate_command.cpp)
+  shakearray/simulate_command.cpp
+  shakearray/validate_command.cpp)
 target_link_libraries(shakearray PRIVATE shakearray_experiments shakearray_warnings)

@@ -10,7 +10,7 @@ const ParamTable<SimulationOptions>& SimulationOptions::table() {
   using O = SimulationOptions;
   const Range positive = Range::above(0.0), non_negative = Range::at_least(0.0);
   static const ParamTable<O> t{
-      number("sample_rate_hz", &O::sample_rate_hz, "Hz", Range::closed(1024.0, 8192.0), "the controller's rate fs"),
+      number("sample_rate_hz", &O::sample_rate_hz, "Hz", Range::closed(100.0, 65536.0), "the controller's rate fs"),
       integer("delay_samples", &O::delay_samples, 0, 64, "computational delay of whole samples"),
       flag("valve_flow_nonlinearity", &O::valve_flow_nonlinearity, "the valve's sqrt(P_s - sign(x_v) p_L) law"),
       number("supply_pressure_pa", &O::supply_pressure_pa, "Pa", positive, "P_s, for the nonlinearity"),

@@ -149,7 +149,7 @@ void ModalSpecimen::validate(int n_tables) const {
                                   " kg: a mode's effective mass must be > 0");
     sum += effective_mass_kg[m];
   }
-  if (sum > total_mass_kg * (1.0 + 1e-12))
+  if (sum > total_mass_kg * (1.0 + 1e-9))  // fractions written to 10 digits sum to 1 within that
     throw std::invalid_argument("specimen.modal_masses_kg sum to " + check::format_value(sum) +
                                 " kg, more than specimen.total_mass_kg = " + check::format_value(total_mass_kg) +
                                 " kg: the modes' effective masses cannot exceed the total");

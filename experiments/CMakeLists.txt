@@ -23,6 +23,7 @@ add_library(shakearray_experiments STATIC
   runs/config_run.cpp
   runs/conformance.cpp
   runs/identify_run.cpp
+  runs/validate_run.cpp
   runs/iterate_report.cpp
   runs/iterate_run.cpp
   runs/plant_change_runs.cpp

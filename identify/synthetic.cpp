@@ -3,8 +3,10 @@
 #include <cmath>
 #include <numeric>
 #include <random>
+#include <unsupported/Eigen/FFT>
 
 #include "shakearray/core/plant.hpp"
+#include "shakearray/core/simulator.hpp"
 #include "shakearray/core/signal.hpp"
 #include "shakearray/core/state_space.hpp"
 
@@ -199,6 +201,97 @@ LabRecord synthetic_transfer_record(const SyntheticTransfer& s) {
   r.samples = n;
   r.channels.push_back({"command", "command", Role::kReference, "m/s^2", u});
   r.channels.push_back({"response", "response", Role::kAcceleration, "m/s^2", y});
+  return r;
+}
+
+std::vector<std::string> SyntheticLab::truth_sets() {
+  return {"array.tables=1",
+          "table.model=transfer",
+          "table.delay_s=0.0065",
+          "table.transfer.gain=1.0",
+          "table.transfer.pole_pairs=[[14.0, 0.6]]",
+          "table.transfer.real_poles_hz=[45.0]",
+          "specimen.model=modal",
+          "specimen.attached_to=[\"table1\"]",
+          "specimen.total_mass_kg=3000.0",
+          "specimen.modal_frequencies_hz=[3.1, 9.4]",
+          "specimen.modal_damping_ratios=[0.03, 0.02]",
+          "specimen.modal_mass_fractions=[0.9, 0.1]",
+          "specimen.outputs=[\"floor1\", \"floor2\"]",
+          "specimen.modal_residues=[[0.55, 0.45], [1.25, -0.25]]"};
+}
+
+LabRecord synthetic_lab_record(const SyntheticLab& s) {
+  Config truth;
+  for (const std::string& a : SyntheticLab::truth_sets()) truth.set(a);
+  truth.set_value("simulate.sample_rate_hz", s.fs_hz);
+  const auto n = static_cast<std::size_t>(std::llround(s.duration_s * s.fs_hz));
+  // A displacement whose spectrum is flat to 8 Hz and falls as 1/f^2 above it (so its
+  // acceleration rises as f^2 to 8 Hz and is flat above): band-limited noise divided by
+  // w^2 + w_c^2 in the frequency domain, both the table's band and the specimen's excited.
+  const std::vector<double> acc = band_limited_noise(n, s.fs_hz, s.band_lo_hz, s.band_hi_hz, s.seed);
+  Eigen::FFT<double> fft;
+  std::vector<std::complex<double>> A;
+  fft.fwd(A, acc);
+  for (std::size_t k = 0; k < A.size(); ++k) {
+    const std::size_t m = std::min(k, A.size() - k);
+    const double f = static_cast<double>(m) * s.fs_hz / static_cast<double>(n);
+    const double w = 2.0 * M_PI * f, wc = 2.0 * M_PI * 8.0;
+    A[k] = f > 0.0 ? A[k] / (w * w + wc * wc) : 0.0;
+  }
+  std::vector<double> d;
+  fft.inv(d, A);
+  d.resize(n);
+  const double rms = std::sqrt(std::inner_product(d.begin(), d.end(), d.begin(), 0.0) / static_cast<double>(n));
+  for (double& v : d) v *= s.reference_rms_m / rms;
+  // The table starts and ends at rest: 1 s cosine ramps.
+  const auto ramp = static_cast<std::size_t>(s.fs_hz);
+  for (std::size_t k = 0; k < ramp && 2 * k < n; ++k) {
+    const double w = 0.5 * (1.0 - std::cos(M_PI * static_cast<double>(k) / static_cast<double>(ramp)));
+    d[k] *= w;
+    d[n - 1 - k] *= w;
+  }
+  Reference ref;
+  ref.fs_hz = s.fs_hz;
+  ref.displacement_m = d;
+  ref.velocity_m_s.assign(n, 0.0);
+  ref.acceleration_m_s2.assign(n, 0.0);
+  const double T = 1.0 / s.fs_hz;
+  for (std::size_t k = 1; k + 1 < n; ++k) {
+    ref.velocity_m_s[k] = (d[k + 1] - d[k - 1]) / (2.0 * T);
+    ref.acceleration_m_s2[k] = (d[k + 1] - 2.0 * d[k] + d[k - 1]) / (T * T);
+  }
+  SimulationOptions o = truth.simulation_options();
+  Simulator sim(truth.model(), o);
+  TimeHistory log;
+  const Reference refs[1] = {ref};
+  if (sim.run(refs, &log).status != RunStatus::kOk) throw std::logic_error("synthetic_lab_record: the truth's run failed");
+  std::mt19937_64 rng(s.seed + 1);
+  std::normal_distribution<double> g(0.0, 1.0);
+  const double noise = std::pow(10.0, -s.snr_db / 20.0);
+  LabRecord r;
+  r.file = "synthetic lab";
+  r.format = "synthetic";
+  r.fs_hz = s.fs_hz;
+  r.samples = n;
+  auto add = [&](const std::string& name, Role role, Quantity q, std::vector<double> v, bool noisy) {
+    const double vr = std::sqrt(std::inner_product(v.begin(), v.end(), v.begin(), 0.0) / static_cast<double>(v.size()));
+    if (noisy)
+      for (double& e : v) e += noise * vr * g(rng);
+    LabChannel ch;
+    ch.name = name;
+    ch.column = name;
+    ch.role = role;
+    ch.quantity = q;
+    ch.unit = si_unit(q);
+    ch.si = std::move(v);
+    r.channels.push_back(std::move(ch));
+  };
+  add("xref", Role::kReference, Quantity::kLength, d, false);  // a digital command: exact
+  add("x", Role::kDisplacement, Quantity::kLength, log.channel("table1.displacement_m"), true);
+  add("a", Role::kAcceleration, Quantity::kAcceleration, log.channel("table1.acceleration_m_s2"), true);
+  add("floor1", Role::kAcceleration, Quantity::kAcceleration, log.channel("specimen.floor1.acceleration_m_s2"), true);
+  add("floor2", Role::kAcceleration, Quantity::kAcceleration, log.channel("specimen.floor2.acceleration_m_s2"), true);
   return r;
 }
 

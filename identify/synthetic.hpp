@@ -69,4 +69,20 @@ struct SyntheticTransfer {
 };
 [[nodiscard]] LabRecord synthetic_transfer_record(const SyntheticTransfer& s);
 
+/// A lab whose table runs under its own controller, with a two-mode specimen on it: the
+/// truth is a configuration (truth_sets, on the built-in default) of a transfer table (a
+/// 14 Hz pair, a 45 Hz real pole, a 6.5 ms delay) and a modal specimen (3.1 Hz and 9.4 Hz,
+/// its two floors), run by the library's own time view at fs from band-limited noise in
+/// displacement, flat to 8 Hz and falling as 1/f^2 above. Channels, each with seeded noise at snr_db: xref (role
+/// reference, m), x (displacement, m), a (acceleration), floor1, floor2 (acceleration).
+struct SyntheticLab {
+  double fs_hz = 1024.0, duration_s = 60.0;
+  double band_lo_hz = 0.3, band_hi_hz = 45.0;
+  double reference_rms_m = 0.002;
+  double snr_db = 40.0;
+  std::uint64_t seed = 21;
+  [[nodiscard]] static std::vector<std::string> truth_sets();
+};
+[[nodiscard]] LabRecord synthetic_lab_record(const SyntheticLab& s);
+
 }  // namespace shakearray::identify

@@ -16,6 +16,7 @@ set(test_sources
   test_cli.cpp
   test_time_view.cpp
   test_table_models.cpp
+  test_lab_plant.cpp
   test_zoh_step.cpp
   test_output_sinks.cpp
   test_records.cpp

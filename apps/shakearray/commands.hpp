@@ -64,5 +64,6 @@ int run_identify(const CommandLine& cl);
 int run_iterate(const CommandLine& cl);
 int run_tune(const CommandLine& cl);
 int run_bench(const CommandLine& cl);
+int run_validate(const CommandLine& cl);
 
 }  // namespace shakearray::app

@@ -33,6 +33,9 @@ constexpr const char* kUsage =
     "  bench     a benchmark suite (--suite FILE|default|faults): DIR/results.csv, summary.md,\n"
     "            heatmaps, box plots (default DIR: bench_out); parallel (--jobs), resumable (run\n"
     "            again), shardable (--shard k/n); `bench merge DIR... --out DIR` joins shards\n"
+    "  validate  replay held-out lab records through the configuration ([validate]): DIR/validate.json,\n"
+    "            report.md, overlay and error-spectrum PNGs (default DIR: validate_out); exit 3 if a\n"
+    "            channel fits below validate.min_fit_percent\n"
     "  compensators  list every registered compensator with its parameters, units, defaults\n"
     "\n"
     "options:\n"
@@ -146,6 +149,10 @@ int main(int argc, char** argv) {
       if (cl.out.empty()) cl.out = "tune_out";
       return shakearray::app::run_tune(cl);
     }
+    if (cl.subcommand == "validate") {
+      if (cl.out.empty()) cl.out = "validate_out";
+      return shakearray::app::run_validate(cl);
+    }
     if (cl.subcommand == "bench") {
       if (!cl.config_files.empty() || !cl.sets.empty())
         throw UsageError("bench takes its configuration from the suite file ([suite] config and set), not --config or --set");
@@ -159,7 +166,7 @@ int main(int argc, char** argv) {
       return shakearray::app::run_bench(cl);
     }
     throw UsageError("unknown subcommand '" + cl.subcommand +
-                     "' (known: bench, compensators, freq, identify, iterate, paper, simulate, tune)");
+                     "' (known: bench, compensators, freq, identify, iterate, paper, simulate, tune, validate)");
   } catch (const UsageError& e) {
     std::fprintf(stderr, "shakearray: error: %s (shakearray --help)\n", e.what());
     return 2;

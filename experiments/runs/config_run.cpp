@@ -1,5 +1,6 @@
 #include "shakearray/experiments/runs/config_run.hpp"
 
+#include "shakearray/experiments/runs/validate_run.hpp"
 #include "shakearray/iterate/drive_file.hpp"
 
 #include "shakearray/compensators/framework/fallback.hpp"
@@ -12,6 +13,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace shakearray {
 
@@ -162,7 +164,57 @@ void RetargetSink::write(const double* rows, std::size_t n_rows) {
   next_->write(buf_.data(), n_rows);
 }
 
+namespace {
+// The reference's velocity limit: the hydraulic table's at full valve opening; a black-box
+// table's is not known (its stroke still bounds the reference).
+double velocity_limit(const ModelParams& params) {
+  return params.lti ? std::numeric_limits<double>::infinity() : params.tables[0].max_velocity_m_s();
+}
+
+// simulate.record_format = "lab": the record's reference channel (simulate.record_column,
+// an [identify.channels.NAME]) at the record's own rate (validate_run.hpp), the loop at that
+// rate, the compensator built for it.
+SimulationRun run_lab_simulation(const Config& given, RunSink* sink) {
+  const RecordSpec spec = given.record_spec();
+  if (spec.column.empty())
+    throw ConfigError("simulate.record_format = \"lab\" needs simulate.record_column: the reference channel's name "
+                      "in [identify.channels]");
+  const identify::LabRecord rec = read_lab_record(given, spec.path, {spec.column});
+  Config config = given;
+  config.set_value("simulate.sample_rate_hz", rec.fs_hz);
+  const ModelParams params = config.model();
+  const SimulationOptions options = config.simulation_options();
+  const Config::OutputOptions output = config.simulation_output();
+  if (!config.drive_file().empty()) throw ConfigError("simulate.drive takes a ground-motion record, not a lab record");
+  SimulationRun run;
+  run.reference = lab_reference(rec, spec.column);
+  run.reference_summary = summarize(run.reference);
+  run.record.dt_s = 1.0 / rec.fs_hz;
+  run.record.acceleration_m_s2 = run.reference.acceleration_m_s2;
+  run.record.source = rec.file + " (channel " + spec.column + ")";
+  run.record.format = "lab";
+  if (sink)
+    check_stream_budget(run.reference.size(), params.n_tables(), options.sample_rate_hz, output.log_decimation);
+  else
+    check_run_budget(run.reference.size(), params.n_tables(), options.sample_rate_hz, true);
+  const TableParams& t = params.tables[0];
+  check_table_limits(run.reference_summary, t.stroke_m, velocity_limit(params));
+  const std::unique_ptr<Simulator> sim =
+      stable_simulator(params, options, make_compensator(config, params, options.sample_rate_hz));
+  MetricsAccumulator metrics(output.band_lo_hz, output.band_hi_hz);
+  TimeHistorySink keep(&run.log);
+  TeeSink all({&metrics, sink ? sink : static_cast<RunSink*>(&keep)});
+  run.report = sim->run(std::span<const Reference>(&run.reference, 1), all);
+  run.metrics = metrics.metrics();
+  if (const Compensator* c = sim->compensator()) run.estimates = c->estimates();
+  return run;
+}
+
+bool lab_record(const Config& config) { return config.record_spec().format == "lab"; }
+}  // namespace
+
 SimulationRun run_simulation(const Config& config, RunSink* sink) {
+  if (lab_record(config)) return run_lab_simulation(config, sink);
   return run_simulation(config, make_compensator(config, config.model(), config.simulation_options().sample_rate_hz),
                         sink);
 }
@@ -250,7 +302,7 @@ SimulationRun run_simulation(const Config& config, std::unique_ptr<Compensator> 
                                   " (the drive of another record or processing?)");
     for (std::size_t i = 0; i < drive.size(); ++i) {
       try {
-        check_table_limits(drive[i], t.stroke_m, t.max_velocity_m_s());
+        check_table_limits(drive[i], t.stroke_m, velocity_limit(params));
       } catch (const LimitError& e) {
         throw LimitError("simulate.drive: table " + std::to_string(i + 1) + "'s drive: " + e.what());
       }
@@ -261,20 +313,20 @@ SimulationRun run_simulation(const Config& config, std::unique_ptr<Compensator> 
     run.report = sim.run(drive, retarget);
   } else if (shared) {
     run.reference_summary = shared->summary;
-    check_table_limits(run.reference_summary, t.stroke_m, t.max_velocity_m_s());
+    check_table_limits(run.reference_summary, t.stroke_m, velocity_limit(params));
     TeeSink all({&metrics, sink});
     run.report = sim.run(std::span<const Reference>(&shared->reference, 1), all);
   } else if (sink) {
     ReferenceStream stream(run.record, processing, options.sample_rate_hz);
     run.reference_summary = stream.summary();
-    check_table_limits(run.reference_summary, t.stroke_m, t.max_velocity_m_s());
+    check_table_limits(run.reference_summary, t.stroke_m, velocity_limit(params));
     TeeSink all({&metrics, sink});
     ReferenceSource* source = &stream;
     run.report = sim.run(std::span<ReferenceSource* const>(&source, 1), all);
   } else {
     run.reference = prepare_reference(run.record, processing, options.sample_rate_hz);
     run.reference_summary = summarize(run.reference);
-    check_table_limits(run.reference_summary, t.stroke_m, t.max_velocity_m_s());
+    check_table_limits(run.reference_summary, t.stroke_m, velocity_limit(params));
     TimeHistorySink keep(&run.log);
     TeeSink all({&metrics, &keep});
     run.report = sim.run(std::span<const Reference>(&run.reference, 1), all);
