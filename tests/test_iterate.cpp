@@ -51,11 +51,13 @@ TEST(CorrectionPath, TheStateSpaceIsTheTimeViewsResponse) {
   const std::vector<std::string> transfer{"table.model=transfer", "table.transfer.pole_pairs=[[20.0, 0.6]]",
                                           "table.delay_s=0.0043", "table.compliance.num=[1.0]",
                                           "table.compliance.den=[6000.0, 2.0e5, 4.0e7]"};
-  for (int delay : {0, 2, 10, 12}) {
+  const std::vector<std::string> undelayed{"table.model=transfer", "table.transfer.pole_pairs=[[20.0, 0.6]]",
+                                           "table.transfer.real_poles_hz=[40.0]"};
+  for (int delay : {0, 2, 10, 12, 20}) {
     SimulationOptions o;
     o.sample_rate_hz = 1024.0;
     o.delay_samples = delay % 10;
-    const ModelParams m = delay >= 10 ? model_with(transfer) : model_with();
+    const ModelParams m = delay >= 20 ? model_with(undelayed) : delay >= 10 ? model_with(transfer) : model_with();
     const std::size_t n = 2048;
     std::vector<double> u(n, 0.0);
     for (std::size_t k = 0; k < n; ++k) u[k] = 0.01 * std::sin(0.05 * static_cast<double>(k)) * (k < 1500);

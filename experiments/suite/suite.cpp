@@ -6,6 +6,8 @@
 
 #include <toml++/toml.h>
 #include <algorithm>
+#include <tuple>
+#include <random>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -93,6 +95,68 @@ std::vector<SuiteAxisValue> number_axis(const toml::array& a, const std::string&
 // An axis of labelled entries: { label = "...", set = [...] } (specimens, records) or, for
 // compensators, { label = "...", name = "...", PARAM = value ... }.
 enum class EntryKind { kSet, kCompensator, kFault };
+// axes.plants = { draws = N, seed = S, normal = [[key, mean, sigma], ...] } (suite.hpp).
+std::vector<SuiteAxisValue> draw_axis(const toml::table& t, const std::string& source) {
+  const std::string where = "axes.plants";
+  long draws = 0;
+  std::uint64_t seed = 0;
+  std::vector<std::tuple<std::string, double, double>> normal;
+  for (const auto& [k, node] : t) {
+    const std::string key(k.str());
+    if (key == "draws") {
+      if (!node.is_integer() || node.as_integer()->get() < 1 || node.as_integer()->get() > 100000)
+        refuse(source, where + ".draws must be a whole number from 1 to 100000");
+      draws = static_cast<long>(node.as_integer()->get());
+    } else if (key == "seed") {
+      if (!node.is_integer() || node.as_integer()->get() < 0) refuse(source, where + ".seed must be a whole number >= 0");
+      seed = static_cast<std::uint64_t>(node.as_integer()->get());
+    } else if (key == "normal") {
+      const auto* a = node.as_array();
+      if (!a || a->empty()) refuse(source, where + ".normal must list [key, mean, sigma] triples");
+      for (std::size_t i = 0; i < a->size(); ++i) {
+        const auto* e = (*a)[i].as_array();
+        const std::string w = where + ".normal[" + std::to_string(i) + "]";
+        if (!e || e->size() != 3 || !(*e)[0].is_string() || !(*e)[1].is_number() || !(*e)[2].is_number())
+          refuse(source, w + " must be [\"key\", mean, sigma]");
+        const double mean = (*e)[1].value<double>().value_or(0.0), sigma = (*e)[2].value<double>().value_or(0.0);
+        if (!(mean > 0.0) || !std::isfinite(mean) || !(sigma >= 0.0) || !std::isfinite(sigma))
+          refuse(source, w + ": the mean must be > 0 and sigma >= 0 (the draws are of positive quantities)");
+        normal.emplace_back((*e)[0].as_string()->get(), mean, sigma);
+      }
+    } else {
+      refuse(source, "unknown key " + where + "." + key + did_you_mean(key, {"draws", "seed", "normal"}));
+    }
+  }
+  if (draws == 0 || normal.empty()) refuse(source, where + " needs draws and normal (and seed)");
+  std::vector<SuiteAxisValue> out;
+  SuiteAxisValue nominal{"nominal", {}};
+  char buf[64];
+  for (const auto& [key, mean, sigma] : normal) {
+    std::snprintf(buf, sizeof buf, "%.17g", mean);
+    nominal.assignments.push_back(key + "=" + buf);
+  }
+  out.push_back(nominal);
+  std::mt19937_64 rng(seed);
+  const auto uniform = [&rng] { return (static_cast<double>(rng() >> 11) + 0.5) * 0x1.0p-53; };  // (0, 1)
+  const auto standard_normal = [&] {
+    return std::sqrt(-2.0 * std::log(uniform())) * std::cos(2.0 * 3.14159265358979323846 * uniform());
+  };
+  const int width = static_cast<int>(std::to_string(draws).size());
+  for (long d = 1; d <= draws; ++d) {
+    std::snprintf(buf, sizeof buf, "draw%0*ld", std::max(2, width), d);
+    SuiteAxisValue v{buf, {}};
+    for (const auto& [key, mean, sigma] : normal) {
+      double x = 0.0;
+      do x = mean + sigma * standard_normal();
+      while (!(x > 0.0));
+      std::snprintf(buf, sizeof buf, "%.17g", x);
+      v.assignments.push_back(key + "=" + buf);
+    }
+    out.push_back(std::move(v));
+  }
+  return out;
+}
+
 std::vector<SuiteAxisValue> entry_axis(const toml::array& a, const std::string& source, const std::string& axis,
                                        EntryKind kind) {
   const bool compensators = kind == EntryKind::kCompensator;
@@ -202,9 +266,13 @@ SuiteSpec SuiteSpec::parse(std::string_view text, const std::string& source, con
       const std::string key(k.str());
       const auto it = std::find(axis_names.begin(), axis_names.end(), key);
       if (it == axis_names.end()) refuse(source, "unknown axis axes." + key + axis_hint(key, axis_names));
+      auto& values = s.axes[static_cast<std::size_t>(it - axis_names.begin())];
+      if (key == "plants" && node.is_table()) {
+        values = draw_axis(*node.as_table(), source);
+        continue;
+      }
       const auto* a = node.as_array();
       if (!a || a->empty()) refuse(source, "axes." + key + " must be a non-empty list");
-      auto& values = s.axes[static_cast<std::size_t>(it - axis_names.begin())];
       if (key == "compensators")
         values = entry_axis(*a, source, key, EntryKind::kCompensator);
       else if (key == "faults")
@@ -414,7 +482,8 @@ std::string suite_fingerprint(const std::vector<SuiteRun>& runs, std::string_vie
 std::string suite_csv_header() {
   std::string h = "run,study";
   const char* columns[] = {"compensator", "alpha_pct", "gamma_pct", "sensor_bandwidth_hz", "delay_samples",
-                           "specimen",    "record",    "seed",      "fault",               "fault_onset_s"};
+                           "specimen",    "record",    "seed",      "fault",               "fault_onset_s",
+                           "plant"};
   static_assert(std::size(columns) == kSuiteAxisCount);
   for (const char* c : columns) h += std::string(",") + c;
   h += ",status,j1_delay_ms,j2_nrms_pct,j3_peak_pct,fas_pct,disp_nrms_pct,sync_pct,peak_drive,"

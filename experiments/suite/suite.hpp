@@ -20,6 +20,15 @@
 //   faults = [{ label = "none" },       # a sensor fault, [fault.suite] (core/safety.hpp): its fields
 //             { label = "acc_stuck", sensor = "acceleration", type = "stuck", value = 0.0 }]
 //   fault_onset_s = [5.0, 20.0]         # fault.suite.onset_s (a run without a fault ignores it)
+//   plants = [{ label = "nominal", set = [] }, { label = "soft", set = ["table.plant.a3_per_s=2.0"] }]
+//   # or a plant's parametric uncertainty as seeded draws: the nominal, then `draws` values
+//   # labelled draw01, draw02, ..., each key drawn from a normal distribution (mean, sigma):
+//   plants = { draws = 20, seed = 123, normal = [["table.plant.a3_per_s", 3.3, 1.3],
+//                                                ["table.plant.beta1_per_s", 425.0, 3.3]] }
+//   # The draws are of positive quantities: one at or below zero is drawn again (a normal
+//   # truncated at zero). The generator is std::mt19937_64 seeded with `seed`, its draws
+//   # made normal by the Box-Muller transform (the same numbers on every platform), keys
+//   # drawn in the order listed, draw after draw.
 //   [[study]]
 //   name = "sensor_errors"
 //   vary = ["compensators", "alpha_pct", "gamma_pct"]
@@ -83,7 +92,7 @@ namespace shakearray {
 /// The axes of a suite, in results.csv's column order.
 inline constexpr const char* kSuiteAxes[] = {"compensators", "alpha_pct", "gamma_pct", "sensor_bandwidth_hz",
                                              "delay_samples", "specimens", "records",   "seeds",
-                                             "faults",        "fault_onset_s"};
+                                             "faults",        "fault_onset_s", "plants"};
 inline constexpr std::size_t kSuiteAxisCount = std::size(kSuiteAxes);
 inline constexpr std::size_t kFaultAxis = 8, kFaultOnsetAxis = 9;
 /// The name of a suite's fault in the configuration: [fault.suite].
