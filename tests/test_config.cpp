@@ -189,7 +189,7 @@ TEST(Config, MissingFileIsNamed) {
 
 TEST(Config, UnknownSpecimenModelListsTheKnownOnes) {
   const std::string msg = error_of({"specimen.model=beam"});
-  EXPECT_NE(msg.find("\"lumped\", \"matrices\", \"none\""), std::string::npos) << msg;
+  EXPECT_NE(msg.find("\"lumped\", \"matrices\", \"modal\", \"none\""), std::string::npos) << msg;
 }
 
 TEST(Config, IndefiniteStiffnessMatrixIsRefused) {
