@@ -20,6 +20,7 @@
 #include "shakearray/core/motion.hpp"
 #include "shakearray/core/resources.hpp"
 #include "shakearray/experiments/runs/identify_run.hpp"
+#include "shakearray/experiments/runs/validate_run.hpp"
 #include "shakearray/experiments/runs/iterate_report.hpp"
 #include "shakearray/experiments/runs/iterate_run.hpp"
 #include "shakearray/experiments/output/output.hpp"
@@ -62,6 +63,12 @@ py::object json_without_lock(F compute) {
 // A Python value as the TOML text Config::set takes.
 std::string toml_value(const py::handle& v) {
   if (py::isinstance<py::bool_>(v)) return v.cast<bool>() ? "true" : "false";
+  // a numpy array (its __index__ and __float__ take size 1 only) and any list: element by element
+  if (!py::isinstance<py::str>(v) && py::isinstance<py::sequence>(v)) {
+    std::string s = "[";
+    for (const py::handle h : v) s += (s.size() > 1 ? ", " : "") + toml_value(h);
+    return s + "]";
+  }
   // numpy's scalars too: integers by __index__, reals by __float__ (a Python float's repr is
   // its shortest exact form)
   if (PyIndex_Check(v.ptr())) return py::str(py::int_(py::reinterpret_borrow<py::object>(v))).cast<std::string>();
@@ -71,11 +78,6 @@ std::string toml_value(const py::handle& v) {
     const py::object text = py::isinstance<py::str>(v) ? py::reinterpret_borrow<py::object>(v)
                                                        : py::module_::import("os").attr("fspath")(v);
     return py::module_::import("json").attr("dumps")(text).cast<std::string>();  // a TOML basic string
-  }
-  if (py::isinstance<py::sequence>(v)) {
-    std::string s = "[";
-    for (const py::handle h : v) s += (s.size() > 1 ? ", " : "") + toml_value(h);
-    return s + "]";
   }
   throw std::invalid_argument("a configuration value must be a number, a string, a flag or a list of them, not " +
                               py::repr(v).cast<std::string>());
@@ -304,6 +306,22 @@ PYBIND11_MODULE(_core, m) {
             return c;
           },
           py::arg("path"), "overlays a model fragment (the fit.toml of `identify`)")
+      .def(
+          "set_state_space",
+          [](Config& c, const py::object& A, const py::object& B, const py::object& C, const py::object& D,
+             const std::string& command) -> Config& {
+            c.set("table.model=state_space");
+            c.set("table.state_space.A=" + toml_value(A));
+            c.set("table.state_space.B=" + toml_value(B));
+            c.set("table.state_space.C=" + toml_value(C));
+            if (!D.is_none()) c.set("table.state_space.D=" + toml_value(D));
+            c.set("table.state_space.command=" + toml_value(py::str(command)));
+            (void)c.model();  // checked now: sizes, stability, relative degree
+            return c;
+          },
+          py::arg("A"), py::arg("B"), py::arg("C"), py::arg("D") = py::none(), py::arg("command") = "displacement",
+          "the tables as a state space (numpy arrays or lists): one input per table (its command), C's rows each "
+          "table's displacement (core/lti_table.hpp); returns the configuration")
       .def(
           "to_dict", [](const Config& c) { return from_json(resolved_config_json(c)); },
           "every resolved parameter in SI units, as config.json holds them")
@@ -551,6 +569,17 @@ PYBIND11_MODULE(_core, m) {
       "identify",
       [](const Config& config) { return json_without_lock([&] { return fit_json(run_identify(config)); }); },
       py::arg("config"), "fits the model of [identify] to its lab record: the content of fit.json");
+
+  m.def(
+      "validate",
+      [](const Config& config, const py::object& records) {
+        Config c = config;
+        if (!records.is_none()) c.set("validate.records=" + toml_value(records));
+        return json_without_lock([&] { return validation_json(run_validation(c)); });
+      },
+      py::arg("config"), py::arg("records") = py::none(),
+      "replays held-out lab records ([validate], or these files) through the configuration: the content of "
+      "validate.json (NRMSE, fit percent, J1-J3 per record and channel)");
 
   m.def(
       "tune",

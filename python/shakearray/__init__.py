@@ -34,6 +34,7 @@ from ._core import (  # noqa: F401  (the API)
     simulate,
     state_space,
     tune,
+    validate,
 )
 from . import _core
 
@@ -65,4 +66,5 @@ __all__ = [
     "simulate",
     "state_space",
     "tune",
+    "validate",
 ]

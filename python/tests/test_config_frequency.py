@@ -134,3 +134,20 @@ def test_state_space_equals_the_cli_export_and_gives_the_frequency_response(cli,
         s = 2j * np.pi * fk
         G = C @ np.linalg.solve(s * np.eye(A.shape[0]) - A, B) + D
         assert np.max(np.abs(G[rows, :] - H[:, :, k])) <= 1e-9 * np.max(np.abs(H[:, :, k]))
+
+
+def test_a_state_space_from_numpy_is_the_table_and_validate_needs_records():
+    # x'' = -w^2 x - 2 zeta w x' + w^2 u, one table, bare: H = w^2 / (s^2 + 2 zeta w s + w^2).
+    w, z = 2 * np.pi * 20.0, 0.6
+    A = np.array([[0.0, 1.0], [-w * w, -2 * z * w]])
+    B = np.array([[0.0], [w * w]])
+    C = np.array([[1.0, 0.0]])
+    cfg = sa.Config.default().set("array.tables", 1).set("specimen.model", "none").set_state_space(A, B, C)
+    f, H = sa.frequency_response(cfg, [1.0, 20.0, 90.0])
+    s = 2j * np.pi * np.asarray(f)
+    assert np.allclose(H[0, 0, :], w * w / (s * s + 2 * z * w * s + w * w), rtol=1e-9, atol=0)
+    assert cfg.to_dict()["table_model"]["model"] == "state_space"
+    with pytest.raises(ValueError, match="the sizes disagree"):
+        sa.Config.default().set("array.tables", 1).set_state_space(A, np.zeros((3, 1)), C)
+    with pytest.raises(ValueError, match="validate.records lists no record"):
+        sa.validate(sa.Config.default())
