@@ -92,6 +92,30 @@ TEST_CASE("dual tables under TVC, El Centro 53.7 s at 4096 Hz", "[speed]") {
   BENCHMARK("nonlinear valve flow, one run") { return sim_run_samples(nl, s, log); };
 }
 
+// A black-box table model (core/lti_table.hpp) against the hydraulic one (target: a run on
+// a transfer table costs no more than one on the hydraulic table): the same two tables,
+// specimen and record, each table a 14 Hz pair and a 45 Hz real pole with a compliance
+// (two states) and a 4.3 ms delay (17.6 ticks: the fractional step every tick), and the
+// vRTHS transfer system (one table, seven states, no specimen).
+TEST_CASE("dual transfer tables, El Centro 53.7 s at 4096 Hz", "[speed]") {
+  const Setup& s = setup();
+  Config c;
+  for (const char* a : {"table.model=transfer", "table.transfer.pole_pairs=[[14.0, 0.6]]", "table.transfer.real_poles_hz=[45.0]",
+                        "table.delay_s=0.0043", "table.compliance.num=[1.0]", "table.compliance.den=[6000.0, 2.0e5, 4.0e7]"})
+    c.set(a);
+  Simulator hydraulic(s.params, SimulationOptions{});
+  Simulator transfer(c.model(), SimulationOptions{});
+  report("hydraulic tables under TVC", hydraulic);
+  report("transfer tables, compliance, 4.3 ms delay", transfer);
+  Config v;
+  v.merge_file(std::string(SHAKEARRAY_SOURCE_DIR) + "/configs/vrths_transfer_system.toml");
+  Simulator vrths(v.model(), SimulationOptions{});
+  report("vRTHS transfer system (1 table)", vrths);
+  TimeHistory log;
+  BENCHMARK("hydraulic tables, one run") { return sim_run_samples(hydraulic, s, log); };
+  BENCHMARK("transfer tables, one run") { return sim_run_samples(transfer, s, log); };
+}
+
 // Scale (target: N = 64 tables in seconds). The 64-table loop on the same record,
 // the rows into the metrics as they come (no log held), and the frequency view over the
 // default 1001 frequencies; one timing each (the set-up, discretization included, timed

@@ -68,6 +68,7 @@ Simulator::Simulator(const ModelParams& params, const SimulationOptions& options
     }
     ring_ = Eigen::MatrixXd::Zero(N, most + 2);
     u_old_.setZero(N);
+    du_.setZero(N);
     motion_.setZero(2 * N);
   }
   before_ = plant_terms(params_, &C_meas_, &C_log_, &A_, &B_);
@@ -198,6 +199,7 @@ void Simulator::reset() noexcept {
     ring_.setZero();
     ring_head_ = 0;
     u_old_.setZero();
+    motion_.setZero();  // the state is zero
   }
   rng_.seed(opt_.seed);
   normal_.reset();
@@ -339,19 +341,19 @@ Simulator::TickResult Simulator::tick(std::size_t k, std::size_t slot, bool shar
   const int N = n_tables_;
   TickResult res;
   // 0. the plant of this tick (change_plant_at)
-  if (after_ && !changed_ && static_cast<double>(k) * T_ >= change_at_s_) changed_ = true;
+  bool switched = false;
+  if (after_ && !changed_ && static_cast<double>(k) * T_ >= change_at_s_) changed_ = switched = true;
   const PlantTerms& pt = changed_ ? *after_ : before_;
+  // A black-box table's motion at t_k was computed after the last step (for the stroke
+  // check); again only when the plant, and so its output rows, changed at this tick.
+  if (lti_ && switched) motion_.noalias() = pt.C_motion * x_;
   // 1. sensors: m = C_m x (+ noise) (-> ADC); the delta-P sensor (and the load cell, which
   //    sees A_p times the same measured pressure) only when something reads them: a
   //    compensator, or a delta-P or force interlock or fault (its noise is drawn only then)
   y_.noalias() = pt.C_meas * x_;
   if (lti_) {
     // the drive each table's model felt just before t_k (its delayed drive of the tick before)
-    const auto L = static_cast<std::size_t>(ring_.cols());
-    for (int i = 0; i < N; ++i)
-      u_old_(i) = ring_(i, static_cast<Eigen::Index>(
-                               (ring_head_ + L - static_cast<std::size_t>(input_delay_[static_cast<std::size_t>(i)]) - 1) %
-                               L));
+    for (int i = 0; i < N; ++i) u_old_(i) = ring_(i, ring_slot(input_delay_[static_cast<std::size_t>(i)] + 1));
     if (feedthrough_) y_.noalias() += pt.D_meas * u_old_;
   }
   for (int i = 0; i < N; ++i) {
@@ -402,12 +404,9 @@ Simulator::TickResult Simulator::tick(std::size_t k, std::size_t slot, bool shar
         res.saturated = true;
       }
   if (lti_) {
-    const auto L = static_cast<std::size_t>(ring_.cols());
     ring_.col(static_cast<Eigen::Index>(ring_head_)) = u_;
-    for (int i = 0; i < N; ++i)
-      u_applied_(i) = ring_(
-          i, static_cast<Eigen::Index>((ring_head_ + L - static_cast<std::size_t>(input_delay_[static_cast<std::size_t>(i)])) % L));
-    ring_head_ = (ring_head_ + 1) % L;
+    for (int i = 0; i < N; ++i) u_applied_(i) = ring_(i, ring_slot(input_delay_[static_cast<std::size_t>(i)]));
+    if (++ring_head_ == static_cast<std::size_t>(ring_.cols())) ring_head_ = 0;
   } else if (opt_.delay_samples == 0) {
     u_applied_ = u_;
   } else {
@@ -418,7 +417,6 @@ Simulator::TickResult Simulator::tick(std::size_t k, std::size_t slot, bool shar
   // 5. log
   logv_.noalias() = pt.C_log * x_;
   if (feedthrough_) logv_.noalias() += pt.D_log * u_old_;
-  if (lti_) motion_.noalias() = pt.C_motion * x_;
   for (int i = 0; i < N; ++i) {
     double* c = row + static_cast<std::ptrdiff_t>(i) * kChannelsPerTable;
     c[static_cast<int>(Channel::kReferenceAcceleration)] = r_(reference_index(i, 0));
@@ -441,7 +439,10 @@ Simulator::TickResult Simulator::tick(std::size_t k, std::size_t slot, bool shar
   // 6. plant over one period, drive held
   if (!opt_.valve_flow_nonlinearity) {
     pt.step.apply(x_, u_applied_, &xt_);
-    if (fractional_) xt_.noalias() += pt.gamma_head * (u_old_ - u_applied_);
+    if (fractional_) {
+      du_ = u_old_ - u_applied_;
+      xt_.noalias() += pt.gamma_head * du_;
+    }
     x_.swap(xt_);
   } else {
     const double h = T_ / opt_.rk4_substeps;

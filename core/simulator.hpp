@@ -155,6 +155,11 @@ class Simulator {
                    Eigen::VectorXd* xdot) const noexcept;
   [[nodiscard]] double quantize(double v, double range) const noexcept;
   [[nodiscard]] const PlantTerms& pt_now() const noexcept { return changed_ ? *after_ : before_; }
+  // The ring's column holding the drive of `ago` ticks before this one (ago < its width).
+  [[nodiscard]] Eigen::Index ring_slot(int ago) const noexcept {
+    const auto h = static_cast<Eigen::Index>(ring_head_);
+    return h >= ago ? h - ago : h + ring_.cols() - ago;
+  }
   [[nodiscard]] Eigen::MatrixXcd lti_digital_frf(double f_hz) const;
   [[nodiscard]] StateSpace lti_digital_loop() const;
 
@@ -185,7 +190,7 @@ class Simulator {
   std::vector<int> input_delay_;               // per table, whole ticks
   Eigen::MatrixXd ring_;
   std::size_t ring_head_ = 0;
-  Eigen::VectorXd u_old_, motion_, points_;
+  Eigen::VectorXd u_old_, du_, motion_, points_;
   std::vector<double> block_;                  // kBlockRows rows for the sink
   std::vector<double> ref_a_, ref_v_, ref_d_;  // per source, kBlockRows references
   std::vector<std::string> channels_;

@@ -126,10 +126,20 @@ TEST(TimeView, H1EstimateFromANoiseRunMatchesTheAnalyticH11AndH12) {
 }
 
 TEST(TimeView, InnerLoopAllocatesNothingPerTick) {
-  // Two tables (the dense step) and sixteen (the structured step of zoh_step.hpp).
-  for (const char* tables : {"array.tables=2", "array.tables=16"})
+  // Two tables (the dense step) and sixteen (the structured step of zoh_step.hpp), and two
+  // black-box tables with a fractional command delay, a compliance and a modal specimen's
+  // logged points (core/lti_table.hpp).
+  const std::vector<std::string> transfer{
+      "table.model=transfer", "table.transfer.pole_pairs=[[14.0, 0.6]]", "table.delay_s=0.0043",
+      "table.compliance.num=[1.0]", "table.compliance.den=[6000.0, 2.0e5, 4.0e7]", "specimen.model=modal",
+      "specimen.attached_to=[\"table1\"]", "specimen.total_mass_kg=3000.0", "specimen.modal_frequencies_hz=[3.1]",
+      "specimen.modal_damping_ratios=[0.03]", "specimen.modal_masses_kg=[3000.0]", "specimen.outputs=[\"top\"]",
+      "specimen.modal_residues=[[1.2]]"};
+  for (const char* tables : {"array.tables=2", "array.tables=16", "transfer"})
     for (bool nonlinear : {false, true}) {
-      const ModelParams p = model_with({tables});
+      const bool lti = std::string(tables) == "transfer";
+      if (lti && nonlinear) continue;  // a black box has no valve
+      const ModelParams p = lti ? model_with(transfer) : model_with({tables});
       SimulationOptions o;
       o.valve_flow_nonlinearity = nonlinear;
       o.sensor_noise = true;
