@@ -12,7 +12,10 @@
 namespace shakearray::tune {
 
 double ConstraintValue::violation() const noexcept {
-  if (!std::isfinite(value)) return 1.0;
+  if (std::isnan(value)) return 1.0;
+  // An infinite margin (a loop with no crossover: a black-box table without feedback) meets
+  // its lower bound; an infinite value past the bound's side violates it.
+  if (std::isinf(value)) return (upper ? value < 0.0 : value > 0.0) ? -1.0 : 1.0;
   const double s = limit != 0.0 ? std::abs(limit) : 1.0;
   return std::clamp(upper ? (value - limit) / s : (limit - value) / s, -1e6, 1e6);
 }

@@ -52,7 +52,8 @@ struct ConstraintValue {
   double value = 0.0;
   double limit = 0.0;
   bool upper = false;  // true: value <= limit; false: value >= limit
-  /// The normalized violation above: > 0 when violated (a NaN value is violated by 1).
+  /// The normalized violation above: > 0 when violated (a NaN value is violated by 1; an
+  /// infinite one on the bound's good side is met, -1).
   [[nodiscard]] double violation() const noexcept;
   [[nodiscard]] bool satisfied() const noexcept { return violation() <= 0.0; }
 };

@@ -178,6 +178,9 @@ TuneProblem::TuneProblem(const Config& config) : section_(tune::read_tune_option
       throw ConfigError("tune.parameters names " + name + " twice");
     const std::size_t dot = name.find('.');
     const std::string section = name.substr(0, dot), field = dot == std::string::npos ? "" : name.substr(dot + 1);
+    if (model.lti && (section == "tvc" || section == "tvc_design"))
+      throw ConfigError("tune.parameters names " + name + ", but table.model = \"" + model.lti->model +
+                        "\" has no TVC to tune (tune a compensator's parameters on a black-box table)");
     TvcGains gains_now = model.tvc;
     TvcDesignTargets targets_now;
     if (const auto* g = section == "tvc" ? field_named<TvcGains>(field) : nullptr) {
