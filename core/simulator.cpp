@@ -167,6 +167,13 @@ Simulator::PlantTerms Simulator::plant_terms(const ModelParams& p, Eigen::Matrix
   t.B = sparse(*B);
   t.C_meas = sparse(*C_meas);
   t.C_log = sparse(*C_log);
+  // A black-box table's measured rows read most of its block (its derivatives, the
+  // specimen's force): a dense product is then the cheaper one.
+  const auto dense_enough = [](const Sparse& m) {
+    return m.size() > 0 && static_cast<double>(m.nonZeros()) > 0.25 * static_cast<double>(m.size());
+  };
+  if (p.lti && dense_enough(t.C_meas)) t.C_meas_dense = *C_meas;
+  if (p.lti && dense_enough(t.C_log)) t.C_log_dense = *C_log;
   return t;
 }
 
@@ -350,7 +357,10 @@ Simulator::TickResult Simulator::tick(std::size_t k, std::size_t slot, bool shar
   // 1. sensors: m = C_m x (+ noise) (-> ADC); the delta-P sensor (and the load cell, which
   //    sees A_p times the same measured pressure) only when something reads them: a
   //    compensator, or a delta-P or force interlock or fault (its noise is drawn only then)
-  y_.noalias() = pt.C_meas * x_;
+  if (pt.C_meas_dense.size() > 0)
+    y_.noalias() = pt.C_meas_dense * x_;
+  else
+    y_.noalias() = pt.C_meas * x_;
   if (lti_) {
     // the drive each table's model felt just before t_k (its delayed drive of the tick before)
     for (int i = 0; i < N; ++i) u_old_(i) = ring_(i, ring_slot(input_delay_[static_cast<std::size_t>(i)] + 1));
@@ -415,7 +425,10 @@ Simulator::TickResult Simulator::tick(std::size_t k, std::size_t slot, bool shar
     u_applied_ = delay_line_.col(static_cast<Eigen::Index>(delay_head_));  // the oldest
   }
   // 5. log
-  logv_.noalias() = pt.C_log * x_;
+  if (pt.C_log_dense.size() > 0)
+    logv_.noalias() = pt.C_log_dense * x_;
+  else
+    logv_.noalias() = pt.C_log * x_;
   if (feedthrough_) logv_.noalias() += pt.D_log * u_old_;
   for (int i = 0; i < N; ++i) {
     double* c = row + static_cast<std::ptrdiff_t>(i) * kChannelsPerTable;

@@ -146,6 +146,7 @@ class Simulator {
     Eigen::MatrixXd gamma_head;       // n x N: the part of Gamma the previous drive acts over (fractional delay)
     Eigen::MatrixXd D_meas, D_log;    // 5N x N, 3N x N: feedthrough of the drive held at t_k^- (u_old)
     Sparse C_motion;                  // 2N x n: each table's displacement and velocity
+    Eigen::MatrixXd C_meas_dense, C_log_dense;  // C_meas, C_log when most of their entries are not zero (empty: use the sparse ones)
     // The specimen's named points (Specimen::output_names): their absolute accelerations.
     Eigen::MatrixXd C_points, D_points;
   };

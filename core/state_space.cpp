@@ -343,11 +343,16 @@ StateSpace append(const std::vector<StateSpace>& systems) {
   s.C = Eigen::MatrixXd::Zero(p, n);
   s.D = Eigen::MatrixXd::Zero(p, m);
   Eigen::Index i = 0, j = 0, k = 0;
+  // A block of no rows or columns is not taken: Eigen's Block of an empty matrix at a
+  // nonzero offset is pointer arithmetic on null (a system without states, a gain).
+  const auto put = [](Eigen::MatrixXd& into, Eigen::Index r, Eigen::Index c, const Eigen::MatrixXd& b) {
+    if (b.rows() > 0 && b.cols() > 0) into.block(r, c, b.rows(), b.cols()) = b;
+  };
   for (const auto& x : systems) {
-    s.A.block(i, i, x.nx(), x.nx()) = x.A;
-    s.B.block(i, j, x.nx(), x.nu()) = x.B;
-    s.C.block(k, i, x.ny(), x.nx()) = x.C;
-    s.D.block(k, j, x.ny(), x.nu()) = x.D;
+    put(s.A, i, i, x.A);
+    put(s.B, i, j, x.B);
+    put(s.C, k, i, x.C);
+    put(s.D, k, j, x.D);
     s.states.insert(s.states.end(), x.states.begin(), x.states.end());
     s.inputs.insert(s.inputs.end(), x.inputs.begin(), x.inputs.end());
     s.outputs.insert(s.outputs.end(), x.outputs.begin(), x.outputs.end());

@@ -78,6 +78,9 @@ std::string describe_compensators(const CompensatorRegistry& r) {
   std::string out = "compensators (config: [compensator] name = \"...\", then its parameters as keys):\n";
   for (const CompensatorEntry& e : r.entries()) {
     out += "\n" + e.name + "\n  " + e.summary + "\n";
+    out += e.needs_hydraulic_model.empty()
+               ? "  model: none needed (runs on a black-box table too)\n"
+               : "  model: the hydraulic table (" + e.needs_hydraulic_model + ")\n";
     std::size_t w = 4;
     for (const ParamSpec& p : e.params) w = std::max(w, p.name.size());
     for (const ParamSpec& p : e.params) {

@@ -141,10 +141,11 @@ std::vector<SuiteAxisValue> draw_axis(const toml::table& t, const std::string& s
   const auto standard_normal = [&] {
     return std::sqrt(-2.0 * std::log(uniform())) * std::cos(2.0 * 3.14159265358979323846 * uniform());
   };
-  const int width = static_cast<int>(std::to_string(draws).size());
+  const std::size_t width = std::max<std::size_t>(2, std::to_string(draws).size());
   for (long d = 1; d <= draws; ++d) {
-    std::snprintf(buf, sizeof buf, "draw%0*ld", std::max(2, width), d);
-    SuiteAxisValue v{buf, {}};
+    std::string label = std::to_string(d);
+    label.insert(0, width - label.size(), '0');
+    SuiteAxisValue v{"draw" + label, {}};
     for (const auto& [key, mean, sigma] : normal) {
       double x = 0.0;
       do x = mean + sigma * standard_normal();
