@@ -3,6 +3,7 @@
 #include <lapacke.h>
 
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <numbers>
@@ -460,6 +461,12 @@ std::vector<Signal> json_signals(const nlohmann::json& j, const std::string& key
 }  // namespace
 
 StateSpace read_state_space_json(const std::string& path) {
+  // A regular file of a sane size only: a device or a FIFO would be read forever.
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec))
+    throw std::invalid_argument("table.state_space.file '" + path + "' does not exist or is not a regular file");
+  if (std::filesystem::file_size(path, ec) > (std::uintmax_t{256} << 20))
+    throw std::invalid_argument("table.state_space.file '" + path + "' is larger than 256 MB: not a state space");
   std::ifstream in(path);
   if (!in) throw std::invalid_argument("table.state_space.file '" + path + "' cannot be read");
   nlohmann::json j;

@@ -24,8 +24,8 @@
 // its frequency view and its poles: tau = (m + phi) T is m whole ticks and, within the
 // tick, the drive's step phi T late, Gamma split as int_0^{(1-phi)T} and the rest); in the
 // continuous views (freq, tune, the loop poles, the exported state space) a Pade
-// approximant of order [table] delay_pade_order, whose phase is within 1 degree of the
-// delay up to omega tau = order (docs/model.md has the table).
+// approximant of order [table] delay_pade_order: at order 6 its phase is within 0.01
+// degree of the delay's up to omega tau = 4, 0.06 at 6, 1.4 at 8 (docs/lab-as-plant.md).
 //
 // Coupling through the specimen. With a compliance G_c(s) [m/N], the force f the specimen
 // applies to the table moves it: x = G(s) c + G_c(s) f (under "controlled", f acts on the

@@ -218,6 +218,23 @@ TEST_F(TableModelFiles, AnExportedStateSpaceComesBackWithTheSameFrequencyRespons
   }
 }
 
+TEST_F(TableModelFiles, AStateSpaceFileThatIsAFolderOrNotJsonIsRefusedNamingIt) {
+  const auto refused = [&](const std::string& file, const std::string& words) {
+    Config c = config_with({"table.model=state_space", "specimen.model=none"});
+    c.set("table.state_space.file=\"" + file + "\"");
+    try {
+      (void)c.model();
+      ADD_FAILURE() << "accepted " << file;
+    } catch (const ConfigError& e) {
+      EXPECT_NE(std::string(e.what()).find(words), std::string::npos) << e.what();
+    }
+  };
+  refused(dir_.string(), "is not a regular file");
+  refused((dir_ / "missing.json").string(), "does not exist");
+  std::ofstream(dir_ / "bad.json") << "{\"A\": [[1, 2], [3]]}";
+  refused((dir_ / "bad.json").string(), "matrix 'A' is not rectangular");
+}
+
 TEST(TableModels, AStateSpaceInTomlArraysIsATable) {
   // x'' = -w^2 x - 2 z w x' + w^2 u as A, B, C: the 20 Hz, zeta 0.6 pair.
   const double w = 2 * kPi * 20.0;
