@@ -5,6 +5,9 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS "${default_toml}"
 file(READ "${default_toml}" SHAKEARRAY_DEFAULT_TOML)
 configure_file(default_config.cpp.in "${CMAKE_CURRENT_BINARY_DIR}/default_config.cpp" @ONLY)
 
+# libmatio: a state space from a .mat file (lti_table.hpp); identify's lab records too.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET GLOBAL matio)
 add_library(shakearray_core STATIC
   analytic.cpp
   compensator.cpp
@@ -36,7 +39,7 @@ add_library(shakearray_core STATIC
 shakearray_library(shakearray_core core)
 target_link_libraries(shakearray_core
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
-  PRIVATE tomlplusplus::tomlplusplus "${LAPACKE_LIBRARY}")
+  PRIVATE tomlplusplus::tomlplusplus "${LAPACKE_LIBRARY}" PkgConfig::MATIO)
 target_include_directories(shakearray_core PRIVATE "${LAPACKE_INCLUDE_DIR}")
 # The installed location of the shipped datasets/ and tools/ (resources.hpp): the last
 # place searched, for programs linked against the installed package.

@@ -1,6 +1,7 @@
 #include "shakearray/core/lti_table.hpp"
 
 #include <lapacke.h>
+#include <matio.h>
 
 #include <cmath>
 #include <filesystem>
@@ -495,6 +496,71 @@ StateSpace read_state_space_json(const std::string& path) {
                                 std::to_string(s.states.size()) + " states, " + std::to_string(s.inputs.size()) +
                                 " inputs and " + std::to_string(s.outputs.size()) + " outputs named");
   }
+  return s;
+}
+
+namespace {
+Eigen::MatrixXd mat_matrix(mat_t* mat, const char* name, const std::string& path, std::uintmax_t file_bytes,
+                           bool required) {
+  matvar_t* info = Mat_VarReadInfo(mat, name);
+  if (!info) {
+    if (required) throw std::invalid_argument("table.state_space.file '" + path + "' has no variable " + name);
+    return {};
+  }
+  struct Free {
+    matvar_t* v;
+    ~Free() { Mat_VarFree(v); }
+  } guard{info};
+  if (info->rank != 2 || info->isComplex || info->class_type != MAT_C_DOUBLE)
+    throw std::invalid_argument("table.state_space.file '" + path + "': " + name +
+                                " must be a real double matrix");
+  const std::size_t rows = info->dims[0], cols = info->dims[1];
+  // Before any allocation: no more values than a compressed file of this size could hold.
+  if (rows > 100000 || cols > 100000 || static_cast<double>(rows) * static_cast<double>(cols) * 8.0 >
+                                           1000.0 * static_cast<double>(file_bytes) + 4096.0)
+    throw std::invalid_argument("table.state_space.file '" + path + "': " + name + " claims " + std::to_string(rows) +
+                                "x" + std::to_string(cols) + " values, more than the file could hold");
+  matvar_t* v = Mat_VarRead(mat, name);
+  if (!v || !v->data || v->data_type != MAT_T_DOUBLE ||
+      v->nbytes < rows * cols * sizeof(double)) {
+    if (v) Mat_VarFree(v);
+    throw std::invalid_argument("table.state_space.file '" + path + "': " + name + " cannot be read (damaged?)");
+  }
+  Eigen::MatrixXd m = Eigen::Map<const Eigen::MatrixXd>(static_cast<const double*>(v->data),
+                                                        static_cast<Eigen::Index>(rows), static_cast<Eigen::Index>(cols));
+  Mat_VarFree(v);
+  return m;
+}
+}  // namespace
+
+StateSpace read_state_space_mat(const std::string& path) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec))
+    throw std::invalid_argument("table.state_space.file '" + path + "' does not exist or is not a regular file");
+  const std::uintmax_t bytes = std::filesystem::file_size(path, ec);
+  mat_t* mat = Mat_Open(path.c_str(), MAT_ACC_RDONLY);
+  if (!mat) throw std::invalid_argument("table.state_space.file '" + path + "' is not a MATLAB .mat file");
+  struct Close {
+    mat_t* m;
+    ~Close() { Mat_Close(m); }
+  } guard{mat};
+  StateSpace s;
+  s.A = mat_matrix(mat, "A", path, bytes, true);
+  s.B = mat_matrix(mat, "B", path, bytes, true);
+  s.C = mat_matrix(mat, "C", path, bytes, true);
+  s.D = mat_matrix(mat, "D", path, bytes, false);
+  if (s.D.size() == 0) s.D = Eigen::MatrixXd::Zero(s.C.rows(), s.B.cols());
+  for (Eigen::Index i = 0; i < s.A.rows(); ++i) s.states.push_back({"x" + std::to_string(i + 1), ""});
+  for (Eigen::Index i = 0; i < s.B.cols(); ++i) s.inputs.push_back({table_name(static_cast<int>(i)) + ".command", ""});
+  for (Eigen::Index i = 0; i < s.C.rows(); ++i)
+    s.outputs.push_back({table_name(static_cast<int>(i)) + ".displacement", "m"});
+  if (s.A.rows() != s.A.cols() || s.B.rows() != s.A.rows() || s.C.cols() != s.A.rows() || s.D.rows() != s.C.rows() ||
+      s.D.cols() != s.B.cols())
+    throw std::invalid_argument("table.state_space.file '" + path + "': the sizes disagree: A is " +
+                                std::to_string(s.A.rows()) + "x" + std::to_string(s.A.cols()) + ", B " +
+                                std::to_string(s.B.rows()) + "x" + std::to_string(s.B.cols()) + ", C " +
+                                std::to_string(s.C.rows()) + "x" + std::to_string(s.C.cols()) + ", D " +
+                                std::to_string(s.D.rows()) + "x" + std::to_string(s.D.cols()));
   return s;
 }
 

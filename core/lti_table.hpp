@@ -14,7 +14,7 @@
 //   "state_space"  A, B, C, D with named inputs (one command per table) and outputs
 //                  (table{i}.displacement, and table{i}.velocity and .acceleration where
 //                  given), from TOML arrays, the JSON of `freq --export-state-space`, or a
-//                  .mat file.
+//                  .mat file (variables A, B, C, D).
 //
 // Each table's command is its displacement reference (d_r), or for a state space with
 // command = "acceleration" its acceleration reference (a_r): the loop feeds that reference
@@ -155,5 +155,11 @@ struct TransferTable {
 /// A state space read from the JSON `freq --export-state-space` writes (A, B, C, D,
 /// states, inputs, outputs). Throws std::invalid_argument naming the file and what is wrong.
 [[nodiscard]] StateSpace read_state_space_json(const std::string& path);
+/// A state space from a MATLAB .mat file (v5 or v7.3, libmatio): real double matrices A, B,
+/// C and, if present, D (zero otherwise); inputs named table{i}.command, outputs
+/// table{i}.displacement in order. Throws std::invalid_argument naming the file and what is
+/// wrong (a missing or complex variable, sizes that disagree, a variable claiming more
+/// values than the file could hold).
+[[nodiscard]] StateSpace read_state_space_mat(const std::string& path);
 
 }  // namespace shakearray

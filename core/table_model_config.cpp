@@ -180,7 +180,8 @@ std::optional<LtiTables> Config::table_model(int N) const {
           throw ConfigError("config key 'table.state_space." + std::string(k) +
                             "' is set beside table.state_space.file: give the matrices in one place");
       const std::filesystem::path path = resolve(*file);
-      s = as_config_error("", [&] { return read_state_space_json(path.string()); });
+      const bool mat = path.extension() == ".mat";
+      s = as_config_error("", [&] { return mat ? read_state_space_mat(path.string()) : read_state_space_json(path.string()); });
     } else {
       for (const char* k : {"A", "B", "C"})
         if (!c.find(std::string("table.state_space.") + k))

@@ -1,8 +1,7 @@
 # Identification: lab-data readers (CSV, MTS text, .mat through libmatio) and the Ceres
 # fits of hydraulic, specimen and transfer models. Links core only.
 find_package(Ceres 2 REQUIRED)
-find_package(PkgConfig REQUIRED)
-pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET GLOBAL matio)
+# PkgConfig::MATIO: found by core (core/CMakeLists.txt).
 add_library(shakearray_identify STATIC
   fit.cpp
   hydraulic.cpp

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <matio.h>
 
 #include "shakearray/core/config.hpp"
 #include "shakearray/core/loop.hpp"
@@ -233,6 +234,48 @@ TEST_F(TableModelFiles, AStateSpaceFileThatIsAFolderOrNotJsonIsRefusedNamingIt) 
   refused((dir_ / "missing.json").string(), "does not exist");
   std::ofstream(dir_ / "bad.json") << "{\"A\": [[1, 2], [3]]}";
   refused((dir_ / "bad.json").string(), "matrix 'A' is not rectangular");
+}
+
+TEST_F(TableModelFiles, AStateSpaceFromAMatFileIsTheSameTable) {
+  // The 20 Hz, zeta 0.6 pair as variables A, B, C of a v7.3 .mat (D left out: zero).
+  const double w = 2 * kPi * 20.0;
+  const Eigen::Matrix2d A = (Eigen::Matrix2d() << 0.0, 1.0, -w * w, -1.2 * w).finished();
+  const Eigen::Vector2d B(0.0, w * w);
+  const Eigen::RowVector2d C(1.0, 0.0);
+  const std::filesystem::path file = dir_ / "plant.mat";
+  mat_t* mat = Mat_CreateVer(file.c_str(), nullptr, MAT_FT_MAT73);
+  ASSERT_NE(mat, nullptr);
+  const auto put = [&](const char* name, const Eigen::MatrixXd& m) {
+    std::size_t dims[2] = {static_cast<std::size_t>(m.rows()), static_cast<std::size_t>(m.cols())};
+    Eigen::MatrixXd copy = m;  // column-major, as MATLAB stores it
+    matvar_t* v = Mat_VarCreate(name, MAT_C_DOUBLE, MAT_T_DOUBLE, 2, dims, copy.data(), 0);
+    ASSERT_NE(v, nullptr);
+    Mat_VarWrite(mat, v, MAT_COMPRESSION_NONE);
+    Mat_VarFree(v);
+  };
+  put("A", A);
+  put("B", B);
+  put("C", C);
+  Mat_Close(mat);
+  Config c = config_with({"array.tables=1", "table.model=state_space", "specimen.model=none"});
+  c.set("table.state_space.file=\"" + file.string() + "\"");
+  const ClosedLoop loop = build_closed_loop(c.model());
+  for (double f : {1.0, 20.0, 90.0}) {
+    const cd s = jw(f);
+    EXPECT_LT(rel_err(loop.acceleration_frf(f)(0, 0), w * w / (s * s + 1.2 * w * s + w * w)), 1e-9);
+  }
+  // B of three rows for a 2 x 2 A: refused naming the sizes.
+  mat = Mat_CreateVer(file.c_str(), nullptr, MAT_FT_MAT73);
+  put("A", A);
+  put("B", Eigen::Vector3d(0.0, 1.0, 2.0));
+  put("C", C);
+  Mat_Close(mat);
+  try {
+    (void)c.model();
+    ADD_FAILURE() << "accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("the sizes disagree: A is 2x2, B 3x1"), std::string::npos) << e.what();
+  }
 }
 
 TEST(TableModels, AStateSpaceInTomlArraysIsATable) {
