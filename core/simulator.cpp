@@ -7,6 +7,7 @@
 
 #include "shakearray/core/loop.hpp"
 #include "shakearray/core/plant.hpp"
+#include "shakearray/core/tvc.hpp"
 #include "shakearray/core/validate.hpp"
 
 namespace shakearray {
@@ -473,6 +474,28 @@ Simulator::TickResult Simulator::tick(std::size_t k, std::size_t slot, bool shar
   return res;
 }
 
+namespace {
+// The compensator's input selection P (inputs x loop signals) and output map G (tables x outputs).
+std::pair<Eigen::MatrixXd, Eigen::MatrixXd> realization_maps(const DiscreteRealization& dr, Eigen::Index n_signals,
+                                                             int n_tables) {
+  Eigen::MatrixXd P = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(dr.input_indices.size()), n_signals);
+  for (std::size_t k = 0; k < dr.input_indices.size(); ++k)
+    P(static_cast<Eigen::Index>(k), static_cast<Eigen::Index>(dr.input_indices[k])) = 1.0;
+  Eigen::MatrixXd G = Eigen::MatrixXd::Zero(n_tables, static_cast<Eigen::Index>(dr.output_tables.size()));
+  for (std::size_t j = 0; j < dr.output_tables.size(); ++j)
+    G(static_cast<Eigen::Index>(dr.output_tables[j]), static_cast<Eigen::Index>(j)) = 1.0;
+  return {P, G};
+}
+
+// The compensator's discrete transfer matrix Cd (zI - Ad)^-1 Bd + Dd at z.
+Eigen::MatrixXcd discrete_response(const DiscreteRealization& dr, std::complex<double> z) {
+  using cd = std::complex<double>;
+  Eigen::MatrixXcd zA = -dr.Ad->cast<cd>();
+  zA.diagonal().array() += z;
+  return dr.Cd->cast<cd>() * zA.partialPivLu().solve(dr.Bd->cast<cd>()) + dr.Dd->cast<cd>();
+}
+}  // namespace
+
 Eigen::MatrixXcd Simulator::digital_frf(double f_hz) const {
   if (lti_) return lti_digital_frf(f_hz);
   using cd = std::complex<double>;
@@ -493,17 +516,8 @@ Eigen::MatrixXcd Simulator::digital_frf(double f_hz) const {
     const Eigen::Index nS = N * kLoopSignalsPerTable;
     const Eigen::MatrixXd Sx = S_meas_ * Cm;
     const Eigen::MatrixXd& Sr = S_ref_;
-    const auto& idx = dr.input_indices;
-    Eigen::MatrixXd P = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(idx.size()), nS);
-    for (std::size_t k = 0; k < idx.size(); ++k)
-      P(static_cast<Eigen::Index>(k), static_cast<Eigen::Index>(idx[k])) = 1.0;
-    Eigen::MatrixXd G = Eigen::MatrixXd::Zero(N, static_cast<Eigen::Index>(dr.output_tables.size()));
-    for (std::size_t j = 0; j < dr.output_tables.size(); ++j)
-      G(static_cast<Eigen::Index>(dr.output_tables[j]), static_cast<Eigen::Index>(j)) = 1.0;
-    Eigen::MatrixXcd zA = -dr.Ad->cast<cd>();
-    zA.diagonal().array() += z;
-    const Eigen::MatrixXcd Kc = dr.Cd->cast<cd>() * zA.partialPivLu().solve(dr.Bd->cast<cd>()) + dr.Dd->cast<cd>();
-    const Eigen::MatrixXcd GKP = G.cast<cd>() * Kc * P.cast<cd>();
+    const auto [P, G] = realization_maps(dr, nS, N);
+    const Eigen::MatrixXcd GKP = G.cast<cd>() * discrete_response(dr, z) * P.cast<cd>();
     fb -= GKP * Sx.cast<cd>();
     ff += GKP * Sr.cast<cd>();
   }
@@ -534,12 +548,7 @@ StateSpace Simulator::digital_loop() const {
   Eigen::MatrixXd Fc(N, 0), Ac(0, 0), Bcx(0, n);
   if (const DiscreteRealization dr = compensator_ ? compensator_->discrete_realization() : DiscreteRealization{};
       dr.Ad != nullptr) {
-    Eigen::MatrixXd P = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(dr.input_indices.size()), S_meas_.rows());
-    for (std::size_t k = 0; k < dr.input_indices.size(); ++k)
-      P(static_cast<Eigen::Index>(k), static_cast<Eigen::Index>(dr.input_indices[k])) = 1.0;
-    Eigen::MatrixXd G = Eigen::MatrixXd::Zero(N, static_cast<Eigen::Index>(dr.output_tables.size()));
-    for (std::size_t j = 0; j < dr.output_tables.size(); ++j)
-      G(static_cast<Eigen::Index>(dr.output_tables[j]), static_cast<Eigen::Index>(j)) = 1.0;
+    const auto [P, G] = realization_maps(dr, S_meas_.rows(), N);
     const Eigen::MatrixXd Sx = P * S_meas_ * C_meas_;  // compensator inputs from the state
     Fx += G * (*dr.Dd) * Sx;
     Fc = G * (*dr.Cd);
@@ -583,19 +592,6 @@ StateSpace Simulator::digital_loop() const {
   return sys;
 }
 
-namespace {
-// The compensator's input selection P (inputs x loop signals) and output map G (tables x outputs).
-std::pair<Eigen::MatrixXd, Eigen::MatrixXd> realization_maps(const DiscreteRealization& dr, Eigen::Index n_signals,
-                                                             int n_tables) {
-  Eigen::MatrixXd P = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(dr.input_indices.size()), n_signals);
-  for (std::size_t k = 0; k < dr.input_indices.size(); ++k)
-    P(static_cast<Eigen::Index>(k), static_cast<Eigen::Index>(dr.input_indices[k])) = 1.0;
-  Eigen::MatrixXd G = Eigen::MatrixXd::Zero(n_tables, static_cast<Eigen::Index>(dr.output_tables.size()));
-  for (std::size_t j = 0; j < dr.output_tables.size(); ++j)
-    G(static_cast<Eigen::Index>(dr.output_tables[j]), static_cast<Eigen::Index>(j)) = 1.0;
-  return {P, G};
-}
-}  // namespace
 
 // A linear table model's digital loop: each table's drive delayed by input_delay_ whole
 // ticks, then held phi T late within the tick (Gamma_head), and the measurements' feedthrough
@@ -617,10 +613,7 @@ Eigen::MatrixXcd Simulator::lti_digital_frf(double f_hz) const {
   if (const DiscreteRealization dr = compensator_ ? compensator_->discrete_realization() : DiscreteRealization{};
       dr.Ad != nullptr) {
     const auto [P, G] = realization_maps(dr, N * kLoopSignalsPerTable, N);
-    Eigen::MatrixXcd zA = -dr.Ad->cast<cd>();
-    zA.diagonal().array() += z;
-    const Eigen::MatrixXcd Kc = dr.Cd->cast<cd>() * zA.partialPivLu().solve(dr.Bd->cast<cd>()) + dr.Dd->cast<cd>();
-    const Eigen::MatrixXcd GKP = G.cast<cd>() * Kc * P.cast<cd>();
+    const Eigen::MatrixXcd GKP = G.cast<cd>() * discrete_response(dr, z) * P.cast<cd>();
     fby -= GKP * S_meas_.cast<cd>();
     ff += GKP * S_ref_.cast<cd>();
   }
@@ -635,13 +628,7 @@ Eigen::MatrixXcd Simulator::lti_digital_frf(double f_hz) const {
   const Eigen::MatrixXcd fb = fby * Cm.cast<cd>();
   Eigen::MatrixXcd M = -Phi.cast<cd>() + Gz * Q * fb;
   M.diagonal().array() += z;
-  Eigen::MatrixXcd R = Eigen::MatrixXcd::Zero(3 * N, N);
-  const cd jw(0.0, w);
-  for (int j = 0; j < N; ++j) {
-    R(reference_index(j, 0), j) = 1.0;
-    R(reference_index(j, 1), j) = 1.0 / jw;
-    R(reference_index(j, 2), j) = 1.0 / (jw * jw);
-  }
+  const Eigen::MatrixXcd R = reference_generator_response(N, f_hz);
   const Eigen::MatrixXcd X = M.partialPivLu().solve(Gz * Q * ff * R);
   const Eigen::MatrixXcd U = Q * (ff * R - fb * X);  // the drives
   Eigen::MatrixXcd H(N, N);

@@ -259,25 +259,6 @@ StateSpace close_loop(const StateSpace& plant, const StateSpace& controller, std
                                   "feeds through the plant and back through the controller with unit gain");
     K = lu.solve(K);
     Dcr = lu.solve(Dcr);
-    Eigen::MatrixXd KC(nc, np + nc);
-    KC << Bcy * Cm, Eigen::MatrixXd::Zero(nc, nc);
-    KC += Bcy * Dm * K;
-    StateSpace s;
-    s.A = Eigen::MatrixXd::Zero(np + nc, np + nc);
-    s.A.topRows(np) = plant.B * K;
-    s.A.topLeftCorner(np, np) += plant.A;
-    s.A.bottomRows(nc) = KC;
-    s.A.bottomRightCorner(nc, nc) += controller.A;
-    s.B.resize(np + nc, nr);
-    s.B << plant.B * Dcr, Bcr + Bcy * Dm * Dcr;
-    s.C = plant.D * K;
-    s.C.leftCols(np) += plant.C;
-    s.D = plant.D * Dcr;
-    s.states = plant.states;
-    s.states.insert(s.states.end(), controller.states.begin(), controller.states.end());
-    s.inputs.assign(controller.inputs.begin(), controller.inputs.begin() + nr);
-    s.outputs = plant.outputs;
-    return s;
   }
 
   StateSpace s;
@@ -288,6 +269,10 @@ StateSpace close_loop(const StateSpace& plant, const StateSpace& controller, std
   s.A.bottomRightCorner(nc, nc) = controller.A;
   s.B.resize(np + nc, nr);
   s.B << plant.B * Dcr, Bcr;
+  if (feeds_through) {
+    s.A.bottomRows(nc) += Bcy * Dm * K;
+    s.B.bottomRows(nc) += Bcy * Dm * Dcr;
+  }
   s.C = plant.D * K;
   s.C.leftCols(np) += plant.C;
   s.D = plant.D * Dcr;
