@@ -459,15 +459,21 @@ std::vector<Signal> json_signals(const nlohmann::json& j, const std::string& key
   }
   return out;
 }
-}  // namespace
 
-StateSpace read_state_space_json(const std::string& path) {
-  // A regular file of a sane size only: a device or a FIFO would be read forever.
+// A regular file of a sane size only (a device or a FIFO would be read forever): its size.
+std::uintmax_t state_space_file_size(const std::string& path) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec))
     throw std::invalid_argument("table.state_space.file '" + path + "' does not exist or is not a regular file");
-  if (std::filesystem::file_size(path, ec) > (std::uintmax_t{256} << 20))
+  const std::uintmax_t bytes = std::filesystem::file_size(path, ec);
+  if (bytes > (std::uintmax_t{256} << 20))
     throw std::invalid_argument("table.state_space.file '" + path + "' is larger than 256 MB: not a state space");
+  return bytes;
+}
+}  // namespace
+
+StateSpace read_state_space_json(const std::string& path) {
+  (void)state_space_file_size(path);
   std::ifstream in(path);
   if (!in) throw std::invalid_argument("table.state_space.file '" + path + "' cannot be read");
   nlohmann::json j;
@@ -534,10 +540,7 @@ Eigen::MatrixXd mat_matrix(mat_t* mat, const char* name, const std::string& path
 }  // namespace
 
 StateSpace read_state_space_mat(const std::string& path) {
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec))
-    throw std::invalid_argument("table.state_space.file '" + path + "' does not exist or is not a regular file");
-  const std::uintmax_t bytes = std::filesystem::file_size(path, ec);
+  const std::uintmax_t bytes = state_space_file_size(path);
   mat_t* mat = Mat_Open(path.c_str(), MAT_ACC_RDONLY);
   if (!mat) throw std::invalid_argument("table.state_space.file '" + path + "' is not a MATLAB .mat file");
   struct Close {
