@@ -3,6 +3,7 @@
 #include <lapacke.h>
 #include <matio.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -363,6 +364,121 @@ LtiTables lti_tables(const std::string& model, const std::vector<TransferTable>&
     out.velocity.push_back(-1);
     out.acceleration.push_back(-1);
     out.delay_s.push_back(tables[static_cast<std::size_t>(i)].delay_s);
+  }
+  out.validate(N);
+  return out;
+}
+
+namespace {
+// The entries of one column that share the denominator `den` (monic, trimmed), realized
+// once: controllable canonical form x_k' = x_{k+1}, x_n' = u - sum a_m x_{n-m+1}, each
+// entry's row y_i = sum (b_m - b_0 a_m) x_{n-m+1}, its states scaled by w^{k-1} with w the
+// geometric mean of the roots' magnitudes, so that A's entries are of the order of w rather
+// than of the polynomial's coefficients (the ZOH's exponential stays well scaled).
+struct ColumnGroup {
+  std::vector<double> den;
+  std::vector<std::size_t> rows;             // output (table) of each numerator
+  std::vector<std::vector<double>> nums;     // padded to den's size
+};
+
+StateSpace realize_group(const ColumnGroup& g, std::size_t n_outputs, const std::string& prefix) {
+  const auto n = static_cast<Eigen::Index>(g.den.size()) - 1;
+  const double w = std::pow(std::abs(g.den.back()), 1.0 / static_cast<double>(n));
+  StateSpace s;
+  s.A = Eigen::MatrixXd::Zero(n, n);
+  s.B = Eigen::MatrixXd::Zero(n, 1);
+  s.C = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(n_outputs), n);
+  s.D = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(n_outputs), 1);
+  // z_k = x_k / w^{k-1}: z_k' = w z_{k+1}; z_n' = (u - sum_m a_m w^{n-m} z_{n-m+1}) / w^{n-1}.
+  for (Eigen::Index k = 0; k + 1 < n; ++k) s.A(k, k + 1) = w;
+  for (Eigen::Index m = 1; m <= n; ++m)
+    s.A(n - 1, n - m) = -g.den[static_cast<std::size_t>(m)] * std::pow(w, static_cast<double>(1 - m));
+  s.B(n - 1, 0) = std::pow(w, static_cast<double>(1 - n));
+  for (std::size_t e = 0; e < g.rows.size(); ++e) {
+    const std::vector<double>& b = g.nums[e];
+    const auto r = static_cast<Eigen::Index>(g.rows[e]);
+    for (Eigen::Index m = 1; m <= n; ++m)
+      s.C(r, n - m) = (b[static_cast<std::size_t>(m)] - b[0] * g.den[static_cast<std::size_t>(m)]) *
+                      std::pow(w, static_cast<double>(n - m));
+    s.D(r, 0) = b[0];
+  }
+  for (Eigen::Index k = 0; k < n; ++k) s.states.push_back({prefix + ".x" + std::to_string(k + 1), ""});
+  return s;
+}
+}  // namespace
+
+std::string transfer_matrix_key(int i, int j) {
+  return "table.h" + std::to_string(i + 1) + "_" + std::to_string(j + 1);
+}
+
+LtiTables lti_tables_from_matrix(const std::vector<std::vector<TransferFunction>>& H, double delay_s, int pade_order) {
+  const auto N = static_cast<int>(H.size());
+  if (N == 0) throw std::invalid_argument("the transfer matrix has no entry");
+  for (const auto& row : H)
+    if (static_cast<int>(row.size()) != N)
+      throw std::invalid_argument("the transfer matrix must be square (one row and one column per table)");
+  LtiTables out;
+  out.model = "transfer_matrix";
+  out.delay_pade_order = pade_order;
+  StateSpace& s = out.sys;
+  std::vector<StateSpace> parts;
+  for (int j = 0; j < N; ++j) {
+    std::vector<ColumnGroup> groups;
+    for (int i = 0; i < N; ++i) {
+      const TransferFunction& h = H[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)];
+      const std::string key = transfer_matrix_key(i, j);
+      if (h.num.empty()) {
+        if (i == j) throw std::invalid_argument("[" + key + "] is missing: every table's own entry must be given");
+        continue;
+      }
+      h.validate("[" + key + "]", 2, true);
+      std::vector<double> den = trimmed(h.den), num = trimmed(h.num);
+      const double lead = den[0];
+      for (double& x : den) x /= lead;
+      for (double& x : num) x /= lead;
+      if (std::all_of(num.begin(), num.end(), [](double x) { return x == 0.0; })) {
+        if (i == j) throw std::invalid_argument("[" + key + "] is zero: every table must move with its own command");
+        continue;
+      }
+      num.insert(num.begin(), den.size() - num.size(), 0.0);
+      auto g = std::find_if(groups.begin(), groups.end(), [&](const ColumnGroup& c) { return c.den == den; });
+      if (g == groups.end()) {
+        groups.push_back({den, {}, {}});
+        g = std::prev(groups.end());
+      }
+      g->rows.push_back(static_cast<std::size_t>(i));
+      g->nums.push_back(std::move(num));
+    }
+    // The column's groups side by side: one block, driven by table j's command.
+    const Eigen::Index offset = s.A.rows();
+    for (std::size_t k = 0; k < groups.size(); ++k) {
+      const StateSpace p = realize_group(groups[k], static_cast<std::size_t>(N),
+                                         table_name(j) + ".column" + (groups.size() > 1 ? "." + std::to_string(k + 1) : ""));
+      const Eigen::Index n0 = s.A.rows(), n = p.nx();
+      s.A.conservativeResize(n0 + n, n0 + n);
+      s.A.bottomRows(n).setZero();
+      s.A.rightCols(n).setZero();
+      s.A.bottomRightCorner(n, n) = p.A;
+      s.B.conservativeResize(n0 + n, N);
+      if (n0 == 0) s.B.setZero();
+      s.B.bottomRows(n).setZero();
+      s.B.block(n0, j, n, 1) = p.B;
+      s.C.conservativeResize(N, n0 + n);
+      if (n0 == 0) s.C.setZero();
+      s.C.rightCols(n) = p.C;
+      s.states.insert(s.states.end(), p.states.begin(), p.states.end());
+    }
+    out.blocks.push_back({offset, s.A.rows() - offset});
+    out.command_block.push_back(j);
+  }
+  s.D = Eigen::MatrixXd::Zero(N, N);
+  for (int i = 0; i < N; ++i) {
+    s.inputs.push_back({table_name(i) + ".command", "m"});
+    s.outputs.push_back({table_name(i) + ".displacement", "m"});
+    out.displacement.push_back(i);
+    out.velocity.push_back(-1);
+    out.acceleration.push_back(-1);
+    out.delay_s.push_back(delay_s);
   }
   out.validate(N);
   return out;

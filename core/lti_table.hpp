@@ -11,6 +11,11 @@
 //                  feedforward block F(s) on the reference, so that the table's command
 //                  c moves it by   x = F(s) C(s) G_P(s) / (1 + C(s) G_P(s)) c   (the vRTHS
 //                  benchmark's G_T feedback(G_C G_P, 1));
+//   "transfer_matrix"  the tables' commands to their displacements as an N x N matrix of
+//                  transfer functions, H_ij moving table i with table j's command, each
+//                  entry given as a "transfer" is ([table.hI_J]): tables coupled through
+//                  their common specimen or frame, as a published multi-actuator plant is
+//                  (the maRTHS benchmark's, configs/marths_plant.toml);
 //   "state_space"  A, B, C, D with named inputs (one command per table) and outputs
 //                  (table{i}.displacement, and table{i}.velocity and .acceleration where
 //                  given), from TOML arrays, the JSON of `freq --export-state-space`, or a
@@ -110,7 +115,7 @@ enum class TableCommand { kDisplacement, kAcceleration };
 /// The tables as one linear model, for the plant (plant.hpp): the commands in, each
 /// table's displacement out, the specimen's forces in where coupled.
 struct LtiTables {
-  std::string model;  // "transfer", "controlled", "state_space"
+  std::string model;  // "transfer", "controlled", "transfer_matrix", "state_space"
   /// Inputs: table{i}.command for i = 1..N, then table{i}.specimen_force [N] for each table
   /// when `coupled`. Outputs: at least each table's displacement (D = 0).
   StateSpace sys;
@@ -144,6 +149,17 @@ struct TransferTable {
 /// plant and the loop is closed here), each its own block. Validated.
 [[nodiscard]] LtiTables lti_tables(const std::string& model, const std::vector<TransferTable>& tables,
                                    int delay_pade_order);
+
+/// The configuration key of entry (i, j) of a transfer matrix, 0-based: "table.h{i+1}_{j+1}".
+[[nodiscard]] std::string transfer_matrix_key(int i, int j);
+/// A transfer matrix as the tables' model ("transfer_matrix"): H[i][j] moves table i with
+/// table j's command (an empty num: no path). The entries of one column that share their
+/// denominator share one realization (controllable canonical form, its states scaled by the
+/// roots' geometric mean), so a matrix whose columns share their poles, as each actuator's
+/// dynamics give them, is realized with one set of states per column. Every diagonal entry
+/// is required; each entry must be stable with relative degree >= 2. Validated.
+[[nodiscard]] LtiTables lti_tables_from_matrix(const std::vector<std::vector<TransferFunction>>& H, double delay_s,
+                                               int delay_pade_order);
 
 /// A state space as a table model: one input per table (named in `inputs`, in table order),
 /// the outputs by name: "{prefix}displacement" etc. with prefix "table{i}." (velocity and

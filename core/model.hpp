@@ -21,7 +21,7 @@ struct ModelParams {
   std::optional<LumpedSpecimen> lumped = LumpedSpecimen{};
   TvcGains tvc;
   /// Set when the tables are given as a linear model ([table] model = "transfer",
-  /// "controlled", "state_space"; lti_table.hpp): then `tables` keeps only the stroke, TVC
+  /// "controlled", "transfer_matrix", "state_space"; lti_table.hpp): then `tables` keeps only the stroke, TVC
   /// does not act, and each table's command is its displacement (or acceleration) reference.
   std::optional<LtiTables> lti;
   /// Gain errors of the signals every compensator reads (not TVC's feedback, which reads

@@ -1,6 +1,7 @@
 // [table] model and its sub-tables (lti_table.hpp): the linear table models read from the
 // configuration. docs/model.md lists the keys.
 
+#include <cctype>
 #include <filesystem>
 #include <set>
 
@@ -34,9 +35,26 @@ const std::map<std::string, std::set<std::string>>& model_subtables() {
       {"hydraulic", {}},
       {"transfer", {"transfer", "compliance"}},
       {"controlled", {"plant", "compliance", "feedback", "feedforward"}},
+      {"transfer_matrix", {}},  // and [table.hI_J], matrix_entry()
       {"state_space", {"state_space"}},
   };
   return m;
+}
+
+// A transfer matrix's entry "hI_J" (I, J from 1): {I, J}; otherwise {0, 0}.
+std::pair<int, int> matrix_entry(const std::string& sub) {
+  int i = 0, j = 0;
+  std::size_t k = 1;
+  const auto digits = [&](int& out) {
+    const std::size_t from = k;
+    while (k < sub.size() && std::isdigit(static_cast<unsigned char>(sub[k])) && k - from < 4)
+      out = out * 10 + (sub[k++] - '0');
+    return k > from && sub[from] != '0';
+  };
+  if (sub.size() < 4 || sub[0] != 'h' || !digits(i) || k >= sub.size() || sub[k++] != '_' || !digits(j) ||
+      k != sub.size())
+    return {0, 0};
+  return {i, j};
 }
 
 template <class S>
@@ -99,6 +117,50 @@ TransferFunction polynomial(const S& c, const std::string& sub, bool required) {
   return {num, den};
 }
 
+// A transfer function of [table.SUB] (sub "transfer" or a matrix entry "h1_2"): num and
+// den, or gain (the DC gain) with pole and zero frequencies (lti_table.hpp, from_roots).
+template <class S>
+TransferFunction transfer_of(const S& c, const std::string& sub) {
+  const std::string key = "table." + sub;
+  const TransferFunction poly = polynomial(c, sub, false);
+  const bool roots = c.find(key + ".gain") || c.find(key + ".pole_pairs") ||
+                     c.find(key + ".real_poles_hz") || c.find(key + ".zero_pairs") ||
+                     c.find(key + ".real_zeros_hz");
+  if (!poly.num.empty() && roots)
+    throw ConfigError("[" + key + "] takes num and den, or gain with poles and zeros, not both");
+  if (poly.num.empty() && !roots)
+    throw ConfigError("[" + key + "] needs gain with pole_pairs and real_poles_hz (and zeros), or num and den");
+  if (!poly.num.empty()) return poly;
+  const double g = number_or(c, key + ".gain", 1.0);
+  const auto pp = pairs(c, key + ".pole_pairs"), zp = pairs(c, key + ".zero_pairs");
+  const auto rp = numbers(c, key + ".real_poles_hz"), rz = numbers(c, key + ".real_zeros_hz");
+  if (!std::isfinite(g) || g == 0.0)
+    throw ConfigError("config key '" + key + ".gain' = " + check::format_value(g) + " must be finite and not 0");
+  for (const auto& p : pp)
+    if (!(p.frequency_hz > 0.0) || !(p.damping_ratio > 0.0) || !std::isfinite(p.frequency_hz) ||
+        !std::isfinite(p.damping_ratio))
+      throw ConfigError("config key '" + key + ".pole_pairs' has [" + check::format_value(p.frequency_hz) +
+                        ", " + check::format_value(p.damping_ratio) +
+                        "]: a pole pair needs a frequency > 0 Hz and a damping ratio > 0 (else it is not in the "
+                        "left half-plane)");
+  for (double f : rp)
+    if (!(f > 0.0) || !std::isfinite(f))
+      throw ConfigError("config key '" + key + ".real_poles_hz' has " + check::format_value(f) +
+                        ": a real pole at -2 pi f needs f > 0 Hz (else it is not in the left half-plane)");
+  for (const auto& p : zp)
+    if (!(p.frequency_hz > 0.0) || !std::isfinite(p.frequency_hz) || !std::isfinite(p.damping_ratio))
+      throw ConfigError("config key '" + key + ".zero_pairs' has [" + check::format_value(p.frequency_hz) +
+                        ", " + check::format_value(p.damping_ratio) + "]: a zero pair needs a frequency > 0 Hz");
+  for (double f : rz)
+    if (f == 0.0 || !std::isfinite(f))
+      throw ConfigError("config key '" + key + ".real_zeros_hz' has " + check::format_value(f) +
+                        ": a real zero needs f != 0 (negative: in the right half-plane)");
+  if (2 * zp.size() + rz.size() > 2 * pp.size() + rp.size())
+    throw ConfigError("[" + key + "] has more zeros (" + std::to_string(2 * zp.size() + rz.size()) +
+                      ") than poles (" + std::to_string(2 * pp.size() + rp.size()) + "): it is not realizable");
+  return TransferFunction::from_roots(g, pp, rp, zp, rz);
+}
+
 template <class F>
 auto as_config_error(const std::string& what, F&& f) {
   try {
@@ -129,11 +191,22 @@ std::optional<LtiTables> Config::table_model(int N) const {
   const auto m = model_subtables().find(model);
   if (m == model_subtables().end())
     throw ConfigError("config key 'table.model' = \"" + model +
-                      "\" must be one of \"hydraulic\", \"transfer\", \"controlled\", \"state_space\"");
+                      "\" must be one of \"hydraulic\", \"transfer\", \"controlled\", \"transfer_matrix\", \"state_space\"");
   // Every table.SUB.FIELD set: a known field of a sub-table this model reads.
   for (const auto& [key, v] : c.values) {
     if (key.rfind("table.", 0) != 0 || std::count(key.begin(), key.end(), '.') != 2) continue;
     const std::string sub = key.substr(6, key.find('.', 6) - 6), field = key.substr(key.find('.', 6) + 1);
+    if (const auto [i, j] = matrix_entry(sub); i > 0) {
+      if (!subtable_fields().at("transfer").contains(field))
+        throw ConfigError("unknown config key '" + key + "' (" + v.origin + ")");
+      if (model != "transfer_matrix")
+        throw ConfigError("config key '" + key + "' (" + v.origin + ") is set but table.model = \"" + model +
+                          "\", which does not use [table." + sub + "] (an entry of a transfer_matrix)");
+      if (i > N || j > N)
+        throw ConfigError("config key '" + key + "' (" + v.origin + ") names an entry beyond array.tables = " +
+                          std::to_string(N) + " ([table.hI_J] moves table I with table J's command)");
+      continue;
+    }
     const auto known = subtable_fields().find(sub);
     if (known == subtable_fields().end() || !known->second.contains(field))
       throw ConfigError("unknown config key '" + key + "' (" + v.origin + ")");
@@ -249,50 +322,27 @@ std::optional<LtiTables> Config::table_model(int N) const {
     });
   }
 
+  if (model == "transfer_matrix") {
+    // [table.hI_J]: table I's displacement per table J's command; a missing off-diagonal
+    // entry is no path.
+    std::vector<std::vector<TransferFunction>> H(static_cast<std::size_t>(N),
+                                                 std::vector<TransferFunction>(static_cast<std::size_t>(N), {{}, {}}));
+    std::set<std::string> given;
+    for (const auto& [key, v] : c.values)
+      if (key.rfind("table.h", 0) == 0 && std::count(key.begin(), key.end(), '.') == 2)
+        given.insert(key.substr(6, key.find('.', 6) - 6));
+    for (const std::string& sub : given) {
+      const auto [i, j] = matrix_entry(sub);
+      H[static_cast<std::size_t>(i - 1)][static_cast<std::size_t>(j - 1)] = transfer_of(c, sub);
+    }
+    return as_config_error("", [&] { return lti_tables_from_matrix(H, delay, pade); });
+  }
+
   TransferTable t;
   t.delay_s = delay;
   t.compliance = polynomial(c, "compliance", false);
   if (model == "transfer") {
-    const TransferFunction poly = polynomial(c, "transfer", false);
-    const bool roots = c.find("table.transfer.gain") || c.find("table.transfer.pole_pairs") ||
-                       c.find("table.transfer.real_poles_hz") || c.find("table.transfer.zero_pairs") ||
-                       c.find("table.transfer.real_zeros_hz");
-    if (!poly.num.empty() && roots)
-      throw ConfigError("[table.transfer] takes num and den, or gain with poles and zeros, not both");
-    if (poly.num.empty() && !roots)
-      throw ConfigError("[table.transfer] needs gain with pole_pairs and real_poles_hz (and zeros), or num and den");
-    if (!poly.num.empty()) {
-      t.motion = poly;
-    } else {
-      const double g = number_or(c, "table.transfer.gain", 1.0);
-      const auto pp = pairs(c, "table.transfer.pole_pairs"), zp = pairs(c, "table.transfer.zero_pairs");
-      const auto rp = numbers(c, "table.transfer.real_poles_hz"), rz = numbers(c, "table.transfer.real_zeros_hz");
-      if (!std::isfinite(g) || g == 0.0)
-        throw ConfigError("config key 'table.transfer.gain' = " + check::format_value(g) + " must be finite and not 0");
-      for (const auto& p : pp)
-        if (!(p.frequency_hz > 0.0) || !(p.damping_ratio > 0.0) || !std::isfinite(p.frequency_hz) ||
-            !std::isfinite(p.damping_ratio))
-          throw ConfigError("config key 'table.transfer.pole_pairs' has [" + check::format_value(p.frequency_hz) +
-                            ", " + check::format_value(p.damping_ratio) +
-                            "]: a pole pair needs a frequency > 0 Hz and a damping ratio > 0 (else it is not in the "
-                            "left half-plane)");
-      for (double f : rp)
-        if (!(f > 0.0) || !std::isfinite(f))
-          throw ConfigError("config key 'table.transfer.real_poles_hz' has " + check::format_value(f) +
-                            ": a real pole at -2 pi f needs f > 0 Hz (else it is not in the left half-plane)");
-      for (const auto& p : zp)
-        if (!(p.frequency_hz > 0.0) || !std::isfinite(p.frequency_hz) || !std::isfinite(p.damping_ratio))
-          throw ConfigError("config key 'table.transfer.zero_pairs' has [" + check::format_value(p.frequency_hz) +
-                            ", " + check::format_value(p.damping_ratio) + "]: a zero pair needs a frequency > 0 Hz");
-      for (double f : rz)
-        if (f == 0.0 || !std::isfinite(f))
-          throw ConfigError("config key 'table.transfer.real_zeros_hz' has " + check::format_value(f) +
-                            ": a real zero needs f != 0 (negative: in the right half-plane)");
-      if (2 * zp.size() + rz.size() > 2 * pp.size() + rp.size())
-        throw ConfigError("[table.transfer] has more zeros (" + std::to_string(2 * zp.size() + rz.size()) +
-                          ") than poles (" + std::to_string(2 * pp.size() + rp.size()) + "): it is not realizable");
-      t.motion = TransferFunction::from_roots(g, pp, rp, zp, rz);
-    }
+    t.motion = transfer_of(c, "transfer");
   } else {  // controlled
     const std::string form = text_or(c, "table.plant.form", "transfer");
     if (form == "servo_actuator") {

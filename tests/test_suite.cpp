@@ -91,6 +91,77 @@ TEST(SuiteSpecTest, BadSuitesAreRefusedNamingWhat) {
   EXPECT_EQ(SuiteShard::parse("2/4").k, 2);
 }
 
+// axes.plants as draws: the nominal first, then seeded draws; keys listed together take one
+// draw; arrays are drawn element by element, an element of sigma 0 kept as given.
+TEST(SuiteSpecTest, PlantDrawsAreSeededLinkedAndKeepTheirShape) {
+  const SuiteSpec spec = SuiteSpec::load(fs::path(SHAKEARRAY_SOURCE_DIR) / "configs" / "suite_marths.toml");
+  const std::vector<SuiteAxisValue>& plants = spec.axes[kSuiteAxisCount - 1];
+  ASSERT_EQ(plants.size(), 21u);
+  EXPECT_EQ(plants[0].label, "nominal");
+  EXPECT_EQ(plants[1].label, "draw01");
+  EXPECT_EQ(plants[20].label, "draw20");
+  const auto value = [](const SuiteAxisValue& v, const std::string& key) {
+    for (const std::string& a : v.assignments)
+      if (a.rfind(key + "=", 0) == 0) return a.substr(key.size() + 1);
+    return std::string("(none)");
+  };
+  EXPECT_EQ(value(plants[0], "table.h1_1.real_poles_hz"), "[2.6499999999999999, 40]");
+  for (const SuiteAxisValue& v : plants) {
+    SCOPED_TRACE(v.label);
+    // The frame's pair: one draw in all four entries, its damping ratio kept.
+    const std::string pair = value(v, "table.h1_1.pole_pairs");
+    for (const char* k : {"table.h2_1.pole_pairs", "table.h1_2.pole_pairs", "table.h2_2.pole_pairs"})
+      EXPECT_EQ(value(v, k), pair);
+    char zeta[32];
+    std::snprintf(zeta, sizeof zeta, ", %.17g]]", 0.6216578595640097);
+    EXPECT_NE(pair.find(zeta), std::string::npos) << pair;
+    EXPECT_EQ(value(v, "table.h2_1.real_zeros_hz"), value(v, "table.h1_1.real_zeros_hz"));
+    // Every draw's configuration is a stable plant.
+    Config c;
+    c.merge_file(spec.config);
+    for (const std::string& a : v.assignments) c.set(a);
+    EXPECT_TRUE(build_closed_loop(c.model()).stable());
+  }
+  EXPECT_NE(value(plants[1], "table.h1_1.pole_pairs"), value(plants[0], "table.h1_1.pole_pairs"));
+  EXPECT_NE(value(plants[1], "table.h1_1.pole_pairs"), value(plants[2], "table.h1_1.pole_pairs"));
+  // The same seed, the same draws.
+  const SuiteSpec again = SuiteSpec::load(fs::path(SHAKEARRAY_SOURCE_DIR) / "configs" / "suite_marths.toml");
+  for (std::size_t d = 0; d < plants.size(); ++d) EXPECT_EQ(again.axes[kSuiteAxisCount - 1][d].assignments, plants[d].assignments);
+
+  // The draws' statistics: 4000 draws of N(10, 1) (truncation at 0 is 10 sigma away).
+  const SuiteSpec many = SuiteSpec::parse(
+      "[axes]\nplants = { draws = 4000, seed = 7, normal = [[\"specimen.mass_kg\", 10.0, 1.0]] }\n", "t.toml", ".");
+  double sum = 0, sum2 = 0;
+  const auto& mv = many.axes[kSuiteAxisCount - 1];
+  for (std::size_t d = 1; d < mv.size(); ++d) {
+    const double x = std::stod(value(mv[d], "specimen.mass_kg"));
+    sum += x;
+    sum2 += x * x;
+  }
+  const double n = static_cast<double>(mv.size() - 1), mean = sum / n, sd = std::sqrt(sum2 / n - mean * mean);
+  EXPECT_NEAR(mean, 10.0, 4.0 / std::sqrt(n));
+  EXPECT_NEAR(sd, 1.0, 0.05);
+}
+
+TEST(SuiteSpecTest, BadPlantDrawsAreRefusedNamingTheEntry) {
+  const auto message = [](const std::string& normal) {
+    try {
+      (void)SuiteSpec::parse("[axes]\nplants = { draws = 3, seed = 1, normal = [" + normal + "] }\n", "t.toml", ".");
+    } catch (const ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string("(no error)");
+  };
+  EXPECT_NE(message("[\"a.b\", [1.0, 2.0], [0.1]]").find("normal[0]: the mean and sigma must have one shape"),
+            std::string::npos);
+  EXPECT_NE(message("[\"a.b\", -1.0, 0.1]").find("the mean must be > 0 where sigma > 0"), std::string::npos);
+  EXPECT_NE(message("[\"a.b\", 1.0, -0.1]").find("sigma >= 0"), std::string::npos);
+  EXPECT_NE(message("[[\"a.b\", 3], 1.0, 0.1]").find("normal[0][0] must list keys as strings"), std::string::npos);
+  EXPECT_NE(message("[\"a.b\", \"x\", 0.1]").find("must be numbers, or arrays of numbers"), std::string::npos);
+  // sigma 0 keeps any value, a negative one too (a right-half-plane zero's frequency).
+  EXPECT_EQ(message("[\"a.b\", [-3.0, 2.0], [0.0, 0.1]]"), "(no error)");
+}
+
 TEST_F(Suite, TheTinySuiteReproducesItsStoredResults) {
   const SuiteOutcome o = run(dir_ / "out", 2);
   EXPECT_TRUE(o.complete);

@@ -198,6 +198,112 @@ TEST(TableModels, TheVrthsTransferSystemIsThePublishedClosedLoop) {
   }
 }
 
+// The maRTHS benchmark's plant as the benchmark's code writes it: zpk(z, p, k), roots in Hz
+// times 2 pi, evaluated here as products of (s - root).
+cd zpk(cd s, double k, const std::vector<cd>& z, const std::vector<cd>& p) {
+  cd h = k;
+  for (const cd& r : z) h *= s - 2.0 * kPi * r;
+  for (const cd& r : p) h /= s - 2.0 * kPi * r;
+  return h;
+}
+
+Eigen::Matrix2cd marths_published(double f) {
+  const cd s = jw(f), fa(-50.0, -63.0), fb(-50.0, 63.0);
+  Eigen::Matrix2cd H;
+  H(0, 0) = zpk(s, 2165.2, {-120.0, -90.0}, {-2.65, -40.0, fa, fb});
+  H(1, 0) = zpk(s, 349.95, {-120.0, -90.0}, {-2.65, -40.0, fa, fb});
+  H(0, 1) = zpk(s, 4.5394e6, {-3.0}, {-3.5, -18.5, fa, fb});
+  H(1, 1) = zpk(s, 1.9238e7, {-5.0}, {-3.5, -18.5, fa, fb});
+  return H;
+}
+
+TEST(TableModels, MarthsPlantIsThePublishedZpk) {
+  Config c;
+  c.merge_file(std::string(SHAKEARRAY_SOURCE_DIR) + "/configs/marths_plant.toml");
+  const ModelParams p = c.model();
+  ASSERT_TRUE(p.lti);
+  // Each column's two entries share their poles: one set of 4 states per column.
+  EXPECT_EQ(p.lti->sys.nx(), 8);
+  const ClosedLoop loop = build_closed_loop(p);
+  ASSERT_TRUE(loop.stable());
+  for (double f : {0.01, 0.5, 2.65, 10.0, 40.0, 80.0, 100.0, 400.0}) {
+    const Eigen::Matrix2cd want = marths_published(f);
+    const Eigen::MatrixXcd got = loop.acceleration_frf(f);
+    SCOPED_TRACE(f);
+    for (int i = 0; i < 2; ++i)
+      for (int j = 0; j < 2; ++j) EXPECT_LT(rel_err(got(i, j), want(i, j)), 1e-9) << "H" << i + 1 << j + 1;
+  }
+  // The time view (what simulate runs, at the benchmark's 1024 Hz): a sine command on one
+  // actuator moves both as the published column does, behind the hold's half tick.
+  const SimulationOptions o = c.simulation_options();
+  ASSERT_EQ(o.sample_rate_hz, 1024.0);
+  Simulator sim(p, o);
+  sim.require_digital_stable();
+  for (double f : {1.0, 5.0, 20.0}) {
+    for (int j = 0; j < 2; ++j) {
+      const auto n = static_cast<std::size_t>(o.sample_rate_hz * 8.0);
+      const Reference refs[2] = {j == 0 ? testing::sine_reference(f, o.sample_rate_hz, n, 0.1)
+                                        : testing::at_rest(o.sample_rate_hz, n),
+                                 j == 1 ? testing::sine_reference(f, o.sample_rate_hz, n, 0.1)
+                                        : testing::at_rest(o.sample_rate_hz, n)};
+      TimeHistory log;
+      ASSERT_EQ(sim.run(refs, &log).status, RunStatus::kOk);
+      const double w = 2 * kPi * f;
+      const auto m = static_cast<std::size_t>(std::llround(std::floor(2.0 * f) * o.sample_rate_hz / f));
+      const cd d_r = -0.1 / (w * w);  // the command's amplitude, a sine
+      for (int i = 0; i < 2; ++i) {
+        const auto& x = log.channel("table" + std::to_string(i + 1) + ".displacement_m");
+        double sn = 0, cs = 0;
+        for (std::size_t k = n - m; k < n; ++k) {
+          const double t = static_cast<double>(k) / o.sample_rate_hz;
+          sn += x[k] * std::sin(w * t);
+          cs += x[k] * std::cos(w * t);
+        }
+        const cd h = cd(2.0 * sn / static_cast<double>(m), 2.0 * cs / static_cast<double>(m)) / d_r;
+        const cd want = marths_published(f)(i, j) * std::exp(-jw(f) * 0.5 / o.sample_rate_hz);
+        SCOPED_TRACE("f " + num(f) + " H" + std::to_string(i + 1) + std::to_string(j + 1));
+        EXPECT_LT(rel_err(h, want), 2e-3);
+      }
+    }
+  }
+}
+
+TEST(TableModels, ATransferMatrixIsRefusedNamingTheEntry) {
+  const auto refused = [](const std::vector<std::string>& sets, const std::string& words) {
+    try {
+      (void)config_with(sets).model();
+    } catch (const ConfigError& e) {
+      EXPECT_NE(std::string(e.what()).find(words), std::string::npos) << e.what();
+      EXPECT_EQ(std::string(e.what()).find('\n'), std::string::npos) << e.what();
+      return;
+    }
+    ADD_FAILURE() << "accepted: " << words;
+  };
+  const std::vector<std::string> two = {"array.tables=2", "table.model=transfer_matrix", "specimen.model=none",
+                                        "table.h1_1.pole_pairs=[[20.0, 0.5]]"};
+  refused(two, "[table.h2_2] is missing");
+  auto bad = two;
+  bad.push_back("table.h2_2.num=[1.0]");
+  bad.push_back("table.h2_2.den=[1.0, -2.0, 100.0]");
+  refused(bad, "table.h2_2");
+  bad = two;
+  bad.push_back("table.h3_1.pole_pairs=[[20.0, 0.5]]");
+  refused(bad, "'table.h3_1.pole_pairs' (--set) names an entry beyond array.tables = 2");
+  bad = two;
+  bad.push_back("table.h2_2.pole_pairs=[[20.0, 0.5]]");
+  bad.push_back("table.h1_2.poles=[1.0]");
+  refused(bad, "unknown config key 'table.h1_2.poles'");
+  refused({"table.model=transfer", "table.transfer.pole_pairs=[[20.0, 0.5]]", "table.h1_1.gain=1.0"},
+          "(an entry of a transfer_matrix)");
+  // An entry that needs no table beyond the array is fine, and an absent off-diagonal entry
+  // is no path: two independent tables.
+  auto ok = two;
+  ok.push_back("table.h2_2.pole_pairs=[[30.0, 0.5]]");
+  const ClosedLoop loop = build_closed_loop(config_with(ok).model());
+  EXPECT_LT(std::abs(loop.acceleration_frf(5.0)(1, 0)), 1e-14);
+  EXPECT_GT(std::abs(loop.acceleration_frf(5.0)(1, 1)), 0.5);
+}
+
 class TableModelFiles : public TempFolderTest {
  protected:
   TableModelFiles() : TempFolderTest("table_models") {}

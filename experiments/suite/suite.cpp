@@ -15,6 +15,7 @@
 #include <cstdio>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 #include <thread>
@@ -95,12 +96,84 @@ std::vector<SuiteAxisValue> number_axis(const toml::array& a, const std::string&
 // An axis of labelled entries: { label = "...", set = [...] } (specimens, records) or, for
 // compensators, { label = "...", name = "...", PARAM = value ... }.
 enum class EntryKind { kSet, kCompensator, kFault };
+// A draw's mean or sigma: a number, or an array of them (nested, e.g. a list of pairs).
+struct DrawValue {
+  bool leaf = true;
+  double number = 0.0;
+  std::vector<DrawValue> items;
+};
+
+std::optional<DrawValue> draw_value(const toml::node& n) {
+  DrawValue v;
+  if (n.is_number()) {
+    v.number = n.value<double>().value_or(0.0);
+    return v;
+  }
+  const auto* a = n.as_array();
+  if (!a || a->empty()) return std::nullopt;
+  v.leaf = false;
+  for (const auto& x : *a) {
+    auto item = draw_value(x);
+    if (!item) return std::nullopt;
+    v.items.push_back(std::move(*item));
+  }
+  return v;
+}
+
+// Empty when mean and sigma have one shape, finite, sigma >= 0, and mean > 0 wherever
+// sigma > 0; else what is wrong.
+std::string draw_check(const DrawValue& mean, const DrawValue& sigma) {
+  if (mean.leaf != sigma.leaf || mean.items.size() != sigma.items.size())
+    return "the mean and sigma must have one shape (a number each, or arrays of one length)";
+  if (mean.leaf) {
+    if (!std::isfinite(mean.number) || !std::isfinite(sigma.number) || !(sigma.number >= 0.0))
+      return "the mean must be finite and sigma >= 0";
+    if (sigma.number > 0.0 && !(mean.number > 0.0))
+      return "the mean must be > 0 where sigma > 0 (the draws are of positive quantities)";
+    return {};
+  }
+  for (std::size_t i = 0; i < mean.items.size(); ++i)
+    if (std::string e = draw_check(mean.items[i], sigma.items[i]); !e.empty()) return e;
+  return {};
+}
+
+std::string draw_text(const DrawValue& v) {
+  if (v.leaf) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.17g", v.number);
+    return buf;
+  }
+  std::string out = "[";
+  for (std::size_t i = 0; i < v.items.size(); ++i) out += (i ? ", " : "") + draw_text(v.items[i]);
+  return out + "]";
+}
+
+// A draw of every element, in order: sigma 0 keeps the mean and draws nothing; else the
+// normal truncated at zero.
+template <class Normal>
+DrawValue drawn(const DrawValue& mean, const DrawValue& sigma, Normal& standard_normal) {
+  DrawValue out = mean;
+  if (mean.leaf) {
+    if (sigma.number > 0.0) {
+      do out.number = mean.number + sigma.number * standard_normal();
+      while (!(out.number > 0.0));
+    }
+    return out;
+  }
+  for (std::size_t i = 0; i < mean.items.size(); ++i) out.items[i] = drawn(mean.items[i], sigma.items[i], standard_normal);
+  return out;
+}
+
 // axes.plants = { draws = N, seed = S, normal = [[key, mean, sigma], ...] } (suite.hpp).
 std::vector<SuiteAxisValue> draw_axis(const toml::table& t, const std::string& source) {
   const std::string where = "axes.plants";
   long draws = 0;
   std::uint64_t seed = 0;
-  std::vector<std::tuple<std::string, double, double>> normal;
+  struct Normal {
+    std::vector<std::string> keys;
+    DrawValue mean, sigma;
+  };
+  std::vector<Normal> normal;
   for (const auto& [k, node] : t) {
     const std::string key(k.str());
     if (key == "draws") {
@@ -116,12 +189,26 @@ std::vector<SuiteAxisValue> draw_axis(const toml::table& t, const std::string& s
       for (std::size_t i = 0; i < a->size(); ++i) {
         const auto* e = (*a)[i].as_array();
         const std::string w = where + ".normal[" + std::to_string(i) + "]";
-        if (!e || e->size() != 3 || !(*e)[0].is_string() || !(*e)[1].is_number() || !(*e)[2].is_number())
-          refuse(source, w + " must be [\"key\", mean, sigma]");
-        const double mean = (*e)[1].value<double>().value_or(0.0), sigma = (*e)[2].value<double>().value_or(0.0);
-        if (!(mean > 0.0) || !std::isfinite(mean) || !(sigma >= 0.0) || !std::isfinite(sigma))
-          refuse(source, w + ": the mean must be > 0 and sigma >= 0 (the draws are of positive quantities)");
-        normal.emplace_back((*e)[0].as_string()->get(), mean, sigma);
+        if (!e || e->size() != 3)
+          refuse(source, w + " must be [\"key\", mean, sigma] (or [[\"key\", ...], mean, sigma] for keys that "
+                             "take one draw)");
+        Normal n;
+        if ((*e)[0].is_string()) {
+          n.keys.push_back((*e)[0].as_string()->get());
+        } else if (const auto* ks = (*e)[0].as_array(); ks && !ks->empty()) {
+          for (const auto& x : *ks) {
+            if (!x.is_string() || x.as_string()->get().empty()) refuse(source, w + "[0] must list keys as strings");
+            n.keys.push_back(x.as_string()->get());
+          }
+        } else {
+          refuse(source, w + "[0] must be a key, or a list of keys that take one draw");
+        }
+        const auto mean = draw_value((*e)[1]), sigma = draw_value((*e)[2]);
+        if (!mean || !sigma) refuse(source, w + ": the mean and sigma must be numbers, or arrays of numbers");
+        if (const std::string bad = draw_check(*mean, *sigma); !bad.empty()) refuse(source, w + ": " + bad);
+        n.mean = *mean;
+        n.sigma = *sigma;
+        normal.push_back(std::move(n));
       }
     } else {
       refuse(source, "unknown key " + where + "." + key + did_you_mean(key, {"draws", "seed", "normal"}));
@@ -130,15 +217,12 @@ std::vector<SuiteAxisValue> draw_axis(const toml::table& t, const std::string& s
   if (draws == 0 || normal.empty()) refuse(source, where + " needs draws and normal (and seed)");
   std::vector<SuiteAxisValue> out;
   SuiteAxisValue nominal{"nominal", {}};
-  char buf[64];
-  for (const auto& [key, mean, sigma] : normal) {
-    std::snprintf(buf, sizeof buf, "%.17g", mean);
-    nominal.assignments.push_back(key + "=" + buf);
-  }
+  for (const Normal& n : normal)
+    for (const std::string& key : n.keys) nominal.assignments.push_back(key + "=" + draw_text(n.mean));
   out.push_back(nominal);
   std::mt19937_64 rng(seed);
   const auto uniform = [&rng] { return (static_cast<double>(rng() >> 11) + 0.5) * 0x1.0p-53; };  // (0, 1)
-  const auto standard_normal = [&] {
+  auto standard_normal = [&] {
     return std::sqrt(-2.0 * std::log(uniform())) * std::cos(2.0 * 3.14159265358979323846 * uniform());
   };
   const std::size_t width = std::max<std::size_t>(2, std::to_string(draws).size());
@@ -146,12 +230,9 @@ std::vector<SuiteAxisValue> draw_axis(const toml::table& t, const std::string& s
     std::string label = std::to_string(d);
     label.insert(0, width - label.size(), '0');
     SuiteAxisValue v{"draw" + label, {}};
-    for (const auto& [key, mean, sigma] : normal) {
-      double x = 0.0;
-      do x = mean + sigma * standard_normal();
-      while (!(x > 0.0));
-      std::snprintf(buf, sizeof buf, "%.17g", x);
-      v.assignments.push_back(key + "=" + buf);
+    for (const Normal& n : normal) {
+      const std::string x = draw_text(drawn(n.mean, n.sigma, standard_normal));
+      for (const std::string& key : n.keys) v.assignments.push_back(key + "=" + x);
     }
     out.push_back(std::move(v));
   }

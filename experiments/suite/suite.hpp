@@ -29,6 +29,11 @@
 //   # truncated at zero). The generator is std::mt19937_64 seeded with `seed`, its draws
 //   # made normal by the Box-Muller transform (the same numbers on every platform), keys
 //   # drawn in the order listed, draw after draw.
+//   # A key's mean and sigma may be arrays of one shape (nested, as pole_pairs are): each
+//   # element is drawn in order, and an element of sigma 0 is kept as given (any sign) and
+//   # takes no draw. A list of keys in place of one takes one draw for all of them (a root
+//   # that several entries of a transfer matrix share: configs/suite_marths.toml):
+//   #   [["table.h1_1.real_poles_hz", "table.h2_1.real_poles_hz"], [2.65, 40.0], [0.159, 2.4]]
 //   [[study]]
 //   name = "sensor_errors"
 //   vary = ["compensators", "alpha_pct", "gamma_pct"]
