@@ -151,3 +151,23 @@ def test_a_state_space_from_numpy_is_the_table_and_validate_needs_records():
         sa.Config.default().set("array.tables", 1).set_state_space(A, np.zeros((3, 1)), C)
     with pytest.raises(ValueError, match="validate.records lists no record"):
         sa.validate(sa.Config.default())
+
+
+def test_the_marths_plant_is_a_coupled_pair_of_tables_from_its_published_zpk():
+    import os
+    path = os.path.join(os.environ["SHAKEARRAY_SOURCE_DIR"], "configs", "marths_plant.toml")
+    cfg = sa.Config.from_toml(path)
+    f = np.array([0.5, 5.0, 40.0])
+    _, H = sa.frequency_response(cfg, f)
+    tp = 2 * np.pi
+    frame = [-50 - 63j, -50 + 63j]  # Hz, as the benchmark's code writes its roots
+
+    def zpk(s, k, zeros_hz, poles_hz):
+        return k * np.prod([s - tp * r for r in zeros_hz]) / np.prod([s - tp * r for r in poles_hz + frame])
+
+    for k, fk in enumerate(f):
+        s = 1j * tp * fk
+        want = np.array([[zpk(s, 2165.2, [-120, -90], [-2.65, -40]), zpk(s, 4.5394e6, [-3], [-3.5, -18.5])],
+                         [zpk(s, 349.95, [-120, -90], [-2.65, -40]), zpk(s, 1.9238e7, [-5], [-3.5, -18.5])]])
+        assert np.allclose(H[:, :, k], want, rtol=1e-9, atol=0)
+    assert cfg.to_dict()["table_model"]["model"] == "transfer_matrix"
