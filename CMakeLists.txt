@@ -106,6 +106,7 @@ function(shakearray_precompile target)
   endif()
 endfunction()
 
+include(cmake/ShakeArrayPlugin.cmake)  # shakearray_add_compensator_plugin, for the tests' plugins
 add_subdirectory(core)
 add_subdirectory(compensators)
 add_subdirectory(identify)
@@ -203,6 +204,7 @@ set(shakearray_public_compensators_framework
   compensators/framework/fallback.hpp
   compensators/framework/lti.hpp
   compensators/framework/online_estimator.hpp
+  compensators/framework/plugin.hpp
   compensators/framework/registry.hpp)
 install(FILES ${shakearray_public_compensators_framework} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/shakearray/compensators/framework)
 set(shakearray_public_identify
@@ -241,6 +243,7 @@ set(shakearray_public_experiments_runs
   experiments/runs/iterate_report.hpp
   experiments/runs/iterate_run.hpp
   experiments/runs/plant_change_runs.hpp
+  experiments/runs/plugins.hpp
   experiments/runs/tune_report.hpp
   experiments/runs/tune_run.hpp)
 install(FILES ${shakearray_public_experiments_runs} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/shakearray/experiments/runs)
@@ -256,4 +259,6 @@ configure_package_config_file(cmake/ShakeArrayConfig.cmake.in "${PROJECT_BINARY_
 write_basic_package_version_file("${PROJECT_BINARY_DIR}/ShakeArrayConfigVersion.cmake" COMPATIBILITY SameMinorVersion)
 install(FILES "${PROJECT_BINARY_DIR}/ShakeArrayConfig.cmake" "${PROJECT_BINARY_DIR}/ShakeArrayConfigVersion.cmake"
   cmake/package_data_root.cpp
+  cmake/ShakeArrayPlugin.cmake
+  cmake/shakearray_plugin_entry.cpp
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/ShakeArray)

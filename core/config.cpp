@@ -391,6 +391,25 @@ SimulationOptions Config::simulation_options() const {
   return o;
 }
 
+std::vector<std::filesystem::path> Config::paths(std::string_view key) const {
+  const std::string k(key);
+  std::vector<std::filesystem::path> out;
+  const Value& v = impl_->get(k);
+  const std::string origin = v.origin;
+  if (v.kind != Value::Kind::kArray)
+    throw ConfigError("config key '" + k + "' = " + show(v) + " (" + origin + ") must be a list of file names");
+  std::filesystem::path beside;
+  if (const std::size_t colon = origin.rfind(':');
+      colon != std::string::npos && origin != "--set" && origin.rfind("built-in default", 0) != 0)
+    beside = std::filesystem::path(origin.substr(0, colon)).parent_path();
+  for (const std::string& name : impl_->string_list(k)) {
+    if (name.empty()) throw ConfigError("config key '" + k + "' (" + origin + ") lists an empty file name");
+    const std::filesystem::path p(name);
+    out.push_back(p.is_absolute() || beside.empty() ? p : beside / p);
+  }
+  return out;
+}
+
 std::filesystem::path Config::drive_file() const {
   const std::string p = impl_->text("simulate.drive");
   return p.empty() ? std::filesystem::path() : std::filesystem::path(p);

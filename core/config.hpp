@@ -120,6 +120,11 @@ class Config {
   /// [sensors] measured, checked: known names, and TVC's three present.
   [[nodiscard]] std::vector<std::string> measured_signals() const;
 
+  /// A list of file names (e.g. plugins.load), each relative one taken beside the
+  /// configuration file that named it (from --set: as given, from the current folder).
+  /// Throws ConfigError for a value that is not a list of non-empty strings.
+  [[nodiscard]] std::vector<std::filesystem::path> paths(std::string_view key) const;
+
   /// simulate.drive, resolved as simulate.record is (empty: none).
   [[nodiscard]] std::filesystem::path drive_file() const;
 

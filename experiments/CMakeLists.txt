@@ -27,6 +27,7 @@ add_library(shakearray_experiments STATIC
   runs/iterate_report.cpp
   runs/iterate_run.cpp
   runs/plant_change_runs.cpp
+  runs/plugins.cpp
   runs/tune_report.cpp
   runs/tune_run.cpp
   suite/suite.cpp
@@ -35,7 +36,8 @@ add_library(shakearray_experiments STATIC
   "${CMAKE_CURRENT_BINARY_DIR}/paper_calibrated.cpp")
 shakearray_library(shakearray_experiments experiments)
 find_package(Threads REQUIRED)
+find_package(OpenSSL REQUIRED COMPONENTS Crypto)  # the SHA-256 of a plugin's file
 target_link_libraries(shakearray_experiments PUBLIC shakearray_compensators shakearray_identify shakearray_iterate shakearray_tune Threads::Threads
-  PRIVATE tomlplusplus::tomlplusplus)
+  PRIVATE tomlplusplus::tomlplusplus OpenSSL::Crypto ${CMAKE_DL_LIBS})
 target_compile_definitions(shakearray_experiments PRIVATE SHAKEARRAY_DEFAULT_PYTHON="${SHAKEARRAY_PYTHON}")
 shakearray_precompile(shakearray_experiments <Eigen/Dense> <nlohmann/json.hpp>)

@@ -11,6 +11,7 @@ packages=(
   libgtest-dev             # GoogleTest: tests/
   catch2                   # Catch2 v2: speed benchmarks (bench/)
   libtomlplusplus-dev      # toml++ 3: configuration files
+  libssl-dev               # OpenSSL: the SHA-256 of a compensator plugin (experiments/runs/plugins)
   nlohmann-json3-dev       # JSON output (config.json, state-space export)
   liblapacke-dev           # LAPACK balancing and eigenvalues (dgebal, dgeev)
   python3 python3-matplotlib python3-numpy   # figures (tools/*.py)

@@ -31,6 +31,7 @@ set(test_sources
   test_iterate.cpp
   test_safety.cpp
   test_suite.cpp
+  test_plugins.cpp
 )
 set(long_test_sources
   test_headline.cpp
@@ -43,12 +44,14 @@ set(long_test_sources
 if(NOT SHAKEARRAY_SANITIZE)
   list(APPEND test_sources ${long_test_sources})
 endif()
+add_subdirectory(plugins)
 add_executable(shakearray_tests ${test_sources})
 target_link_libraries(shakearray_tests PRIVATE shakearray_experiments shakearray_fuzz_entries GTest::gtest_main shakearray_warnings
   PkgConfig::MATIO)
 target_compile_definitions(shakearray_tests PRIVATE SHAKEARRAY_BIN="$<TARGET_FILE:shakearray>"
-  SHAKEARRAY_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-add_dependencies(shakearray_tests shakearray)
+  SHAKEARRAY_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SHAKEARRAY_TEST_PLUGIN_DIR="$<TARGET_FILE_DIR:test_plugin_lead>")
+add_dependencies(shakearray_tests shakearray test_plugin_lead test_plugin_throwing test_plugin_clash test_plugin_foreign
+  test_plugin_none)
 gtest_discover_tests(shakearray_tests DISCOVERY_TIMEOUT 60)
 
 # The installed package: examples/ built against it (skipped in sanitizer builds, whose

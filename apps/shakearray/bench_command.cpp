@@ -7,6 +7,7 @@
 
 #include "commands.hpp"
 #include "shakearray/experiments/output/output.hpp"
+#include "shakearray/experiments/runs/plugins.hpp"
 #include "shakearray/experiments/suite/suite.hpp"
 #include "shakearray/experiments/suite/suite_report.hpp"
 
@@ -80,6 +81,13 @@ int run_bench(const CommandLine& cl) {
   if (!cl.operands.empty()) return merge(cl);
   const NamedSuite suite = load_suite(cl.suite);
   const SuiteSpec& spec = suite.spec;
+  {
+    // The plugins the suite's configuration names ([plugins] load of suite.config or set).
+    Config base;
+    if (!spec.config.empty()) base.merge_file(spec.config);
+    for (const std::string& a : spec.assignments) base.set(a);
+    load_configured_plugins(base);
+  }
   SuiteOptions opt;
   opt.jobs = cl.jobs;
   if (!cl.shard.empty()) opt.shard = SuiteShard::parse(cl.shard);

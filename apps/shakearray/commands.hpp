@@ -17,6 +17,7 @@ struct CommandLine {
   std::string subcommand;
   std::vector<std::filesystem::path> config_files;  // --config, overlaid in order
   std::vector<std::string> sets;
+  std::vector<std::filesystem::path> plugins;       // --plugin, loaded in order
   std::filesystem::path out;
   std::optional<std::filesystem::path> export_state_space;  // freq only
   bool plots = true;

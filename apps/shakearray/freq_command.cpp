@@ -5,6 +5,7 @@
 #include "shakearray/experiments/output/figures.hpp"
 #include "shakearray/experiments/output/output.hpp"
 #include "shakearray/experiments/runs/config_run.hpp"
+#include "shakearray/experiments/runs/plugins.hpp"
 
 namespace shakearray::app {
 
@@ -12,6 +13,7 @@ Config load_config(const CommandLine& cl) {
   Config c;
   for (const std::filesystem::path& file : cl.config_files) c.merge_file(file);
   for (const std::string& s : cl.sets) c.set(s);
+  load_configured_plugins(c);
   return c;
 }
 

@@ -9,6 +9,7 @@
 #include "commands.hpp"
 #include "shakearray/experiments/output/output.hpp"
 #include "shakearray/experiments/runs/config_run.hpp"
+#include "shakearray/experiments/runs/plugins.hpp"
 
 namespace {
 
@@ -41,6 +42,8 @@ constexpr const char* kUsage =
     "options:\n"
     "  --config FILE               TOML file overlaid on the built-in default (repeatable: in order)\n"
     "  --set key=value             override one key (repeatable), e.g. --set specimen.mass_kg=8000\n"
+    "  --plugin FILE               load a compensator plugin (repeatable; also [plugins] load and\n"
+    "                              SHAKEARRAY_PLUGIN_PATH; docs/plugins.md)\n"
     "  --out DIR                   output folder; written only when complete\n"
     "  --export-state-space FILE   (freq) write A, B, C, D with named, unit-carrying signals as JSON\n"
     "  --no-plots                  skip the PNG figures (no python needed)\n"
@@ -63,6 +66,8 @@ shakearray::app::CommandLine parse(int argc, char** argv) {
     };
     if (a == "--config")
       cl.config_files.emplace_back(value(a));
+    else if (a == "--plugin")
+      cl.plugins.emplace_back(value(a));
     else if (a == "--set")
       cl.sets.push_back(value(a));
     else if (a == "--out") {
@@ -118,6 +123,10 @@ int main(int argc, char** argv) {
   try {
     shakearray::app::CommandLine cl = parse(argc, argv);
     if (cl.subcommand.empty()) throw UsageError("no subcommand given");
+    // Compensator plugins: SHAKEARRAY_PLUGIN_PATH, then --plugin, then (as each subcommand
+    // loads its configuration) [plugins] load.
+    shakearray::load_environment_plugins();
+    for (const auto& p : cl.plugins) (void)shakearray::load_plugin(p);
     if (cl.export_state_space && cl.subcommand != "freq") throw UsageError("--export-state-space belongs to 'freq'");
     if (cl.subcommand != "bench" && (!cl.suite.empty() || cl.jobs != 0 || !cl.shard.empty()))
       throw UsageError("--suite, --jobs and --shard belong to 'bench'");

@@ -1,5 +1,6 @@
 #include "shakearray/experiments/runs/config_run.hpp"
 
+#include "shakearray/experiments/runs/plugins.hpp"
 #include "shakearray/experiments/runs/validate_run.hpp"
 #include "shakearray/iterate/drive_file.hpp"
 
@@ -67,6 +68,12 @@ std::unique_ptr<Compensator> with_fallback(const Config& config, const ModelPara
 
 nlohmann::json resolved_config_json(const Config& config) {
   nlohmann::json j = config.resolved_json();
+  // What code made the result, beside the built-ins: every plugin loaded.
+  for (const PluginRecord& p : loaded_plugins())
+    j["plugins"].push_back({{"path", p.path.string()},
+                            {"shakearray_version", p.shakearray_version},
+                            {"sha256", p.sha256},
+                            {"compensators", p.compensators}});
   const Config::CompensatorSpec spec = config.compensator_spec();
   if (spec.name == "none") return j;
   const ParamMap all = registry().entry(spec.name).resolve(spec.params, config.simulation_options().sample_rate_hz);
