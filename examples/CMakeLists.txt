@@ -30,3 +30,12 @@ target_link_libraries(example_03_tune PRIVATE ShakeArray::experiments)
 if(SHAKEARRAY_BUILD_TESTS)
   add_test(NAME example_03_tune COMMAND example_03_tune)
 endif()
+
+# A plugin: a MODULE library the tool loads (--plugin); the test runs it in the tool.
+shakearray_add_compensator_plugin(example_04_lead_plugin 04_lead_plugin.cpp)
+if(SHAKEARRAY_BUILD_TESTS)
+  add_test(NAME example_04_lead_plugin
+    COMMAND shakearray simulate --no-plots --plugin $<TARGET_FILE:example_04_lead_plugin>
+            --set compensator.name=lead --set simulate.time_scale=0.25 --out example_04_out)
+  set_tests_properties(example_04_lead_plugin PROPERTIES WORKING_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}")
+endif()

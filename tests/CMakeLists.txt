@@ -49,8 +49,9 @@ add_executable(shakearray_tests ${test_sources})
 target_link_libraries(shakearray_tests PRIVATE shakearray_experiments shakearray_fuzz_entries GTest::gtest_main shakearray_warnings
   PkgConfig::MATIO)
 target_compile_definitions(shakearray_tests PRIVATE SHAKEARRAY_BIN="$<TARGET_FILE:shakearray>"
-  SHAKEARRAY_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SHAKEARRAY_TEST_PLUGIN_DIR="$<TARGET_FILE_DIR:test_plugin_lead>")
-add_dependencies(shakearray_tests shakearray test_plugin_lead test_plugin_throwing test_plugin_clash test_plugin_foreign
+  SHAKEARRAY_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SHAKEARRAY_TEST_PLUGIN_DIR="$<TARGET_FILE_DIR:test_plugin_clash>"
+  SHAKEARRAY_LEAD_PLUGIN="$<TARGET_FILE:example_04_lead_plugin>")
+add_dependencies(shakearray_tests shakearray example_04_lead_plugin test_plugin_throwing test_plugin_clash test_plugin_foreign
   test_plugin_none)
 gtest_discover_tests(shakearray_tests DISCOVERY_TIMEOUT 60)
 

@@ -31,6 +31,23 @@ cmake --build "$tmp/examples" -j2 >/dev/null
 for e in example_01_own_compensator example_02_drive_iteration example_03_tune; do
   (cd / && env -u SHAKEARRAY_DATA_DIR "$tmp/examples/$e" | tail -1)
 done
+# A plugin built out of the project against the package (example 04, with
+# shakearray_add_compensator_plugin) runs in the installed tool's subcommands.
+plugin="$tmp/examples/example_04_lead_plugin.so"
+[ -f "$plugin" ] || { echo "install_test: the example plugin was not built"; exit 1; }
+sa="$prefix/bin/shakearray"
+(cd "$tmp" && "$sa" simulate --no-plots --plugin "$plugin" --set compensator.name=lead --set simulate.time_scale=0.25 \
+  --out "$tmp/plugin_run" | tail -1)
+grep -q '"sha256"' "$tmp/plugin_run/config.json" || { echo "install_test: config.json names no plugin"; exit 1; }
+(cd "$tmp" && "$sa" freq --no-plots --plugin "$plugin" --set compensator.name=lead --set freq.points=5 --out "$tmp/plugin_freq" | tail -1)
+printf '[suite]\nname = "p"\nset = ["simulate.time_scale=0.1"]\n[axes]\ncompensators = [{ name = "none" }, { name = "lead" }]\n' \
+  > "$tmp/plugin_suite.toml"
+(cd "$tmp" && "$sa" bench --no-plots --plugin "$plugin" --suite "$tmp/plugin_suite.toml" --jobs 2 --out "$tmp/plugin_bench" | tail -1)
+[ "$(grep -c ',lead,' "$tmp/plugin_bench/results.csv")" = 1 ] || { echo "install_test: the plugin's bench row is missing"; exit 1; }
+(cd "$tmp" && "$sa" tune --no-plots --plugin "$plugin" --set compensator.name=lead --set simulate.time_scale=0.1 \
+  --set 'tune.parameters=["compensator.zero_hz"]' --set 'tune.lower=[20.0]' --set 'tune.upper=[40.0]' \
+  --set tune.max_evaluations=4 --out "$tmp/plugin_tune" | tail -1)
+grep -q 'zero_hz' "$tmp/plugin_tune/tuned.toml" || { echo "install_test: tune wrote no zero_hz"; exit 1; }
 # The installed tool finds its data beside itself (bin/../share/shakearray).
 (cd "$tmp" && "$prefix/bin/shakearray" simulate --no-plots --set simulate.pad_s=0.5 --out "$tmp/run" | tail -1)
 [ -s "$tmp/run/metrics.json" ] || { echo "install_test: the installed tool wrote no metrics.json"; exit 1; }

@@ -1,5 +1,5 @@
-// Compensator plugins (experiments/runs/plugins.hpp): the tests' plugins (tests/plugins/,
-// built with shakearray_add_compensator_plugin as a user builds one) loaded by the CLI
+// Compensator plugins (experiments/runs/plugins.hpp): example 04 and the tests' plugins
+// (tests/plugins/, built with shakearray_add_compensator_plugin as a user builds one) loaded by the CLI
 // through --plugin, [plugins] load and SHAKEARRAY_PLUGIN_PATH, and every way a plugin is
 // refused.
 #include <gtest/gtest.h>
@@ -14,7 +14,7 @@ namespace shakearray {
 namespace {
 
 const fs::path kPlugins = SHAKEARRAY_TEST_PLUGIN_DIR;
-const fs::path kLead = kPlugins / "test_plugin_lead.so";
+const fs::path kLead = SHAKEARRAY_LEAD_PLUGIN;  // examples/04_lead_plugin.cpp
 
 // The file's SHA-256 by coreutils, independently of the tool's OpenSSL.
 std::string sha256sum(const fs::path& file, const fs::path& scratch) {
@@ -70,6 +70,14 @@ TEST_F(Plugins, PluginsLoadFromTheConfigurationBesideItAndFromThePluginPath) {
   EXPECT_EQ(slurp(dir_ / "a" / "time_history.csv"), slurp(dir_ / "b" / "time_history.csv"));
   EXPECT_EQ(missing.rc, 1);
   EXPECT_NE(missing.err.find("SHAKEARRAY_PLUGIN_PATH names"), std::string::npos) << missing.err;
+  // A suite's configuration names it for every run (and every shard's process).
+  std::ofstream(dir_ / "lab" / "suite.toml") << "[suite]\nname = \"p\"\nconfig = \"mine.toml\"\n"
+                                                "set = [\"simulate.time_scale=0.1\"]\n"
+                                                "[axes]\ncompensators = [{ name = \"none\" }, { name = \"lead\" }]\n";
+  const RunResult s = run({"bench", "--no-plots", "--suite", (dir_ / "lab" / "suite.toml").string(), "--out",
+                           (dir_ / "suite").string()});
+  ASSERT_EQ(s.rc, 0) << s.err;
+  EXPECT_NE(slurp(dir_ / "suite" / "results.csv").find(",lead,"), std::string::npos);
   // Without a plugin the name is unknown.
   expect_refused({"simulate", "--no-plots", "--set", "compensator.name=lead", "--out", (dir_ / "c").string()},
                  "unknown compensator 'lead'", dir_ / "c");

@@ -1,8 +1,11 @@
-// A test plugin (tests/test_plugins.cpp): a phase lead on TVC's drive, as a user would
-// write one out of the project. Each table's drive becomes L(s) u_tvc with
+// 04: a compensator of your own as a plugin, built out of the project against the installed
+// package and used by every subcommand: `shakearray simulate --plugin example_04_lead_plugin.so
+// --set compensator.name=lead` (and freq, bench, tune, iterate; docs/plugins.md).
+//
+// The compensator: a phase lead on TVC's drive. Each table's drive becomes L(s) u_tvc with
 //   L(s) = (s / w_z + 1) / (s / w_p + 1)   (unit DC gain, w_p / w_z at high frequency),
-// so the correction is c = (L - 1) u_tvc: x' = -w_p x + u, c = w_p (w_p / w_z - 1) (... ),
-// realized below as a continuous state space (its frequency view is exact).
+// so its correction is c = (L - 1) u_tvc, an LTI compensator given by its continuous state
+// space (so that freq and the suite's frequency columns take it exactly).
 #include <numbers>
 
 #include "shakearray/compensators/framework/lti.hpp"
@@ -51,7 +54,7 @@ class Lead final : public shakearray::LtiCompensator {
 
 SHAKEARRAY_PLUGIN_COMPENSATORS(registry) {
   registry.add(shakearray::compensator_entry<LeadParams>(
-      "lead", "a phase lead on TVC's drive (a test plugin)", LeadParams::table(),
+      "lead", "a phase lead on TVC's drive (example 04, a plugin)", LeadParams::table(),
       [](const LeadParams& p, const shakearray::CompensatorContext& ctx) {
         if (!(p.pole_hz > p.zero_hz)) throw std::invalid_argument("compensator.pole_hz must be above zero_hz (a lead)");
         return std::make_unique<Lead>(ctx.model->n_tables(), p, ctx.sample_rate_hz);
