@@ -12,10 +12,20 @@ set(calibrated_toml "${PROJECT_SOURCE_DIR}/configs/paper_calibrated.toml")
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS "${calibrated_toml}")
 file(READ "${calibrated_toml}" SHAKEARRAY_PAPER_CALIBRATED_TOML)
 configure_file(paper/paper_calibrated.cpp.in "${CMAKE_CURRENT_BINARY_DIR}/paper_calibrated.cpp" @ONLY)
-# Its rooms: runs/ (a run built from a configuration, for each subcommand, and its writers),
+# Its rooms: cli/ (the shakearray tool's command line, for apps/ and the Python entry point),
+# runs/ (a run built from a configuration, for each subcommand, and its writers),
 # paper/ (the seed paper's sections, computed, and the report), suite/ (the benchmark suite
 # engine and its summary), output/ (folders, files and figures every room writes with).
 add_library(shakearray_experiments STATIC
+  cli/bench_command.cpp
+  cli/cli.cpp
+  cli/freq_command.cpp
+  cli/identify_command.cpp
+  cli/iterate_command.cpp
+  cli/paper_command.cpp
+  cli/simulate_command.cpp
+  cli/tune_command.cpp
+  cli/validate_command.cpp
   output/figures.cpp
   output/output.cpp
   paper/paper.cpp

@@ -6,7 +6,7 @@
 # /usr/local/lib/python3.X/dist-packages, which Debian's python3 searches.
 set(pkg "${PROJECT_BINARY_DIR}/python/shakearray")
 file(MAKE_DIRECTORY "${pkg}")
-foreach(f __init__.py)
+foreach(f __init__.py __main__.py)
   file(CREATE_LINK "${CMAKE_CURRENT_SOURCE_DIR}/shakearray/${f}" "${pkg}/${f}" SYMBOLIC)
 endforeach()
 
@@ -20,4 +20,4 @@ target_compile_options(shakearray_python PRIVATE -Wno-shadow -Wno-conversion)
 set(SHAKEARRAY_PYTHON_INSTALL_DIR "lib/python${Python_VERSION_MAJOR}.${Python_VERSION_MINOR}/dist-packages"
     CACHE STRING "Where `cmake --install` puts the Python package, relative to the prefix")
 install(TARGETS shakearray_python LIBRARY DESTINATION "${SHAKEARRAY_PYTHON_INSTALL_DIR}/shakearray")
-install(FILES shakearray/__init__.py DESTINATION "${SHAKEARRAY_PYTHON_INSTALL_DIR}/shakearray")
+install(FILES shakearray/__init__.py shakearray/__main__.py DESTINATION "${SHAKEARRAY_PYTHON_INSTALL_DIR}/shakearray")

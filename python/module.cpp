@@ -19,6 +19,7 @@
 #include "shakearray/core/loop.hpp"
 #include "shakearray/core/motion.hpp"
 #include "shakearray/core/resources.hpp"
+#include "shakearray/experiments/cli/cli.hpp"
 #include "shakearray/experiments/runs/identify_run.hpp"
 #include "shakearray/experiments/runs/validate_run.hpp"
 #include "shakearray/experiments/runs/iterate_report.hpp"
@@ -564,6 +565,23 @@ PYBIND11_MODULE(_core, m) {
       "Registers a Python class as a compensator: cls(**params) must give an object with step(signals); params "
       "(default: cls.params) maps each parameter to its default. Then [compensator] name = NAME selects it, in "
       "simulate, tune and bench alike. Returns the name.");
+
+  m.def(
+      "_cli",
+      [](const std::vector<std::string>& args) {
+        std::vector<std::string> a{"shakearray"};
+        a.insert(a.end(), args.begin(), args.end());
+        std::vector<char*> argv;
+        for (std::string& x : a) argv.push_back(x.data());
+        argv.push_back(nullptr);
+        py::gil_scoped_release nogil;  // Python compensators take it back in step()
+        return run_cli(static_cast<int>(a.size()), argv.data());
+      },
+      py::arg("args"),
+      "runs the shakearray tool with these arguments (no program name) in this process, with every Python "
+      "compensator registered so far: what `python3 -m shakearray ...` calls. Returns its exit code. It installs "
+      "the tool's interrupt handling (Ctrl-C ends the process, removing unfinished output): for the entry point, "
+      "not for an interactive session.");
 
   m.def(
       "identify",

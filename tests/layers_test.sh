@@ -27,20 +27,24 @@ check compensators identify/ iterate/ tune/ experiments/ apps/
 check identify iterate/ tune/ experiments/ apps/
 check iterate compensators/ identify/ tune/ experiments/ apps/
 check tune compensators/ identify/ iterate/ experiments/ apps/
-for room in experiments experiments/output experiments/paper experiments/runs experiments/suite; do
+for room in experiments experiments/cli experiments/output experiments/paper experiments/runs experiments/suite; do
   check "$room" apps/ python/
 done
 # The runs and the suite do not include the paper, which is built on them.
 check experiments/runs experiments/paper/
 check experiments/suite experiments/paper/
-check experiments/output experiments/paper/ experiments/suite/
+check experiments/output experiments/paper/ experiments/suite/ experiments/cli/
+# Only the command line runs the subcommands.
+for room in experiments/runs experiments/suite experiments/paper; do
+  check "$room" experiments/cli/
+done
 check apps python/
 check python apps/
 # Every folder of sources is checked above (a new room must be added here).
 for d in "$src"/*/ "$src"/compensators/*/ "$src"/experiments/*/; do
   d=${d%/}; d=${d#"$src"/}
   case "$d" in
-    core|compensators|compensators/framework|identify|iterate|tune|experiments|experiments/output|experiments/paper|experiments/runs|experiments/suite|apps|python) ;;
+    core|compensators|compensators/framework|identify|iterate|tune|experiments|experiments/cli|experiments/output|experiments/paper|experiments/runs|experiments/suite|apps|python) ;;
     *) if ls "$src/$d"/*.cpp "$src/$d"/*.hpp >/dev/null 2>&1 && [[ "$d" != tests && "$d" != bench && "$d" != examples && "$d" != fuzz && "$d" != cmake ]]; then
          echo "layers_test: $d holds sources but is not a layer this test checks"; fail=1
        fi ;;

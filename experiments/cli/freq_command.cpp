@@ -1,6 +1,6 @@
 #include <iostream>
 
-#include "commands.hpp"
+#include "shakearray/experiments/cli/commands.hpp"
 #include "shakearray/core/loop.hpp"
 #include "shakearray/experiments/output/figures.hpp"
 #include "shakearray/experiments/output/output.hpp"

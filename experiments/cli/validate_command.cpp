@@ -1,6 +1,6 @@
 #include <cstdio>
 
-#include "commands.hpp"
+#include "shakearray/experiments/cli/commands.hpp"
 #include "shakearray/experiments/runs/validate_run.hpp"
 
 namespace shakearray::app {

@@ -1,7 +1,7 @@
 #include <algorithm>
 #include <cstdio>
 
-#include "commands.hpp"
+#include "shakearray/experiments/cli/commands.hpp"
 #include "shakearray/experiments/runs/identify_run.hpp"
 
 namespace shakearray::app {

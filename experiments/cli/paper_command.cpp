@@ -1,6 +1,6 @@
 #include <iostream>
 
-#include "commands.hpp"
+#include "shakearray/experiments/cli/commands.hpp"
 #include "shakearray/experiments/paper/paper.hpp"
 #include "shakearray/experiments/paper/paper_report.hpp"
 

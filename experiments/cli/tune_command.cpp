@@ -1,6 +1,6 @@
 #include <cstdio>
 
-#include "commands.hpp"
+#include "shakearray/experiments/cli/commands.hpp"
 #include "shakearray/experiments/runs/config_run.hpp"
 #include "shakearray/experiments/runs/tune_report.hpp"
 

@@ -5,7 +5,7 @@
 #include <cstdio>
 #include <string>
 
-#include "commands.hpp"
+#include "shakearray/experiments/cli/commands.hpp"
 #include "shakearray/experiments/output/output.hpp"
 #include "shakearray/experiments/runs/plugins.hpp"
 #include "shakearray/experiments/suite/suite.hpp"

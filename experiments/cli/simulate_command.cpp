@@ -3,7 +3,7 @@
 #include <iostream>
 #include <vector>
 
-#include "commands.hpp"
+#include "shakearray/experiments/cli/commands.hpp"
 #include "shakearray/experiments/output/figures.hpp"
 #include "shakearray/experiments/output/output.hpp"
 #include "shakearray/experiments/runs/config_run.hpp"
