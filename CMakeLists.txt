@@ -201,6 +201,7 @@ set(shakearray_public_compensators
   compensators/rfc_adaptive.hpp)
 install(FILES ${shakearray_public_compensators} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/shakearray/compensators)
 set(shakearray_public_compensators_framework
+  compensators/framework/chain.hpp
   compensators/framework/fallback.hpp
   compensators/framework/lti.hpp
   compensators/framework/online_estimator.hpp

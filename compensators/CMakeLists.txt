@@ -2,6 +2,7 @@
 # registry, the LTI base, the fallback and the online estimator. Links core only; the
 # framework includes none of the compensators (tests/layers_test.sh).
 add_library(shakearray_compensators STATIC
+  framework/chain.cpp
   framework/fallback.cpp
   framework/lti.cpp
   framework/online_estimator.cpp

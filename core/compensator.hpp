@@ -120,6 +120,9 @@ struct DiscreteRealization {
   const Eigen::MatrixXd* Cd = nullptr;
   const Eigen::MatrixXd* Dd = nullptr;
   std::span<const std::size_t> input_indices, output_tables;
+  /// Where each output goes: 0 the table's drive, 1 + k its command value k (acceleration,
+  /// velocity, displacement). Empty: every output to the drive.
+  std::span<const int> output_ports;
 };
 
 /// One online estimate of an adaptive compensator against time (compensators/framework/online_estimator.hpp).
@@ -139,6 +142,19 @@ struct CompensatorEvent {
   double value = 0.0, limit = 0.0;
 };
 
+/// What a compensator may write each tick (Compensator::ports()): a correction of each
+/// table's drive, and a correction of each table's command (its reference a, v, d). The
+/// loop's order within a tick: sensors, then TVC's drive from the reference, then the
+/// compensator (or each member of a chain in turn, each seeing the reference and TVC's drive
+/// as the members before it shaped them: compensators/framework/chain.hpp), then the drive
+/// is TVC's reference gains on the shaped reference, less its feedback, plus every drive
+/// correction; then saturation and the computational delay.
+enum CompensatorPort : unsigned { kDrivePort = 1u, kCommandPort = 2u };
+/// The values of the command port per table, in their order.
+inline constexpr int kCommandPerTable = 3;  // acceleration, velocity, displacement
+inline constexpr std::string_view kCommandNames[] = {"command_acceleration", "command_velocity",
+                                                     "command_displacement"};
+
 class Compensator {
  public:
   virtual ~Compensator() = default;
@@ -148,13 +164,32 @@ class Compensator {
   [[nodiscard]] virtual std::string_view name() const noexcept = 0;
   /// Back to the state before the first tick.
   virtual void reset() noexcept = 0;
-  /// One tick: write the correction of every table's drive (it is added to the TVC drive).
-  virtual void step(const LoopSignals& in, std::span<double> drive_correction) noexcept = 0;
+  /// The ports it writes (a set of CompensatorPort bits): the drive port only, unless it
+  /// says otherwise.
+  [[nodiscard]] virtual unsigned ports() const noexcept { return kDrivePort; }
+  /// One tick of a compensator with the drive port only: write the correction of every
+  /// table's drive (it is added to the TVC drive). The default writes zeros: a compensator
+  /// overrides this or step_with_command.
+  virtual void step(const LoopSignals& in, std::span<double> drive_correction) noexcept {
+    (void)in;
+    for (double& c : drive_correction) c = 0.0;
+  }
+  /// One tick of a compensator with the command port (and perhaps the drive port too):
+  /// command_correction holds 3 values per table, table-major, added to the table's
+  /// reference acceleration, velocity and displacement before TVC's reference gains act on
+  /// them (on a black-box table, to the command it takes: lti_table.hpp); drive_correction
+  /// as in step(). The default writes no command correction and calls step().
+  virtual void step_with_command(const LoopSignals& in, std::span<double> command_correction,
+                                 std::span<double> drive_correction) noexcept {
+    for (double& c : command_correction) c = 0.0;
+    step(in, drive_correction);
+  }
   /// Loop signals it reads, by name without the table ("measured_delta_p"), so a loop that
   /// does not measure one can refuse the compensator before a run.
   [[nodiscard]] virtual std::vector<std::string> required_signals() const = 0;
   /// Linear time-invariant compensators: the continuous-time realization, inputs named
-  /// "table{i}.{signal}", outputs "table{i}.drive_correction". Adaptive ones: nullptr.
+  /// "table{i}.{signal}", outputs "table{i}.drive_correction" and, with the command port,
+  /// "table{i}.command_acceleration" (_velocity, _displacement). Adaptive ones: nullptr.
   [[nodiscard]] virtual const StateSpace* realization() const noexcept { return nullptr; }
   /// Its discretization at the controller rate, for the same compensators.
   [[nodiscard]] virtual DiscreteRealization discrete_realization() const noexcept { return {}; }

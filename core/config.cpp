@@ -469,6 +469,44 @@ Config::CompensatorSpec Config::compensator_spec() const {
   return spec;
 }
 
+std::vector<Config::CompensatorSpec> Config::compensator_chain() const {
+  std::map<long, CompensatorSpec> members;
+  for (const auto& [key, v] : impl_->values) {
+    if (key.rfind("compensators.", 0) != 0) continue;
+    const std::size_t dot = key.find('.', 13);
+    const std::string k = key.substr(13, dot - 13), field = key.substr(dot + 1);
+    char* end = nullptr;
+    const long n = std::strtol(k.c_str(), &end, 10);
+    if (k.empty() || *end != '\0' || n < 1 || n > 64 || k[0] == '0')
+      throw ConfigError("config key '" + key + "' (" + v.origin +
+                        ") must be compensators.K.FIELD with K a member's number, 1 to 64");
+    CompensatorSpec& m = members[n];
+    if (field == "name") {
+      if (v.kind != Value::Kind::kString)
+        throw ConfigError("config key '" + key + "' = " + show(v) + " (" + v.origin + ") must be a string");
+      m.name = v.text;
+    } else {
+      m.params[field] = param_value(v);
+    }
+  }
+  std::vector<CompensatorSpec> out;
+  long expect = 1;
+  for (auto& [n, m] : members) {
+    if (n != expect)
+      throw ConfigError("compensators." + std::to_string(n) + " is set but compensators." + std::to_string(expect) +
+                        " is not: a chain's members are numbered from 1 without a gap");
+    if (m.name == "none")
+      throw ConfigError("compensators." + std::to_string(n) +
+                        ".name is missing or \"none\": every member of a chain names its compensator");
+    out.push_back(std::move(m));
+    ++expect;
+  }
+  if (!out.empty() && impl_->text("compensator.name") != "none")
+    throw ConfigError("compensator.name = \"" + impl_->text("compensator.name") +
+                      "\" and a chain [[compensators]] are both set: give one compensator or one chain");
+  return out;
+}
+
 std::vector<std::string> Config::measured_signals() const {
   const std::vector<std::string> m = impl_->string_list("sensors.measured");
   static const std::vector<std::string> known{"displacement", "velocity", "acceleration", "delta_p", "force"};
@@ -641,6 +679,11 @@ nlohmann::json Config::resolved_json() const {
   nlohmann::json cj = {{"name", comp.name}};
   for (const auto& kv : comp.params) std::visit([&](const auto& x) { cj[kv.first] = x; }, kv.second);
   j["compensator"] = cj;
+  for (const CompensatorSpec& m : compensator_chain()) {
+    nlohmann::json mj = {{"name", m.name}};
+    for (const auto& kv : m.params) std::visit([&](const auto& x) { mj[kv.first] = x; }, kv.second);
+    j["compensators"].push_back(mj);
+  }
   nlohmann::json origins = nlohmann::json::object();
   for (const auto& [k, v] : impl_->values)
     if (v.origin.rfind("built-in default", 0) != 0) origins[k] = v.origin;

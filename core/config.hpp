@@ -117,6 +117,10 @@ class Config {
     ParamMap params;
   };
   [[nodiscard]] CompensatorSpec compensator_spec() const;
+  /// [[compensators]]: a chain, its members in order (empty: none; docs/compensators.md).
+  /// Throws ConfigError for a member without a name, named "none", a gap in the members'
+  /// numbers (compensators.K.FIELD from --set), or a chain beside [compensator] name.
+  [[nodiscard]] std::vector<CompensatorSpec> compensator_chain() const;
   /// [sensors] measured, checked: known names, and TVC's three present.
   [[nodiscard]] std::vector<std::string> measured_signals() const;
 

@@ -98,10 +98,20 @@ inline void flatten(const toml::table& t, const std::string& prefix, const std::
              std::map<std::string, Value>& out) {
   for (const auto& [k, node] : t) {
     const std::string key = prefix.empty() ? std::string(k.str()) : prefix + "." + std::string(k.str());
-    if (const auto* sub = node.as_table())
+    if (const auto* sub = node.as_table()) {
       flatten(*sub, key, source, out);
-    else
+    } else if (const auto* arr = node.as_array(); arr && key == "compensators") {
+      // [[compensators]]: a chain, member k (from 1) as compensators.k.FIELD.
+      for (std::size_t i = 0; i < arr->size(); ++i) {
+        const auto* member = (*arr)[i].as_table();
+        if (!member)
+          throw ConfigError("config key 'compensators' (" + source + ":" + std::to_string(node.source().begin.line) +
+                            ") must be a list of tables: [[compensators]] name = \"...\"");
+        flatten(*member, key + "." + std::to_string(i + 1), source, out);
+      }
+    } else {
       out[key] = from_node(node, key, source);
+    }
   }
 }
 
@@ -195,6 +205,12 @@ struct Config::Impl {
   }
 
   void merge(const std::map<std::string, Value>& overlay) {
+    // A file's [[compensators]] is the whole chain: it replaces an earlier one (--set edits it).
+    const bool new_chain = std::any_of(overlay.begin(), overlay.end(), [](const auto& kv) {
+      return kv.first.rfind("compensators.", 0) == 0 && kv.second.origin != "--set";
+    });
+    if (new_chain)
+      std::erase_if(values, [](const auto& kv) { return kv.first.rfind("compensators.", 0) == 0; });
     for (const auto& [key, v] : overlay) {
       // [compensator] is open: its keys are the chosen compensator's parameters, checked
       // by the compensator registry.
@@ -203,6 +219,14 @@ struct Config::Impl {
           throw ConfigError("config key '" + key + "' (" + v.origin +
                             "): a compensator parameter must be a number, "
                             "a string or a boolean");
+        values[key] = v;
+        continue;
+      }
+      // compensators.K.FIELD: member K of a chain, checked as [compensator] is.
+      if (key.rfind("compensators.", 0) == 0 && std::count(key.begin(), key.end(), '.') == 2) {
+        if (v.kind == Value::Kind::kArray)
+          throw ConfigError("config key '" + key + "' (" + v.origin +
+                            "): a compensator parameter must be a number, a string or a boolean");
         values[key] = v;
         continue;
       }

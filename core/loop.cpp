@@ -42,12 +42,24 @@ StateSpace controller_with(const LoopSignalLayout& L, const StateSpace& plant, c
     const auto idx = static_cast<Eigen::Index>(loop_signal_index(name));
     S.row(k) << L.from_reference.row(idx), L.from_measurement.row(idx);
   }
+  // Each output to the drives: a drive correction to its table's, a command correction
+  // (the command port) through TVC's reference gains.
   Eigen::MatrixXd G = Eigen::MatrixXd::Zero(N, comp->ny());
   for (Eigen::Index j = 0; j < comp->ny(); ++j) {
     const std::string& name = comp->outputs[static_cast<std::size_t>(j)].name;
-    const int t = split_table_signal(name).table;
+    const auto [t, sig] = split_table_signal(name);
     if (t >= N) throw std::invalid_argument("compensator output '" + name + "' names a table the loop does not have");
-    G(t, j) = 1.0;
+    int port = sig == "drive_correction" ? 0 : -1;
+    for (int k = 0; k < kCommandPerTable; ++k)
+      if (sig == kCommandNames[k]) port = 1 + k;
+    if (port < 0)
+      throw std::invalid_argument("compensator output '" + name +
+                                  "' is neither a drive_correction nor a command_acceleration, _velocity or "
+                                  "_displacement");
+    if (port == 0)
+      G(t, j) = 1.0;
+    else
+      G.col(j) = L.tvc_reference.col(reference_index(t, port - 1));
   }
   c.A = comp->A;
   c.B = comp->B * S;

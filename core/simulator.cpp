@@ -103,6 +103,9 @@ Simulator::Simulator(const ModelParams& params, const SimulationOptions& options
   block_.assign(kBlockRows * channels_.size(), 0.0);
   for (auto* b : {&ref_a_, &ref_v_, &ref_d_}) b->assign(kBlockRows * static_cast<std::size_t>(N), 0.0);
   correction_.assign(static_cast<std::size_t>(N), 0.0);
+  command_correction_.assign(static_cast<std::size_t>(N * kCommandPerTable), 0.0);
+  command_shift_.setZero(N * kCommandPerTable);
+  shapes_command_ = compensator_ && (compensator_->ports() & kCommandPort) != 0;
 }
 
 Simulator::PlantTerms Simulator::plant_terms(const ModelParams& p, Eigen::MatrixXd* C_meas, Eigen::MatrixXd* C_log,
@@ -401,8 +404,13 @@ Simulator::TickResult Simulator::tick(std::size_t k, std::size_t slot, bool shar
     signals_.noalias() = S_ref_sparse_ * r_;
     signals_.noalias() += S_meas_sparse_ * y_;
     const LoopSignals in{N, static_cast<double>(k) * T_, T_, std::span<const double>(signals_.data(), signals_.size())};
-    compensator_->step(in, correction_);
+    compensator_->step_with_command(in, command_correction_, correction_);
     for (int i = 0; i < N; ++i) u_(i) += correction_[static_cast<std::size_t>(i)];
+    if (shapes_command_) {
+      // The command port: TVC's reference gains on the command's correction.
+      for (Eigen::Index j = 0; j < command_shift_.size(); ++j) command_shift_(j) = command_correction_[static_cast<std::size_t>(j)];
+      u_.noalias() += K_ref_sparse_ * command_shift_;
+    }
   }
   // interlocks, on what the controller sees, and a stop's drive scaling
   if (!tripped_.empty()) check_interlocks(static_cast<long long>(k));
@@ -475,15 +483,23 @@ Simulator::TickResult Simulator::tick(std::size_t k, std::size_t slot, bool shar
 }
 
 namespace {
-// The compensator's input selection P (inputs x loop signals) and output map G (tables x outputs).
+// The compensator's input selection P (inputs x loop signals) and output map G (tables x
+// outputs): a drive output adds to its table's drive, a command output reaches the drives
+// through TVC's reference gains K_ref (N x 3N).
 std::pair<Eigen::MatrixXd, Eigen::MatrixXd> realization_maps(const DiscreteRealization& dr, Eigen::Index n_signals,
-                                                             int n_tables) {
+                                                             int n_tables, const Eigen::MatrixXd& K_ref) {
   Eigen::MatrixXd P = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(dr.input_indices.size()), n_signals);
   for (std::size_t k = 0; k < dr.input_indices.size(); ++k)
     P(static_cast<Eigen::Index>(k), static_cast<Eigen::Index>(dr.input_indices[k])) = 1.0;
   Eigen::MatrixXd G = Eigen::MatrixXd::Zero(n_tables, static_cast<Eigen::Index>(dr.output_tables.size()));
-  for (std::size_t j = 0; j < dr.output_tables.size(); ++j)
-    G(static_cast<Eigen::Index>(dr.output_tables[j]), static_cast<Eigen::Index>(j)) = 1.0;
+  for (std::size_t j = 0; j < dr.output_tables.size(); ++j) {
+    const int t = static_cast<int>(dr.output_tables[j]);
+    const int port = dr.output_ports.empty() ? 0 : dr.output_ports[j];
+    if (port == 0)
+      G(t, static_cast<Eigen::Index>(j)) = 1.0;
+    else
+      G.col(static_cast<Eigen::Index>(j)) = K_ref.col(reference_index(t, port - 1));
+  }
   return {P, G};
 }
 
@@ -516,7 +532,7 @@ Eigen::MatrixXcd Simulator::digital_frf(double f_hz) const {
     const Eigen::Index nS = N * kLoopSignalsPerTable;
     const Eigen::MatrixXd Sx = S_meas_ * Cm;
     const Eigen::MatrixXd& Sr = S_ref_;
-    const auto [P, G] = realization_maps(dr, nS, N);
+    const auto [P, G] = realization_maps(dr, nS, N, K_ref_);
     const Eigen::MatrixXcd GKP = G.cast<cd>() * discrete_response(dr, z) * P.cast<cd>();
     fb -= GKP * Sx.cast<cd>();
     ff += GKP * Sr.cast<cd>();
@@ -548,7 +564,7 @@ StateSpace Simulator::digital_loop() const {
   Eigen::MatrixXd Fc(N, 0), Ac(0, 0), Bcx(0, n);
   if (const DiscreteRealization dr = compensator_ ? compensator_->discrete_realization() : DiscreteRealization{};
       dr.Ad != nullptr) {
-    const auto [P, G] = realization_maps(dr, S_meas_.rows(), N);
+    const auto [P, G] = realization_maps(dr, S_meas_.rows(), N, K_ref_);
     const Eigen::MatrixXd Sx = P * S_meas_ * C_meas_;  // compensator inputs from the state
     Fx += G * (*dr.Dd) * Sx;
     Fc = G * (*dr.Cd);
@@ -612,7 +628,7 @@ Eigen::MatrixXcd Simulator::lti_digital_frf(double f_hz) const {
   Eigen::MatrixXcd fby = K_fb_.cast<cd>(), ff = K_ref_.cast<cd>();  // on y and r
   if (const DiscreteRealization dr = compensator_ ? compensator_->discrete_realization() : DiscreteRealization{};
       dr.Ad != nullptr) {
-    const auto [P, G] = realization_maps(dr, N * kLoopSignalsPerTable, N);
+    const auto [P, G] = realization_maps(dr, N * kLoopSignalsPerTable, N, K_ref_);
     const Eigen::MatrixXcd GKP = G.cast<cd>() * discrete_response(dr, z) * P.cast<cd>();
     fby -= GKP * S_meas_.cast<cd>();
     ff += GKP * S_ref_.cast<cd>();
@@ -652,7 +668,7 @@ StateSpace Simulator::lti_digital_loop() const {
   Eigen::MatrixXd Ky = -K_fb_, Fc(N, 0), Ac(0, 0), By(0, S_meas_.cols());
   if (const DiscreteRealization dr = compensator_ ? compensator_->discrete_realization() : DiscreteRealization{};
       dr.Ad != nullptr) {
-    const auto [P, G] = realization_maps(dr, S_meas_.rows(), N);
+    const auto [P, G] = realization_maps(dr, S_meas_.rows(), N, K_ref_);
     Ky += G * (*dr.Dd) * P * S_meas_;
     Fc = G * (*dr.Cd);
     Ac = *dr.Ad;

@@ -198,6 +198,9 @@ class Simulator {
   std::unique_ptr<Compensator> compensator_;
   Eigen::VectorXd signals_;
   std::vector<double> correction_;
+  std::vector<double> command_correction_;  // the command port's, 3 per table
+  Eigen::VectorXd command_shift_;           // the same as a vector in r's layout
+  bool shapes_command_ = false;
   std::size_t delay_head_ = 0;
   FaultInjector faults_;
   bool need_pressure_ = false;       // the delta-P and force sensors are read (compensator, interlock, fault)

@@ -20,7 +20,7 @@ class Conformance : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(Conformance, EveryRuleHoldsForOneTwoAndThreeTables) {
   const ConformanceReport r = check_conformance(registry(), GetParam(), with_counter());
-  EXPECT_EQ(r.checks.size(), 15u);  // five checks, three table counts
+  EXPECT_EQ(r.checks.size(), 18u);  // six checks, three table counts
   for (const ConformanceCheck& c : r.checks) {
     EXPECT_TRUE(c.passed || c.skipped) << r.text();
     if (c.name == "no allocation") {

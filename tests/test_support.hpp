@@ -38,6 +38,9 @@ inline Reference sine_reference(double f, double fs, std::size_t n, double ampli
   return r;
 }
 
+/// 20 log10 |h|.
+inline double db(std::complex<double> h) { return 20.0 * std::log10(std::abs(h)); }
+
 inline Reference at_rest(double fs, std::size_t n) {
   Reference r;
   r.fs_hz = fs;

@@ -85,6 +85,8 @@ GuardedCompensator::GuardedCompensator(std::unique_ptr<Compensator> inner, const
   abs_sum_.assign(n, 0.0);
   acc_last_.assign(n, 0.0);
   held_.assign(n, 0.0);
+  held_command_.assign(n * kCommandPerTable, 0.0);
+  command_scratch_.assign(n * kCommandPerTable, 0.0);
 }
 
 void GuardedCompensator::reset() noexcept {
@@ -96,7 +98,7 @@ void GuardedCompensator::reset() noexcept {
   for (ForceWatch& f : forces_) f.last = 0.0;
   std::fill(ref_last_.begin(), ref_last_.end(), 0.0);
   std::fill(ref_moving_.begin(), ref_moving_.end(), 0);
-  for (auto* v : {&vel_ring_, &trap_ring_, &abs_ring_, &trap_sum_, &abs_sum_, &acc_last_, &held_})
+  for (auto* v : {&vel_ring_, &trap_ring_, &abs_ring_, &trap_sum_, &abs_sum_, &acc_last_, &held_, &held_command_})
     std::fill(v->begin(), v->end(), 0.0);
   tick_ = 0;
   slot_ = vslot_ = 0;
@@ -155,6 +157,11 @@ void GuardedCompensator::check_consistency(const LoopSignals& in) noexcept {
 }
 
 void GuardedCompensator::step(const LoopSignals& in, std::span<double> drive) noexcept {
+  step_with_command(in, command_scratch_, drive);
+}
+
+void GuardedCompensator::step_with_command(const LoopSignals& in, std::span<double> command,
+                                           std::span<double> drive) noexcept {
   if (!detected_) {
     for (int i = 0; i < n_tables_; ++i) {
       const auto ti = static_cast<std::size_t>(i);
@@ -193,8 +200,9 @@ void GuardedCompensator::step(const LoopSignals& in, std::span<double> drive) no
   }
   if (!detected_) {
     ++tick_;
-    inner_->step(in, drive);
+    inner_->step_with_command(in, command, drive);
     std::copy(drive.begin(), drive.end(), held_.begin());
+    std::copy(command.begin(), command.end(), held_command_.begin());
     return;
   }
   // Fallen back: the compensator is no longer fed; its last correction is ramped out.
@@ -203,6 +211,7 @@ void GuardedCompensator::step(const LoopSignals& in, std::span<double> drive) no
   const double g =
       since >= ramp_ticks_ ? 0.0 : 1.0 - static_cast<double>(since + 1) / static_cast<double>(ramp_ticks_ + 1);
   for (std::size_t i = 0; i < drive.size(); ++i) drive[i] = g * held_[i];
+  for (std::size_t i = 0; i < command.size(); ++i) command[i] = g * held_command_[i];
 }
 
 Compensator* unguarded(Compensator* c) noexcept {

@@ -74,6 +74,9 @@ class GuardedCompensator final : public Compensator {
   [[nodiscard]] std::string_view name() const noexcept override { return inner_->name(); }
   void reset() noexcept override;
   void step(const LoopSignals& in, std::span<double> drive_correction) noexcept override;
+  void step_with_command(const LoopSignals& in, std::span<double> command_correction,
+                         std::span<double> drive_correction) noexcept override;
+  [[nodiscard]] unsigned ports() const noexcept override { return inner_->ports(); }
   [[nodiscard]] std::vector<std::string> required_signals() const override { return inner_->required_signals(); }
   [[nodiscard]] const StateSpace* realization() const noexcept override { return inner_->realization(); }
   [[nodiscard]] DiscreteRealization discrete_realization() const noexcept override {
@@ -115,7 +118,8 @@ class GuardedCompensator final : public Compensator {
   // Per table, rings of the window: velocities (window_ + 1), trapezoids T (a_j + a_(j-1))/2
   // and T |a_j| (window_ each), their running sums, and the last acceleration.
   std::vector<double> vel_ring_, trap_ring_, abs_ring_, trap_sum_, abs_sum_, acc_last_;
-  std::vector<double> held_;  // the last correction before the fallback
+  std::vector<double> held_, held_command_;  // the last corrections before the fallback
+  std::vector<double> command_scratch_;      // step()'s command correction, discarded
   long long tick_ = 0;
   std::size_t slot_ = 0, vslot_ = 0;  // tick_ mod window_, and mod window_ + 1
   bool detected_ = false;

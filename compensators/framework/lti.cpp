@@ -38,9 +38,17 @@ LtiCompensator::LtiCompensator(StateSpace sys, double fs) : continuous_(std::mov
   }
   for (const Signal& s : continuous_.outputs) {
     const auto [t, sig] = split_table_signal(s.name);
-    if (sig != "drive_correction")
-      throw std::invalid_argument("compensator output '" + s.name + "' must be table<N>.drive_correction");
+    int port = -1;
+    if (sig == "drive_correction") port = 0;
+    for (int k = 0; k < kCommandPerTable; ++k)
+      if (sig == kCommandNames[k]) port = 1 + k;
+    if (port < 0)
+      throw std::invalid_argument("compensator output '" + s.name +
+                                  "' must be table<N>.drive_correction, or table<N>.command_acceleration, "
+                                  "_velocity or _displacement (the command port)");
     output_table_.push_back(static_cast<std::size_t>(t));
+    output_port_.push_back(port);
+    if (port > 0) ports_ |= kCommandPort;
   }
   filter_ = TustinFilter(continuous_, fs);
   u_.setZero(continuous_.nu());
@@ -49,11 +57,37 @@ LtiCompensator::LtiCompensator(StateSpace sys, double fs) : continuous_(std::mov
 void LtiCompensator::reset() noexcept { filter_.reset(); }
 
 void LtiCompensator::step(const LoopSignals& in, std::span<double> out) noexcept {
+  run_tick({}, out, in);
+}
+
+void LtiCompensator::step_with_command(const LoopSignals& in, std::span<double> command,
+                                       std::span<double> drive) noexcept {
+  if ((ports_ & kCommandPort) == 0) {
+    // Drive port only: through step(), which a derived class may override.
+    for (double& v : command) v = 0.0;
+    step(in, drive);
+    return;
+  }
+  run_tick(command, drive, in);
+}
+
+void LtiCompensator::run_tick(std::span<double> command, std::span<double> drive, const LoopSignals& in) noexcept {
   for (std::size_t k = 0; k < input_index_.size(); ++k) u_(static_cast<Eigen::Index>(k)) = in.values[input_index_[k]];
   const Eigen::VectorXd& y = filter_.step(u_);
-  for (double& v : out) v = 0.0;
-  for (std::size_t j = 0; j < output_table_.size(); ++j)
-    if (output_table_[j] < out.size()) out[output_table_[j]] += y(static_cast<Eigen::Index>(j));
+  for (double& v : drive) v = 0.0;
+  for (double& v : command) v = 0.0;
+  for (std::size_t j = 0; j < output_table_.size(); ++j) {
+    const std::size_t t = output_table_[j];
+    const double v = y(static_cast<Eigen::Index>(j));
+    if (output_port_[j] == 0) {
+      if (t < drive.size()) drive[t] += v;
+    } else {
+      // Without a command span (step()), the command outputs have nowhere to go: the
+      // loop always steps a compensator with the command port through step_with_command.
+      const std::size_t at = t * kCommandPerTable + static_cast<std::size_t>(output_port_[j] - 1);
+      if (at < command.size()) command[at] += v;
+    }
+  }
 }
 
 std::vector<std::string> LtiCompensator::required_signals() const {

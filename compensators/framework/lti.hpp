@@ -34,10 +34,14 @@ class LtiCompensator : public Compensator {
  public:
   void reset() noexcept override;
   void step(const LoopSignals& in, std::span<double> drive_correction) noexcept override;
+  void step_with_command(const LoopSignals& in, std::span<double> command_correction,
+                         std::span<double> drive_correction) noexcept override;
+  /// The drive port, and the command port if an output is a command_* one.
+  [[nodiscard]] unsigned ports() const noexcept override { return ports_; }
   [[nodiscard]] std::vector<std::string> required_signals() const override;
   [[nodiscard]] const StateSpace* realization() const noexcept override { return &continuous_; }
   [[nodiscard]] DiscreteRealization discrete_realization() const noexcept override {
-    return {&filter_.Ad(), &filter_.Bd(), &filter_.Cd(), &filter_.Dd(), input_index_, output_table_};
+    return {&filter_.Ad(), &filter_.Bd(), &filter_.Cd(), &filter_.Dd(), input_index_, output_table_, output_port_};
   }
   /// The discretization used in the time view.
   [[nodiscard]] const Eigen::MatrixXd& Ad() const noexcept { return filter_.Ad(); }
@@ -49,8 +53,9 @@ class LtiCompensator : public Compensator {
   [[nodiscard]] const std::vector<std::size_t>& output_tables() const noexcept { return output_table_; }
 
  protected:
-  /// `sys` inputs "table{i}.{signal}", outputs "table{i}.drive_correction"; throws
-  /// std::invalid_argument on a name that is neither.
+  /// `sys` inputs "table{i}.{signal}", outputs "table{i}.drive_correction" or, for the
+  /// command port, "table{i}.command_acceleration" (_velocity, _displacement); throws
+  /// std::invalid_argument on a name that is none of these.
   LtiCompensator(StateSpace sys, double sample_rate_hz);
 
  private:
@@ -58,7 +63,10 @@ class LtiCompensator : public Compensator {
   TustinFilter filter_;
   std::vector<std::size_t> input_index_;  // into LoopSignals::values
   std::vector<std::size_t> output_table_;
+  std::vector<int> output_port_;  // 0 the drive, 1 + k command value k
+  unsigned ports_ = kDrivePort;
   Eigen::VectorXd u_;
+  void run_tick(std::span<double> command, std::span<double> drive, const LoopSignals& in) noexcept;
 };
 
 }  // namespace shakearray

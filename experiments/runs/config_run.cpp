@@ -4,6 +4,7 @@
 #include "shakearray/experiments/runs/validate_run.hpp"
 #include "shakearray/iterate/drive_file.hpp"
 
+#include "shakearray/compensators/framework/chain.hpp"
 #include "shakearray/compensators/framework/fallback.hpp"
 
 #include "shakearray/core/loop.hpp"
@@ -24,12 +25,28 @@ CompensatorRegistry& registry() {
 }
 
 std::unique_ptr<Compensator> make_compensator(const Config& config, const ModelParams& model, double fs) {
-  return make_compensator(config, config.compensator_spec(), model, fs);
+  const std::vector<Config::CompensatorSpec> chain = config.compensator_chain();
+  if (chain.empty()) return make_compensator(config, config.compensator_spec(), model, fs);
+  // [[compensators]]: each member built as one compensator is, the chain guarded as one.
+  std::vector<std::unique_ptr<Compensator>> members;
+  for (std::size_t k = 0; k < chain.size(); ++k) {
+    try {
+      members.push_back(build_compensator(config, chain[k], model, fs));
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument("compensators." + std::to_string(k + 1) + ": " + e.what());
+    }
+  }
+  return with_fallback(config, model, fs, std::make_unique<CompensatorChain>(std::move(members), model));
 }
 
 std::unique_ptr<Compensator> make_compensator(const Config& config, const Config::CompensatorSpec& spec,
                                               const ModelParams& model, double fs) {
   if (spec.name == "none") return nullptr;
+  return with_fallback(config, model, fs, build_compensator(config, spec, model, fs));
+}
+
+std::unique_ptr<Compensator> build_compensator(const Config& config, const Config::CompensatorSpec& spec,
+                                               const ModelParams& model, double fs) {
   CompensatorContext ctx = compensator_context(config, model, fs);
   // A model file: the compensator is designed on the configuration overlaid by it.
   ModelParams design;
@@ -45,7 +62,7 @@ std::unique_ptr<Compensator> make_compensator(const Config& config, const Config
       ctx.model = &design;
     }
   }
-  return with_fallback(config, model, fs, registry().create(spec.name, spec.params, ctx));
+  return registry().create(spec.name, spec.params, ctx);
 }
 
 CompensatorContext compensator_context(const Config& config, const ModelParams& model, double fs) {
@@ -74,9 +91,15 @@ nlohmann::json resolved_config_json(const Config& config) {
                             {"shakearray_version", p.shakearray_version},
                             {"sha256", p.sha256},
                             {"compensators", p.compensators}});
+  const double fs = config.simulation_options().sample_rate_hz;
+  const std::vector<Config::CompensatorSpec> chain = config.compensator_chain();
+  for (std::size_t k = 0; k < chain.size(); ++k) {
+    const ParamMap all = registry().entry(chain[k].name).resolve(chain[k].params, fs);
+    for (const auto& kv : all) std::visit([&](const auto& x) { j["compensators"][k][kv.first] = x; }, kv.second);
+  }
   const Config::CompensatorSpec spec = config.compensator_spec();
   if (spec.name == "none") return j;
-  const ParamMap all = registry().entry(spec.name).resolve(spec.params, config.simulation_options().sample_rate_hz);
+  const ParamMap all = registry().entry(spec.name).resolve(spec.params, fs);
   for (const auto& kv : all) std::visit([&](const auto& x) { j["compensator"][kv.first] = x; }, kv.second);
   return j;
 }

@@ -36,6 +36,10 @@ namespace shakearray {
 /// beside a drive iteration); nullptr for "none".
 [[nodiscard]] std::unique_ptr<Compensator> make_compensator(const Config& config, const Config::CompensatorSpec& spec,
                                                             const ModelParams& model, double sample_rate_hz);
+/// One compensator of a spec, without the fallback's guard (a chain's member); never
+/// "none".
+[[nodiscard]] std::unique_ptr<Compensator> build_compensator(const Config& config, const Config::CompensatorSpec& spec,
+                                                             const ModelParams& model, double sample_rate_hz);
 
 /// What make_compensator gives a compensator's factory: `model`, the rate, the loop's
 /// delay_samples and measured signals. `model` must outlive it.

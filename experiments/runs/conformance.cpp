@@ -1,5 +1,7 @@
 #include "shakearray/experiments/runs/conformance.hpp"
 
+#include "shakearray/compensators/framework/chain.hpp"
+
 #include <cmath>
 #include <cstdio>
 #include <numbers>
@@ -60,25 +62,55 @@ std::vector<double> seeded_signals(int N, std::size_t ticks, std::uint64_t seed)
   return v;
 }
 
-// Steps `c` over the given rows of signals; returns every correction.
+// Steps `c` over the given rows of signals as the loop does (step_with_command); returns
+// every correction, per tick its 3N command values, then its N drive values.
 std::vector<double> step_through(Compensator& c, int N, double fs, const std::vector<double>& values) {
   const std::size_t width = static_cast<std::size_t>(N * kLoopSignalsPerTable);
-  std::vector<double> out, corr(static_cast<std::size_t>(N));
+  std::vector<double> out, corr(static_cast<std::size_t>(N)), cmd(static_cast<std::size_t>(N * kCommandPerTable));
   for (std::size_t k = 0; k * width < values.size(); ++k) {
     const LoopSignals in{N, static_cast<double>(k) / fs, 1.0 / fs,
                          std::span<const double>(values.data() + k * width, width)};
-    c.step(in, corr);
+    c.step_with_command(in, cmd, corr);
+    out.insert(out.end(), cmd.begin(), cmd.end());
     out.insert(out.end(), corr.begin(), corr.end());
   }
   return out;
+}
+
+// Where output `name` of a realization lands among the 4N corrections (3N command, N drive).
+std::size_t correction_slot(const std::string& name, int N) {
+  const auto [t, sig] = split_table_signal(name);
+  for (int k = 0; k < kCommandPerTable; ++k)
+    if (sig == kCommandNames[k]) return static_cast<std::size_t>(kCommandPerTable * t + k);
+  return static_cast<std::size_t>(kCommandPerTable * N + t);
 }
 
 }  // namespace
 
 ConformanceReport check_conformance(const CompensatorRegistry& registry, const std::string& name,
                                     const ConformanceOptions& opt) {
+  return check_conformance(name, [&](const CompensatorContext& ctx) { return registry.create(name, opt.params, ctx); },
+                           opt);
+}
+
+ConformanceReport check_chain_conformance(const CompensatorRegistry& registry, const std::vector<std::string>& names,
+                                          const ConformanceOptions& opt) {
+  std::string label;
+  for (const std::string& n : names) label += (label.empty() ? "" : "+") + n;
+  return check_conformance(
+      label,
+      [&](const CompensatorContext& ctx) -> std::unique_ptr<Compensator> {
+        std::vector<std::unique_ptr<Compensator>> members;
+        for (const std::string& n : names) members.push_back(registry.create(n, {}, ctx));
+        return std::make_unique<CompensatorChain>(std::move(members), *ctx.model);
+      },
+      opt);
+}
+
+ConformanceReport check_conformance(const std::string& label, const ConformanceFactory& make,
+                                    const ConformanceOptions& opt) {
   ConformanceReport rep;
-  rep.compensator = name;
+  rep.compensator = label;
   const double fs = opt.sample_rate_hz;
   for (int N : opt.n_tables) {
     auto add = [&](std::string check, bool ok, std::string detail = "", bool skipped = false) {
@@ -93,7 +125,7 @@ ConformanceReport check_conformance(const CompensatorRegistry& registry, const s
     ctx.measured = {"displacement", "velocity", "acceleration", "delta_p", "force"};
     std::unique_ptr<Compensator> c;
     try {
-      c = registry.create(name, opt.params, ctx);
+      c = make(ctx);
       add("builds", c != nullptr, c ? "" : "the factory returned nullptr");
     } catch (const std::exception& e) {
       add("builds", false, e.what());
@@ -105,13 +137,23 @@ ConformanceReport check_conformance(const CompensatorRegistry& registry, const s
     bool finite = true;
     for (double v : first) finite = finite && std::isfinite(v);
     add("finite", finite, finite ? "" : "a correction is not finite");
+    // ports: a compensator without the command port writes no command correction.
+    if ((c->ports() & kCommandPort) == 0) {
+      const std::size_t per = static_cast<std::size_t>(N * (kCommandPerTable + 1));
+      bool none = true;
+      for (std::size_t k = 0; k < first.size(); ++k)
+        none = none && (k % per >= static_cast<std::size_t>(N * kCommandPerTable) || first[k] == 0.0);
+      add("ports", none, none ? "" : "it writes a command correction but ports() has no kCommandPort");
+    } else {
+      add("ports", true);
+    }
 
     if (opt.count_allocations) {
       const std::size_t width = static_cast<std::size_t>(N * kLoopSignalsPerTable);
-      std::vector<double> corr(static_cast<std::size_t>(N));
+      std::vector<double> corr(static_cast<std::size_t>(N)), cmd(static_cast<std::size_t>(N * kCommandPerTable));
       const LoopSignals in{N, 0.0, 1.0 / fs, std::span<const double>(values.data(), width)};
       const long n = opt.count_allocations([&] {
-        for (int k = 0; k < 1000; ++k) c->step(in, corr);
+        for (int k = 0; k < 1000; ++k) c->step_with_command(in, cmd, corr);
       });
       add("no allocation", n == 0, n == 0 ? "" : std::to_string(n) + " allocations in 1000 steps");
     } else {
@@ -126,7 +168,7 @@ ConformanceReport check_conformance(const CompensatorRegistry& registry, const s
     try {
       SimulationOptions so;
       so.sample_rate_hz = fs;
-      Simulator sim(model, so, registry.create(name, opt.params, ctx));
+      Simulator sim(model, so, make(ctx));
       Reference r;
       r.fs_hz = fs;
       r.acceleration_m_s2 = band_limited_noise(static_cast<std::size_t>(fs), fs, 0.5, 30.0, 7);
@@ -159,37 +201,44 @@ ConformanceReport check_conformance(const CompensatorRegistry& registry, const s
       const std::size_t idx = loop_signal_index(real->inputs[static_cast<std::size_t>(k)].name);
       for (double f : {1.0, 5.0, 20.0}) {
         const Eigen::MatrixXcd H = frequency_response(*real, f);
-        // Per table: the sum of the outputs that drive it.
-        Eigen::VectorXcd expect = Eigen::VectorXcd::Zero(N);
+        // Per correction (3N command values, N drives): the sum of the outputs that land there.
+        const int nw = N * (kCommandPerTable + 1);
+        Eigen::VectorXcd expect = Eigen::VectorXcd::Zero(nw);
         for (Eigen::Index j = 0; j < real->ny(); ++j)
-          expect(split_table_signal(real->outputs[static_cast<std::size_t>(j)].name).table) += H(j, k);
+          expect(static_cast<Eigen::Index>(correction_slot(real->outputs[static_cast<std::size_t>(j)].name, N))) +=
+              H(j, k);
         c->reset();
-        std::vector<double> v(width, 0.0), corr(static_cast<std::size_t>(N));
+        std::vector<double> v(width, 0.0), corr(static_cast<std::size_t>(N)),
+            cmd(static_cast<std::size_t>(N * kCommandPerTable));
         Eigen::MatrixXd X(static_cast<Eigen::Index>(fit), 3);
-        Eigen::MatrixXd Y(static_cast<Eigen::Index>(fit), N);
+        Eigen::MatrixXd Y(static_cast<Eigen::Index>(fit), nw);
         const double w = 2.0 * std::numbers::pi * f;
         for (std::size_t t = 0; t < settle + fit; ++t) {
           const double tt = static_cast<double>(t) / fs;
           v[idx] = std::sin(w * tt);
-          c->step(LoopSignals{N, tt, 1.0 / fs, v}, corr);
+          c->step_with_command(LoopSignals{N, tt, 1.0 / fs, v}, cmd, corr);
           if (t >= settle) {
             const auto r = static_cast<Eigen::Index>(t - settle);
             X(r, 0) = std::sin(w * tt);
             X(r, 1) = std::cos(w * tt);
             X(r, 2) = 1.0;
-            for (int i = 0; i < N; ++i) Y(r, i) = corr[static_cast<std::size_t>(i)];
+            for (int i = 0; i < N * kCommandPerTable; ++i) Y(r, i) = cmd[static_cast<std::size_t>(i)];
+            for (int i = 0; i < N; ++i) Y(r, N * kCommandPerTable + i) = corr[static_cast<std::size_t>(i)];
           }
         }
         const Eigen::MatrixXd coef = X.colPivHouseholderQr().solve(Y);
         const double scale = std::max(expect.cwiseAbs().maxCoeff(), 1e-300);
-        for (int i = 0; i < N; ++i) {
+        for (int i = 0; i < nw; ++i) {
           const std::complex<double> measured(coef(0, i), coef(1, i));
           const double err = std::abs(measured - expect(i)) / scale;
           if (err > worst) {
             worst = err;
-            char buf[160];
-            std::snprintf(buf, sizeof buf, "input %s at %g Hz, table %d",
-                          real->inputs[static_cast<std::size_t>(k)].name.c_str(), f, i + 1);
+            const bool command = i < N * kCommandPerTable;
+            const int table = command ? i / kCommandPerTable : i - N * kCommandPerTable;
+            char buf[200];
+            std::snprintf(buf, sizeof buf, "input %s at %g Hz, table %d's %s",
+                          real->inputs[static_cast<std::size_t>(k)].name.c_str(), f, table + 1,
+                          command ? std::string(kCommandNames[i % kCommandPerTable]).c_str() : "drive");
             where = buf;
           }
         }

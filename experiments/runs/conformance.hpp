@@ -5,6 +5,7 @@
 // specimen on all of them):
 //   builds          the registry builds it with the given parameters (defaults if none);
 //   finite          1000 steps on seeded signals of plausible size give finite corrections;
+//   ports           one without the command port writes no command correction;
 //   no allocation   step() allocates nothing, counted by the caller's counter (a program
 //                   that replaces operator new, as tests/alloc_counter.cpp does); without
 //                   one the check is reported as skipped;
@@ -12,7 +13,8 @@
 //                   noise, core/simulator.hpp, which resets the compensator) log the same
 //                   samples, bit for bit, and so do two step sequences around a reset();
 //   views agree     (LTI compensators, realization() given) the time view (step()) and
-//                   the frequency view (the realization) agree: each input driven alone by
+//                   the frequency view (the realization) agree, on the drive and the command
+//                   corrections alike: each input driven alone by
 //                   a sine at 1, 5 and 20 Hz for 8 s, the last second fitted by least squares
 //                   to a sine, a cosine and a constant, gives the realization's response
 //                   within 1e-3 of the largest response of that input (Tustin's frequency
@@ -52,6 +54,15 @@ struct ConformanceOptions {
 };
 
 [[nodiscard]] ConformanceReport check_conformance(const CompensatorRegistry& registry, const std::string& name,
+                                                  const ConformanceOptions& options = {});
+/// The same checks for a chain of registered compensators, in order, each with its
+/// defaults (compensators/framework/chain.hpp).
+[[nodiscard]] ConformanceReport check_chain_conformance(const CompensatorRegistry& registry,
+                                                        const std::vector<std::string>& names,
+                                                        const ConformanceOptions& options = {});
+/// The same checks for any compensator `make` builds, reported under `label`.
+using ConformanceFactory = std::function<std::unique_ptr<Compensator>(const CompensatorContext&)>;
+[[nodiscard]] ConformanceReport check_conformance(const std::string& label, const ConformanceFactory& make,
                                                   const ConformanceOptions& options = {});
 
 }  // namespace shakearray

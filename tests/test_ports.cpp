@@ -1,0 +1,253 @@
+// The command port and compensator chains (core/compensator.hpp, compensators/framework/
+// chain.hpp): against answers that do not use them (a reference scaled by hand), between
+// the chain's stepping and its composed realization, and the chain of example 04's lead and
+// FFC in both views.
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "shakearray/compensators/framework/chain.hpp"
+#include "shakearray/compensators/framework/lti.hpp"
+#include "shakearray/core/loop.hpp"
+#include "shakearray/core/simulator.hpp"
+#include "shakearray/experiments/runs/config_run.hpp"
+#include "shakearray/experiments/runs/conformance.hpp"
+#include "shakearray/experiments/runs/plugins.hpp"
+#include "test_support.hpp"
+
+namespace shakearray {
+namespace {
+
+constexpr double kEps = 0.07;
+
+// command_{a,v,d} = eps reference_{a,v,d} on every table: the reference scaled by 1 + eps.
+StateSpace scale_realization(int N, double eps) {
+  StateSpace s;
+  s.A.resize(0, 0);
+  s.B.resize(0, 3 * N);
+  s.C.resize(3 * N, 0);
+  s.D = eps * Eigen::MatrixXd::Identity(3 * N, 3 * N);
+  for (int i = 0; i < N; ++i) {
+    const std::string tn = "table" + std::to_string(i + 1) + ".";
+    for (const char* r : {"reference_acceleration", "reference_velocity", "reference_displacement"})
+      s.inputs.push_back({tn + r, ""});
+    for (auto c : kCommandNames) s.outputs.push_back({tn + std::string(c), ""});
+  }
+  return s;
+}
+
+class ScaleCommand final : public LtiCompensator {
+ public:
+  ScaleCommand(int N, double eps, double fs) : LtiCompensator(scale_realization(N, eps), fs) {}
+  std::string_view name() const noexcept override { return "scale_command"; }
+};
+
+// The same by hand, not LTI-declared; `declare` false: it writes commands without saying so.
+class ScaleCommandByHand final : public Compensator {
+ public:
+  explicit ScaleCommandByHand(bool declare = true) : declare_(declare) {}
+  std::string_view name() const noexcept override { return "scale_by_hand"; }
+  void reset() noexcept override {}
+  unsigned ports() const noexcept override { return declare_ ? kCommandPort : kDrivePort; }
+  void step_with_command(const LoopSignals& in, std::span<double> command, std::span<double> drive) noexcept override {
+    for (int i = 0; i < in.n_tables; ++i) {
+      command[3 * static_cast<std::size_t>(i)] = kEps * in.get(i, LoopSignal::kReferenceAcceleration);
+      command[3 * static_cast<std::size_t>(i) + 1] = kEps * in.get(i, LoopSignal::kReferenceVelocity);
+      command[3 * static_cast<std::size_t>(i) + 2] = kEps * in.get(i, LoopSignal::kReferenceDisplacement);
+      drive[static_cast<std::size_t>(i)] = 0.0;
+    }
+  }
+  std::vector<std::string> required_signals() const override { return {"reference_acceleration"}; }
+
+ private:
+  bool declare_;
+};
+
+Reference scaled(const Reference& r, double k) {
+  Reference s = r;
+  for (auto* v : {&s.acceleration_m_s2, &s.velocity_m_s, &s.displacement_m})
+    for (double& x : *v) x *= k;
+  return s;
+}
+
+double max_rel_diff(const TimeHistory& a, const TimeHistory& b, const std::string& ch) {
+  const auto& x = a.channel(ch);
+  const auto& y = b.channel(ch);
+  double peak = 0.0, diff = 0.0;
+  for (std::size_t k = 0; k < x.size(); ++k) {
+    peak = std::max(peak, std::abs(y[k]));
+    diff = std::max(diff, std::abs(x[k] - y[k]));
+  }
+  return diff / peak;
+}
+
+TEST(CommandPort, ACommandCorrectionIsTheReferenceItShapesInEveryView) {
+  const ModelParams p = Config{}.model();
+  SimulationOptions o;
+  const double fs = o.sample_rate_hz;
+  const auto n = static_cast<std::size_t>(3.0 * fs);
+  const Reference r0 = testing::sine_reference(4.0, fs, n, 0.5), r1 = testing::sine_reference(7.0, fs, n, 0.3);
+  const Reference by_hand[2] = {scaled(r0, 1.0 + kEps), scaled(r1, 1.0 + kEps)}, plain[2] = {r0, r1};
+  TimeHistory want, lti, hand;
+  ASSERT_EQ(Simulator(p, o).run(by_hand, &want).status, RunStatus::kOk);
+  ASSERT_EQ(Simulator(p, o, std::make_unique<ScaleCommand>(2, kEps, fs)).run(plain, &lti).status, RunStatus::kOk);
+  ASSERT_EQ(Simulator(p, o, std::make_unique<ScaleCommandByHand>()).run(plain, &hand).status, RunStatus::kOk);
+  for (const char* ch : {"table1.acceleration_m_s2", "table2.acceleration_m_s2", "table1.drive"}) {
+    EXPECT_LT(max_rel_diff(lti, want, ch), 1e-12) << ch;
+    EXPECT_LT(max_rel_diff(hand, want, ch), 1e-12) << ch;
+  }
+  // The frequency views: (1 + eps) times TVC's, continuous and digital.
+  const StateSpace real = scale_realization(2, kEps);
+  const ClosedLoop tvc = build_closed_loop(p), shaped = build_closed_loop(p, &real);
+  const Simulator sim_tvc(p, o), sim_shaped(p, o, std::make_unique<ScaleCommand>(2, kEps, fs));
+  for (double f : {1.0, 9.0, 40.0}) {
+    EXPECT_LT((shaped.acceleration_frf(f) - (1.0 + kEps) * tvc.acceleration_frf(f)).norm() / tvc.acceleration_frf(f).norm(),
+              1e-10)
+        << f;
+    EXPECT_LT((sim_shaped.digital_frf(f) - (1.0 + kEps) * sim_tvc.digital_frf(f)).norm() / sim_tvc.digital_frf(f).norm(),
+              1e-10)
+        << f;
+  }
+}
+
+TEST(CommandPort, TheConformanceSuiteChecksTheCommandPortAndCatchesAnUndeclaredOne) {
+  ConformanceOptions opt;
+  opt.n_tables = {1, 2};
+  const ConformanceReport good = check_conformance(
+      "scale_command",
+      [](const CompensatorContext& ctx) {
+        return std::make_unique<ScaleCommand>(ctx.model->n_tables(), kEps, ctx.sample_rate_hz);
+      },
+      opt);
+  EXPECT_TRUE(good.passed()) << good.text();
+  EXPECT_NE(good.text().find("views agree: ok"), std::string::npos) << good.text();
+  const ConformanceReport bad = check_conformance(
+      "undeclared", [](const CompensatorContext&) { return std::make_unique<ScaleCommandByHand>(false); }, opt);
+  EXPECT_FALSE(bad.passed());
+  EXPECT_NE(bad.text().find("ports: FAILED (it writes a command correction but ports() has no kCommandPort)"),
+            std::string::npos)
+      << bad.text();
+}
+
+// Member 2 reads table 1's reference acceleration and TVC's drive, and drives with them.
+StateSpace reader_realization() {
+  StateSpace s;
+  s.A = Eigen::MatrixXd::Constant(1, 1, -30.0);
+  s.B.resize(1, 2);
+  s.B << 1.0, 2.0;
+  s.C = Eigen::MatrixXd::Constant(1, 1, 5.0);
+  s.D.resize(1, 2);
+  s.D << 0.01, 0.3;
+  s.states = {{"reader.x", ""}};
+  s.inputs = {{"table1.reference_acceleration", ""}, {"table1.tvc_drive", ""}};
+  s.outputs = {{"table1.drive_correction", ""}};
+  return s;
+}
+class Reader final : public LtiCompensator {
+ public:
+  explicit Reader(double fs) : LtiCompensator(reader_realization(), fs) {}
+  std::string_view name() const noexcept override { return "reader"; }
+};
+
+TEST(Chain, EachMemberSeesTheSignalsAsTheMembersBeforeItLeftThemAndTheChainIsItsRealization) {
+  Config cfg;
+  cfg.set("array.tables=1");
+  const ModelParams p = cfg.model();
+  const double fs = 4096.0;
+  std::vector<std::unique_ptr<Compensator>> members;
+  members.push_back(std::make_unique<ScaleCommandByHand>());
+  members.push_back(std::make_unique<Reader>(fs));
+  CompensatorChain chain(std::move(members), p);
+  EXPECT_EQ(chain.name(), "scale_by_hand+reader");
+  EXPECT_EQ(chain.ports(), kCommandPort | kDrivePort);
+  EXPECT_EQ(chain.realization(), nullptr);  // a member is not LTI
+  // One tick by hand: the reader sees a_r (1 + eps) and TVC's drive plus K_ref dr.
+  std::vector<double> s(kLoopSignalsPerTable, 0.0), cmd(3), drv(1);
+  s[loop_signal_index(0, LoopSignal::kReferenceAcceleration)] = 2.0;
+  s[loop_signal_index(0, LoopSignal::kReferenceVelocity)] = 0.1;
+  s[loop_signal_index(0, LoopSignal::kReferenceDisplacement)] = 0.01;
+  s[loop_signal_index(0, LoopSignal::kTvcDrive)] = 0.05;
+  chain.step_with_command(LoopSignals{1, 0.0, 1.0 / fs, s}, cmd, drv);
+  const TvcGains g = p.control_gains();
+  const double a = 2.0 * (1 + kEps),
+               tvc = 0.05 + g.ka_ref_s2_per_m * kEps * 2.0 + g.kv_ref_s_per_m * kEps * 0.1 + g.kd_ref_per_m * kEps * 0.01;
+  Reader alone(fs);
+  std::vector<double> in2(kLoopSignalsPerTable, 0.0), d2(1);
+  in2[loop_signal_index(0, LoopSignal::kReferenceAcceleration)] = a;
+  in2[loop_signal_index(0, LoopSignal::kTvcDrive)] = tvc;
+  alone.step(LoopSignals{1, 0.0, 1.0 / fs, in2}, d2);
+  EXPECT_DOUBLE_EQ(drv[0], d2[0]);
+  EXPECT_DOUBLE_EQ(cmd[0], kEps * 2.0);
+
+  // An LTI chain: stepping it is its composed discrete realization, and both views agree
+  // (the conformance suite's check, on the chain).
+  std::vector<std::unique_ptr<Compensator>> lti;
+  lti.push_back(std::make_unique<ScaleCommand>(1, kEps, fs));
+  lti.push_back(std::make_unique<Reader>(fs));
+  CompensatorChain c2(std::move(lti), p);
+  ASSERT_NE(c2.realization(), nullptr);
+  const DiscreteRealization dr = c2.discrete_realization();
+  ASSERT_NE(dr.Ad, nullptr);
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> normal;
+  Eigen::VectorXd z = Eigen::VectorXd::Zero(dr.Ad->rows());
+  double worst = 0.0;
+  for (int k = 0; k < 200; ++k) {
+    for (double& v : s) v = normal(rng);
+    c2.step_with_command(LoopSignals{1, k / fs, 1.0 / fs, s}, cmd, drv);
+    Eigen::VectorXd u(static_cast<Eigen::Index>(dr.input_indices.size()));
+    for (std::size_t j = 0; j < dr.input_indices.size(); ++j) u(static_cast<Eigen::Index>(j)) = s[dr.input_indices[j]];
+    const Eigen::VectorXd y = (*dr.Cd) * z + (*dr.Dd) * u;
+    z = (*dr.Ad) * z + (*dr.Bd) * u;
+    for (Eigen::Index j = 0; j < y.size(); ++j) {
+      const std::size_t t = dr.output_tables[static_cast<std::size_t>(j)];
+      const int port = dr.output_ports[static_cast<std::size_t>(j)];
+      const double got = port == 0 ? drv[t] : cmd[3 * t + static_cast<std::size_t>(port - 1)];
+      worst = std::max(worst, std::abs(got - y(j)) / (1.0 + std::abs(y(j))));
+    }
+  }
+  EXPECT_LT(worst, 1e-12);
+  ConformanceOptions opt;
+  opt.n_tables = {1};
+  const ConformanceReport rep = check_conformance(
+      "scale+reader",
+      [](const CompensatorContext& ctx) -> std::unique_ptr<Compensator> {
+        std::vector<std::unique_ptr<Compensator>> m;
+        m.push_back(std::make_unique<ScaleCommand>(1, kEps, ctx.sample_rate_hz));
+        m.push_back(std::make_unique<Reader>(ctx.sample_rate_hz));
+        return std::make_unique<CompensatorChain>(std::move(m), *ctx.model);
+      },
+      opt);
+  EXPECT_TRUE(rep.passed()) << rep.text();
+}
+
+TEST(Chain, LeadThenFfcFromAPluginIsTheSameLoopInTheFrequencyAndTheTimeView) {
+  (void)load_plugin(SHAKEARRAY_LEAD_PLUGIN);  // example 04: "lead"
+  Config c;
+  c.merge_text("[[compensators]]\nname = \"lead\"\n[[compensators]]\nname = \"ffc\"\n", "chain");
+  c.set("safety.fallback=false");
+  const ModelParams m = c.model();
+  const SimulationOptions o = c.simulation_options();
+  const ConfiguredLoop loop = configured_loop(c);
+  ASSERT_TRUE(loop.loop.stable());
+  FrfMeasurementOptions how;
+  how.duration_s = 136.0;  // 0.0625 Hz bins: the specimen's peak at 9 Hz is 0.54 Hz wide
+  how.discard_s = 8.0;
+  how.segment_length = 65536;
+  const MeasuredFrf h1 = measure_frf(m, o, make_compensator(c, m, o.sample_rate_hz), how);
+  ASSERT_EQ(h1.outputs.size(), 2u);
+  for (double f : {2.0, 5.0, 9.0, 20.0, 40.0}) {
+    const auto b = static_cast<std::size_t>(std::llround(f / h1.outputs[0].f_hz[1]));
+    const double fb = h1.outputs[0].f_hz[b];
+    const Eigen::MatrixXcd H = loop.loop.acceleration_frf(fb);
+    EXPECT_NEAR(testing::db(h1.outputs[0].h[b]), testing::db(H(0, 0)), 0.5) << fb;
+  }
+  // The chain's conformance, with example 04's lead as its first member.
+  ConformanceOptions opt;
+  opt.n_tables = {2};
+  const ConformanceReport rep = check_chain_conformance(registry(), {"lead", "ffc"}, opt);
+  EXPECT_TRUE(rep.passed()) << rep.text();
+}
+
+}  // namespace
+}  // namespace shakearray
