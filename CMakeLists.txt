@@ -157,7 +157,8 @@ endif()
 # The package: find_package(ShakeArray) gives ShakeArray::core, ::compensators, ::identify, ::iterate, ::tune,
 # ::experiments.
 include(CMakePackageConfigHelpers)
-install(TARGETS shakearray_core shakearray_compensators shakearray_identify shakearray_iterate shakearray_tune shakearray_experiments EXPORT ShakeArrayTargets
+install(TARGETS shakearray_core shakearray_compensators shakearray_identify shakearray_iterate shakearray_tune shakearray_experiments
+  shakearray_alloc_counter EXPORT ShakeArrayTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(TARGETS shakearray RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 # The installed public headers, by layer: an explicit list (a new header is public only when
@@ -237,6 +238,7 @@ set(shakearray_public_experiments_paper
   experiments/paper/paper_report.hpp)
 install(FILES ${shakearray_public_experiments_paper} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/shakearray/experiments/paper)
 set(shakearray_public_experiments_runs
+  experiments/runs/alloc_counter.hpp
   experiments/runs/config_run.hpp
   experiments/runs/conformance.hpp
   experiments/runs/identify_run.hpp
@@ -262,4 +264,5 @@ install(FILES "${PROJECT_BINARY_DIR}/ShakeArrayConfig.cmake" "${PROJECT_BINARY_D
   cmake/package_data_root.cpp
   cmake/ShakeArrayPlugin.cmake
   cmake/shakearray_plugin_entry.cpp
+  experiments/runs/alloc_counter.cpp
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/ShakeArray)

@@ -164,7 +164,7 @@ SignalTracking TrackingSums::result(double delay) const noexcept {
   t.nrms_error_percent = sr > 0.0 ? 100.0 * std::sqrt(se / sr) : 0.0;
   t.peak_error = pe;
   t.normalized_peak_error_percent = pr > 0.0 ? 100.0 * pe / pr : 0.0;
-  t.time_delay_s = delay;
+  t.time_delay_ms = 1e3 * delay;
   return t;
 }
 

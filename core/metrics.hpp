@@ -46,7 +46,7 @@ namespace shakearray {
 
 struct SignalTracking {
   double rms_error = 0.0, nrms_error_percent = 0.0, peak_error = 0.0, normalized_peak_error_percent = 0.0;
-  double time_delay_s = 0.0;
+  double time_delay_ms = 0.0;  // J1: metrics.json's time_delay_ms_J1
 };
 
 struct TableMetrics {
@@ -84,7 +84,7 @@ struct TrackingSums {
   std::size_t n = 0;
   void add(double x, double r) noexcept;
   /// The errors of the samples so far, with the delay found apart.
-  [[nodiscard]] SignalTracking result(double time_delay_s) const noexcept;
+  [[nodiscard]] SignalTracking result(double time_delay_s) const noexcept;  // in s
 };
 
 /// Sums r(t) x(t + m) over the rows as they arrive, for lags |m| <= max_lag, x and r zero

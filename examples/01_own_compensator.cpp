@@ -3,8 +3,10 @@
 // interaction force, F = M_T a_m - A_p p_m, back to the drive through a plain gain (FFC
 // with C(s) = const). Checks: with gain 0 the run is TVC's to the last digit; with the
 // default gain it acts; and the conformance suite passes on it.
+#include <algorithm>
 #include <cstdio>
 
+#include "shakearray/experiments/runs/alloc_counter.hpp"
 #include "shakearray/experiments/runs/conformance.hpp"
 #include "shakearray/experiments/runs/config_run.hpp"
 
@@ -58,11 +60,16 @@ int main() {
   }
   std::printf("table 1 acceleration NRMS error: TVC %.4f %%, gain 0 %.4f %%, gain %g: %.4f %%\n", e[0], e[1],
               ForceGainParams{}.gain_per_n, e[2]);
-  // The conformance suite, as the test suite runs it on every built-in.
-  const sa::ConformanceReport conf = sa::check_conformance(sa::registry(), "force_gain");
+  // The conformance suite, as the test suite runs it on every built-in, with the package's
+  // allocation counter (ShakeArray::alloc_counter) for its "no allocation" check.
+  sa::ConformanceOptions opt;
+  opt.count_allocations = sa::allocations_during;
+  const sa::ConformanceReport conf = sa::check_conformance(sa::registry(), "force_gain", opt);
   std::printf("%s", conf.text().c_str());
   const bool ok = status[1] == sa::RunStatus::kOk && status[2] == sa::RunStatus::kOk && e[1] == e[0] && e[2] != e[0] &&
-                  conf.passed();
+                  conf.passed() && std::all_of(conf.checks.begin(), conf.checks.end(), [](const sa::ConformanceCheck& c) {
+                    return c.name != "no allocation" || !c.skipped;  // the counter ran
+                  });
   std::printf("%s\n", ok ? "example 01: ok" : "example 01: FAILED");
   return ok ? 0 : 1;
 }

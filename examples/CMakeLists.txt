@@ -14,7 +14,7 @@ if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
 endif()
 
 add_executable(example_01_own_compensator 01_own_compensator.cpp)
-target_link_libraries(example_01_own_compensator PRIVATE ShakeArray::experiments)
+target_link_libraries(example_01_own_compensator PRIVATE ShakeArray::experiments ShakeArray::alloc_counter)
 if(SHAKEARRAY_BUILD_TESTS)
   add_test(NAME example_01_own_compensator COMMAND example_01_own_compensator)
 endif()

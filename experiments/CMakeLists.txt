@@ -50,4 +50,14 @@ find_package(OpenSSL REQUIRED COMPONENTS Crypto)  # the SHA-256 of a plugin's fi
 target_link_libraries(shakearray_experiments PUBLIC shakearray_compensators shakearray_identify shakearray_iterate shakearray_tune Threads::Threads
   PRIVATE tomlplusplus::tomlplusplus OpenSSL::Crypto ${CMAKE_DL_LIBS})
 target_compile_definitions(shakearray_experiments PRIVATE SHAKEARRAY_DEFAULT_PYTHON="${SHAKEARRAY_PYTHON}")
+
+# ShakeArray::alloc_counter: the counting operator new (runs/alloc_counter.hpp), compiled into
+# the program that links it (a replacement of the global operator new belongs in a program).
+add_library(shakearray_alloc_counter INTERFACE)
+target_sources(shakearray_alloc_counter INTERFACE
+  "$<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/runs/alloc_counter.cpp>"
+  "$<INSTALL_INTERFACE:$<INSTALL_PREFIX>/${CMAKE_INSTALL_LIBDIR}/cmake/ShakeArray/alloc_counter.cpp>")
+target_link_libraries(shakearray_alloc_counter INTERFACE shakearray_experiments)
+set_target_properties(shakearray_alloc_counter PROPERTIES EXPORT_NAME alloc_counter)
+add_library(ShakeArray::alloc_counter ALIAS shakearray_alloc_counter)
 shakearray_precompile(shakearray_experiments <Eigen/Dense> <nlohmann/json.hpp>)

@@ -5,7 +5,6 @@ include(GoogleTest)
 # those that compute the paper's numbers or run long (what they exercise, the loop, the
 # parsers, the fits, the suite, is in the files it keeps), to keep CI within its budget.
 set(test_sources
-  alloc_counter.cpp
   test_compensators.cpp
   test_conformance.cpp
   test_state_space.cpp
@@ -47,7 +46,7 @@ if(NOT SHAKEARRAY_SANITIZE)
 endif()
 add_subdirectory(plugins)
 add_executable(shakearray_tests ${test_sources})
-target_link_libraries(shakearray_tests PRIVATE shakearray_experiments shakearray_fuzz_entries GTest::gtest_main shakearray_warnings
+target_link_libraries(shakearray_tests PRIVATE shakearray_experiments shakearray_alloc_counter shakearray_fuzz_entries GTest::gtest_main shakearray_warnings
   PkgConfig::MATIO)
 target_compile_definitions(shakearray_tests PRIVATE SHAKEARRAY_BIN="$<TARGET_FILE:shakearray>"
   SHAKEARRAY_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SHAKEARRAY_TEST_PLUGIN_DIR="$<TARGET_FILE_DIR:test_plugin_clash>"

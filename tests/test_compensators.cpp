@@ -5,7 +5,7 @@
 #include <cmath>
 #include <numbers>
 
-#include "alloc_counter.hpp"
+#include "shakearray/experiments/runs/alloc_counter.hpp"
 #include "shakearray/compensators/ffc.hpp"
 #include "shakearray/compensators/notch.hpp"
 #include "shakearray/core/analytic.hpp"
@@ -44,7 +44,7 @@ TEST(Registry, ListsEveryBuiltInWithItsParameters) {
 
 TEST(Registry, UnknownNameListsTheKnownOnes) {
   const ModelParams m = model_with();
-  EXPECT_EQ(error_of("fcc", {}, context(m)), "unknown compensator 'fcc' (known: ffc, notch, dob, rfc, ffc_adaptive, rfc_adaptive, aic)");
+  EXPECT_EQ(error_of("fcc", {}, context(m)), "unknown compensator 'fcc' (known: none, ffc, notch, dob, rfc, ffc_adaptive, rfc_adaptive, aic; your own loads as a plugin, --plugin FILE: docs/plugins.md)");
 }
 
 TEST(Registry, UnknownParameterListsTheCompensatorsOwn) {
@@ -86,7 +86,7 @@ TEST(Compensators, StepAllocatesNothing) {
           out(static_cast<std::size_t>(N));
       const LoopSignals in{N, 0.0, 1.0 / 4096.0, values};
       c->step(in, out);  // first call outside the count
-      const long n = testing::allocations_during([&] {
+      const long n = allocations_during([&] {
         for (int k = 0; k < 1000; ++k) c->step(in, out);
       });
       EXPECT_EQ(n, 0) << name << ", N = " << N;

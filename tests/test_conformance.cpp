@@ -2,7 +2,7 @@
 // and on compensators built to break each rule, so that each check is seen to fail.
 #include <gtest/gtest.h>
 
-#include "alloc_counter.hpp"
+#include "shakearray/experiments/runs/alloc_counter.hpp"
 #include "shakearray/compensators/framework/lti.hpp"
 #include "shakearray/experiments/runs/conformance.hpp"
 #include "shakearray/experiments/runs/config_run.hpp"
@@ -12,7 +12,7 @@ namespace {
 
 ConformanceOptions with_counter() {
   ConformanceOptions o;
-  o.count_allocations = [](const std::function<void()>& f) { return testing::allocations_during(f); };
+  o.count_allocations = [](const std::function<void()>& f) { return allocations_during(f); };
   return o;
 }
 
@@ -110,7 +110,7 @@ TEST(ConformanceSuite, PassesASoundCompensatorAndFailsEachFlaw) {
 TEST(ConformanceSuite, AnUnknownNameFailsToBuildNamingTheKnownOnes) {
   const ConformanceReport r = check_conformance(registry(), "nonesuch");
   ASSERT_FALSE(r.passed());
-  EXPECT_NE(r.checks[0].detail.find("unknown compensator 'nonesuch' (known: ffc"), std::string::npos) << r.text();
+  EXPECT_NE(r.checks[0].detail.find("unknown compensator 'nonesuch' (known: none, ffc"), std::string::npos) << r.text();
 }
 
 }  // namespace

@@ -5,7 +5,7 @@
 #include <cmath>
 #include <numbers>
 
-#include "alloc_counter.hpp"
+#include "shakearray/experiments/runs/alloc_counter.hpp"
 #include "shakearray/compensators/aic.hpp"
 #include "shakearray/core/metrics.hpp"
 #include "shakearray/core/record.hpp"
@@ -363,7 +363,7 @@ TEST(AdaptiveInverse, StepsWithoutAllocatingAndCutsTheDefaultRunsError) {
   in.n_tables = 2;
   in.dt_s = 1.0 / 4096.0;
   in.values = values;
-  EXPECT_EQ(testing::allocations_during([&] {
+  EXPECT_EQ(allocations_during([&] {
               for (int k = 0; k < 5000; ++k) {
                 values[loop_signal_index(0, LoopSignal::kReferenceAcceleration)] = std::sin(0.01 * k);
                 aic.step(in, out);

@@ -28,7 +28,7 @@ TEST(Metrics, ScaledCopyHasTheScaleAsItsErrors) {
   const SignalTracking t = tracking(x, r, 1000.0);
   EXPECT_NEAR(t.nrms_error_percent, 10.0, 1e-9);
   EXPECT_NEAR(t.normalized_peak_error_percent, 10.0, 1e-9);
-  EXPECT_NEAR(t.time_delay_s, 0.0, 1e-6);
+  EXPECT_NEAR(t.time_delay_ms, 0.0, 1e-3);
   EXPECT_NEAR(fas_error_percent(x, r, 1000.0, 0.4, 50.0), 10.0, 1e-9);
 }
 

@@ -6,7 +6,7 @@
 #include <cmath>
 #include <numbers>
 
-#include "alloc_counter.hpp"
+#include "shakearray/experiments/runs/alloc_counter.hpp"
 #include "shakearray/compensators/ffc.hpp"
 #include "shakearray/compensators/framework/fallback.hpp"
 #include "shakearray/core/config.hpp"
@@ -286,7 +286,7 @@ TEST(Interlocks, TheLoopWithFaultsInterlocksAndAGuardAllocatesNothingPerTick) {
     const Reference r = testing::sine_reference(5.0, kFs, ticks);
     TimeHistory log;
     (void)sim.run(std::span<const Reference>(&r, 1), &log);
-    return testing::allocations_during([&] { (void)sim.run(std::span<const Reference>(&r, 1), &log); });
+    return allocations_during([&] { (void)sim.run(std::span<const Reference>(&r, 1), &log); });
   };
   const long few = count(1000), many = count(40000);
   EXPECT_EQ(few, many);

@@ -7,7 +7,7 @@
 #include <cstdlib>
 #include <new>
 
-#include "alloc_counter.hpp"
+#include "shakearray/experiments/runs/alloc_counter.hpp"
 #include "shakearray/core/analytic.hpp"
 #include "shakearray/core/loop.hpp"
 #include "shakearray/core/signal.hpp"
@@ -150,7 +150,7 @@ TEST(TimeView, InnerLoopAllocatesNothingPerTick) {
         const Reference r = testing::sine_reference(5.0, o.sample_rate_hz, n);
         TimeHistory log;
         (void)sim.run(std::span<const Reference>(&r, 1), &log);  // warm: sizes the log once
-        return testing::allocations_during([&] { (void)sim.run(std::span<const Reference>(&r, 1), &log); });
+        return allocations_during([&] { (void)sim.run(std::span<const Reference>(&r, 1), &log); });
       };
       const long few = count(100), many = count(20000);
       EXPECT_EQ(few, many) << "allocations grow with the number of ticks (" << tables << ", nonlinear = " << nonlinear

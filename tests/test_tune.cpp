@@ -8,7 +8,9 @@
 #include <numbers>
 #include <thread>
 
+#include "shakearray/compensators/framework/lti.hpp"
 #include "shakearray/core/analytic.hpp"
+#include "shakearray/core/simulator.hpp"
 #include "shakearray/core/loop.hpp"
 #include "shakearray/core/tvc.hpp"
 #include "shakearray/experiments/paper/paper.hpp"
@@ -190,6 +192,47 @@ TEST(LoopMeasures, LeastDampingIsThatOfTheWorstPole) {
       std::complex<double>(0.2, 5.0);
   EXPECT_NEAR(tune::least_damping(p.head(2)).least_ratio, 0.05, 1e-12);
   EXPECT_NEAR(tune::least_damping(p).least_ratio, -0.2 / std::abs(p(2)), 1e-12);  // unstable: negative
+}
+
+// A stable LTI compensator whose Tustin realization has its pole at z = 0 (a continuous
+// pole at s = -2 fs), on the reference (feedforward: outside the loop, so its pole is the
+// loop's too): that pole, a pure delay, is damped beyond any mode, so the least damping is
+// the other poles' (it was NaN).
+TEST(LoopMeasures, ADigitalPoleAtZeroIsDampedBeyondAnyMode) {
+  class AtZero final : public LtiCompensator {
+   public:
+    explicit AtZero(double fs) : LtiCompensator(realization_at(fs), fs) {}
+    std::string_view name() const noexcept override { return "at_zero"; }
+    static StateSpace realization_at(double fs) {
+      StateSpace s;
+      s.A = Eigen::MatrixXd::Constant(1, 1, -2.0 * fs);
+      s.B = Eigen::MatrixXd::Constant(1, 1, 1.0);
+      s.C = Eigen::MatrixXd::Constant(1, 1, 1e-4);
+      s.D = Eigen::MatrixXd::Zero(1, 1);
+      s.states = {{"x", ""}};
+      s.inputs = {{"table1.reference_acceleration", ""}};
+      s.outputs = {{"table1.drive_correction", ""}};
+      return s;
+    }
+  };
+  const ModelParams m = Config{}.model();
+  SimulationOptions o;
+  const Simulator sim(m, o, std::make_unique<AtZero>(o.sample_rate_hz));
+  const Eigen::VectorXcd z = sim.digital_loop_poles();
+  Eigen::VectorXcd s(z.size());
+  std::vector<std::complex<double>> others;
+  int at_zero = 0;
+  for (Eigen::Index i = 0; i < z.size(); ++i) {
+    s(i) = std::log(z(i)) * o.sample_rate_hz;  // as the suite maps them
+    if (z(i) == 0.0)
+      ++at_zero;
+    else
+      others.push_back(s(i));
+  }
+  ASSERT_GE(at_zero, 1);
+  const double least = tune::least_damping(s).least_ratio;
+  EXPECT_TRUE(std::isfinite(least));
+  EXPECT_EQ(least, tune::least_damping(Eigen::Map<Eigen::VectorXcd>(others.data(), static_cast<Eigen::Index>(others.size()))).least_ratio);
 }
 
 TEST(LoopMeasures, TheStabilityConstraintKeepsFallingPastAnUnstableRealPole) {

@@ -180,7 +180,9 @@ Damping least_damping(const Eigen::VectorXcd& poles) {
   Damping out;
   for (const auto& p : poles) {
     out.spectral_abscissa = std::max(out.spectral_abscissa, std::isfinite(p.real()) ? p.real() : HUGE_VAL);
-    const double r = std::abs(p) > 0.0 ? -p.real() / std::abs(p) : 0.0;  // a pole at 0 is marginal
+    // A pole at 0 is marginal; one at -infinity (a digital pole at z = 0, a pure delay, as
+    // log(z) fs maps it) is damped beyond any mode: ratio 1.
+    const double r = p.real() == -HUGE_VAL ? 1.0 : std::abs(p) > 0.0 ? -p.real() / std::abs(p) : 0.0;
     const double z = std::isfinite(r) ? r : -std::numeric_limits<double>::infinity();
     if (z < out.least_ratio) out.least_ratio = z, out.pole = p;
   }

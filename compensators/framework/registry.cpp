@@ -21,7 +21,8 @@ std::string CompensatorRegistry::known_names() const {
 const CompensatorEntry& CompensatorRegistry::entry(const std::string& name) const {
   const auto it = std::find_if(entries_.begin(), entries_.end(), [&](const auto& e) { return e.name == name; });
   if (it == entries_.end())
-    throw std::invalid_argument("unknown compensator '" + name + "' (known: " + known_names() + ")");
+    throw std::invalid_argument("unknown compensator '" + name + "' (known: none, " + known_names() +
+                                "; your own loads as a plugin, --plugin FILE: docs/plugins.md)");
   return *it;
 }
 

@@ -87,7 +87,7 @@ int run_simulate(const CommandLine& cl) {
       "simulate: %s, %zu samples at %g Hz (%.2f s); table 1 acceleration NRMS error %.2f %%, delay %.2f ms -> %s\n",
       to_string(run.report.status), run.report.samples, run.reference_summary.fs_hz,
       static_cast<double>(run.report.samples) / run.reference_summary.fs_hz, m.acceleration.nrms_error_percent,
-      1e3 * m.acceleration.time_delay_s, out.target().string().c_str());
+      m.acceleration.time_delay_ms, out.target().string().c_str());
   return 0;
 }
 

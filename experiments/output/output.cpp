@@ -457,7 +457,7 @@ nlohmann::json metrics_json(const SimulationRun& run) {
                 {"nrms_error_percent_J2", s.nrms_error_percent},
                 {std::string("peak_error_") + unit, s.peak_error},
                 {"normalized_peak_error_percent_J3", s.normalized_peak_error_percent},
-                {"time_delay_ms_J1", 1e3 * s.time_delay_s}};
+                {"time_delay_ms_J1", s.time_delay_ms}};
   };
   double pga = 0.0;
   for (double a : run.record.acceleration_m_s2) pga = std::max(pga, std::abs(a));

@@ -385,7 +385,7 @@ std::string write_time_section(const TimeSection& ts, const StagedOutput& out, b
       md += std::string("| ") + name + " | " + std::to_string(i + 1) + " | " +
             num(m.acceleration.nrms_error_percent, "%.2f") + " | " +
             num(m.acceleration.normalized_peak_error_percent, "%.2f") + " | " +
-            num(1e3 * m.acceleration.time_delay_s, "%.2f") + " | " + num(m.fas_error_percent, "%.2f") + " | " +
+            num(m.acceleration.time_delay_ms, "%.2f") + " | " + num(m.fas_error_percent, "%.2f") + " | " +
             num(m.peak_acceleration_m_s2, "%.4f") + " |\n";
     }
   }
@@ -622,7 +622,7 @@ std::string write_compensation_section(const CompensationSection& cs, const Time
   for (const auto& [name, r] : runs) {
     const TableMetrics& m = r->metrics.tables[0];
     md += "| " + name + " | " + num(m.acceleration.nrms_error_percent) + " | " +
-          num(m.acceleration.normalized_peak_error_percent) + " | " + num(1e3 * m.acceleration.time_delay_s) + " | " +
+          num(m.acceleration.normalized_peak_error_percent) + " | " + num(m.acceleration.time_delay_ms) + " | " +
           num(m.fas_error_percent) + " | " + to_string(r->report.status) + " |\n";
   }
   md +=
@@ -888,7 +888,7 @@ std::string write_lab_section(const LabSection& lab, const StagedOutput& out, bo
     md += "| " + b + r.label + b + " | " + (r.run ? std::to_string(r.run) : std::string("-")) + " | " +
           num(r.metrics.tables[0].acceleration.nrms_error_percent, "%.2f") + " % | " +
           num(r.metrics.tables[1].acceleration.nrms_error_percent, "%.2f") + " % | " + num(j3, "%.2f") + " % | " +
-          num(1e3 * r.metrics.tables[0].acceleration.time_delay_s, "%.2f") + " ms | " +
+          num(r.metrics.tables[0].acceleration.time_delay_ms, "%.2f") + " ms | " +
           num(table_sync_percent(r.metrics, 0), "%.2f") + " % | " + num(drive, "%.3f") + " |\n";
   }
   const LabRow& best = lab.rows[lab.best];

@@ -50,7 +50,7 @@ void write_iterations_csv(const fs::path& path, const IterateRun& run) {
       const TableMetrics& t = s.metrics.tables[i];
       std::snprintf(buf, sizeof buf, "%d,%zu,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%s\n", s.iteration, i + 1,
                     t.acceleration.nrms_error_percent, t.acceleration.normalized_peak_error_percent,
-                    1e3 * t.acceleration.time_delay_s, table_sync_percent(s.metrics, static_cast<int>(i)), t.peak_drive,
+                    t.acceleration.time_delay_ms, table_sync_percent(s.metrics, static_cast<int>(i)), t.peak_drive,
                     t.fas_error_percent, t.displacement.nrms_error_percent,
                     i < s.measured_nrms_pct.size() ? s.measured_nrms_pct[i] : NAN, s.problem.empty() ? "ok" : "failed");
       text += buf;

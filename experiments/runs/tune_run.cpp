@@ -397,7 +397,7 @@ tune::Evaluation TuneProblem::evaluate(const Config& base, std::span<const doubl
         r.name = name;
         const double stroke = case_config.model().tables.front().stroke_m;
         for (const TableMetrics& t : run.metrics.tables) {
-          r.j1_ms = std::max(r.j1_ms, std::abs(t.acceleration.time_delay_s) * 1e3);
+          r.j1_ms = std::max(r.j1_ms, std::abs(t.acceleration.time_delay_ms));
           r.j2_pct = std::max(r.j2_pct, t.acceleration.nrms_error_percent);
           r.j3_pct = std::max(r.j3_pct, t.acceleration.normalized_peak_error_percent);
           r.peak_drive = std::max(r.peak_drive, t.peak_drive);

@@ -172,7 +172,7 @@ ValidationRun run_validation(const Config& config) {
       vc.nrmse_percent = y2 > 0.0 ? 100.0 * std::sqrt(e2 / y2) : 0.0;
       vc.fit_percent = identify::fit_percent(y, yhat);
       const SignalTracking t = tracking(yhat, y, rec.fs_hz);
-      vc.j1_delay_ms = 1e3 * t.time_delay_s;
+      vc.j1_delay_ms = t.time_delay_ms;
       vc.j2_nrms_percent = t.nrms_error_percent;
       vc.j3_peak_percent = t.normalized_peak_error_percent;
       r.channels.push_back(vc);

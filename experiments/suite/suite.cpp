@@ -704,7 +704,7 @@ std::string run_suite_row(const SuiteSpec& spec, const SuiteRun& run, ReferenceC
   double j1 = kNan, j2 = kNan, j3 = kNan, fas = kNan, disp = kNan, sync = kNan, drive = kNan;
   for (const TableMetrics& t : metrics.tables) {
     auto worst = [](double& acc, double v) { acc = std::isfinite(acc) ? std::max(acc, v) : v; };
-    worst(j1, 1e3 * t.acceleration.time_delay_s);
+    worst(j1, t.acceleration.time_delay_ms);
     worst(j2, t.acceleration.nrms_error_percent);
     worst(j3, t.acceleration.normalized_peak_error_percent);
     worst(fas, t.fas_error_percent);

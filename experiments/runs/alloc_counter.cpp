@@ -1,4 +1,5 @@
-#include "alloc_counter.hpp"
+// ShakeArray::alloc_counter (alloc_counter.hpp): compiled into the program that links it.
+#include "shakearray/experiments/runs/alloc_counter.hpp"
 
 #include <malloc.h>
 
@@ -42,7 +43,7 @@ void* operator new(std::size_t n, const std::nothrow_t&) noexcept {
 }
 void operator delete(void* p, const std::nothrow_t&) noexcept { operator delete(p); }
 
-namespace shakearray::testing {
+namespace shakearray {
 long allocations_during(const std::function<void()>& f) {
   g_allocations = 0;
   t_counting = true;
@@ -57,4 +58,4 @@ long long peak_heap_growth_during(const std::function<void()>& f) {
   f();
   return g_peak.load() - start;
 }
-}  // namespace shakearray::testing
+}  // namespace shakearray
