@@ -198,6 +198,7 @@ set(shakearray_public_compensators
   compensators/ffc.hpp
   compensators/ffc_adaptive.hpp
   compensators/notch.hpp
+  compensators/polynomial_extrapolation.hpp
   compensators/rfc.hpp
   compensators/rfc_adaptive.hpp)
 install(FILES ${shakearray_public_compensators} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/shakearray/compensators)

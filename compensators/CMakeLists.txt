@@ -13,6 +13,7 @@ add_library(shakearray_compensators STATIC
   ffc.cpp
   ffc_adaptive.cpp
   notch.cpp
+  polynomial_extrapolation.cpp
   rfc.cpp
   rfc_adaptive.cpp)
 shakearray_library(shakearray_compensators compensators)

@@ -4,6 +4,7 @@
 #include "shakearray/compensators/dob.hpp"
 #include "shakearray/compensators/ffc.hpp"
 #include "shakearray/compensators/notch.hpp"
+#include "shakearray/compensators/polynomial_extrapolation.hpp"
 #include "shakearray/compensators/rfc.hpp"
 
 namespace shakearray {
@@ -16,6 +17,7 @@ void register_builtin_compensators(CompensatorRegistry& r) {
   register_adaptive_ffc(r);
   register_adaptive_rfc(r);
   register_aic(r);
+  register_poly_extrapolation(r);
 }
 
 }  // namespace shakearray

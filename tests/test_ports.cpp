@@ -8,6 +8,7 @@
 
 #include "shakearray/compensators/framework/chain.hpp"
 #include "shakearray/compensators/framework/lti.hpp"
+#include "shakearray/compensators/polynomial_extrapolation.hpp"
 #include "shakearray/core/loop.hpp"
 #include "shakearray/core/simulator.hpp"
 #include "shakearray/experiments/runs/config_run.hpp"
@@ -247,6 +248,43 @@ TEST(Chain, LeadThenFfcFromAPluginIsTheSameLoopInTheFrequencyAndTheTimeView) {
   opt.n_tables = {2};
   const ConformanceReport rep = check_chain_conformance(registry(), {"lead", "ffc"}, opt);
   EXPECT_TRUE(rep.passed()) << rep.text();
+}
+
+// Polynomial extrapolation (compensators/polynomial_extrapolation.hpp): its weights give a
+// polynomial of its order exactly, and on the command port it advances a slow command by tau.
+TEST(PolyExtrapolation, ItsWeightsExtrapolateAPolynomialOfItsOrderExactlyAndItAdvancesTheCommand) {
+  for (int m = 1; m <= 5; ++m) {
+    const double u = 2.7;
+    const std::vector<double> l = extrapolation_weights(m, u);
+    // p(x) = sum_k (k + 1) x^k, k <= m, sampled at x = 0, -1, ..., -m.
+    const auto poly = [m](double x) {
+      double y = 0.0;
+      for (int k = m; k >= 0; --k) y = y * x + (k + 1);
+      return y;
+    };
+    double got = 0.0;
+    for (int j = 0; j <= m; ++j) got += l[static_cast<std::size_t>(j)] * poly(-j);
+    EXPECT_NEAR(got, poly(u), 1e-9 * std::abs(poly(u))) << m;
+  }
+  const double fs = 4096.0, tau = 0.006, f = 2.0, w = 2.0 * std::numbers::pi * f;
+  PolyExtrapolationParams p;
+  p.delay_s = tau;
+  PolynomialExtrapolation c(1, p, fs);
+  EXPECT_EQ(c.ports(), kCommandPort | kDrivePort);
+  std::vector<double> s(kLoopSignalsPerTable, 0.0), cmd(3), drv(1);
+  double worst = 0.0;
+  for (int k = 0; k < 4096; ++k) {
+    const double t = k / fs;
+    s[loop_signal_index(0, LoopSignal::kReferenceDisplacement)] = std::sin(w * t);
+    c.step_with_command(LoopSignals{1, t, 1.0 / fs, s}, cmd, drv);
+    if (k > 10) worst = std::max(worst, std::abs(std::sin(w * t) + cmd[2] - std::sin(w * (t + tau))));
+    EXPECT_EQ(drv[0], 0.0);
+  }
+  // Lagrange's remainder for the cubic: |c| / 4! prod_{i=0..3} (u + i) T^4, c = w^4 sin.
+  const double u = tau * fs;
+  const double bound = std::pow(w / fs, 4) / 24.0 * u * (u + 1) * (u + 2) * (u + 3);
+  EXPECT_LE(worst, 1.001 * bound);
+  EXPECT_GT(worst, 0.9 * bound);  // and the error is the cubic's, not smaller by luck
 }
 
 }  // namespace

@@ -31,6 +31,24 @@ const Eigen::VectorXd& TustinFilter::step(const Eigen::VectorXd& u) noexcept {
   return y_;
 }
 
+StateSpace continuous_from_tustin(const StateSpace& d, double fs) {
+  d.check_dimensions();
+  const double T = 1.0 / fs;
+  const Eigen::Index n = d.nx();
+  const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(n, n);
+  const Eigen::FullPivLU<Eigen::MatrixXd> lu((d.A + I).eval());
+  if (n > 0 && !lu.isInvertible())
+    throw std::invalid_argument("a discrete compensator with a pole at z = -1 has no continuous realization");
+  StateSpace c = d;
+  if (n == 0) return c;
+  const Eigen::MatrixXd inv = lu.inverse();
+  c.A = (2.0 / T) * (d.A - I) * inv;
+  c.B = (2.0 / T) * inv * d.B;
+  c.C = 2.0 * d.C * inv;
+  c.D = d.D - d.C * inv * d.B;
+  return c;
+}
+
 LtiCompensator::LtiCompensator(StateSpace sys, double fs) : continuous_(std::move(sys)) {
   continuous_.check_dimensions();
   for (const Signal& s : continuous_.inputs) {

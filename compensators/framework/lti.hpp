@@ -30,6 +30,14 @@ class TustinFilter {
   Eigen::VectorXd x_, xn_, y_;
 };
 
+/// The continuous state space whose Tustin discretization (above) at `sample_rate_hz` is
+/// the discrete `discrete` (z[k+1] = A z + B u, y = C z + D u): for a compensator defined in
+/// discrete time (a FIR filter), so that LtiCompensator runs it as given and the frequency
+/// views take it exactly: A = (2/T)(Ad - I)(Ad + I)^-1, B = (2/T)(Ad + I)^-1 Bd,
+/// C = 2 Cd (Ad + I)^-1, D = Dd - Cd (Ad + I)^-1 Bd. Throws std::invalid_argument for a
+/// pole at z = -1 (no continuous system has it).
+[[nodiscard]] StateSpace continuous_from_tustin(const StateSpace& discrete, double sample_rate_hz);
+
 class LtiCompensator : public Compensator {
  public:
   void reset() noexcept override;
