@@ -193,6 +193,7 @@ set(shakearray_public_core
   core/zoh_step.hpp)
 install(FILES ${shakearray_public_core} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/shakearray/core)
 set(shakearray_public_compensators
+  compensators/adaptive_inverse.hpp
   compensators/aic.hpp
   compensators/dob.hpp
   compensators/ffc.hpp

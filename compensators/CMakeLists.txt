@@ -7,6 +7,7 @@ add_library(shakearray_compensators STATIC
   framework/lti.cpp
   framework/online_estimator.cpp
   framework/registry.cpp
+  adaptive_inverse.cpp
   aic.cpp
   builtin.cpp
   dob.cpp

@@ -1,6 +1,7 @@
 #include "shakearray/compensators/ffc_adaptive.hpp"
 #include "shakearray/compensators/rfc_adaptive.hpp"
 #include "shakearray/compensators/aic.hpp"
+#include "shakearray/compensators/adaptive_inverse.hpp"
 #include "shakearray/compensators/dob.hpp"
 #include "shakearray/compensators/ffc.hpp"
 #include "shakearray/compensators/notch.hpp"
@@ -18,6 +19,7 @@ void register_builtin_compensators(CompensatorRegistry& r) {
   register_adaptive_rfc(r);
   register_aic(r);
   register_poly_extrapolation(r);
+  register_adaptive_inverse(r);
 }
 
 }  // namespace shakearray

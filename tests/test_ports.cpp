@@ -8,6 +8,7 @@
 
 #include "shakearray/compensators/framework/chain.hpp"
 #include "shakearray/compensators/framework/lti.hpp"
+#include "shakearray/compensators/adaptive_inverse.hpp"
 #include "shakearray/compensators/polynomial_extrapolation.hpp"
 #include "shakearray/core/loop.hpp"
 #include "shakearray/core/simulator.hpp"
@@ -285,6 +286,54 @@ TEST(PolyExtrapolation, ItsWeightsExtrapolateAPolynomialOfItsOrderExactlyAndItAd
   const double bound = std::pow(w / fs, 4) / 24.0 * u * (u + 1) * (u + 2) * (u + 3);
   EXPECT_LE(worst, 1.001 * bound);
   EXPECT_GT(worst, 0.9 * bound);  // and the error is the cubic's, not smaller by luck
+}
+
+// Adaptive inverse compensation (compensators/adaptive_inverse.hpp): without adaptation it
+// is the first-order extrapolation over its delay; with it, on a table that is a pure delay
+// behind fast dynamics, alpha - 1 finds that delay from a start at none.
+TEST(AdaptiveInverseCompensation, FixedItIsFirstOrderExtrapolationAndAdaptingItFindsATablesDelay) {
+  const ModelParams p = Config{}.model();
+  SimulationOptions o;
+  const auto n = static_cast<std::size_t>(4.0 * o.sample_rate_hz);
+  const Reference refs[2] = {testing::sine_reference(3.0, o.sample_rate_hz, n, 1.0),
+                             testing::sine_reference(5.0, o.sample_rate_hz, n, 0.7)};
+  AdaptiveInverseParams fixed;
+  fixed.kp = 0.0;
+  fixed.ki = 0.0;
+  PolyExtrapolationParams first;
+  first.order = 1;
+  first.delay_s = fixed.delay_s;
+  TimeHistory a, b;
+  ASSERT_EQ(Simulator(p, o, std::make_unique<AdaptiveInverseCompensation>(2, fixed, o.sample_rate_hz)).run(refs, &a).status,
+            RunStatus::kOk);
+  ASSERT_EQ(Simulator(p, o, std::make_unique<PolynomialExtrapolation>(2, first, o.sample_rate_hz)).run(refs, &b).status,
+            RunStatus::kOk);
+  for (const char* ch : {"table1.acceleration_m_s2", "table2.acceleration_m_s2"}) EXPECT_LT(max_rel_diff(a, b, ch), 1e-9) << ch;
+
+  // A table that follows its command 5 ms late behind a 150 Hz pair: alpha - 1 -> 5 ms fs.
+  Config c;
+  for (const char* set : {"array.tables=1", "table.model=transfer", "table.transfer.pole_pairs=[[150.0, 0.7]]",
+                          "table.delay_s=0.005", "specimen.model=none"})
+    c.set(set);
+  const ModelParams lag = c.model();
+  const SimulationOptions lo = c.simulation_options();
+  AdaptiveInverseParams adapt;
+  adapt.delay_s = 0.0;
+  adapt.kp = 200.0;
+  adapt.ki = 0.0;
+  auto comp = std::make_unique<AdaptiveInverseCompensation>(1, adapt, lo.sample_rate_hz);
+  const AdaptiveInverseCompensation* seen = comp.get();
+  Simulator sim(lag, lo, std::move(comp));
+  const auto m = static_cast<std::size_t>(30.0 * lo.sample_rate_hz);
+  const Reference one[1] = {testing::sine_reference(2.0, lo.sample_rate_hz, m, 1.0)};
+  TimeHistory log;
+  ASSERT_EQ(sim.run(one, &log).status, RunStatus::kOk);
+  // alpha stops where the table no longer lags: where the first-order inverse's phase,
+  // atan(u w T), makes up the delay's and the pair's, w (5 ms) + atan(2 zeta (w / w_n) /
+  // (1 - (w / w_n)^2)) at 2 Hz (its magnitude, sqrt(1 + (u w T)^2), is 0.3 % off 1).
+  const double w = 2.0 * std::numbers::pi * 2.0, r = 2.0 / 150.0;
+  const double phase = w * 0.005 + std::atan2(2.0 * 0.7 * r, 1.0 - r * r);
+  EXPECT_NEAR((seen->alpha()[0] - 1.0) / lo.sample_rate_hz, std::tan(phase) / w, 0.0003);
 }
 
 }  // namespace
