@@ -20,6 +20,7 @@
 #include "shakearray/core/motion.hpp"
 #include "shakearray/core/resources.hpp"
 #include "shakearray/experiments/cli/cli.hpp"
+#include "shakearray/experiments/runs/conformance.hpp"
 #include "shakearray/experiments/runs/identify_run.hpp"
 #include "shakearray/experiments/runs/validate_run.hpp"
 #include "shakearray/experiments/runs/iterate_report.hpp"
@@ -550,21 +551,67 @@ PYBIND11_MODULE(_core, m) {
         std::string n = name.is_none() ? (py::hasattr(cls, "name") ? py::str(cls.attr("name")).cast<std::string>()
                                                                    : cls.attr("__name__").cast<std::string>())
                                        : name.cast<std::string>();
-        ParamMap defaults;
+        std::vector<ParamSpec> specs;
         const py::object p = !params.is_none()            ? params
                              : py::hasattr(cls, "params") ? py::object(cls.attr("params"))
                                                           : py::object(py::dict());
-        for (const auto& [k, v] : p.cast<py::dict>()) {
-          const auto pname = py::str(k).cast<std::string>();
-          defaults[pname] = python::param_value(pname, v);
-        }
-        registry().add(python::python_entry(cls, n, summary.empty() ? "a Python compensator" : summary, defaults));
+        for (const auto& [k, v] : p.cast<py::dict>()) specs.push_back(python::python_param_spec(py::str(k).cast<std::string>(), v));
+        registry().add(python::python_entry(cls, n, summary.empty() ? "a Python compensator" : summary, std::move(specs)));
         return n;
       },
       py::arg("cls"), py::arg("name") = py::none(), py::arg("summary") = "", py::arg("params") = py::none(),
       "Registers a Python class as a compensator: cls(**params) must give an object with step(signals); params "
       "(default: cls.params) maps each parameter to its default. Then [compensator] name = NAME selects it, in "
       "simulate, tune and bench alike. Returns the name.");
+
+  m.def(
+      "conformance",
+      [](const py::object& cls, const py::object& params, const std::vector<int>& n_tables, const py::object& name) {
+        // The class's parameters (its `params`, plain or with limits) and the given values.
+        py::dict kwargs;
+        if (py::hasattr(cls, "params"))
+          for (const auto& [k, v] : cls.attr("params").cast<py::dict>()) {
+            const auto pname = py::str(k).cast<std::string>();
+            kwargs[py::str(pname)] = python::to_python(python::python_param_spec(pname, v).default_value);
+          }
+        if (!params.is_none())
+          for (const auto& [k, v] : params.cast<py::dict>()) kwargs[k] = v;
+        const std::string label = name.is_none() ? (py::hasattr(cls, "name") ? py::str(cls.attr("name")).cast<std::string>()
+                                                                                : cls.attr("__name__").cast<std::string>())
+                                                 : name.cast<std::string>();
+        ConformanceOptions opt;
+        opt.n_tables = n_tables;  // no allocation counter: a Python step() allocates (numpy)
+        const ConformanceReport rep = check_conformance(
+            label,
+            [&](const CompensatorContext& ctx) -> std::unique_ptr<Compensator> {
+              try {
+                return python::configured_compensator(cls(**kwargs), ctx, label);
+              } catch (py::error_already_set& e) {
+                throw std::invalid_argument("compensator '" + label + "': " + std::string(e.what()));
+              }
+            },
+            opt);
+        py::list checks;
+        for (const ConformanceCheck& c : rep.checks) {
+          py::dict d;
+          d["name"] = c.name;
+          d["n_tables"] = c.n_tables;
+          d["passed"] = c.passed;
+          d["skipped"] = c.skipped;
+          d["detail"] = c.detail;
+          checks.append(d);
+        }
+        py::dict out;
+        out["passed"] = rep.passed();
+        out["text"] = rep.text();
+        out["checks"] = checks;
+        return out;
+      },
+      py::arg("cls"), py::arg("params") = py::none(), py::arg("n_tables") = std::vector<int>{1, 2, 3},
+      py::arg("name") = py::none(),
+      "runs the conformance suite (experiments/runs/conformance.hpp) on a Python compensator class: builds, finite, "
+      "ports, reset, and (with a declared realization) that step() and the realization agree. The allocation check "
+      "is skipped (a Python step allocates). Returns {passed, text, checks}.");
 
   m.def(
       "_cli",

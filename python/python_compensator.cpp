@@ -2,11 +2,14 @@
 
 #include <pybind11/stl.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <optional>
 
+#include "shakearray/compensators/framework/lti.hpp"
 #include "shakearray/core/config.hpp"
+#include "shakearray/core/loop_signals.hpp"
 
 namespace shakearray::python {
 
@@ -62,11 +65,71 @@ void bind_signals(py::module_& m) {
       });
 }
 
-PythonCompensator::PythonCompensator(py::object instance, int n_tables, std::string fallback_name)
+namespace {
+Eigen::MatrixXd matrix_of(const py::dict& d, const char* key, const std::string& who) {
+  if (!d.contains(key)) throw std::invalid_argument(who + ": realization has no '" + key + "'");
+  const auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(d[key]);
+  if (!a || a.ndim() > 2) throw std::invalid_argument(who + ": realization '" + key + "' must be a 2-D array of numbers");
+  const Eigen::Index r = a.ndim() == 2 ? a.shape(0) : (a.ndim() == 1 ? 1 : 1), c = a.ndim() == 2 ? a.shape(1) : a.size();
+  Eigen::MatrixXd m(r, c);
+  for (Eigen::Index i = 0; i < r; ++i)
+    for (Eigen::Index j = 0; j < c; ++j) m(i, j) = a.data()[i * c + j];
+  if (!m.allFinite()) throw std::invalid_argument(who + ": realization '" + key + "' has a value that is not finite");
+  return m;
+}
+}  // namespace
+
+PythonCompensator::PythonCompensator(py::object instance, int n_tables, std::string fallback_name, double fs)
     : n_tables_(n_tables) {
   py::gil_scoped_acquire gil;
   try {
     init(std::move(instance), std::move(fallback_name));
+    if (py::hasattr(instance_, "realization") && !instance_.attr("realization").is_none()) {
+      const std::string who = "compensator '" + name_ + "'";
+      const py::dict d = instance_.attr("realization").cast<py::dict>();
+      StateSpace s;
+      s.A = matrix_of(d, "A", who);
+      s.B = matrix_of(d, "B", who);
+      s.C = matrix_of(d, "C", who);
+      s.D = d.contains("D") ? matrix_of(d, "D", who) : Eigen::MatrixXd::Zero(s.C.rows(), s.B.cols());
+      if (s.A.size() == 0) {
+        s.A.resize(0, 0);
+        s.B.resize(0, s.D.cols());
+        s.C.resize(s.D.rows(), 0);
+      }
+      for (const char* k : {"inputs", "outputs"}) {
+        if (!d.contains(k)) throw std::invalid_argument(who + ": realization has no '" + k + "'");
+        for (const py::handle h : d[k]) (std::string(k) == "inputs" ? s.inputs : s.outputs).push_back({py::str(h).cast<std::string>(), ""});
+      }
+      for (Eigen::Index i = 0; i < s.A.rows(); ++i) s.states.push_back({"py.x" + std::to_string(i + 1), ""});
+      try {
+        s.check_dimensions();
+      } catch (const std::exception& e) {
+        throw std::invalid_argument(who + ": realization: " + e.what());
+      }
+      const bool discrete = d.contains("discrete") && d["discrete"].cast<bool>();
+      continuous_ = discrete ? continuous_from_tustin(s, fs) : s;
+      // Its discretization and signal maps as LtiCompensator makes them (lti.hpp).
+      const TustinFilter f(continuous_, fs);
+      Ad_ = f.Ad();
+      Bd_ = f.Bd();
+      Cd_ = f.Cd();
+      Dd_ = f.Dd();
+      for (const Signal& x : continuous_.inputs) input_index_.push_back(loop_signal_index(x.name));
+      for (const Signal& x : continuous_.outputs) {
+        const auto [t, sig] = split_table_signal(x.name);
+        int port = sig == "drive_correction" ? 0 : -1;
+        for (int k = 0; k < kCommandPerTable; ++k)
+          if (sig == kCommandNames[k]) port = 1 + k;
+        if (port != 0)
+          throw std::invalid_argument(who + ": realization output '" + x.name +
+                                      "' must be table<N>.drive_correction (a Python compensator adds to the drive)");
+        if (t >= n_tables_) throw std::invalid_argument(who + ": realization output '" + x.name + "' names a table the loop does not have");
+        output_table_.push_back(static_cast<std::size_t>(t));
+        output_port_.push_back(port);
+      }
+      declared_ = true;
+    }
   } catch (...) {
     release();  // with the lock held: the members would be released without it
     throw;
@@ -97,6 +160,11 @@ void PythonCompensator::init(py::object instance, std::string fallback_name) {
 PythonCompensator::~PythonCompensator() {
   py::gil_scoped_acquire gil;
   release();
+}
+
+DiscreteRealization PythonCompensator::discrete_realization() const noexcept {
+  if (!declared_) return {};
+  return {&Ad_, &Bd_, &Cd_, &Dd_, input_index_, output_table_, output_port_};
 }
 
 void PythonCompensator::release() noexcept {
@@ -187,7 +255,7 @@ std::unique_ptr<PythonCompensator> configured_compensator(py::object instance, c
     if (ctx.model) d["model"] = from_json(to_json(*ctx.model));
     instance.attr("configure")(d);
   }
-  return std::make_unique<PythonCompensator>(std::move(instance), n, std::move(fallback_name));
+  return std::make_unique<PythonCompensator>(std::move(instance), n, std::move(fallback_name), ctx.sample_rate_hz);
 }
 
 ParamValue param_value(const std::string& name, const py::handle& v) {
@@ -207,28 +275,72 @@ py::object to_python(const ParamValue& v) {
   return py::cast(std::get<std::vector<std::string>>(v));
 }
 
-CompensatorEntry python_entry(py::object cls, std::string name, std::string summary, ParamMap params) {
+ParamSpec python_param_spec(const std::string& name, const py::handle& v) {
+  ParamSpec spec;
+  spec.name = name;
+  if (!py::isinstance<py::dict>(v)) {
+    spec.default_value = param_value(name, v);
+    return spec;
+  }
+  const py::dict d = py::reinterpret_borrow<py::dict>(v);
+  static const char* known[] = {"default", "unit", "help", "min", "max", "choices"};
+  for (const auto& kv : d) {
+    const auto k = py::str(kv.first).cast<std::string>();
+    if (std::find(std::begin(known), std::end(known), k) == std::end(known))
+      throw std::invalid_argument("compensator parameter '" + name + "': unknown field '" + k +
+                                  "' (known: default, unit, help, min, max, choices)");
+  }
+  if (!d.contains("default")) throw std::invalid_argument("compensator parameter '" + name + "' needs a 'default'");
+  spec.default_value = param_value(name, d["default"]);
+  if (d.contains("unit")) spec.unit = py::str(d["unit"]).cast<std::string>();
+  if (d.contains("help")) spec.help = py::str(d["help"]).cast<std::string>();
+  const bool number = std::holds_alternative<double>(spec.default_value);
+  if ((d.contains("min") || d.contains("max")) && !number)
+    throw std::invalid_argument("compensator parameter '" + name + "': min and max are for numbers");
+  if (d.contains("min")) {
+    spec.range.lo = py::float_(d["min"]).cast<double>();
+    spec.range.lo_inclusive = true;
+  }
+  if (d.contains("max")) {
+    spec.range.hi = py::float_(d["max"]).cast<double>();
+    spec.range.hi_inclusive = true;
+  }
+  if (d.contains("choices")) {
+    if (!std::holds_alternative<std::string>(spec.default_value))
+      throw std::invalid_argument("compensator parameter '" + name + "': choices are for words");
+    for (const py::handle h : d["choices"]) spec.choices.push_back(py::str(h).cast<std::string>());
+  }
+  // The default itself within its limits.
+  if (number) detail::check_number("compensator", name, std::get<double>(spec.default_value), spec.range);
+  if (!spec.choices.empty()) detail::check_choice("compensator", name, std::get<std::string>(spec.default_value), spec.choices);
+  return spec;
+}
+
+CompensatorEntry python_entry(py::object cls, std::string name, std::string summary, std::vector<ParamSpec> specs) {
   // The class lives as long as the registry, which outlives the interpreter: it is kept
   // here on purpose, never released (releasing it after the interpreter ends would crash).
   auto* kept = new py::object(std::move(cls));
   CompensatorEntry e;
   e.name = name;
   e.summary = std::move(summary);
-  for (const auto& [pname, value] : params) e.params.push_back(ParamSpec{pname, "", "", value, Range{}, {}});
-  e.resolve = [params, name](const ParamMap& given, double) {
-    ParamMap all = params;
+  e.params = specs;
+  e.resolve = [specs, name](const ParamMap& given, double) {
+    ParamMap all;
+    for (const ParamSpec& s : specs) all[s.name] = s.default_value;
     for (const auto& [pname, value] : given) {
-      const auto it = params.find(pname);
-      if (it == params.end()) {
+      const auto it = std::find_if(specs.begin(), specs.end(), [&](const ParamSpec& s) { return s.name == pname; });
+      if (it == specs.end()) {
         std::vector<std::string> known;
-        for (const auto& kv : params) known.push_back(kv.first);
+        for (const ParamSpec& s : specs) known.push_back(s.name);
         detail::unknown_parameter("compensator '" + name + "'", pname, known);
       }
-      if (value.index() != it->second.index())
+      if (value.index() != it->default_value.index())
         detail::wrong_type("compensator", pname, value,
-                           std::holds_alternative<double>(it->second) ? "a number"
-                           : std::holds_alternative<bool>(it->second) ? "true or false"
-                                                                       : "a string");
+                           std::holds_alternative<double>(it->default_value) ? "a number"
+                           : std::holds_alternative<bool>(it->default_value) ? "true or false"
+                                                                             : "a string");
+      if (const auto* d = std::get_if<double>(&value)) detail::check_number("compensator", pname, *d, it->range);
+      if (const auto* w = std::get_if<std::string>(&value)) detail::check_choice("compensator", pname, *w, it->choices);
       all[pname] = value;
     }
     return all;

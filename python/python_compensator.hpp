@@ -17,6 +17,16 @@
 //   configure(context)             optional, called once before the run: a dict of
 //                                  sample_rate_hz, dt_s, n_tables, delay_samples, measured
 //                                  and model (the resolved model, as in config.json)
+//   realization                    optional, read after configure(): an LTI compensator's
+//                                  state space, a dict of A, B, C, D (numpy arrays), inputs
+//                                  ("table1.measured_acceleration", ...), outputs
+//                                  ("table1.drive_correction", ...) and "discrete": False
+//                                  (continuous: it is run in the frequency views as given
+//                                  and discretized by Tustin as a C++ one is) or True
+//                                  (discrete, at the controller rate). Then freq and the
+//                                  suite's frequency columns take it; the time view still
+//                                  calls step(), and shakearray.conformance(cls) checks
+//                                  that the two agree.
 // A Python exception in step() or reset() ends the run (its corrections become NaN, so
 // the loop stops as diverged) and is raised again by the call that ran it (simulate); in a
 // run nobody waits on (a suite's worker thread) it is printed to stderr, but a
@@ -51,13 +61,19 @@ class PythonCompensator final : public Compensator {
  public:
   /// Takes the interpreter's lock itself. Throws std::invalid_argument for an object
   /// without step() or with an unknown signal name in required_signals.
-  PythonCompensator(py::object instance, int n_tables, std::string fallback_name);
+  PythonCompensator(py::object instance, int n_tables, std::string fallback_name, double sample_rate_hz = 4096.0);
   ~PythonCompensator() override;
 
   [[nodiscard]] std::string_view name() const noexcept override { return name_; }
   void reset() noexcept override;
   void step(const LoopSignals& in, std::span<double> drive_correction) noexcept override;
   [[nodiscard]] std::vector<std::string> required_signals() const override { return required_; }
+  /// The LTI realization the object declares (`realization`), so that the frequency views
+  /// and the suite's frequency columns take it; nullptr if it declares none (adaptive).
+  [[nodiscard]] const StateSpace* realization() const noexcept override {
+    return declared_ ? &continuous_ : nullptr;
+  }
+  [[nodiscard]] DiscreteRealization discrete_realization() const noexcept override;
 
  private:
   void init(py::object instance, std::string fallback_name);
@@ -67,6 +83,11 @@ class PythonCompensator final : public Compensator {
   Signals* signals_ = nullptr;  // owned by signals_handle_
   std::string name_;
   std::vector<std::string> required_;
+  bool declared_ = false;
+  StateSpace continuous_;
+  Eigen::MatrixXd Ad_, Bd_, Cd_, Dd_;
+  std::vector<std::size_t> input_index_, output_table_;
+  std::vector<int> output_port_;
   int n_tables_ = 0;
   bool failed_ = false;
 };
@@ -81,9 +102,15 @@ class PythonCompensator final : public Compensator {
                                                                         const CompensatorContext& ctx,
                                                                         std::string fallback_name);
 
-/// The registry entry of a Python class: `params` its parameters with their defaults
-/// (numbers, strings, flags); make() calls cls(**params), then configure(context).
-[[nodiscard]] CompensatorEntry python_entry(py::object cls, std::string name, std::string summary, ParamMap params);
+/// The registry entry of a Python class: `params` its parameters (a default each, with a
+/// unit, limits and help where given); make() calls cls(**params), then configure(context).
+/// Given values are checked as a C++ compensator's are: type, range, choices.
+[[nodiscard]] CompensatorEntry python_entry(py::object cls, std::string name, std::string summary,
+                                            std::vector<ParamSpec> params);
+/// A parameter of a Python compensator's `params`: a plain default (0.1, "fast", True) or a
+/// dict {"default": ..., "unit": "Hz", "help": "...", "min": lo, "max": hi, "choices": [...]}
+/// (min and max inclusive). Throws std::invalid_argument naming the parameter.
+[[nodiscard]] ParamSpec python_param_spec(const std::string& name, const py::handle& v);
 
 /// While one lives, a Python exception raised in a compensator stepped on this thread is
 /// kept for rethrow() (else it is printed to stderr when it happens).

@@ -188,3 +188,64 @@ gamma_pct = [0, 15]
     for col in ("j2_nrms_pct", "j3_peak_pct", "peak_drive"):
         np.testing.assert_array_equal(res[col][:2], res[col][2:])
     assert res["j2_nrms_pct"][0] != res["j2_nrms_pct"][1]  # gamma changes the run
+
+
+class DeclaredTwin(FfcTwin):
+    """FfcTwin that declares its realization: the C++ FFC's discrete one, by name."""
+
+    def configure(self, context):
+        super().configure(context)
+        names = [f"table{i // len(sa.SIGNALS) + 1}.{sa.SIGNALS[i % len(sa.SIGNALS)]}" for i in self.inputs]
+        self.realization = {"A": self.Ad, "B": self.Bd, "C": self.Cd, "D": self.Dd, "inputs": names,
+                            "outputs": [f"table{t + 1}.drive_correction" for t in self.outputs], "discrete": True}
+
+
+class WronglyDeclared(DeclaredTwin):
+    """Declares a realization with twice the feedthrough its step() has."""
+
+    def configure(self, context):
+        super().configure(context)
+        self.realization = dict(self.realization, D=2.0 * self.Dd)
+
+
+def test_a_declared_realization_gives_the_frequency_view_and_conformance_checks_it():
+    if "declared_twin" not in [c["name"] for c in sa.compensators()]:
+        sa.register_compensator(DeclaredTwin, name="declared_twin", params={"force_error": 0.0})
+    cfg = sa.Config.default()
+    f = [1.0, 9.0, 30.0]
+    _, H_py = sa.frequency_response(cfg.copy().set("compensator.name", "declared_twin"), f)
+    _, H_cpp = sa.frequency_response(cfg.copy().set("compensator.name", "ffc"), f)
+    # Its continuous form is the one whose Tustin discretization it is: the C++ FFC's own.
+    assert np.max(np.abs(H_py - H_cpp)) <= 1e-8 * np.max(np.abs(H_cpp))
+    good = sa.conformance(DeclaredTwin, n_tables=[2])
+    assert good["passed"], good["text"]
+    assert "views agree: ok" in good["text"] and "no allocation: skipped" in good["text"]
+    bad = sa.conformance(WronglyDeclared, n_tables=[2])
+    assert not bad["passed"]
+    assert "views agree: FAILED" in bad["text"], bad["text"]
+
+
+def test_python_parameters_carry_unit_limits_and_help():
+    class Gain:
+        params = {"g": {"default": 0.1, "unit": "1", "min": 0.0, "max": 1.0, "help": "the drive's gain"},
+                  "mode": {"default": "fast", "choices": ["fast", "slow"], "help": "how"}}
+
+        def __init__(self, g=0.1, mode="fast"):
+            self.g = g
+
+        def step(self, s):
+            return self.g * s["tvc_drive"]
+
+    if "py_gain_limits" not in [c["name"] for c in sa.compensators()]:
+        sa.register_compensator(Gain, name="py_gain_limits")
+    listed = {c["name"]: c for c in sa.compensators()}["py_gain_limits"]
+    g = {p["name"]: p for p in listed["params"]}["g"]
+    assert g["unit"] == "1" and g["help"] == "the drive's gain"
+    assert "py_gain_limits" in sa.describe_compensators() and "the drive's gain" in sa.describe_compensators()
+    cfg = sa.Config.default().set(QUICK).set("compensator.name", "py_gain_limits")
+    with pytest.raises(ValueError, match=r"compensator.g = 2 must be in \[0, 1\]"):
+        sa.simulate(cfg.copy().set("compensator.g", 2.0))
+    with pytest.raises(ValueError, match="must be \"fast\" or \"slow\""):
+        sa.simulate(cfg.copy().set("compensator.mode", "medium"))
+    with pytest.raises(ValueError, match="unknown field 'maximum'"):
+        sa.register_compensator(Gain, name="py_gain_bad", params={"g": {"default": 0.1, "maximum": 1.0}})
