@@ -24,6 +24,19 @@ bool enforced(const TuneRun& run, const std::string& name) {
   return run.records_in_search || (name != "peak_drive" && name != "stroke_fraction");
 }
 
+// A constraint of the frequency view, which an adaptive compensator is not in.
+bool frequency_view_constraint(const std::string& name) {
+  return name == "least_damping_ratio" || name == "bare_deviation_db" || name == "gain_margin_db" ||
+         name == "phase_margin_deg";
+}
+
+std::string enforced_text(const TuneRun& run, const std::string& name) {
+  if (run.compensator_outside_frequency_view && frequency_view_constraint(name))
+    return "on TVC's loop alone: the compensator has no realization (adaptive), so the frequency view does not "
+           "hold it";
+  return enforced(run, name) ? "yes" : "no (the objective runs no records; checked here)";
+}
+
 nlohmann::json extremum_json(const FrfExtremum& e) {
   return e.found() ? nlohmann::json{{"db", number(e.db)}, {"f_hz", number(e.f_hz)}} : nlohmann::json(nullptr);
 }
@@ -96,7 +109,10 @@ nlohmann::json tune_json(const TuneRun& run) {
                                 {"limit", c.limit},
                                 {"bound", c.upper ? "max" : "min"},
                                 {"satisfied", c.satisfied()},
-                                {"enforced", enforced(run, c.name)}});
+                                {"enforced", enforced(run, c.name)},
+                                {"loop", run.compensator_outside_frequency_view && frequency_view_constraint(c.name)
+                                             ? "tvc_without_compensator"
+                                             : "configured"}});
   j["parameters"] = nlohmann::json::array();
   for (std::size_t i = 0; i < run.parameters.size(); ++i) {
     const TuneParameter& p = run.parameters[i];
@@ -200,7 +216,7 @@ void write_tune_outputs(const TuneRun& run, const fs::path& dir, bool plots) {
   for (const tune::ConstraintValue& c : run.tuned_checked.constraints)
     md += "| " + c.name + " | " + num(c.value) + " | " + (c.upper ? "<= " : ">= ") + num(c.limit) + " | " +
           (c.satisfied() ? "yes" : "**no**") + " | " +
-          (enforced(run, c.name) ? "yes" : "no (the objective runs no records; checked here)") + " |\n";
+          enforced_text(run, c.name) + " |\n";
   md +=
       "\n## Validation\n\nThe start and the tuned design on the training setup and on cases held out of the "
       "tuning: a held-out record replaces the training records, a held-out specimen changes the specimen. "

@@ -442,6 +442,8 @@ TuneRun run_tune(const Config& config, const std::function<bool()>& cancel) {
   run.section = problem.section();
   run.parameters = problem.parameters();
   run.records_in_search = problem.runs_records();
+  if (const auto comp = make_compensator(config, config.model(), config.simulation_options().sample_rate_hz))
+    run.compensator_outside_frequency_view = comp->realization() == nullptr;
   const tune::Objective f = [&](std::span<const double> x) {
     // The optimizer stops on an exception from the objective and throws it again.
     if (cancel && cancel()) throw TuneCancelled("tune interrupted");

@@ -151,6 +151,10 @@ struct TuneRun {
   TuneMeasures initial, tuned;                      // at the start and the optimum, with the runs
   tune::Evaluation initial_checked, tuned_checked;  // every constraint, the runs' included
   bool records_in_search = false;                   // peak drive and stroke enforced in the search
+  /// The compensator has no realization (adaptive, or a Python one that declares none): the
+  /// frequency view's constraints (damping, bare deviation, margins) hold for TVC's loop
+  /// without it, and the report says so.
+  bool compensator_outside_frequency_view = false;
   std::vector<TuneValidationCase> validation;
   std::string tuned_toml;  // the fragment: [tvc] gains and/or [compensator] keys
   Config initial_config, tuned_config;
