@@ -8,6 +8,7 @@ at 4096 Hz; every time is the best of three.
 """
 import os
 import platform
+import tempfile
 import time
 from concurrent.futures import ThreadPoolExecutor
 
@@ -74,6 +75,19 @@ def main():
         t_threads, _ = best(lambda: list(pool.map(sa.simulate, cfgs)))
     print(f"4 FFC runs in a row:      {t_serial:6.3f} s")
     print(f"4 FFC runs, {os.cpu_count()} threads:   {t_threads:6.3f} s  (x{t_serial / t_threads:.2f})")
+    # A Python compensator in a suite (its runs one at a time in the suite's workers, each
+    # worker keeping its Python thread state), against the same run in simulate.
+    sa.register_compensator(FfcTwin, name="bench_ffc_twin", params={})
+    t_sim, _ = best(lambda: sa.simulate(base.copy().set("compensator.name", "bench_ffc_twin")))
+    with tempfile.TemporaryDirectory() as d:
+        suite = os.path.join(d, "suite.toml")
+        with open(suite, "w") as f:
+            f.write('[suite]\nname = "py"\n[axes]\ncompensators = [{ name = "bench_ffc_twin" }, '
+                    '{ label = "again", name = "bench_ffc_twin" }]\n')
+        for jobs in (1, 2):
+            t_bench, _ = best(lambda: sa.bench(suite, os.path.join(d, f"out{jobs}_{time.perf_counter_ns()}"), jobs=jobs))
+            print(f"FFC in numpy, bench jobs={jobs}: {t_bench / 2:6.3f} s a run against {t_sim:.3f} s in simulate "
+                  f"(x{t_bench / 2 / t_sim:.2f})")
 
 
 if __name__ == "__main__":

@@ -216,6 +216,14 @@ void PythonCompensator::step(const LoopSignals& in, std::span<double> out) noexc
     return;
   }
   py::gil_scoped_acquire gil;
+  // A thread of ShakeArray's own (a suite's worker) has no Python thread state: pybind11
+  // makes one at each acquire and deletes it at each release, which cost a suite's runs ten
+  // times a simulate's. Kept for the thread's life, once per thread.
+  thread_local bool kept = false;
+  if (!kept) {
+    gil.inc_ref();
+    kept = true;
+  }
   try {
     signals_->t_s = in.t_s;
     signals_->dt_s = in.dt_s;
@@ -324,6 +332,7 @@ CompensatorEntry python_entry(py::object cls, std::string name, std::string summ
   e.name = name;
   e.summary = std::move(summary);
   e.params = specs;
+  e.needs_interpreter = true;
   e.resolve = [specs, name](const ParamMap& given, double) {
     ParamMap all;
     for (const ParamSpec& s : specs) all[s.name] = s.default_value;

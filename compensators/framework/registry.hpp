@@ -44,6 +44,10 @@ struct CompensatorEntry {
   /// model of core/lti_table.hpp too); else why it needs the hydraulic table model, and
   /// create() refuses it on a black-box table saying so.
   std::string needs_hydraulic_model;
+  /// It steps a Python object (python/): it takes the interpreter's lock every tick, so
+  /// runs of it in parallel threads only contend for that lock. A suite runs them one at a
+  /// time, beside its other runs.
+  bool needs_interpreter = false;
 };
 
 /// `entry` marked as needing the hydraulic table model, `why` in the refusal.

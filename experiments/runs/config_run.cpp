@@ -45,6 +45,15 @@ std::unique_ptr<Compensator> make_compensator(const Config& config, const Config
   return with_fallback(config, model, fs, build_compensator(config, spec, model, fs));
 }
 
+bool compensator_needs_interpreter(const Config& config) {
+  std::vector<Config::CompensatorSpec> specs = config.compensator_chain();
+  specs.push_back(config.compensator_spec());
+  for (const Config::CompensatorSpec& s : specs)
+    for (const CompensatorEntry& e : registry().entries())
+      if (e.name == s.name && e.needs_interpreter) return true;
+  return false;
+}
+
 std::unique_ptr<Compensator> build_compensator(const Config& config, const Config::CompensatorSpec& spec,
                                                const ModelParams& model, double fs) {
   CompensatorContext ctx = compensator_context(config, model, fs);

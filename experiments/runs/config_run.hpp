@@ -36,6 +36,10 @@ namespace shakearray {
 /// beside a drive iteration); nullptr for "none".
 [[nodiscard]] std::unique_ptr<Compensator> make_compensator(const Config& config, const Config::CompensatorSpec& spec,
                                                             const ModelParams& model, double sample_rate_hz);
+/// Whether the configured compensator (or a member of its chain) steps a Python object
+/// (CompensatorEntry::needs_interpreter); false for none or an unknown name.
+[[nodiscard]] bool compensator_needs_interpreter(const Config& config);
+
 /// One compensator of a spec, without the fallback's guard (a chain's member); never
 /// "none".
 [[nodiscard]] std::unique_ptr<Compensator> build_compensator(const Config& config, const Config::CompensatorSpec& spec,

@@ -652,6 +652,11 @@ FrequencyMeasures frequency_measures(const Config& c, const ModelParams& model, 
 std::string run_suite_row(const SuiteSpec& spec, const SuiteRun& run, ReferenceCache* cache) {
   Config c = base_config(spec);
   for (const auto& s : run.assignments) c.set(s);
+  // A Python compensator's runs, one at a time (they would only contend for the
+  // interpreter's lock every tick); the other workers go on with the other runs.
+  static std::mutex interpreter_lane;
+  std::unique_lock<std::mutex> lane(interpreter_lane, std::defer_lock);
+  if (compensator_needs_interpreter(c)) lane.lock();
   const ModelParams model = c.model();
   const SimulationOptions options = c.simulation_options();
   std::string status, note;
