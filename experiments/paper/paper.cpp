@@ -14,6 +14,7 @@
 #include "shakearray/core/loop.hpp"
 #include "shakearray/core/validate.hpp"
 #include "shakearray/experiments/runs/identify_run.hpp"
+#include "shakearray/experiments/runs/plugins.hpp"
 #include "shakearray/experiments/output/output.hpp"
 #include "shakearray/identify/synthetic.hpp"
 #include "shakearray/tune/loop_measures.hpp"
@@ -448,6 +449,21 @@ CompensationSection compute_compensation_section(const Config& base, const TimeS
       measured_curve("notch", "TVC + adaptive notch (Seki et al.), H1 from the time view",
                      with(base, {"compensator.name=notch"}), f),
   };
+  // Every loaded plugin's compensators beside the built-in baselines, with their defaults
+  // (docs/plugins.md): none is loaded for the paper itself, so its numbers stay as they are.
+  for (const PluginRecord& p : loaded_plugins())
+    for (const std::string& name : p.compensators) {
+      const Config c = with(base, {"compensator.name=" + name});
+      const ModelParams m = c.model();
+      const std::string label = "TVC + " + name + " (plugin " + p.path.filename().string() + ")";
+      const bool lti = [&] {
+        const auto comp = make_compensator(c, m, c.simulation_options().sample_rate_hz);
+        return comp && comp->realization() != nullptr;
+      }();
+      cs.baselines.curves.push_back(lti ? state_space_curve(name, label, c, f)
+                                        : measured_curve(name, label + ", H1 from the time view", c, f));
+      cs.runs.emplace(name, run_simulation(c));
+    }
   cs.robustness.curves = {
       cs.gamma.at("g15"),
       state_space_curve("rfc_k15", "TVC + RFC, model stiffness 15 % high",
