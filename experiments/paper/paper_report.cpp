@@ -566,13 +566,17 @@ std::string write_compensation_section(const CompensationSection& cs, const Time
   write_curves(out, "section5_baselines.csv", f, cs.baselines.curves);
   if (plots)
     bode_pair(out, "section5_baselines.csv", cs.baselines.curves, 21, 22, "FFC and the three baselines", "baselines");
-  const std::vector<std::pair<std::string, const SimulationRun*>> runs{{"TVC, no specimen", &tvc.bare},
+  std::vector<std::pair<std::string, const SimulationRun*>> runs{{"TVC, no specimen", &tvc.bare},
                                                                        {"TVC, with specimen", &tvc.with_specimen},
                                                                        {"TVC + FFC", &cs.run("ffc")},
                                                                        {"TVC + FFC fit-built", &cs.run("ffc_fit")},
                                                                        {"TVC + RFC", &cs.run("rfc")},
                                                                        {"TVC + DOB", &cs.run("dob")},
                                                                        {"TVC + adaptive notch", &cs.run("notch")}};
+  // A loaded plugin's compensators (paper.cpp), after the built-ins.
+  for (const auto& [name, run] : cs.runs)
+    if (name != "ffc" && name != "ffc_fit" && name != "rfc" && name != "dob" && name != "notch")
+      runs.emplace_back("TVC + " + name + " (plugin)", &run);
 
   // Headline numbers.
   md += "### The paper's headline numbers and ours\n\n";
