@@ -198,6 +198,7 @@ set(shakearray_public_compensators
   compensators/dob.hpp
   compensators/ffc.hpp
   compensators/ffc_adaptive.hpp
+  compensators/mcs.hpp
   compensators/notch.hpp
   compensators/polynomial_extrapolation.hpp
   compensators/rfc.hpp

@@ -13,6 +13,7 @@ add_library(shakearray_compensators STATIC
   dob.cpp
   ffc.cpp
   ffc_adaptive.cpp
+  mcs.cpp
   notch.cpp
   polynomial_extrapolation.cpp
   rfc.cpp

@@ -4,6 +4,7 @@
 #include "shakearray/compensators/adaptive_inverse.hpp"
 #include "shakearray/compensators/dob.hpp"
 #include "shakearray/compensators/ffc.hpp"
+#include "shakearray/compensators/mcs.hpp"
 #include "shakearray/compensators/notch.hpp"
 #include "shakearray/compensators/polynomial_extrapolation.hpp"
 #include "shakearray/compensators/rfc.hpp"
@@ -20,6 +21,7 @@ void register_builtin_compensators(CompensatorRegistry& r) {
   register_aic(r);
   register_poly_extrapolation(r);
   register_adaptive_inverse(r);
+  register_mcs(r);
 }
 
 }  // namespace shakearray

@@ -9,6 +9,7 @@
 #include "shakearray/compensators/framework/chain.hpp"
 #include "shakearray/compensators/framework/lti.hpp"
 #include "shakearray/compensators/adaptive_inverse.hpp"
+#include "shakearray/compensators/mcs.hpp"
 #include "shakearray/compensators/polynomial_extrapolation.hpp"
 #include "shakearray/core/loop.hpp"
 #include "shakearray/core/simulator.hpp"
@@ -334,6 +335,42 @@ TEST(AdaptiveInverseCompensation, FixedItIsFirstOrderExtrapolationAndAdaptingItF
   const double w = 2.0 * std::numbers::pi * 2.0, r = 2.0 / 150.0;
   const double phase = w * 0.005 + std::atan2(2.0 * 0.7 * r, 1.0 - r * r);
   EXPECT_NEAR((seen->alpha()[0] - 1.0) / lo.sample_rate_hz, std::tan(phase) / w, 0.0003);
+}
+
+// Minimal control synthesis (compensators/mcs.hpp): without adaptation it adds nothing; with
+// it the table follows the reference model closer than TVC alone does (the model's steady
+// response to a 2 Hz sine, computed here from its transfer function).
+TEST(Mcs, WithoutAdaptationItIsTvcAndWithItTheTableFollowsTheReferenceModel) {
+  const ModelParams p = Config{}.model();
+  SimulationOptions o;
+  const double fs = o.sample_rate_hz, f = 2.0, w = 2.0 * std::numbers::pi * f;
+  const auto n = static_cast<std::size_t>(20.0 * fs);
+  const Reference refs[2] = {testing::sine_reference(f, fs, n, 1.0), testing::sine_reference(f, fs, n, 1.0)};
+  McsParams none;
+  none.alpha = 0.0;
+  TimeHistory tvc, off, on;
+  ASSERT_EQ(Simulator(p, o).run(refs, &tvc).status, RunStatus::kOk);
+  ASSERT_EQ(Simulator(p, o, std::make_unique<MinimalControlSynthesis>(2, none, fs)).run(refs, &off).status,
+            RunStatus::kOk);
+  EXPECT_EQ(max_rel_diff(off, tvc, "table1.acceleration_m_s2"), 0.0);
+  const McsParams mcs;
+  ASSERT_EQ(Simulator(p, o, std::make_unique<MinimalControlSynthesis>(2, mcs, fs)).run(refs, &on).status,
+            RunStatus::kOk);
+  // The model's steady response to d_r = -sin(w t) / w^2.
+  const double wm = 2.0 * std::numbers::pi * mcs.model_frequency_hz;
+  const std::complex<double> Hm = wm * wm / (wm * wm - w * w + std::complex<double>(0.0, 2.0 * mcs.model_damping_ratio * wm * w));
+  const auto model_error = [&](const TimeHistory& h) {
+    const auto& x = h.channel("table1.displacement_m");
+    double e2 = 0.0, r2 = 0.0;
+    for (std::size_t k = n - static_cast<std::size_t>(2.0 * fs); k < n; ++k) {
+      const double t = static_cast<double>(k) / fs;
+      const double xm = (-1.0 / (w * w)) * std::abs(Hm) * std::sin(w * t + std::arg(Hm));
+      e2 += (x[k] - xm) * (x[k] - xm);
+      r2 += xm * xm;
+    }
+    return std::sqrt(e2 / r2);
+  };
+  EXPECT_LT(model_error(on), 0.5 * model_error(tvc)) << model_error(on) << " against " << model_error(tvc);
 }
 
 }  // namespace
