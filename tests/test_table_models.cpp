@@ -33,6 +33,18 @@ Config config_with(const std::vector<std::string>& sets) {
   return c;
 }
 
+// The model of these assignments is refused in one line holding `words`.
+void refused(const std::vector<std::string>& sets, const std::string& words) {
+  try {
+    (void)config_with(sets).model();
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find(words), std::string::npos) << e.what();
+    EXPECT_EQ(std::string(e.what()).find('\n'), std::string::npos) << e.what();
+    return;
+  }
+  ADD_FAILURE() << "accepted: " << words;
+}
+
 // A 20 Hz, zeta 0.6 table with a 35 Hz real pole and a 4.3 ms delay, bare.
 const std::vector<std::string> kTransfer = {
     "table.model=transfer", "table.transfer.gain=0.98", "table.transfer.pole_pairs=[[20.0, 0.6]]",
@@ -269,16 +281,6 @@ TEST(TableModels, MarthsPlantIsThePublishedZpk) {
 }
 
 TEST(TableModels, ATransferMatrixIsRefusedNamingTheEntry) {
-  const auto refused = [](const std::vector<std::string>& sets, const std::string& words) {
-    try {
-      (void)config_with(sets).model();
-    } catch (const ConfigError& e) {
-      EXPECT_NE(std::string(e.what()).find(words), std::string::npos) << e.what();
-      EXPECT_EQ(std::string(e.what()).find('\n'), std::string::npos) << e.what();
-      return;
-    }
-    ADD_FAILURE() << "accepted: " << words;
-  };
   const std::vector<std::string> two = {"array.tables=2", "table.model=transfer_matrix", "specimen.model=none",
                                         "table.h1_1.pole_pairs=[[20.0, 0.5]]"};
   refused(two, "[table.h2_2] is missing");
@@ -399,16 +401,6 @@ TEST(TableModels, AStateSpaceInTomlArraysIsATable) {
 }
 
 TEST(TableModels, BadModelsAreRefusedNamingTheKeyAndTheValue) {
-  const auto refused = [](const std::vector<std::string>& sets, const std::string& words) {
-    try {
-      (void)config_with(sets).model();
-    } catch (const ConfigError& e) {
-      EXPECT_NE(std::string(e.what()).find(words), std::string::npos) << e.what();
-      EXPECT_EQ(std::string(e.what()).find('\n'), std::string::npos) << e.what();
-      return;
-    }
-    ADD_FAILURE() << "accepted: " << words;
-  };
   refused({"table.model=transfer", "table.transfer.num=[1.0]", "table.transfer.den=[1.0, -2.0, 100.0]"},
           "not in the left half-plane");
   refused({"table.model=transfer", "table.transfer.pole_pairs=[[20.0, -0.1]]"}, "table.transfer.pole_pairs");
