@@ -751,6 +751,10 @@ void Simulator::require_digital_stable() const {
 }
 
 RunReport Simulator::run(std::span<const Reference> refs, TimeHistory* log) {
+  if (!log) {
+    DiscardSink none;  // no log wanted: the report alone
+    return run(refs, none);
+  }
   TimeHistorySink sink(log);
   return run(refs, sink);
 }

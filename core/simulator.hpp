@@ -65,7 +65,7 @@ class Simulator {
             std::unique_ptr<Compensator> compensator = nullptr);
 
   /// Runs one reference per table (or one shared by all). `log` is sized here, before the
-  /// loop; the loop itself allocates nothing. Never throws for what happens mid-run: the
+  /// loop; the loop itself allocates nothing; nullptr keeps no log (the report alone). Never throws for what happens mid-run: the
   /// report says it. Throws std::invalid_argument for references of the wrong rate or count.
   RunReport run(std::span<const Reference> refs, TimeHistory* log);
   /// The same run, its rows handed to `sink` in blocks of kBlockRows as they are produced
