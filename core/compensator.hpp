@@ -154,6 +154,14 @@ enum CompensatorPort : unsigned { kDrivePort = 1u, kCommandPort = 2u };
 inline constexpr int kCommandPerTable = 3;  // acceleration, velocity, displacement
 inline constexpr std::string_view kCommandNames[] = {"command_acceleration", "command_velocity",
                                                      "command_displacement"};
+/// The port of a realization's output, by its signal name without the table: 0 for
+/// "drive_correction", 1 + k for kCommandNames[k], -1 for neither.
+[[nodiscard]] constexpr int output_port(std::string_view signal) noexcept {
+  if (signal == "drive_correction") return 0;
+  for (int k = 0; k < kCommandPerTable; ++k)
+    if (signal == kCommandNames[k]) return 1 + k;
+  return -1;
+}
 
 class Compensator {
  public:

@@ -49,9 +49,7 @@ StateSpace controller_with(const LoopSignalLayout& L, const StateSpace& plant, c
     const std::string& name = comp->outputs[static_cast<std::size_t>(j)].name;
     const auto [t, sig] = split_table_signal(name);
     if (t >= N) throw std::invalid_argument("compensator output '" + name + "' names a table the loop does not have");
-    int port = sig == "drive_correction" ? 0 : -1;
-    for (int k = 0; k < kCommandPerTable; ++k)
-      if (sig == kCommandNames[k]) port = 1 + k;
+    const int port = output_port(sig);
     if (port < 0)
       throw std::invalid_argument("compensator output '" + name +
                                   "' is neither a drive_correction nor a command_acceleration, _velocity or "

@@ -118,9 +118,7 @@ PythonCompensator::PythonCompensator(py::object instance, int n_tables, std::str
       for (const Signal& x : continuous_.inputs) input_index_.push_back(loop_signal_index(x.name));
       for (const Signal& x : continuous_.outputs) {
         const auto [t, sig] = split_table_signal(x.name);
-        int port = sig == "drive_correction" ? 0 : -1;
-        for (int k = 0; k < kCommandPerTable; ++k)
-          if (sig == kCommandNames[k]) port = 1 + k;
+        const int port = output_port(sig);
         if (port != 0)
           throw std::invalid_argument(who + ": realization output '" + x.name +
                                       "' must be table<N>.drive_correction (a Python compensator adds to the drive)");

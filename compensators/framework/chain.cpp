@@ -124,11 +124,8 @@ CompensatorChain::CompensatorChain(std::vector<std::unique_ptr<Compensator>> mem
     for (const Signal& s : r.inputs) in.push_back(loop_signal_index(s.name));
     for (const Signal& s : r.outputs) {
       const auto [t, sig] = split_table_signal(s.name);
-      int p = 0;
-      for (int k = 0; k < kCommandPerTable; ++k)
-        if (sig == kCommandNames[k]) p = 1 + k;
       tab.push_back(static_cast<std::size_t>(t));
-      port.push_back(p);
+      port.push_back(std::max(0, output_port(sig)));  // another name: the drive, as the loop takes it
     }
     c = then(c, r.A, r.B, r.C, r.D, input_map(N_, in), output_map(N_, tab, port), H);
     const DiscreteRealization dr = m->discrete_realization();

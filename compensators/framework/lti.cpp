@@ -56,10 +56,7 @@ LtiCompensator::LtiCompensator(StateSpace sys, double fs) : continuous_(std::mov
   }
   for (const Signal& s : continuous_.outputs) {
     const auto [t, sig] = split_table_signal(s.name);
-    int port = -1;
-    if (sig == "drive_correction") port = 0;
-    for (int k = 0; k < kCommandPerTable; ++k)
-      if (sig == kCommandNames[k]) port = 1 + k;
+    const int port = output_port(sig);
     if (port < 0)
       throw std::invalid_argument("compensator output '" + s.name +
                                   "' must be table<N>.drive_correction, or table<N>.command_acceleration, "

@@ -80,8 +80,7 @@ std::vector<double> step_through(Compensator& c, int N, double fs, const std::ve
 // Where output `name` of a realization lands among the 4N corrections (3N command, N drive).
 std::size_t correction_slot(const std::string& name, int N) {
   const auto [t, sig] = split_table_signal(name);
-  for (int k = 0; k < kCommandPerTable; ++k)
-    if (sig == kCommandNames[k]) return static_cast<std::size_t>(kCommandPerTable * t + k);
+  if (const int port = output_port(sig); port > 0) return static_cast<std::size_t>(kCommandPerTable * t + port - 1);
   return static_cast<std::size_t>(kCommandPerTable * N + t);
 }
 
