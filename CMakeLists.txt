@@ -172,6 +172,7 @@ set(shakearray_public_core
   core/loop.hpp
   core/loop_signals.hpp
   core/lti_table.hpp
+  core/fft.hpp
   core/metrics.hpp
   core/model.hpp
   core/motion.hpp

@@ -8,10 +8,13 @@ configure_file(default_config.cpp.in "${CMAKE_CURRENT_BINARY_DIR}/default_config
 # libmatio: a state space from a .mat file (lti_table.hpp); identify's lab records too.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET GLOBAL matio)
+# KISS FFT's C++ class (header only, Debian's libkissfft-dev): every FFT of the project (fft.hpp).
+find_path(KISSFFT_INCLUDE_DIR kissfft/kissfft.hh REQUIRED)
 add_library(shakearray_core STATIC
   analytic.cpp
   compensator.cpp
   config.cpp
+  fft.cpp
   frf_features.cpp
   loop.cpp
   loop_signals.cpp
@@ -40,7 +43,7 @@ shakearray_library(shakearray_core core)
 target_link_libraries(shakearray_core
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
   PRIVATE tomlplusplus::tomlplusplus "${LAPACKE_LIBRARY}" PkgConfig::MATIO)
-target_include_directories(shakearray_core PRIVATE "${LAPACKE_INCLUDE_DIR}")
+target_include_directories(shakearray_core PRIVATE "${LAPACKE_INCLUDE_DIR}" "${KISSFFT_INCLUDE_DIR}")
 # The installed location of the shipped datasets/ and tools/ (resources.hpp): the last
 # place searched, for programs linked against the installed package.
 target_compile_definitions(shakearray_core PRIVATE

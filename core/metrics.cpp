@@ -29,10 +29,10 @@ void LagCorrelator::flush_block(std::size_t rows) {
   rs_.assign(F_, 0.0);
   std::copy(x_.begin(), x_.begin() + static_cast<std::ptrdiff_t>(std::min(x_.size(), F_)), xs_.begin());
   std::copy(r_.begin(), r_.begin() + static_cast<std::ptrdiff_t>(rows), rs_.begin());
-  fft_.fwd(X_, xs_);
-  fft_.fwd(R_, rs_);
-  for (std::size_t k = 0; k < F_; ++k) X_[k] *= std::conj(R_[k]);
-  fft_.inv(out_, X_);  // out[k] = sum_u r(t0 + u) x(t0 + u + k - L), no wrap for k <= 2L
+  fft_.forward_real(xs_, X_);
+  fft_.forward_real(rs_, R_);
+  for (std::size_t k = 0; k < X_.size(); ++k) X_[k] *= std::conj(R_[k]);
+  fft_.inverse_real(X_, F_, out_);  // out[k] = sum_u r(t0 + u) x(t0 + u + k - L), no wrap for k <= 2L
   for (std::size_t k = 0; k <= 2 * L_; ++k) c_[k] += out_[k];
   const auto drop = static_cast<std::ptrdiff_t>(std::min(rows, r_.size()));
   r_.erase(r_.begin(), r_.begin() + drop);

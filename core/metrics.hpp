@@ -37,9 +37,9 @@
 #include <complex>
 #include <cstddef>
 #include <string>
-#include <unsupported/Eigen/FFT>
 #include <vector>
 
+#include "shakearray/core/fft.hpp"
 #include "shakearray/core/time_history.hpp"
 
 namespace shakearray {
@@ -104,7 +104,7 @@ class LagCorrelator {
   std::size_t n_ = 0;
   std::vector<double> c_;  // 2L + 1 sums, lag -L first
   // Kept from block to block: the FFT (its plan) and its buffers.
-  Eigen::FFT<double> fft_;
+  Fft fft_;
   std::vector<double> xs_, rs_, out_;
   std::vector<std::complex<double>> X_, R_;
 };

@@ -1,12 +1,13 @@
 #include "shakearray/core/signal.hpp"
 
+#include "shakearray/core/fft.hpp"
+
 #include <Eigen/Core>
 #include <cmath>
 #include <numbers>
 #include <random>
 #include <stdexcept>
 #include <Eigen/LU>
-#include <unsupported/Eigen/FFT>
 
 namespace shakearray {
 
@@ -14,15 +15,6 @@ namespace {
 using cd = std::complex<double>;
 constexpr double kTwoPi = 2.0 * std::numbers::pi;
 }  // namespace
-
-std::size_t fft_friendly_length(std::size_t min_n) {
-  for (std::size_t n = std::max<std::size_t>(min_n, 1);; ++n) {
-    std::size_t m = n;
-    for (std::size_t p : {2u, 3u, 5u})
-      while (m % p == 0) m /= p;
-    if (m == 1) return n;
-  }
-}
 
 namespace {
 double bessel_i0(double x) {
@@ -138,15 +130,14 @@ std::vector<double> resample(std::span<const double> x, double fs_in, double fs_
 }
 
 FourierAmplitude fourier_amplitude_spectrum(std::span<const double> x, double dt) {
-  // A run stopped at its first ticks: Eigen's FFT (kissfft) needs two samples at least.
   if (x.empty()) return {};
   if (x.size() == 1) return FourierAmplitude{{0.0}, {dt * std::abs(x[0])}};
-  Eigen::FFT<double> fft;
+  Fft fft;
   // Zero padding to a fast length samples the same spectrum more finely.
   std::vector<double> xs(x.begin(), x.end());
-  xs.resize(fft_friendly_length(x.size()), 0.0);
+  xs.resize(fast_fft_length(x.size()), 0.0);
   std::vector<cd> X;
-  fft.fwd(X, xs);
+  fft.forward_real(xs, X);
   FourierAmplitude out;
   const std::size_t n = xs.size();
   for (std::size_t k = 0; k <= n / 2; ++k) {
@@ -188,7 +179,7 @@ FrfEstimate h1_estimate(std::span<const double> x, std::span<const double> y, do
   const std::size_t hop = L / 2, nb = L / 2 + 1;
   std::vector<cd> sxy(nb, 0.0);
   std::vector<double> sxx(nb, 0.0), syy(nb, 0.0);
-  Eigen::FFT<double> fft;
+  Fft fft;
   std::vector<double> xs(L), ys(L);
   std::vector<cd> X, Y;
   int m = 0;
@@ -197,8 +188,8 @@ FrfEstimate h1_estimate(std::span<const double> x, std::span<const double> y, do
       xs[i] = w[i] * x[start + i];
       ys[i] = w[i] * y[start + i];
     }
-    fft.fwd(X, xs);
-    fft.fwd(Y, ys);
+    fft.forward_real(xs, X);
+    fft.forward_real(ys, Y);
     for (std::size_t k = 0; k < nb; ++k) {
       sxy[k] += std::conj(X[k]) * Y[k];
       sxx[k] += std::norm(X[k]);
@@ -234,17 +225,17 @@ std::vector<FrfEstimate> h1_estimate(std::span<const std::span<const double>> in
   std::vector<Eigen::MatrixXcd> sxx(nb, Eigen::MatrixXcd::Zero(M, M));
   std::vector<Eigen::VectorXcd> sxy(nb, Eigen::VectorXcd::Zero(M));
   std::vector<double> syy(nb, 0.0), buf(L);
-  Eigen::FFT<double> fft;
+  Fft fft;
   std::vector<std::vector<cd>> X(m);
   std::vector<cd> Y;
   int segs = 0;
   for (std::size_t start = 0; start + L <= y.size(); start += hop, ++segs) {
     for (std::size_t j = 0; j < m; ++j) {
       for (std::size_t i = 0; i < L; ++i) buf[i] = w[i] * inputs[j][start + i];
-      fft.fwd(X[j], buf);
+      fft.forward_real(buf, X[j]);
     }
     for (std::size_t i = 0; i < L; ++i) buf[i] = w[i] * y[start + i];
-    fft.fwd(Y, buf);
+    fft.forward_real(buf, Y);
     for (std::size_t k = 0; k < nb; ++k) {
       for (std::size_t a = 0; a < m; ++a) {
         const auto ia = static_cast<Eigen::Index>(a);
@@ -282,15 +273,14 @@ std::vector<double> band_limited_noise(std::size_t n, double fs, double f_lo, do
   std::normal_distribution<double> g(0.0, 1.0);
   std::vector<double> x(n);
   for (double& v : x) v = g(rng);
-  Eigen::FFT<double> fft;
+  Fft fft;
   std::vector<cd> X;
-  fft.fwd(X, x);
-  for (std::size_t k = 0; k < n; ++k) {
-    const std::size_t kk = k <= n / 2 ? k : n - k;
-    const double f = static_cast<double>(kk) * fs / static_cast<double>(n);
+  fft.forward_real(x, X);
+  for (std::size_t k = 0; k < X.size(); ++k) {
+    const double f = static_cast<double>(k) * fs / static_cast<double>(n);
     if (f < f_lo || f > f_hi) X[k] = 0.0;
   }
-  fft.inv(x, X);
+  fft.inverse_real(X, n, x);
   double ss = 0.0;
   for (double v : x) ss += v * v;
   const double rms = std::sqrt(ss / static_cast<double>(n));
@@ -301,22 +291,23 @@ std::vector<double> band_limited_noise(std::size_t n, double fs, double f_lo, do
 
 void integrate_periodic(std::span<const double> a, double fs, std::vector<double>* v, std::vector<double>* d) {
   const std::size_t n = a.size();
-  Eigen::FFT<double> fft;
-  std::vector<double> as(a.begin(), a.end());
-  std::vector<cd> A, V(n), D(n);
-  fft.fwd(A, as);
-  for (std::size_t k = 0; k < n; ++k) {
-    const double kk = k <= n / 2 ? static_cast<double>(k) : static_cast<double>(k) - static_cast<double>(n);
-    const double w = kTwoPi * kk * fs / static_cast<double>(n);
-    if (k == 0 || (n % 2 == 0 && k == n / 2)) {
-      V[k] = D[k] = 0.0;
-      continue;
-    }
+  if (n == 0) {
+    v->clear();
+    d->clear();
+    return;
+  }
+  Fft fft;
+  std::vector<cd> A;
+  fft.forward_real(a, A);
+  std::vector<cd> V(A.size()), D(A.size());
+  for (std::size_t k = 1; k < A.size(); ++k) {
+    if (n % 2 == 0 && k == n / 2) continue;  // the Nyquist bin: its integral is not real
+    const double w = kTwoPi * static_cast<double>(k) * fs / static_cast<double>(n);
     V[k] = A[k] / cd(0.0, w);
     D[k] = V[k] / cd(0.0, w);
   }
-  fft.inv(*v, V);
-  fft.inv(*d, D);
+  fft.inverse_real(V, n, *v);
+  fft.inverse_real(D, n, *d);
 }
 
 }  // namespace shakearray

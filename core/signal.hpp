@@ -1,6 +1,5 @@
 #pragma once
-// Signal tools for the time view. All FFTs are Eigen's (unsupported/Eigen/FFT, the
-// kissfft backend).
+// Signal tools for the time view. Their FFTs are core/fft.hpp's (any length).
 //
 // Spectra are one-sided. The Fourier amplitude spectrum of x sampled at dt is
 // |X(f_k)| = dt |sum_n x_n e^{-j 2 pi k n / N}| (units of x times seconds), f_k = k / (N dt),
@@ -14,9 +13,6 @@
 #include <vector>
 
 namespace shakearray {
-
-/// Smallest n >= min_n whose only prime factors are 2, 3 and 5 (fast FFT lengths).
-[[nodiscard]] std::size_t fft_friendly_length(std::size_t min_n);
 
 /// Band-limited resampling of x from rate fs_in to rate fs_out [Hz], computed for any
 /// range of output samples on demand (so a long record is resampled in bounded memory):

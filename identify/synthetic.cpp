@@ -3,8 +3,8 @@
 #include <cmath>
 #include <numeric>
 #include <random>
-#include <unsupported/Eigen/FFT>
 
+#include "shakearray/core/fft.hpp"
 #include "shakearray/core/plant.hpp"
 #include "shakearray/core/simulator.hpp"
 #include "shakearray/core/signal.hpp"
@@ -230,18 +230,16 @@ LabRecord synthetic_lab_record(const SyntheticLab& s) {
   // acceleration rises as f^2 to 8 Hz and is flat above): band-limited noise divided by
   // w^2 + w_c^2 in the frequency domain, both the table's band and the specimen's excited.
   const std::vector<double> acc = band_limited_noise(n, s.fs_hz, s.band_lo_hz, s.band_hi_hz, s.seed);
-  Eigen::FFT<double> fft;
+  Fft fft;
   std::vector<std::complex<double>> A;
-  fft.fwd(A, acc);
+  fft.forward_real(acc, A);
   for (std::size_t k = 0; k < A.size(); ++k) {
-    const std::size_t m = std::min(k, A.size() - k);
-    const double f = static_cast<double>(m) * s.fs_hz / static_cast<double>(n);
+    const double f = static_cast<double>(k) * s.fs_hz / static_cast<double>(n);
     const double w = 2.0 * M_PI * f, wc = 2.0 * M_PI * 8.0;
     A[k] = f > 0.0 ? A[k] / (w * w + wc * wc) : 0.0;
   }
   std::vector<double> d;
-  fft.inv(d, A);
-  d.resize(n);
+  fft.inverse_real(A, n, d);
   const double rms = std::sqrt(std::inner_product(d.begin(), d.end(), d.begin(), 0.0) / static_cast<double>(n));
   for (double& v : d) v *= s.reference_rms_m / rms;
   // The table starts and ends at rest: 1 s cosine ramps.

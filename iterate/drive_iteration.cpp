@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <unsupported/Eigen/FFT>
 
+#include "shakearray/core/fft.hpp"
 #include "shakearray/core/signal.hpp"
 
 namespace shakearray::iterate {
@@ -44,9 +44,9 @@ double band_nrms_percent(const std::vector<double>& r, const std::vector<double>
     e[k] = r[k] - y[k];
     rr += r[k] * r[k];
   }
-  Eigen::FFT<double> fft;
+  Fft fft;
   std::vector<std::complex<double>> E;
-  fft.fwd(E, e);
+  fft.forward_real(e, E);
   double ee = 0.0;
   for (std::size_t k = 1; k <= L / 2; ++k) {
     const double f = static_cast<double>(k) * fs / static_cast<double>(L);

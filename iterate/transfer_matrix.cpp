@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <unsupported/Eigen/FFT>
 
+#include "shakearray/core/fft.hpp"
 #include "shakearray/core/motion.hpp"
 #include "shakearray/core/signal.hpp"
 
@@ -21,7 +21,7 @@ std::string fmt(const char* f, double a, double b, double c) {
 }
 }  // namespace
 
-std::size_t fft_length_for(std::size_t n) { return fft_friendly_length(std::max<std::size_t>(n, 2)); }
+std::size_t fft_length_for(std::size_t n) { return fast_fft_length(std::max<std::size_t>(n, 2)); }
 
 std::vector<double> divide_out(const std::vector<double>& y, double fs, double f_max,
                                const std::function<std::complex<double>(double)>& g) {
@@ -29,16 +29,15 @@ std::vector<double> divide_out(const std::vector<double>& y, double fs, double f
   const double df = fs / static_cast<double>(L);
   std::vector<double> buf(L, 0.0);
   std::copy(y.begin(), y.end(), buf.begin());
-  Eigen::FFT<double> fft;
+  Fft fft;
   std::vector<cd> Y;
-  fft.fwd(Y, buf);
+  fft.forward_real(buf, Y);
   for (std::size_t k = 1; k <= L / 2 && static_cast<double>(k) * df <= f_max; ++k) {
     const cd gk = g(static_cast<double>(k) * df);
     if (std::abs(gk) == 0.0) continue;
     Y[k] /= gk;
-    if (2 * k != L) Y[L - k] = std::conj(Y[k]);
   }
-  fft.inv(buf, Y);
+  fft.inverse_real(Y, L, buf);
   buf.resize(y.size());
   return buf;
 }
@@ -191,14 +190,14 @@ RegularizedInverse::Filtered RegularizedInverse::apply(std::span<const std::vect
   // matrix), so that neither its tail nor its anticipation wraps around onto the signal.
   const auto guard = static_cast<std::size_t>(std::ceil(fs / (f_hz_[1] - f_hz_[0])));
   const std::size_t L = fft_length_for(n + guard);
-  Eigen::FFT<double> fft;
+  Fft fft;
   const auto N = static_cast<Eigen::Index>(n_);
-  std::vector<std::vector<cd>> X(x.size()), Y(x.size(), std::vector<cd>(L, cd(0.0)));
+  std::vector<std::vector<cd>> X(x.size()), Y(x.size(), std::vector<cd>(L / 2 + 1, cd(0.0)));
   std::vector<double> buf(L, 0.0);
   for (std::size_t i = 0; i < x.size(); ++i) {
     std::fill(buf.begin(), buf.end(), 0.0);
     std::copy(x[i].begin(), x[i].end(), buf.begin());
-    fft.fwd(X[i], buf);
+    fft.forward_real(buf, X[i]);
   }
   Eigen::VectorXcd xi(N), yi(N);
   for (std::size_t k = 1; k <= L / 2; ++k) {
@@ -207,15 +206,12 @@ RegularizedInverse::Filtered RegularizedInverse::apply(std::span<const std::vect
     for (Eigen::Index i = 0; i < N; ++i) xi(i) = X[static_cast<std::size_t>(i)][k];
     yi = at(f) * xi;
     if (minus_identity) yi -= xi;
-    for (Eigen::Index i = 0; i < N; ++i) {
-      Y[static_cast<std::size_t>(i)][k] = yi(i);
-      if (2 * k != L) Y[static_cast<std::size_t>(i)][L - k] = std::conj(yi(i));
-    }
+    for (Eigen::Index i = 0; i < N; ++i) Y[static_cast<std::size_t>(i)][k] = yi(i);
   }
   Filtered out;
   std::vector<double> t;
   for (std::size_t i = 0; i < x.size(); ++i) {
-    fft.inv(t, Y[i]);
+    fft.inverse_real(Y[i], L, t);
     t.resize(n);
     if (!integrals) {
       out.a.push_back(t);

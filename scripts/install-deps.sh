@@ -5,6 +5,8 @@ set -euo pipefail
 packages=(
   build-essential cmake ccache
   libeigen3-dev            # Eigen 3.4: linear algebra, state space
+  libkissfft-dev           # KISS FFT (BSD-3-Clause): every FFT (core/fft.hpp)
+  libhdf5-dev              # HDF5 records (.h5) for identify (identify/lab_data)
   libceres-dev             # Ceres 2.1: identification (identify/)
   libmatio-dev pkg-config  # MATLAB .mat records (identify/lab_data)
   libnlopt-cxx-dev         # NLopt 2.7 C++ API: gain tuning

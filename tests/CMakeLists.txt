@@ -19,6 +19,7 @@ set(test_sources
   test_zoh_step.cpp
   test_output_sinks.cpp
   test_records.cpp
+  test_fft.cpp
   test_metrics.cpp
   test_identify.cpp
   test_identify_cli.cpp

@@ -256,7 +256,7 @@ TEST(Chain, LeadThenFfcFromAPluginIsTheSameLoopInTheFrequencyAndTheTimeView) {
 // One black-box table that follows its command 5 ms late behind the given pole pairs.
 Config delay_table(const std::string& pole_pairs) {
   Config c;
-  for (const std::string set : {std::string("array.tables=1"), std::string("table.model=transfer"),
+  for (const std::string& set : {std::string("array.tables=1"), std::string("table.model=transfer"),
                                 "table.transfer.pole_pairs=" + pole_pairs, std::string("table.delay_s=0.005"),
                                 std::string("specimen.model=none")})
     c.set(set);

@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <sstream>
-#include <unsupported/Eigen/FFT>
 
+#include "shakearray/core/fft.hpp"
 #include "shakearray/core/metrics.hpp"
 #include "shakearray/core/resources.hpp"
 #include "shakearray/core/simulator.hpp"
@@ -266,10 +266,10 @@ void write_validation(const ValidationRun& run, const std::filesystem::path& dir
       draw_lines(fig);
       std::filesystem::remove(csv);
       // Amplitude spectra of the error and of the measurement (one FFT of the whole record).
-      Eigen::FFT<double> fft;
+      Fft fft;
       std::vector<std::complex<double>> E, Y;
-      fft.fwd(E, e);
-      fft.fwd(Y, y);
+      fft.forward_real(e, E);
+      fft.forward_real(y, Y);
       const std::size_t half = y.size() / 2;
       std::vector<double> f, me, my;
       for (std::size_t k = 1; k < half; ++k) {
