@@ -50,3 +50,50 @@ TEST_CASE("identify: hydraulic, 60 s at 4096 Hz, 8 parameters, time domain", "[i
 }
 
 }  // namespace
+
+namespace {
+
+// A two-mode fit of a 37,000-sample record at 99.993 Hz (a real DAQ's rate) over segment
+// lengths from 20 to 100 s: before the Bluestein FFT, a segment that rounds to a prime
+// (81.92 s -> 8191 samples) cost 3.8 s against 0.13 s at 8192 (issue 32).
+TEST_CASE("identify: two modes, 37,000 samples at 99.993 Hz, every segment_s from 20 to 100 s", "[identify][lengths]") {
+  identify::SyntheticSpecimen s;
+  s.fs_hz = 99.993;
+  s.duration_s = 37000.0 / s.fs_hz;
+  s.band_lo_hz = 0.5;
+  s.band_hi_hz = 40.0;
+  identify::SpecimenTruth truth;
+  const identify::LabRecord rec = identify::synthetic_specimen_record(s, &truth);
+  identify::ModalSpec m;
+  m.modes = 2;
+  m.common.input = "base";
+  m.common.outputs = {"floor3"};
+  m.common.band_lo_hz = 0.5;
+  m.common.band_hi_hz = 0.5 * (truth.frequency_hz[1] + truth.frequency_hz[2]);
+  // Every segment length from 20 s in steps of 0.25 s, up to the longest the record allows
+  // (identify asks for 4 segment lengths of record: 92.5 s here, so 92.5-100 s is refused
+  // at once), and the lengths whose sample counts are primes (the worst for a mixed-radix FFT).
+  std::vector<double> segments;
+  const double longest = static_cast<double>(rec.samples) / rec.fs_hz / 4.0;
+  for (double seg = 20.0; seg <= longest; seg += 0.25) segments.push_back(seg);
+  for (double seg : {81.92, 40.96, 61.43, 20.47}) segments.push_back(seg);
+  double worst = 0.0, worst_seg = 0.0, sum = 0.0;
+  for (double seg : segments) {
+    m.common.segment_s = seg;
+    const auto t0 = std::chrono::steady_clock::now();
+    const identify::FitResult r = identify::fit_modal(rec, m);
+    const double dt = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    sum += dt;
+    if (dt > worst) {
+      worst = dt;
+      worst_seg = seg;
+    }
+    CHECK(r.solve.converged);
+  }
+  std::printf("identify, two modes at 99.993 Hz: %zu segment lengths from 20 to %.2f s, mean %.3f s, worst %.3f s at "
+              "segment_s = %.2f (target <= 0.3 s)\n",
+              segments.size(), longest, sum / static_cast<double>(segments.size()), worst, worst_seg);
+  CHECK(worst <= 0.3);
+}
+
+}  // namespace
