@@ -124,6 +124,7 @@ void compare(const Signals& s, const MeasuredFrf* frf, const std::vector<std::ve
     o.unit = si_unit(s.outputs[j]->quantity);
     o.measured = s.outputs[j]->si;
     o.model = yhat[j];
+    remove_trend(o.model.data(), o.model.size(), s.outputs[j]->detrend);  // as the measurement was
     o.fit_percent = fit_percent(o.measured, o.model);
     std::vector<double> r(o.measured.size());
     for (std::size_t k = 0; k < r.size(); ++k) r[k] = o.measured[k] - o.model[k];

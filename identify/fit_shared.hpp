@@ -127,6 +127,8 @@ struct ModelResiduals {
       const std::vector<double>& meas = sig->outputs[j]->si;
       const T w = T(1.0 / rms[j]);
       for (std::size_t k = 0; k < N; ++k) r[j * N + k] = (y[j * N + k] - T(meas[k])) * w;
+      // The output's offset (or trend) out of the error, as it is out of the measurement.
+      remove_trend(r + j * N, N, sig->outputs[j]->detrend);
     }
     return true;
   }

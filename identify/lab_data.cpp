@@ -1,13 +1,19 @@
 #include "shakearray/identify/lab_data.hpp"
 
+#include "lab_columns.hpp"
+
 #include <dlfcn.h>
 #include <matio.h>
+
+#include <Eigen/Dense>
 
 #include <algorithm>
 #include <cctype>
 #include <charconv>
 #include <cmath>
 #include <cstdlib>
+#include <limits>
+#include <optional>
 #include <fstream>
 #include <map>
 #include <memory>
@@ -21,208 +27,11 @@
 namespace shakearray::identify {
 namespace {
 
-std::string lower(std::string_view s) {
-  std::string out(s);
-  for (char& c : out) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return out;
-}
-
-std::string trim(std::string_view s) {
-  std::size_t a = 0, b = s.size();
-  while (a < b && std::isspace(static_cast<unsigned char>(s[a]))) ++a;
-  while (b > a && std::isspace(static_cast<unsigned char>(s[b - 1]))) --b;
-  std::string t(s.substr(a, b - a));
-  if (t.size() >= 2 && t.front() == '"' && t.back() == '"') t = t.substr(1, t.size() - 2);
-  return t;
-}
-
-bool parse_double(std::string_view s, double* v) {
-  const std::string t = trim(s);
-  if (t.empty()) return false;
-  return parse_decimal(t, v);
-}
-
-std::string fmt(double v) {
-  std::ostringstream o;
-  o.precision(6);
-  o << v;
-  return o.str();
-}
-
-struct Columns {
-  std::vector<std::string> names, units;
-  std::vector<std::vector<double>> values;
-  std::size_t first_data_line = 0;  // 1-based, for messages
-};
-
-std::vector<std::string> split(std::string_view line, char delim) {
-  std::vector<std::string> out;
-  if (delim == ' ') {
-    std::size_t i = 0;
-    while (i < line.size()) {
-      while (i < line.size() && std::isspace(static_cast<unsigned char>(line[i]))) ++i;
-      if (i >= line.size()) break;
-      std::size_t j = i;
-      while (j < line.size() && !std::isspace(static_cast<unsigned char>(line[j]))) ++j;
-      out.emplace_back(line.substr(i, j - i));
-      i = j;
-    }
-    return out;
-  }
-  // RFC 4180 quoting: a field in double quotes may hold the delimiter, and "" is a quote.
-  std::size_t i = 0;
-  for (;;) {
-    std::size_t j = i;
-    while (j < line.size() && (line[j] == ' ' || line[j] == '\t') && line[j] != delim) ++j;
-    if (j < line.size() && line[j] == '"') {
-      std::string field;
-      std::size_t k = j + 1;
-      for (; k < line.size(); ++k) {
-        if (line[k] != '"') {
-          field += line[k];
-        } else if (k + 1 < line.size() && line[k + 1] == '"') {
-          field += '"';
-          ++k;
-        } else {
-          break;
-        }
-      }
-      const std::size_t next = line.find(delim, k);
-      out.push_back(field);
-      if (next == std::string_view::npos) break;
-      i = next + 1;
-      continue;
-    }
-    const std::size_t k = line.find(delim, i);
-    out.push_back(trim(line.substr(i, k == std::string_view::npos ? std::string_view::npos : k - i)));
-    if (k == std::string_view::npos) break;
-    i = k + 1;
-  }
-  return out;
-}
-
-std::vector<std::string_view> lines_of(std::string_view text) { return text_lines(text); }
-
-bool all_numeric(const std::vector<std::string>& fields) {
-  if (fields.empty()) return false;
-  double v = 0.0;
-  return std::all_of(fields.begin(), fields.end(), [&](const std::string& f) { return parse_double(f, &v); });
-}
-
-bool blank_or_comment(std::string_view l) {
-  const std::string t = trim(l);
-  return t.empty() || t[0] == '#' || t[0] == '%' || t[0] == '!';
-}
-
-char detect_delimiter(std::string_view header, bool whitespace_allowed) {
-  for (char d : {'\t', ',', ';'})
-    if (header.find(d) != std::string_view::npos) return d;
-  if (whitespace_allowed) return ' ';
-  return ',';
-}
-
-void read_rows(const std::vector<std::string_view>& lines, std::size_t from, char delim, const std::string& file,
-               Columns* c) {
-  const std::size_t width = c->names.size();
-  c->values.assign(width, {});
-  for (std::size_t i = from; i < lines.size(); ++i) {
-    if (blank_or_comment(lines[i])) continue;
-    const std::vector<std::string> f = split(lines[i], delim);
-    if (f.size() != width)
-      throw LabDataError(file + ":" + std::to_string(i + 1) + ": " + std::to_string(f.size()) + " fields where the header has " +
-                         std::to_string(width));
-    for (std::size_t j = 0; j < width; ++j) {
-      double v = 0.0;
-      if (!parse_double(f[j], &v)) {
-        const std::string t = lower(trim(f[j]));
-        if (t == "nan" || t == "-nan")
-          v = std::nan("");
-        else
-          throw LabDataError(file + ":" + std::to_string(i + 1) + ": column '" + check::printable(c->names[j]) + "': '" +
-                             check::printable(f[j]) + "' is not a number");
-      }
-      c->values[j].push_back(v);
-    }
-  }
-}
-
-// A units line: at least half its fields are units (one that does not parse is kept as
-// given, and refused by name when its channel is read, not taken for a names line).
-bool looks_like_units(const std::vector<std::string>& fields) {
-  const auto is_unit = [](const std::string& u) {
-    if (u.empty()) return true;
-    try {
-      (void)parse_unit(u);
-      return true;
-    } catch (const LabDataError&) {
-      return lower(u) == "s" || lower(u) == "sec" || lower(u) == "seconds";
-    }
-  };
-  return 2 * static_cast<std::size_t>(std::count_if(fields.begin(), fields.end(), is_unit)) >= fields.size();
-}
-
-Columns parse_csv(std::string_view text, const std::string& file) {
-  const auto lines = lines_of(text);
-  std::size_t h = 0;
-  while (h < lines.size() && blank_or_comment(lines[h])) ++h;
-  if (h == lines.size()) throw LabDataError(file + ": no header row (a CSV record needs one naming its columns)");
-  const char delim = detect_delimiter(lines[h], false);
-  Columns c;
-  c.names = split(lines[h], delim);
-  if (all_numeric(c.names)) throw LabDataError(file + ":" + std::to_string(h + 1) + ": the first row is numbers, not a header naming the columns");
-  c.units.assign(c.names.size(), "");
-  // An optional units row under the header (as MTS exports have), taken as parse_mts takes one.
-  std::size_t u = h + 1;
-  while (u < lines.size() && blank_or_comment(lines[u])) ++u;
-  if (u < lines.size()) {
-    const std::vector<std::string> f = split(lines[u], delim);
-    if (f.size() == c.names.size() && !all_numeric(f) && looks_like_units(f)) {
-      c.units = f;
-      h = u;
-    }
-  }
-  c.first_data_line = h + 2;
-  read_rows(lines, h + 1, delim, file, &c);
-  return c;
-}
-
-Columns parse_mts(std::string_view text, const std::string& file) {
-  const auto lines = lines_of(text);
-  std::size_t d = 0;
-  char delim = ' ';
-  for (; d < lines.size(); ++d) {
-    if (blank_or_comment(lines[d])) continue;
-    delim = lines[d].find('\t') != std::string_view::npos ? '\t' : (lines[d].find(',') != std::string_view::npos ? ',' : ' ');
-    if (all_numeric(split(lines[d], delim))) break;
-  }
-  if (d == lines.size()) throw LabDataError(file + ": no line of numbers (an MTS text export has a names line, then data)");
-  const std::size_t width = split(lines[d], delim).size();
-  // The lines above the data: the nearest is units or names; names are the line above units.
-  std::vector<std::size_t> above;
-  for (std::size_t i = d; i-- > 0 && above.size() < 2;)
-    if (!blank_or_comment(lines[i])) above.push_back(i);
-  auto fields_of = [&](std::size_t i) { return split(lines[i], lines[i].find('\t') != std::string_view::npos ? '\t' : delim); };
-  Columns c;
-  c.units.assign(width, "");
-  bool have_names = false;
-  if (!above.empty()) {
-    std::vector<std::string> f0 = fields_of(above[0]);
-    const bool units_line = f0.size() == width && looks_like_units(f0);
-    if (units_line && above.size() > 1 && fields_of(above[1]).size() == width) {
-      c.units = f0;
-      c.names = fields_of(above[1]);
-      have_names = true;
-    } else if (f0.size() == width) {
-      c.names = f0;
-      have_names = true;
-    }
-  }
-  if (!have_names)
-    for (std::size_t j = 0; j < width; ++j) c.names.push_back(std::to_string(j + 1));
-  c.first_data_line = d + 1;
-  read_rows(lines, d, delim, file, &c);
-  return c;
-}
+using detail::Columns;
+using detail::fmt;
+using detail::lower;
+using detail::sample_at;
+using detail::trim;
 
 // ---- .mat through libmatio -------------------------------------------------------------
 
@@ -595,11 +404,10 @@ Columns read_mat(const LabDataSpec& spec, std::vector<std::string> wanted, const
 
 // ---- checks -----------------------------------------------------------------------------
 
+std::optional<std::size_t> find_column(const Columns& c, const std::string& column);
+
 std::size_t column_index(const Columns& c, const std::string& column, const std::string& file, const std::string& what) {
-  for (std::size_t j = 0; j < c.names.size(); ++j)
-    if (c.names[j] == column) return j;
-  for (std::size_t j = 0; j < c.names.size(); ++j)
-    if (lower(c.names[j]) == lower(column)) return j;
+  if (const std::optional<std::size_t> j = find_column(c, column)) return *j;
   std::size_t idx = 0;
   const auto [p, ec] = std::from_chars(column.data(), column.data() + column.size(), idx);
   if (ec == std::errc() && p == column.data() + column.size() && idx >= 1 && idx <= c.names.size()) return idx - 1;
@@ -608,13 +416,78 @@ std::size_t column_index(const Columns& c, const std::string& column, const std:
   throw LabDataError(file + ": " + what + ": no column '" + check::printable(column) + "' (the columns are: " + have + ")");
 }
 
-std::string sample_at(std::size_t i, const Columns& c) {
-  return c.first_data_line ? "sample " + std::to_string(i + 1) + " (line " + std::to_string(c.first_data_line + i) + ")"
-                           : "sample " + std::to_string(i + 1);
+// The smallest step between distinct values of x: its quantum, where it was recorded to a
+// fixed resolution.
+double quantum(const std::vector<double>& x) {
+  std::vector<double> v(x);
+  std::sort(v.begin(), v.end());
+  double q = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 1; i < v.size(); ++i)
+    if (v[i] > v[i - 1]) q = std::min(q, v[i] - v[i - 1]);
+  return std::isfinite(q) ? q : 0.0;
 }
 
-// `raw` is the column as the file has it (the message of a value beyond range quotes it).
-void check_channel(const LabChannel& ch, const std::vector<double>& raw, const Columns& c, const std::string& file) {
+struct Clip {
+  bool at_max = true;
+  std::size_t first = 0, length = 0;
+  double excess = 0.0;  // how far past the level the parabola of the run's neighbours goes
+};
+
+// A run of >= 2 samples held exactly at the extreme where the parabola fitted to up to 6
+// samples on each side passes the level inside the run by more than 3 quanta, 0.1 % of
+// the range and 4 times the parabola's own RMS misfit (the neighbours' noise).
+std::optional<Clip> find_clipping(const std::vector<double>& x, double lo, double hi) {
+  constexpr std::size_t kSide = 6;
+  const std::size_t n = x.size();
+  const double q = quantum(x);
+  for (const bool at_max : {true, false}) {
+    const double level = at_max ? hi : lo, sign = at_max ? 1.0 : -1.0;
+    for (std::size_t i = 0; i < n;) {
+      if (x[i] != level) {
+        ++i;
+        continue;
+      }
+      std::size_t j = i;
+      while (j < n && x[j] == level) ++j;
+      const std::size_t len = j - i;
+      const std::size_t before = std::min(i, kSide), after = std::min(n - j, kSide);
+      if (len >= 2 && before >= 2 && after >= 2) {
+        // Least squares a + b t + c t^2, t in run lengths from the run's centre.
+        const double centre = 0.5 * static_cast<double>(i + j - 1), unit = static_cast<double>(len);
+        Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
+        Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
+        std::vector<std::pair<double, double>> pts;
+        for (std::size_t k = i - before; k < i; ++k) pts.emplace_back((static_cast<double>(k) - centre) / unit, x[k]);
+        for (std::size_t k = j; k < j + after; ++k) pts.emplace_back((static_cast<double>(k) - centre) / unit, x[k]);
+        for (const auto& [t, v] : pts) {
+          const Eigen::Vector3d phi(1.0, t, t * t);
+          A += phi * phi.transpose();
+          rhs += phi * (v - level);
+        }
+        const Eigen::Vector3d p = A.ldlt().solve(rhs);
+        double ss = 0.0;
+        for (const auto& [t, v] : pts) ss += std::pow(p(0) + p(1) * t + p(2) * t * t - (v - level), 2);
+        const double misfit = std::sqrt(ss / static_cast<double>(pts.size()));
+        double excess = 0.0;
+        auto at = [&](double t) { excess = std::max(excess, sign * (p(0) + p(1) * t + p(2) * t * t)); };
+        for (std::size_t k = i; k < j; ++k) at((static_cast<double>(k) - centre) / unit);
+        if (p(2) != 0.0) {
+          const double vertex = -p(1) / (2.0 * p(2));
+          if (std::abs(vertex) <= 0.5) at(vertex);
+        }
+        if (std::isfinite(excess) && excess > 3.0 * q + 1e-3 * (hi - lo) + 4.0 * misfit)
+          return Clip{at_max, i, len, excess};
+      }
+      i = j;
+    }
+  }
+  return std::nullopt;
+}
+
+// `raw` is the column as the file has it (the message of a value beyond range quotes it);
+// `range` the recorder's full scale in the raw unit (0: not stated).
+void check_channel(const LabChannel& ch, const std::vector<double>& raw, double range, const Columns& c,
+                   const std::string& file) {
   const std::vector<double>& x = ch.si;
   if (x.empty()) throw LabDataError(file + ": channel '" + ch.name + "' has no samples");
   double largest = 0.0;
@@ -634,14 +507,48 @@ void check_channel(const LabChannel& ch, const std::vector<double>& raw, const C
   const auto [lo_it, hi_it] = std::minmax_element(x.begin(), x.end());
   const double lo = *lo_it, hi = *hi_it;
   if (lo == hi) throw LabDataError(file + ": channel '" + ch.name + "' is constant (" + fmt(lo) + "): nothing to fit");
-  for (double extreme : {hi, lo}) {
-    std::size_t n = 0, first = 0;
-    for (std::size_t i = 0; i < x.size(); ++i)
-      if (x[i] == extreme && n++ == 0) first = i;
-    if (n >= 8 && static_cast<double>(n) >= 1e-3 * static_cast<double>(x.size()))
-      throw LabDataError(file + ": channel '" + ch.name + "' is clipped: " + std::to_string(n) + " samples sit at its " +
-                         (extreme == hi ? "maximum " : "minimum ") + fmt(extreme) + " " + si_unit(ch.quantity) +
-                         ", the first at " + sample_at(first, c));
+  if (range > 0.0)
+    for (std::size_t i = 0; i < raw.size(); ++i)
+      if (std::abs(raw[i]) >= range)
+        throw LabDataError(file + ": channel '" + ch.name + "' is clipped: " + fmt(raw[i]) + " " + ch.unit + " at " +
+                           sample_at(i, c) + " is at the recorder's full scale of " + fmt(range) + " " + ch.unit);
+  if (const std::optional<Clip> clip = find_clipping(x, lo, hi))
+    throw LabDataError(file + ": channel '" + ch.name + "' is clipped: held at its " + (clip->at_max ? "maximum " : "minimum ") +
+                       fmt(clip->at_max ? hi : lo) + " " + si_unit(ch.quantity) + " for " + std::to_string(clip->length) +
+                       " samples from " + sample_at(clip->first, c) + ", where it was heading " + fmt(clip->excess) + " " +
+                       si_unit(ch.quantity) + " past it");
+}
+
+bool is_text(const Columns& c, std::size_t j) { return j < c.text.size() && c.text[j]; }
+
+// A column by its name (exact, then case-blind, then without its unit in brackets).
+std::optional<std::size_t> find_column(const Columns& c, const std::string& column) {
+  for (std::size_t j = 0; j < c.names.size(); ++j)
+    if (c.names[j] == column) return j;
+  const std::string want = lower(column);
+  for (std::size_t j = 0; j < c.names.size(); ++j)
+    if (lower(c.names[j]) == want) return j;
+  for (std::size_t j = 0; j < c.names.size(); ++j)
+    if (lower(detail::name_and_unit(c.names[j]).first) == want) return j;
+  return std::nullopt;
+}
+
+bool is_sample_index(const std::string& name) {
+  const std::string n = lower(detail::name_and_unit(name).first);
+  return n == "sample" || n == "samples" || n == "sample number" || n == "sample no" || n == "sample no." ||
+         n == "sample #" || n == "sample index" || n == "index" || n == "scan" || n == "scan number" || n == "point";
+}
+
+// A column counting samples, where the header gives the time: consecutive, or a sample is
+// missing.
+void check_sample_numbers(const Columns& c, const std::string& file) {
+  for (std::size_t j = 0; j < c.names.size(); ++j) {
+    if (is_text(c, j) || !is_sample_index(c.names[j])) continue;
+    const std::vector<double>& v = c.values[j];
+    for (std::size_t i = 1; i < v.size(); ++i)
+      if (v[i] != v[i - 1] + 1.0)
+        throw LabDataError(file + ": column '" + c.names[j] + "' goes from " + fmt(v[i - 1]) + " to " + fmt(v[i]) + " at " +
+                           sample_at(i, c) + ": samples are missing or repeated, so the header's interval does not time them");
   }
 }
 
@@ -649,12 +556,46 @@ LabRecord assemble(const LabDataSpec& spec, const Columns& c, const std::string&
   LabRecord r;
   r.file = file;
   r.format = format;
-  std::size_t n = c.values.empty() ? 0 : c.values[0].size();
-  const bool has_time = !spec.time_column.empty();
-  if (has_time) {
-    const std::size_t j = column_index(c, spec.time_column, file,
-                                       "the time (identify.time; set it to \"\" and give identify.sample_rate_hz for a record without one)");
-    const std::vector<double>& t = c.values[j];
+  std::size_t n = 0;
+  for (std::size_t j = 0; j < c.values.size(); ++j)
+    if (!is_text(c, j)) n = std::max(n, c.values[j].size());
+  r.notes = c.notes;
+  if (c.header_count && c.header_count != n)
+    throw LabDataError(file + ": the header states " + std::to_string(c.header_count) + " samples, and the file holds " +
+                       std::to_string(n) + (n < c.header_count ? " (is it cut short?)" : ""));
+  // The time: the column named; else, for the default "time" that the file does not have,
+  // a column of a usual time name, then the header's sampling interval; else an error.
+  std::optional<std::size_t> tcol;
+  bool from_header = false;
+  if (!spec.time_column.empty()) {
+    tcol = find_column(c, spec.time_column);
+    if (!tcol && spec.time_column == "time")
+      for (const char* name : {"t", "t_s", "time_s", "time (s)", "running time", "elapsed time", "x_value", "seconds"})
+        if ((tcol = find_column(c, name))) break;
+    if (!tcol && spec.time_column == "time" && c.header_dt_s > 0.0) from_header = true;
+    if (!tcol && !from_header)
+      (void)column_index(c, spec.time_column, file,
+                         "the time (identify.time; set it to \"\" and give identify.sample_rate_hz for a record without one)");
+  }
+  if (tcol) {
+    const std::size_t j = *tcol;
+    if (is_text(c, j)) throw LabDataError(file + ": the time column '" + c.names[j] + "' holds text, not numbers");
+    std::vector<double> t = c.values[j];
+    const std::string unit = c.units.size() > j ? trim(c.units[j]) : "";
+    double scale = unit.empty() ? 1.0 : detail::seconds_per(unit);
+    if (!(scale > 0.0))
+      throw LabDataError(file + ": the time column '" + c.names[j] + "' is in '" + check::printable(unit) +
+                         "', not a unit of time (s, ms, us, min)");
+    std::string what = "column '" + c.names[j] + "'" + (unit.empty() ? "" : " [" + unit + "]");
+    if (unit.empty() && is_sample_index(c.names[j])) {
+      const double dt = c.header_dt_s > 0.0 ? c.header_dt_s : spec.sample_rate_hz > 0.0 ? 1.0 / spec.sample_rate_hz : 0.0;
+      if (!(dt > 0.0))
+        throw LabDataError(file + ": the time column '" + c.names[j] +
+                           "' counts samples, and neither the header nor identify.sample_rate_hz gives their interval");
+      scale = dt;
+      what += " times " + (c.header_dt_s > 0.0 ? "the header's " + c.header_dt_key : std::string("1 / identify.sample_rate_hz"));
+    }
+    for (double& v : t) v *= scale;
     n = t.size();
     if (n < 2) throw LabDataError(file + ": " + std::to_string(n) + " samples: too short to be a record");
     std::vector<double> dt(n - 1);
@@ -680,10 +621,16 @@ LabRecord assemble(const LabDataSpec& spec, const Columns& c, const std::string&
     }
     r.jitter_rms = std::sqrt(ss / static_cast<double>(dt.size()));
     r.fs_hz = 1.0 / step;
+    r.time_source = what;
+  } else if (from_header) {
+    r.fs_hz = 1.0 / c.header_dt_s;
+    r.time_source = "the header's " + c.header_dt_key + " (" + fmt(c.header_dt_s) + " s)";
+    check_sample_numbers(c, file);
   } else {
     if (!(spec.sample_rate_hz > 0.0))
       throw LabDataError(file + ": no time channel, so identify.sample_rate_hz must be given (> 0)");
     r.fs_hz = spec.sample_rate_hz;
+    r.time_source = "identify.sample_rate_hz";
   }
   if (n < 2) throw LabDataError(file + ": " + std::to_string(n) + " samples: too short to be a record");
   if (!(r.fs_hz >= kMinLabRateHz * (1.0 - 1e-6) && r.fs_hz <= kMaxLabRateHz * (1.0 + 1e-6)))
@@ -696,6 +643,9 @@ LabRecord assemble(const LabDataSpec& spec, const Columns& c, const std::string&
     if (const auto [it, fresh] = column_of.emplace(j, s.name); !fresh)
       throw LabDataError(file + ": channels '" + it->second + "' and '" + s.name + "' both read column '" + c.names[j] +
                          "': give each channel its own column");
+    if (is_text(c, j))
+      throw LabDataError(file + ": channel '" + s.name + "' reads column '" + c.names[j] +
+                         "', which holds text (events or comments), not numbers");
     if (c.values[j].size() != n)
       throw LabDataError(file + ": channel '" + s.name + "' has " + std::to_string(c.values[j].size()) +
                          " samples where the time has " + std::to_string(n));
@@ -722,7 +672,14 @@ LabRecord assemble(const LabDataSpec& spec, const Columns& c, const std::string&
                          fmt(kMinScale) + ", " + fmt(kMaxScale) + "]");
     ch.si.resize(n);
     for (std::size_t i = 0; i < n; ++i) ch.si[i] = c.values[j][i] * s.scale * u.to_si;
-    check_channel(ch, c.values[j], c, file);
+    check_channel(ch, c.values[j], s.range, c, file);
+    ch.detrend = s.detrend.value_or(default_detrend(s.role));
+    if (ch.detrend != Detrend::kNone) {
+      const double first = ch.si[0], second = ch.si[1];
+      remove_trend(ch.si.data(), n, ch.detrend);
+      ch.offset = first - ch.si[0];
+      ch.slope_per_s = ((second - ch.si[1]) - ch.offset) * r.fs_hz;
+    }
     r.channels.push_back(std::move(ch));
   }
   return r;
@@ -732,10 +689,14 @@ std::string resolve_format(const LabDataSpec& spec) {
   std::string f = lower(spec.format);
   if (f == "auto") {
     const std::string ext = lower(spec.file.extension().string());
-    return ext == ".mat" ? "mat" : ext == ".csv" ? "csv" : "mts";
+    return ext == ".mat"                    ? "mat"
+           : ext == ".csv"                  ? "csv"
+           : ext == ".lvm"                  ? "lvm"
+           : ext == ".h5" || ext == ".hdf5" ? "h5"
+                                            : "mts";
   }
-  if (f != "csv" && f != "mts" && f != "mat")
-    throw LabDataError("identify.format '" + spec.format + "' is not one of auto, csv, mts, mat");
+  if (f != "csv" && f != "mts" && f != "mat" && f != "lvm" && f != "h5")
+    throw LabDataError("identify.format '" + check::printable(spec.format) + "' is not one of auto, csv, mts, lvm, mat, h5");
   return f;
 }
 
@@ -787,14 +748,62 @@ Unit parse_unit(std::string_view text) {
       {"v", {Quantity::kDrive, 1.0}},
       {"mv", {Quantity::kDrive, 1e-3}},
       {"1", {Quantity::kDrive, 1.0}},
+      // The words and spellings labs' exports use.
+      {"meter", {Quantity::kLength, 1.0}}, {"meters", {Quantity::kLength, 1.0}}, {"metre", {Quantity::kLength, 1.0}},
+      {"metres", {Quantity::kLength, 1.0}}, {"millimeter", {Quantity::kLength, 1e-3}},
+      {"millimeters", {Quantity::kLength, 1e-3}}, {"millimetre", {Quantity::kLength, 1e-3}},
+      {"millimetres", {Quantity::kLength, 1e-3}}, {"centimeter", {Quantity::kLength, 1e-2}},
+      {"centimeters", {Quantity::kLength, 1e-2}}, {"centimetre", {Quantity::kLength, 1e-2}},
+      {"centimetres", {Quantity::kLength, 1e-2}}, {"micrometer", {Quantity::kLength, 1e-6}},
+      {"micrometers", {Quantity::kLength, 1e-6}}, {"micron", {Quantity::kLength, 1e-6}},
+      {"microns", {Quantity::kLength, 1e-6}}, {"in", {Quantity::kLength, 0.0254}}, {"inch", {Quantity::kLength, 0.0254}},
+      {"inches", {Quantity::kLength, 0.0254}},
+      {"m/s/s", {Quantity::kAcceleration, 1.0}}, {"m/sec^2", {Quantity::kAcceleration, 1.0}},
+      {"m/sec2", {Quantity::kAcceleration, 1.0}}, {"m/sec/sec", {Quantity::kAcceleration, 1.0}},
+      {"cm/s/s", {Quantity::kAcceleration, 1e-2}}, {"cm/sec^2", {Quantity::kAcceleration, 1e-2}},
+      {"cm/sec2", {Quantity::kAcceleration, 1e-2}}, {"cm/sec/sec", {Quantity::kAcceleration, 1e-2}},
+      {"gal", {Quantity::kAcceleration, 1e-2}}, {"mm/s/s", {Quantity::kAcceleration, 1e-3}},
+      {"mm/sec^2", {Quantity::kAcceleration, 1e-3}}, {"in/s^2", {Quantity::kAcceleration, 0.0254}},
+      {"in/s2", {Quantity::kAcceleration, 0.0254}}, {"in/sec^2", {Quantity::kAcceleration, 0.0254}},
+      {"g's", {Quantity::kAcceleration, kStandardGravity}}, {"gs", {Quantity::kAcceleration, kStandardGravity}},
+      {"newton", {Quantity::kForce, 1.0}}, {"newtons", {Quantity::kForce, 1.0}}, {"kilonewton", {Quantity::kForce, 1e3}},
+      {"kilonewtons", {Quantity::kForce, 1e3}}, {"lbf", {Quantity::kForce, 4.4482216152605}},
+      {"kip", {Quantity::kForce, 4448.2216152605}}, {"kips", {Quantity::kForce, 4448.2216152605}},
+      {"pascal", {Quantity::kPressure, 1.0}}, {"pascals", {Quantity::kPressure, 1.0}},
+      {"kilopascal", {Quantity::kPressure, 1e3}}, {"kilopascals", {Quantity::kPressure, 1e3}},
+      {"megapascal", {Quantity::kPressure, 1e6}}, {"megapascals", {Quantity::kPressure, 1e6}},
+      {"ksi", {Quantity::kPressure, 6894757.293168}},
+      {"volt", {Quantity::kDrive, 1.0}}, {"volts", {Quantity::kDrive, 1.0}}, {"millivolt", {Quantity::kDrive, 1e-3}},
+      {"millivolts", {Quantity::kDrive, 1e-3}},
   };
   std::string key = lower(trim(text));
+  if (key.rfind("\xc2\xb5", 0) == 0) key = "u" + key.substr(2);  // the micro sign: um
   // "mN" would read as meganewton after lowering; refuse the ambiguity.
   if (trim(text) == "mN") throw LabDataError("unit 'mN' is ambiguous here; write N with a scale of 1e-3");
   if (auto it = units.find(key); it != units.end()) return it->second;
   throw LabDataError("unit '" + std::string(text) +
-                     "' does not parse (known: m, mm, cm, um; m/s2, cm/s2, mm/s2, g; N, kN, MN; Pa, kPa, MPa, bar, "
-                     "psi; V, mV, 1)");
+                     "' does not parse (known: m, mm, cm, um, in; m/s2, cm/s2, mm/s2, in/s2, g, gal; N, kN, MN, lbf, "
+                     "kip; Pa, kPa, MPa, bar, psi, ksi; V, mV, 1; and their words: millimeters, volts...)");
+}
+
+Detrend parse_detrend(std::string_view text) {
+  if (text == "mean") return Detrend::kMean;
+  if (text == "linear") return Detrend::kLinear;
+  if (text == "none") return Detrend::kNone;
+  throw LabDataError("detrend '" + check::printable(std::string(text)) + "' is not one of mean, linear, none");
+}
+
+const char* to_string(Detrend d) noexcept {
+  switch (d) {
+    case Detrend::kNone: return "none";
+    case Detrend::kMean: return "mean";
+    case Detrend::kLinear: return "linear";
+  }
+  return "?";
+}
+
+Detrend default_detrend(Role r) noexcept {
+  return r == Role::kDrive || r == Role::kReference ? Detrend::kNone : Detrend::kMean;
 }
 
 Role parse_role(std::string_view text) {
@@ -843,7 +852,11 @@ const LabChannel& LabRecord::channel(const std::string& name) const {
 
 LabRecord parse_lab_text(const LabDataSpec& spec, std::string_view text, const std::string& format) {
   const std::string file = spec.file.string();
-  const Columns c = format == "csv" ? parse_csv(text, file) : parse_mts(text, file);
+  if (format != "csv" && format != "mts" && format != "lvm")
+    throw LabDataError(file + ": '" + check::printable(format) + "' is not a text format (csv, mts, lvm)");
+  const Columns c = format == "csv" ? detail::parse_csv(text, file)
+                    : format == "lvm" ? detail::parse_lvm(text, file)
+                                      : detail::parse_export(text, file);
   return assemble(spec, c, file, format);
 }
 
@@ -862,6 +875,12 @@ LabRecord read_lab_data(const LabDataSpec& spec) {
     if (!spec.time_column.empty()) wanted.push_back(spec.time_column);
     const Columns c = read_mat(spec, wanted, file);
     return assemble(spec, c, file, format);
+  }
+  if (format == "h5") {
+    std::vector<std::string> wanted;
+    for (const ChannelSpec& s : spec.channels) wanted.push_back(s.column);
+    if (!spec.time_column.empty()) wanted.push_back(spec.time_column);
+    return assemble(spec, detail::read_h5(spec, wanted, file), file, format);
   }
   try {
     check_file_size(spec.file, kMaxLabTextBytes, "record");

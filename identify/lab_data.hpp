@@ -28,9 +28,20 @@
 //     and summed over a record, a fit's numbers must stay finite);
 //   - a channel whose largest magnitude is below kMinSiMagnitude (1e-100: its squares
 //     would vanish), and a channel scale outside [1e-15, 1e15];
-//   - clipping: at least 8 samples, and at least 0.1 % of them, sitting exactly at the
-//     channel's maximum or minimum (a clipped ADC or a saturated amplifier);
+//   - clipping (a clipped ADC or a saturated amplifier): a run of at least 2 samples held
+//     exactly at the channel's maximum or minimum where the signal was heading past it. A
+//     parabola fitted to the 6 samples on each side of the run (least squares) must not
+//     pass the level inside the run by more than 3 quanta of the channel (its smallest
+//     step between distinct values) plus 0.1 % of its range. A noise-free digital
+//     command that sits at its amplitude for a few samples of every peak, as it is
+//     quantized, so passes; a signal cut flat does not. A value at or beyond the recorder's
+//     stated full scale (ChannelSpec::range, in the raw unit) is clipping too;
 //   - a constant channel.
+// Offsets and trends: each channel is detrended as it is read (ChannelSpec::detrend: the
+// mean by default, a least-squares line, or nothing), as a lab removes a sensor's offset
+// before it fits; what was removed is kept (LabChannel::offset, slope_per_s). The fits then
+// remove the same from their time-domain residuals and from the model's output before a
+// fit percent (remove_trend), so an offset sits neither in a fit nor in its comparison.
 // The time step's jitter (RMS and worst deviation from the median step) is reported, not
 // refused: the record is treated as uniform at 1 / median step.
 // The band check is separate (check_excitation): the input's spectrum must reach, in every
@@ -39,9 +50,11 @@
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 namespace shakearray::identify {
@@ -81,12 +94,54 @@ enum class Role { kDrive, kDisplacement, kAcceleration, kDeltaP, kForce, kRefere
 /// any is taken).
 [[nodiscard]] Quantity quantity_of(Role r) noexcept;
 
+/// What is removed from a channel before it is fitted: nothing, its mean, or its
+/// least-squares line.
+enum class Detrend { kNone, kMean, kLinear };
+[[nodiscard]] Detrend parse_detrend(std::string_view text);  // throws LabDataError
+/// The detrending a channel of role r gets when none is given (ChannelSpec::detrend).
+[[nodiscard]] Detrend default_detrend(Role r) noexcept;
+[[nodiscard]] const char* to_string(Detrend d) noexcept;
+
+/// Removes from x[0..n) its mean (kMean) or its least-squares line over the sample index
+/// (kLinear), in place; T is double or a ceres::Jet (the projection is linear).
+template <class T>
+void remove_trend(T* x, std::size_t n, Detrend d) {
+  if (d == Detrend::kNone || n == 0) return;
+  T mean = T(0.0);
+  for (std::size_t i = 0; i < n; ++i) mean += x[i];
+  mean /= T(static_cast<double>(n));
+  if (d == Detrend::kMean) {
+    for (std::size_t i = 0; i < n; ++i) x[i] -= mean;
+    return;
+  }
+  const double mid = 0.5 * static_cast<double>(n - 1);
+  double tt = 0.0;
+  T tx = T(0.0);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double t = static_cast<double>(i) - mid;
+    tt += t * t;
+    tx += T(t) * x[i];
+  }
+  const T slope = tt > 0.0 ? T(tx / tt) : T(0.0);
+  for (std::size_t i = 0; i < n; ++i) x[i] -= mean + slope * T(static_cast<double>(i) - mid);
+}
+
 struct ChannelSpec {
+  ChannelSpec() = default;
+  ChannelSpec(std::string name_, std::string column_, Role role_, std::string unit_ = "", double scale_ = 1.0,
+              std::optional<Detrend> detrend_ = std::nullopt, double range_ = 0.0)
+      : name(std::move(name_)), column(std::move(column_)), role(role_), unit(std::move(unit_)), scale(scale_),
+        detrend(detrend_), range(range_) {}
   std::string name;    // the name fits and reports use
   std::string column;  // csv/mts: column name or 1-based index; mat: variable, or dSPACE Name or Path
   Role role = Role::kAcceleration;
   std::string unit;  // "" = from the file
   double scale = 1.0;
+  /// Unset: by role, the mean of a sensor, nothing from a drive or a reference (a digital
+  /// command has no offset to remove, and starts at rest: taking its mean away would put a
+  /// step at its start).
+  std::optional<Detrend> detrend;
+  double range = 0.0;  // the recorder's full scale in the raw unit (|raw| >= range is clipped); 0: not stated
 };
 
 struct LabDataSpec {
@@ -103,8 +158,11 @@ struct LabChannel {
   std::string name, column;
   Role role = Role::kAcceleration;
   std::string unit;  // as given (the file's or the config's)
-  std::vector<double> si;
+  std::vector<double> si;  // detrended
   Quantity quantity = Quantity::kAcceleration;  // what the unit measures; si is in its SI unit
+  Detrend detrend = Detrend::kMean;
+  double offset = 0.0;       // what was removed at the first sample [SI]: the mean, or the line's value there
+  double slope_per_s = 0.0;  // and its slope [SI / s] (kLinear)
 };
 
 struct LabRecord {
@@ -113,6 +171,8 @@ struct LabRecord {
   std::size_t samples = 0;
   double jitter_rms = 0.0;    // RMS of (step - median) / median
   double jitter_worst = 0.0;  // worst |step - median| / median
+  std::string time_source;     // what timed it: "column 'Time' [ms]", "the header's Sampling Interval (0.001 s)"...
+  std::vector<std::string> notes;  // what the reader did that a user should know (a date-time read, LVM segments joined)
   std::vector<LabChannel> channels;
   /// The channel named `name`; throws LabDataError listing the names there are.
   [[nodiscard]] const LabChannel& channel(const std::string& name) const;

@@ -12,8 +12,24 @@ const ParamTable<ChannelOptions>& ChannelOptions::table() {
              "what the channel measures"),
       text("unit", &C::unit, "the raw value's unit (\"\": the file's units line)"),
       number("scale", &C::scale, "1", Range::any(), "value in SI = raw * scale * unit"),
+      choice("detrend", &C::detrend, {"auto", "mean", "linear", "none"},
+             "removed before every fit and fit percent (auto: mean of a sensor, none of a drive or reference)"),
+      number("range", &C::range, "raw unit", Range::at_least(0.0),
+             "the recorder's full scale: a value at or beyond it is clipped (0: not stated)"),
   };
   return t;
+}
+
+ChannelSpec channel_spec(const ChannelOptions& c) {
+  ChannelSpec ch;
+  ch.name = c.name;
+  ch.column = c.column;
+  ch.role = parse_role(c.role);
+  ch.unit = c.unit;
+  ch.scale = c.scale;
+  if (c.detrend != "auto") ch.detrend = parse_detrend(c.detrend);
+  ch.range = c.range;
+  return ch;
 }
 
 const ParamTable<IdentifyOptions>& IdentifyOptions::table() {

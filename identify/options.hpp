@@ -14,6 +14,7 @@
 
 #include "shakearray/core/config.hpp"
 #include "shakearray/core/param_table.hpp"
+#include "shakearray/identify/lab_data.hpp"
 
 namespace shakearray::identify {
 
@@ -24,8 +25,13 @@ struct ChannelOptions {
   std::string role;    // drive, displacement, acceleration, delta_p, force, reference
   std::string unit;    // lab_data.hpp's units ("" = the file's units line)
   double scale = 1.0;  // value in SI = raw * scale * unit
+  std::string detrend = "auto";  // auto (by role: lab_data.hpp), mean, linear, none
+  double range = 0.0;            // the recorder's full scale in the raw unit; 0: not stated
   [[nodiscard]] static const ParamTable<ChannelOptions>& table();
 };
+
+/// The reader's description of a configured channel.
+[[nodiscard]] ChannelSpec channel_spec(const ChannelOptions& c);
 
 struct IdentifyOptions {
   std::string data;  // the record (resolved: as given, else in datasets/)

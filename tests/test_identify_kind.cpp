@@ -37,7 +37,8 @@ class IdentifyKindTest : public TempFolderTest {
     c.merge_text("[identify]\ndata = \"" + (dir_ / "gain.csv").string() +
                      "\"\nkind = \"static_gain\"\ninput = \"u\"\noutputs = [\"y\"]\n"
                      "[identify.channels.u]\nrole = \"drive\"\nunit = \"1\"\n"
-                     "[identify.channels.y]\nrole = \"acceleration\"\nunit = \"m/s2\"\n" +
+                     "[identify.channels.y]\nrole = \"acceleration\"\nunit = \"m/s2\"\n"
+                     "detrend = \"none\"\n" +  // the kind fits the offset itself
                      extra,
                  "test");
     return c;

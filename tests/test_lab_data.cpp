@@ -15,6 +15,7 @@ namespace {
 
 namespace fs = std::filesystem;
 using identify::ChannelSpec;
+using identify::Detrend;
 using identify::LabDataError;
 using identify::LabDataSpec;
 using identify::Role;
@@ -80,7 +81,7 @@ TEST_F(LabData, MtsTextWithHeaderLinesAndAUnitsLine) {
   LabDataSpec s;
   s.file = write("export.txt", text);
   s.time_column = "Time";
-  s.channels = {{"a", "Table Acc", Role::kAcceleration, "", 1.0}, {"f", "Actuator Force", Role::kForce, "", 1.0}};
+  s.channels = {{"a", "Table Acc", Role::kAcceleration, "", 1.0, Detrend::kNone}, {"f", "Actuator Force", Role::kForce, "", 1.0, Detrend::kNone}};
   const auto rec = identify::read_lab_data(s);
   EXPECT_EQ(rec.format, "mts");
   EXPECT_EQ(rec.channel("a").unit, "g");  // from the units line
@@ -117,7 +118,7 @@ TEST_F(LabData, MatPlainVariablesV5AndV73) {
     Mat_Close(mat);
     LabDataSpec s;
     s.file = p;
-    s.channels = {{"a", "acc", Role::kAcceleration, "m/s2", 1.0}};
+    s.channels = {{"a", "acc", Role::kAcceleration, "m/s2", 1.0, Detrend::kNone}};
     const auto rec = identify::read_lab_data(s);
     EXPECT_EQ(rec.samples, 300u) << p;
     EXPECT_NEAR(rec.fs_hz, 200.0, 1e-9) << p;
@@ -128,7 +129,7 @@ TEST_F(LabData, MatPlainVariablesV5AndV73) {
   const std::string whole((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   LabDataSpec cut;
   cut.file = write("cut73.mat", whole.substr(0, whole.size() / 2));
-  cut.channels = {{"a", "acc", Role::kAcceleration, "m/s2", 1.0}};
+  cut.channels = {{"a", "acc", Role::kAcceleration, "m/s2", 1.0, Detrend::kNone}};
   testing::internal::CaptureStderr();
   const std::string e = error_of(cut);
   const std::string printed = testing::internal::GetCapturedStderr();
@@ -200,7 +201,7 @@ TEST_F(LabData, AMatVariableClaimingMoreThanItHoldsIsRefusedBeforeItIsRead) {
   std::vector<double> t(300), a(300);
   for (std::size_t k = 0; k < t.size(); ++k) t[k] = static_cast<double>(k) / 200.0, a[k] = std::sin(0.1 * static_cast<double>(k));
   LabDataSpec s;
-  s.channels = {{"a", "acc", Role::kAcceleration, "m/s2", 1.0}};
+  s.channels = {{"a", "acc", Role::kAcceleration, "m/s2", 1.0, Detrend::kNone}};
   s.file = write("whole.mat", raw_v5({{"time", t}, {"acc", a}}));
   EXPECT_EQ(identify::read_lab_data(s).channel("a").si[7], a[7]);  // the writer is right
   s.file = write("huge.mat", raw_v5({{"time", t, 2147483647}, {"acc", a}}));
@@ -225,8 +226,8 @@ TEST_F(LabData, MatDspaceRecorderLayoutByNameAndPath) {
   write_dspace(p, t, {{"acc_table", "Model Root/Sensors/acc_table", a}, {"disp", "Model Root/Sensors/disp", d}});
   LabDataSpec s;
   s.file = p;  // time = "time" finds X.Data
-  s.channels = {{"a", "acc_table", Role::kAcceleration, "m/s2", 1.0},
-                {"x", "Model Root/Sensors/disp", Role::kDisplacement, "m", 1.0}};
+  s.channels = {{"a", "acc_table", Role::kAcceleration, "m/s2", 1.0, Detrend::kNone},
+                {"x", "Model Root/Sensors/disp", Role::kDisplacement, "m", 1.0, Detrend::kNone}};
   const auto rec = identify::read_lab_data(s);
   EXPECT_NEAR(rec.fs_hz, 1024.0, 1e-6);
   EXPECT_DOUBLE_EQ(rec.channel("a").si[5], a[5]);
@@ -239,12 +240,12 @@ TEST_F(LabData, MatDspaceRecorderLayoutByNameAndPath) {
   const fs::path twice = dir_ / "twice.mat";
   write_dspace(twice, t, {{"acc", "Rig/Table", a}, {"acc", "Rig/Specimen", d}});
   s.file = twice;
-  s.channels = {{"a", "acc", Role::kAcceleration, "m/s2", 1.0}};
+  s.channels = {{"a", "acc", Role::kAcceleration, "m/s2", 1.0, Detrend::kNone}};
   EXPECT_NE(error_of(s).find("2 channels are named 'acc' (Y(1) at 'Rig/Table', Y(2) at 'Rig/Specimen'): give the column as "
                              "Path/Name"),
             std::string::npos)
       << error_of(s);
-  s.channels = {{"a", "Rig/Specimen/acc", Role::kAcceleration, "m/s2", 1.0}};
+  s.channels = {{"a", "Rig/Specimen/acc", Role::kAcceleration, "m/s2", 1.0, Detrend::kNone}};
   EXPECT_DOUBLE_EQ(identify::read_lab_data(s).channel("a").si[9], d[9]);
 }
 

@@ -43,13 +43,7 @@ IdentifyRun run_identify(const Config& config) {
   run.data.time_column = s.time;
   run.data.sample_rate_hz = s.sample_rate_hz;
   for (const identify::ChannelOptions& c : s.channels) {
-    identify::ChannelSpec ch;
-    ch.name = c.name;
-    ch.column = c.column;
-    ch.role = identify::parse_role(c.role);
-    ch.unit = c.unit;
-    ch.scale = c.scale;
-    run.data.channels.push_back(ch);
+    run.data.channels.push_back(identify::channel_spec(c));
   }
   // Only the channels the fit uses are read (a record may hold many more).
   std::vector<std::string> used{s.input};
@@ -167,7 +161,14 @@ nlohmann::json fit_json(const IdentifyRun& run) {
   j["warnings"] = f.warnings;
   nlohmann::json channels = nlohmann::json::array();
   for (const identify::LabChannel& c : run.record.channels)
-    channels.push_back({{"name", c.name}, {"column", c.column}, {"role", identify::to_string(c.role)}, {"unit", c.unit}});
+    channels.push_back({{"name", c.name},
+                        {"column", c.column},
+                        {"role", identify::to_string(c.role)},
+                        {"unit", c.unit},
+                        {"detrend", identify::to_string(c.detrend)},
+                        {"offset_si", c.offset},
+                        {"slope_si_per_s", c.slope_per_s},
+                        {"si_unit", identify::si_unit(c.quantity)}});
   j["data"] = {{"file", run.record.file},
                {"format", run.record.format},
                {"channels", channels},
@@ -203,9 +204,18 @@ void write_identify_report(const IdentifyRun& run, const std::filesystem::path& 
     << " %). Input `" << f.input << "`; band " << g(f.band_lo_hz) << "-" << g(f.band_hi_hz) << " Hz; " << f.domain
     << " domain, " << f.hold << " hold. Ceres: " << f.solve.iterations << " iterations from " << f.started_from << " ("
     << f.solve.starts << " start(s) in the reported solve); " << f.solve.termination << "\n\n";
-  r << "| channel | column | role | unit |\n|---|---|---|---|\n";
-  for (const identify::LabChannel& c : run.record.channels)
-    r << "| " << c.name << " | " << c.column << " | " << identify::to_string(c.role) << " | " << c.unit << " |\n";
+  r << "| channel | column | role | unit | removed before the fit |\n|---|---|---|---|---|\n";
+  for (const identify::LabChannel& c : run.record.channels) {
+    r << "| " << c.name << " | " << c.column << " | " << identify::to_string(c.role) << " | " << c.unit << " | ";
+    const char* si = identify::si_unit(c.quantity);
+    if (c.detrend == identify::Detrend::kNone)
+      r << "nothing";
+    else if (c.detrend == identify::Detrend::kMean)
+      r << "the mean, " << g(c.offset, 4) << " " << si;
+    else
+      r << "a line, " << g(c.offset, 4) << " " << si << " at the start and " << g(c.slope_per_s, 4) << " " << si << "/s";
+    r << " |\n";
+  }
   r << "\n";
   if (!f.warnings.empty()) {
     r << "## Warnings\n\n";

@@ -53,13 +53,7 @@ identify::LabRecord read_lab_record(const Config& config, const std::filesystem:
     }
     if (std::any_of(spec.channels.begin(), spec.channels.end(), [&](const auto& c) { return c.name == name; }))
       continue;
-    identify::ChannelSpec ch;
-    ch.name = it->name;
-    ch.column = it->column;
-    ch.role = identify::parse_role(it->role);
-    ch.unit = it->unit;
-    ch.scale = it->scale;
-    spec.channels.push_back(ch);
+    spec.channels.push_back(identify::channel_spec(*it));
   }
   return identify::read_lab_data(spec);
 }
@@ -162,8 +156,11 @@ ValidationRun run_validation(const Config& config) {
       vc.channel = name;
       vc.unit = identify::si_unit(c.quantity);
       vc.predicted = predicted_channel(c, model);
-      const std::vector<double> yhat = log.channel(vc.predicted);
-      const std::vector<double> y(c.si.begin(), c.si.begin() + static_cast<std::ptrdiff_t>(yhat.size()));
+      // Both with the channel's offset (or trend) removed, as every fit percent is (lab_data.hpp).
+      std::vector<double> yhat = log.channel(vc.predicted);
+      std::vector<double> y(c.si.begin(), c.si.begin() + static_cast<std::ptrdiff_t>(yhat.size()));
+      identify::remove_trend(yhat.data(), yhat.size(), c.detrend);
+      identify::remove_trend(y.data(), y.size(), c.detrend);
       double e2 = 0.0, y2 = 0.0;
       for (std::size_t k = 0; k < y.size(); ++k) {
         e2 += (y[k] - yhat[k]) * (y[k] - yhat[k]);
