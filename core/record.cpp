@@ -109,6 +109,40 @@ const std::regex& npts_card() {
   return r;
 }
 
+// The acceleration unit a header line states in words, "UNITS OF G", "The units are (g)",
+// "Acc. in cm/sec^2", "acceleration in m/s/s": its factor to m/s^2, or 0 (with the word in
+// *word when a unit is stated that is not one of these).
+double stated_unit(const std::string& line, std::string* word) {
+  std::string upper = line;
+  std::transform(upper.begin(), upper.end(), upper.begin(), ::toupper);
+  static const std::regex units(R"(UNITS?\s*(?:OF|ARE|IN|IS|:|=)\s*\(?\s*([A-Z0-9/^*\-]+))");
+  static const std::regex acc_in(R"(\bACC(?:EL(?:ERATION)?)?\.?\s+(?:IS\s+)?IN\s+\(?\s*([A-Z0-9/^*\-]+))");
+  std::smatch u;
+  if (!std::regex_search(upper, u, units) && !std::regex_search(upper, u, acc_in)) return 0.0;
+  const std::string w = u[1].str();
+  word->clear();
+  if (w == "G" || w == "GS") return kStandardGravity;
+  if (w == "GAL" || w == "GALS" || w == "CM/S2" || w == "CM/S^2" || w == "CM/SEC2" || w == "CM/S/S" || w == "CM/SEC/SEC" ||
+      w == "CM/SEC^2")
+    return 0.01;
+  if (w == "M/S2" || w == "M/S^2" || w == "M/SEC2" || w == "M/S/S" || w == "M/SEC/SEC" || w == "M/SEC^2") return 1.0;
+  *word = w;
+  return 0.0;
+}
+
+// The unit that the comment lines state, or 0.
+double unit_from_comments(const std::vector<Line>& lines, int* line) {
+  for (const Line& l : lines) {
+    if (!is_comment_or_blank(l.text)) continue;
+    std::string word;
+    if (const double f = stated_unit(l.text, &word); f > 0.0) {
+      *line = l.number;
+      return f;
+    }
+  }
+  return 0.0;
+}
+
 GroundMotion read_at2(const RecordSpec& spec, const std::vector<Line>& lines, double* unit_from_file, int* unit_line) {
   GroundMotion g;
   g.format = "at2";
@@ -119,24 +153,13 @@ GroundMotion read_at2(const RecordSpec& spec, const std::vector<Line>& lines, do
       card = i;
       break;
     }
-    std::string upper = lines[i].text;
-    std::transform(upper.begin(), upper.end(), upper.begin(), ::toupper);
-    static const std::regex units(R"(UNITS\s+(?:OF|ARE|IN)\s*\(?\s*([A-Z0-9/^*\-]+))");
-    std::smatch u;
-    if (std::regex_search(upper, u, units)) {
-      const std::string w = u[1].str();
-      if (w == "G")
-        *unit_from_file = kStandardGravity;
-      else if (w == "GAL" || w == "GALS" || w == "CM/S2" || w == "CM/S^2" || w == "CM/SEC2" || w == "CM/S/S" ||
-               w == "CM/SEC/SEC" || w == "CM/SEC^2")
-        *unit_from_file = 0.01;
-      else if (w == "M/S2" || w == "M/S^2" || w == "M/SEC2" || w == "M/S/S" || w == "M/SEC/SEC" || w == "M/SEC^2")
-        *unit_from_file = 1.0;
-      else
-        fail(spec.path, lines[i].number,
-             "the header states the unit '" + u[1].str() +
-                 "', which ShakeArray does not read (g, gal or cm/s2, m/s2): give simulate.record_unit");
+    std::string word;
+    if (const double f = stated_unit(lines[i].text, &word); f > 0.0) {
+      *unit_from_file = f;
       *unit_line = lines[i].number;
+    } else if (!word.empty()) {
+      fail(spec.path, lines[i].number,
+           "the header states the unit '" + word + "', which ShakeArray does not read (g, gal or cm/s2, m/s2): give simulate.record_unit");
     }
   }
   if (card == lines.size()) fail(spec.path, 0, "no 'NPTS= n, DT= dt' card in the first 10 lines of an AT2 file");
@@ -305,6 +328,7 @@ GroundMotion parse_record(const RecordSpec& spec, std::string_view text) {
       if (!(g.dt_s > 0.0)) fail(spec.path, 0, "no time column and no dt in the file: give simulate.record_dt_s");
     }
     g.source = spec.path.string();
+    file_unit = unit_from_comments(lines, &file_unit_line);  // "% Acc. in cm/sec^2 and dt=0.005 sec."
   } else {
     throw std::runtime_error("record format '" + format + "' is not one of auto, at2, time_value, csv, columns");
   }

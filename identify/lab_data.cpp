@@ -664,7 +664,11 @@ LabRecord assemble(const LabDataSpec& spec, const Columns& c, const std::string&
       throw LabDataError("channel '" + s.name + "': " + e.what());
     }
     ch.quantity = u.quantity;
-    if (u.quantity != quantity_of(s.role) && s.role != Role::kReference)
+    // A sensor recorded in volts (as a DAQ records every channel): its scale is its
+    // calibration, in SI units of its role's quantity per volt.
+    if (u.quantity == Quantity::kDrive && s.role != Role::kDrive && s.role != Role::kReference)
+      ch.quantity = quantity_of(s.role);
+    if (ch.quantity != quantity_of(s.role) && s.role != Role::kReference)
       throw LabDataError("channel '" + s.name + "': unit '" + ch.unit + "' measures " + to_string(u.quantity) +
                          "; a channel of role " + to_string(s.role) + " needs a unit of " + to_string(quantity_of(s.role)));
     if (!std::isfinite(s.scale) || !(std::abs(s.scale) >= kMinScale && std::abs(s.scale) <= kMaxScale))

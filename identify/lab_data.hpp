@@ -20,7 +20,10 @@
 // A channel's value in SI = raw value * scale * unit factor. Units: m, mm, cm, um (length);
 // m/s2 (m/s^2), cm/s2, mm/s2, g (acceleration); N, kN, MN (force); Pa, kPa, MPa, bar, psi
 // (pressure); V, mV, 1 (drive, normalized: the scale turns volts into a valve opening).
-// An empty unit takes the unit the file states (an MTS units line), else it is an error.
+// A sensor's channel in volts (V, mV) is in its role's quantity, with its calibration as
+// the scale (SI units per volt: m/V, m/s^2/V, N/V), as DAQs record every channel in volts.
+// An empty unit takes the unit the file states (a units line, a unit in brackets after a
+// column's name, an LVM Y_Unit_Label, an HDF5 "units" attribute), else it is an error.
 //
 // Checks, each an error (LabDataError) naming the channel and the sample:
 //   - the time strictly increasing; a gap (a step above 1.5 times the median step);

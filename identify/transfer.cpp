@@ -78,8 +78,6 @@ struct TransferModel {
 FitResult fit_transfer(const LabRecord& rec, const TransferSpec& spec) {
   const FitCommon& c = spec.common;
   if (spec.poles < 0 || spec.poles > 8) throw LabDataError("identify.poles = " + std::to_string(spec.poles) + " must be 0 to 8");
-  if (c.domain != Domain::kFrequency)
-    throw LabDataError("identify.domain: the transfer fit is made in the frequency domain only (set identify.domain = \"frequency\")");
   if (c.outputs.size() != 1) throw LabDataError("identify.outputs: the transfer fit takes exactly one output");
   if (!(spec.max_delay_s > 0.0 && spec.max_delay_s <= 1.0))
     throw LabDataError("identify.max_delay_s must be in (0, 1] s");
@@ -127,10 +125,15 @@ FitResult fit_transfer(const LabRecord& rec, const TransferSpec& spec) {
       s.back() = tm * spec.max_delay_s;
       starts.push_back(s);
     }
-  const ModelResiduals<TransferModel> residuals(&model, &sig, &frf, ts, c.hold, true);
-  result.started_from = "nine starts: the corner at 0.5, 1 and 2 times the -3 dB point of |H1|, each with three delays";
-  const SolveOutcome outcome = solve(residuals, specs, starts, c.solver);
-  residuals.compare_fitted(outcome.values, frf, &result);
+  // In the time domain, the output error from the frequency-domain fit: H1 of a record
+  // whose excitation sweeps (a chirp) is biased where a segment sees few of its cycles,
+  // which the output error is not.
+  const ModelResiduals<TransferModel> in_frequency(&model, &sig, &frf, ts, c.hold, true);
+  const ModelResiduals<TransferModel> in_time(&model, &sig, nullptr, ts, c.hold, true);
+  const SolveOutcome outcome =
+      solve_in_domain(in_frequency, in_time, c.domain, specs, starts, c.solver,
+                      "nine starts: the corner at 0.5, 1 and 2 times the -3 dB point of |H1|, each with three delays", &result);
+  in_frequency.compare_fitted(outcome.values, frf, &result);
   finish(outcome, &result);
 
   TransferSummary t;

@@ -2,6 +2,8 @@
 // the processing into consistent references, and the errors for bad files.
 #include <gtest/gtest.h>
 
+#include <map>
+
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -59,6 +61,41 @@ TEST(Records, ShippedFilesMatchTheirProvenanceChecks) {
     EXPECT_NEAR(g.acceleration_m_s2[ipk] / unit, e.pga_in_unit, 6e-4 * std::abs(e.pga_in_unit) + 0.5e-4);
     EXPECT_NEAR(static_cast<double>(ipk) * g.dt_s, e.t_pga, 1e-9);
   }
+}
+
+// With nothing set (the built-in default unit, g, which a file stating its own gives way
+// to), every shipped record loads in the unit its header states: AT2 cards, and the
+// comments of the Kobe and Northridge files ("Acc. in cm/sec^2"); the one file without a
+// header (elcentro_1940_ns.dat) in the default. Every record file in datasets/ is listed.
+TEST(Records, EveryShippedRecordLoadsInItsHeadersUnitWithNothingSet) {
+  const std::map<std::string, double> pga_m_s2{
+      {"elcentro_1940_ns.dat", 0.34874 * kStandardGravity},
+      {"elcentro_1940_ns_peer_nga_rsn6_elc180.at2", -0.2808 * kStandardGravity},
+      {"elcentro_1940_ns_peknold.at2", -0.3188 * kStandardGravity},
+      {"kobe_1995_jma_fn_fp.txt", -8.25},
+      {"northridge_1994_sylmar_fn_fp.txt", 8.58},
+      {"chichi_1999_tcu052_n.at2", 0.4190 * kStandardGravity},
+      {"lomaprieta_1989_corralitos_000.at2", 0.6447 * kStandardGravity},
+  };
+  std::size_t seen = 0;
+  for (const auto& entry : fs::directory_iterator(kData)) {
+    const std::string name = entry.path().filename().string(), ext = entry.path().extension().string();
+    if (ext != ".at2" && ext != ".dat" && ext != ".txt") continue;
+    SCOPED_TRACE(name);
+    ASSERT_TRUE(pga_m_s2.contains(name)) << "a record in datasets/ without its check here";
+    RecordSpec spec;
+    spec.path = entry.path();
+    spec.unit = "g";
+    spec.unit_from_user = false;
+    const GroundMotion g = load_record(spec);
+    double peak = 0.0;
+    for (double a : g.acceleration_m_s2)
+      if (std::abs(a) > std::abs(peak)) peak = a;
+    const double want = pga_m_s2.at(name);
+    EXPECT_NEAR(peak, want, 6e-4 * std::abs(want) + 1e-3);
+    ++seen;
+  }
+  EXPECT_EQ(seen, pga_m_s2.size());
 }
 
 class BadRecord : public ::testing::Test {
