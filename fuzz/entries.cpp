@@ -1,8 +1,12 @@
 #include "entries.hpp"
 
+#include <hdf5.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
+#include <cstring>
+#include <vector>
 #include <filesystem>
 #include <stdexcept>
 #include <string>
@@ -118,6 +122,135 @@ void lab_text(const std::uint8_t* data, std::size_t size) {
       } catch (const std::invalid_argument&) {
       }
     }
+}
+
+void lab_export(const std::uint8_t* data, std::size_t size) {
+  const std::string_view text(reinterpret_cast<const char*>(data), size);
+  // Timed by the default (a usual time name or the header's interval), a date-time, a
+  // column by index, and the rate given.
+  for (const char* time : {"time", "Date/Time", "1", ""}) {
+    identify::LabDataSpec spec = lab_spec("fuzz-input", true);
+    spec.time_column = time;
+    spec.channels = {{"u", "3", identify::Role::kDrive, "V", 0.1}, {"a", "4", identify::Role::kAcceleration, "", 1.0, std::nullopt, 10.0}};
+    for (const char* format : {"mts", "csv"}) {
+      try {
+        after_read(identify::parse_lab_text(spec, text, format));
+      } catch (const std::runtime_error&) {
+      } catch (const std::invalid_argument&) {
+      }
+    }
+  }
+}
+
+void lab_lvm(const std::uint8_t* data, std::size_t size) {
+  const std::string_view text(reinterpret_cast<const char*>(data), size);
+  for (const char* time : {"time", "X_Value", ""}) {
+    identify::LabDataSpec spec = lab_spec("fuzz-input", true);
+    spec.time_column = time;
+    spec.channels = {{"u", "2", identify::Role::kDrive, "V", 0.1}, {"a", "3", identify::Role::kAcceleration, "", 1.0}};
+    try {
+      after_read(identify::parse_lab_text(spec, text, "lvm"));
+    } catch (const std::runtime_error&) {
+    } catch (const std::invalid_argument&) {
+    }
+  }
+}
+
+namespace {
+// The fuzzer's bytes, read off one at a time (zeros past the end).
+struct Bytes {
+  const std::uint8_t* p;
+  std::size_t n, at = 0;
+  std::uint8_t next() { return at < n ? p[at++] : 0; }
+  std::string text(std::size_t len) {
+    std::string s;
+    for (std::size_t i = 0; i < len; ++i) s.push_back(static_cast<char>(next()));
+    return s;
+  }
+};
+}  // namespace
+
+void lab_h5(const std::uint8_t* data, std::size_t size) {
+  // Structure-aware: the bytes say which datasets to write (path, numeric type, shape,
+  // values, a units attribute, a dt attribute), into a valid HDF5 file that the reader then
+  // reads. The reader's logic is fuzzed, not libhdf5's own parser of damaged files.
+  std::string name = (std::filesystem::temp_directory_path() / "shakearray-fuzz-h5-XXXXXX").string();
+  char* path = name.data();
+  const int fd = mkstemp(path);
+  if (fd < 0) return;
+  close(fd);
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  Bytes b{data, size};
+  std::vector<std::string> paths;
+  const hid_t file = H5Fcreate(path, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  if (file >= 0) {
+    const hid_t lcpl = H5Pcreate(H5P_LINK_CREATE);
+    H5Pset_create_intermediate_group(lcpl, 1);
+    if (b.next() & 1) {
+      double dt = 0.0;
+      const std::string raw = b.text(8);
+      std::memcpy(&dt, raw.data(), 8);
+      const hid_t scalar = H5Screate(H5S_SCALAR);
+      const hid_t a = H5Acreate2(file, "dt", H5T_NATIVE_DOUBLE, scalar, H5P_DEFAULT, H5P_DEFAULT);
+      if (a >= 0) {
+        H5Awrite(a, H5T_NATIVE_DOUBLE, &dt);
+        H5Aclose(a);
+      }
+      H5Sclose(scalar);
+    }
+    const int datasets = 1 + b.next() % 4;
+    for (int d = 0; d < datasets; ++d) {
+      std::string p = "/" + b.text(1 + b.next() % 12);
+      for (char& c : p)
+        if (c == '\0') c = '_';
+      const std::uint8_t kind = b.next();
+      const hsize_t rows = 1 + (static_cast<hsize_t>(b.next()) << 2 | b.next() % 4), cols = 1 + b.next() % 2;
+      const hsize_t dims[2] = {rows, cols};
+      const int rank = (kind & 8) ? 2 : 1;
+      const hid_t type = (kind & 3) == 0 ? H5T_NATIVE_DOUBLE : (kind & 3) == 1 ? H5T_NATIVE_FLOAT : (kind & 3) == 2 ? H5T_NATIVE_INT : H5T_NATIVE_UCHAR;
+      const std::size_t count = rank == 2 ? rows * cols : rows;
+      std::vector<std::uint8_t> raw(count * H5Tget_size(type));
+      for (auto& v : raw) v = b.next();
+      const hid_t space = H5Screate_simple(rank, dims, nullptr);
+      const hid_t ds = H5Dcreate2(file, p.c_str(), type, space, lcpl, H5P_DEFAULT, H5P_DEFAULT);
+      if (ds >= 0) {
+        H5Dwrite(ds, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, raw.data());
+        if (kind & 4) {
+          const std::string unit = b.text(b.next() % 8);
+          const hid_t str = H5Tcopy(H5T_C_S1);
+          H5Tset_size(str, std::max<std::size_t>(unit.size(), 1));
+          const hid_t scalar = H5Screate(H5S_SCALAR);
+          const hid_t a = H5Acreate2(ds, "units", str, scalar, H5P_DEFAULT, H5P_DEFAULT);
+          if (a >= 0) {
+            H5Awrite(a, str, unit.empty() ? "" : unit.c_str());
+            H5Aclose(a);
+          }
+          H5Sclose(scalar);
+          H5Tclose(str);
+        }
+        H5Dclose(ds);
+        paths.push_back(p);
+      }
+      H5Sclose(space);
+    }
+    H5Pclose(lcpl);
+    H5Fclose(file);
+  }
+  if (!paths.empty()) {
+    for (const std::string& time : {std::string("time"), paths.back(), std::string()}) {
+      identify::LabDataSpec spec = lab_spec(path, true);
+      spec.format = "h5";
+      spec.time_column = time;
+      spec.channels = {{"u", paths.front(), identify::Role::kDrive, "V", 1.0},
+                       {"a", paths.size() > 1 ? paths[1] : "/missing", identify::Role::kAcceleration, "", 1.0}};
+      try {
+        after_read(identify::read_lab_data(spec));
+      } catch (const std::runtime_error&) {
+      } catch (const std::invalid_argument&) {
+      }
+    }
+  }
+  std::remove(path);
 }
 
 void identify_pipeline(const std::uint8_t* data, std::size_t size) {

@@ -21,6 +21,17 @@ void config(const std::uint8_t* data, std::size_t size);
 /// and without, then the excitation check on its first channel.
 void lab_text(const std::uint8_t* data, std::size_t size);
 
+/// The bytes as a lab's text export (MTS DAQ, 793, TestSuite and others: a header block,
+/// date-times, events), timed by the default, a date-time, an index and the given rate.
+void lab_export(const std::uint8_t* data, std::size_t size);
+
+/// The bytes as a LabVIEW LVM file, timed by its X column, by Delta_X and by the given rate.
+void lab_lvm(const std::uint8_t* data, std::size_t size);
+
+/// An HDF5 file the bytes describe (datasets' paths, types, shapes, values, units and dt
+/// attributes), written valid and then read by the .h5 reader (its logic, not libhdf5's).
+void lab_h5(const std::uint8_t* data, std::size_t size);
+
 /// The bytes as a CSV lab record (time, a drive in V, the table's acceleration, a delta p in
 /// bar, a specimen's acceleration in g),
 /// then the whole identify pipeline on it: the checks, every kind's fit in both domains

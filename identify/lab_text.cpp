@@ -180,10 +180,11 @@ bool digits(std::string_view s, std::size_t* at, std::size_t max, unsigned* v) {
   return k > 0;
 }
 
-/// Seconds since 0001-01-01 of a date-time as DAQ software writes it: "MM/DD/YYYY hh:mm:ss[.fff]
+/// A date-time as whole days since 0001-01-01 and seconds into its day (apart, for seconds
+/// since year 1 in one double would keep only 8 microseconds), of a date-time as DAQ software writes it: "MM/DD/YYYY hh:mm:ss[.fff]
 /// [AM|PM]", "YYYY-MM-DD[ T]hh:mm:ss[.fff]", "YYYY/MM/DD hh:mm:ss[.fff]", or a time of day
 /// alone "hh:mm:ss[.fff] [AM|PM]"; nullopt if the text is none of them.
-std::optional<double> parse_datetime(std::string_view text) {
+std::optional<std::pair<std::int64_t, double>> parse_datetime(std::string_view text) {
   const std::string t = trim(text);
   std::string_view s(t);
   std::size_t at = 0;
@@ -240,7 +241,7 @@ std::optional<double> parse_datetime(std::string_view text) {
     return std::nullopt;
   }
   if (hour > 23 || b > 59 || c > 60) return std::nullopt;
-  return static_cast<double>(days) * 86400.0 + hour * 3600.0 + b * 60.0 + c + frac;
+  return std::pair{days, hour * 3600.0 + b * 60.0 + c + frac};
 }
 
 // ---- the header block -------------------------------------------------------------------
@@ -392,6 +393,7 @@ void read_table(const std::vector<std::string_view>& lines, std::size_t from, ch
     }
   }
   std::vector<double> first_time(width, std::nan(""));
+  std::vector<std::int64_t> first_day(width, 0);
   c->values.assign(width, {});
   c->text.assign(width, false);
   for (std::size_t j = 0; j < width; ++j) c->text[j] = kind[j] == Kind::kText || kind[j] == Kind::kUnknown;
@@ -412,12 +414,15 @@ void read_table(const std::vector<std::string_view>& lines, std::size_t from, ch
       if (c->text[j]) continue;
       double v = 0.0;
       if (kind[j] == Kind::kDateTime) {
-        const std::optional<double> s = parse_datetime(f[j]);
+        const auto s = parse_datetime(f[j]);
         if (!s)
           throw LabDataError(file + ":" + std::to_string(i + 1) + ": column '" + check::printable(c->names[j]) + "': '" +
                              check::printable(f[j]) + "' is not a date-time as the column's first is");
-        if (std::isnan(first_time[j])) first_time[j] = *s;
-        v = *s - first_time[j];
+        if (std::isnan(first_time[j])) {
+          first_day[j] = s->first;
+          first_time[j] = s->second;
+        }
+        v = static_cast<double>(s->first - first_day[j]) * 86400.0 + (s->second - first_time[j]);
       } else if (!parse_double(f[j], &v)) {
         const std::string t = lower(trim(f[j]));
         if (t == "nan" || t == "-nan")

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Fuzzes each parser for a bounded time with libFuzzer (clang), starting from fuzz/corpus/.
-#   bash scripts/fuzz.sh [SECONDS_PER_TARGET [TARGET ...]]   (default 60; record config lab_text drive suite identify)
+#   bash scripts/fuzz.sh [SECONDS_PER_TARGET [TARGET ...]]   (default 60; record config lab_text lab_export lab_lvm lab_h5 drive suite identify)
 # lab_mat (the .mat reader) runs only when named: libmatio 1.5.23 itself, on crafted files
 # of a few hundred bytes that claim huge structs, takes a minute and 2.5 GB inside
 # Mat_VarReadNextInfo before ShakeArray sees anything, which a timed run reports as a
@@ -17,14 +17,14 @@ src=$(pwd)
 seconds=${1:-60}
 shift || true
 targets=("$@")
-[ ${#targets[@]} -gt 0 ] || targets=(record config lab_text drive suite identify)
+[ ${#targets[@]} -gt 0 ] || targets=(record config lab_text lab_export lab_lvm lab_h5 drive suite identify)
 build=${SHAKEARRAY_FUZZ_BUILD:-build-fuzz}
 if [ ! -f "$build/CMakeCache.txt" ]; then
   cmake -S . -B "$build" -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSHAKEARRAY_FUZZ=ON \
     -DSHAKEARRAY_BUILD_TESTS=OFF >/dev/null
 fi
 grep -q "SHAKEARRAY_FUZZ:BOOL=ON" "$build/CMakeCache.txt" || { echo "fuzz: $build is not a -DSHAKEARRAY_FUZZ=ON build"; exit 1; }
-cmake --build "$build" -j2 --target fuzz_record fuzz_config fuzz_lab_text fuzz_lab_mat fuzz_drive fuzz_suite fuzz_identify
+cmake --build "$build" -j2 --target fuzz_record fuzz_config fuzz_lab_text fuzz_lab_export fuzz_lab_lvm fuzz_lab_h5 fuzz_lab_mat fuzz_drive fuzz_suite fuzz_identify
 for target in "${targets[@]}"; do
   mkdir -p "$build/corpus/$target"
   echo "fuzz: $target for $seconds s"

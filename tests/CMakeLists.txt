@@ -26,6 +26,7 @@ set(test_sources
   test_identify_kind.cpp
   static_gain_kind.cpp
   test_lab_data.cpp
+  test_lab_exports.cpp
   test_fit_built.cpp
   test_online.cpp
   test_iterate.cpp
@@ -48,7 +49,7 @@ if(NOT SHAKEARRAY_SANITIZE)
 endif()
 add_subdirectory(plugins)
 add_executable(shakearray_tests ${test_sources})
-target_link_libraries(shakearray_tests PRIVATE shakearray_experiments shakearray_alloc_counter shakearray_fuzz_entries GTest::gtest_main shakearray_warnings
+target_link_libraries(shakearray_tests PRIVATE shakearray_experiments shakearray_alloc_counter shakearray_fuzz_entries GTest::gtest_main shakearray_warnings PkgConfig::LIBHDF5
   PkgConfig::MATIO)
 target_compile_definitions(shakearray_tests PRIVATE SHAKEARRAY_BIN="$<TARGET_FILE:shakearray>"
   SHAKEARRAY_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SHAKEARRAY_TEST_PLUGIN_DIR="$<TARGET_FILE_DIR:test_plugin_clash>"

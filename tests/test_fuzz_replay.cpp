@@ -44,6 +44,9 @@ TEST(FuzzReplay, ConfigParserTakesEveryKeptInput) { replay("config", &fuzz::conf
 TEST(FuzzReplay, LabTextReaderTakesEveryKeptInput) { replay("lab_text", &fuzz::lab_text); }
 TEST(FuzzReplay, DriveFileParserTakesEveryKeptInput) { replay("drive", &fuzz::drive); }
 TEST(FuzzReplay, SuiteParserTakesEveryKeptInput) { replay("suite", &fuzz::suite); }
+TEST(FuzzReplay, LabExportReaderTakesEveryKeptInput) { replay("lab_export", &fuzz::lab_export); }
+TEST(FuzzReplay, LabLvmReaderTakesEveryKeptInput) { replay("lab_lvm", &fuzz::lab_lvm); }
+TEST(FuzzReplay, LabH5ReaderTakesEveryKeptInput) { replay("lab_h5", &fuzz::lab_h5); }
 TEST(FuzzReplay, LabMatReaderTakesEveryKeptInput) { replay("lab_mat", &fuzz::lab_mat); }
 TEST(FuzzReplay, IdentifyPipelineTakesEveryKeptInput) { replay("identify", &fuzz::identify_pipeline); }
 
