@@ -13,6 +13,7 @@ add_library(shakearray_identify STATIC
   lab_h5.cpp
   lab_text.cpp
   modal.cpp
+  order.cpp
   options.cpp
   fit_shared.cpp
   synthetic.cpp

@@ -101,19 +101,38 @@ struct ModelResiduals {
     else
       return y_jet;
   }
+  /// The model's response at omega [rad/s] per output, as the record relates it to its
+  /// input: under a zero-order hold the exact FRF of the discrete model `d` (zoh_frf,
+  /// discretize of state_space(v)) with the delay's e^{-j omega tau}; under foh the
+  /// continuous FRF (hold_response's 1).
+  template <class T>
+  std::vector<Cx<T>> model_frf(const T* v, const DiscreteModelT<T>& d, double omega) const {
+    if (hold == Hold::kZoh) {
+      std::vector<Cx<T>> h = zoh_frf(d, omega * ts);
+      if (has_delay)
+        for (Cx<T>& x : h) x = x * delay_factor(omega, model->delay(v));
+      return h;
+    }
+    std::vector<Cx<T>> h(sig->outputs.size());
+    for (std::size_t j = 0; j < h.size(); ++j) h[j] = model->frf(v, j, omega);
+    return h;
+  }
   template <class T>
   bool operator()(const T* v, T* r) const {
     const std::size_t p = sig->outputs.size();
     if (frf) {
-      std::size_t i = 0;
-      for (std::size_t j = 0; j < p; ++j)
-        for (std::size_t k = 0; k < frf->f_hz.size(); ++k) {
-          const std::complex<double> h = frf->h[j][k] / hold_at_bin[k];
-          const Cx<T> ratio = model->frf(v, j, 2.0 * M_PI * frf->f_hz[k]) / Cx<T>(T(h.real()), T(h.imag()));
+      const std::size_t bins = frf->f_hz.size();
+      const DiscreteModelT<T> d = hold == Hold::kZoh ? discretize(model->state_space(v), ts, hold) : DiscreteModelT<T>{};
+      for (std::size_t k = 0; k < bins; ++k) {
+        const std::vector<Cx<T>> hm = model_frf(v, d, 2.0 * M_PI * frf->f_hz[k]);
+        for (std::size_t j = 0; j < p; ++j) {
+          const std::complex<double> h = frf->h[j][k];
+          const Cx<T> ratio = hm[j] / Cx<T>(T(h.real()), T(h.imag()));
           const double w = 1.0 / frf->sigma[j][k];
-          r[i++] = (ratio.re - T(1.0)) * T(w);
-          r[i++] = ratio.im * T(w);
+          r[2 * (j * bins + k)] = (ratio.re - T(1.0)) * T(w);
+          r[2 * (j * bins + k) + 1] = ratio.im * T(w);
         }
+      }
       return true;
     }
     const DiscreteModelT<T> d = discretize(model->state_space(v), ts, hold);
@@ -144,10 +163,7 @@ struct ModelResiduals {
     for (std::size_t j = 0; j < yhat.size(); ++j)
       yhat[j].assign(y.begin() + static_cast<long>(j * N), y.begin() + static_cast<long>((j + 1) * N));
     compare(*sig, &measured, yhat,
-            [&](std::size_t j, double f) {
-              return model->frf(values.data(), j, 2.0 * M_PI * f).value() * hold_response(2.0 * M_PI * f, ts, hold);
-            },
-            result);
+            [&](std::size_t j, double f) { return model_frf(values.data(), d, 2.0 * M_PI * f)[j].value(); }, result);
   }
 };
 

@@ -40,6 +40,7 @@
 //                 the band around the -3 dB point of |H1|, delays from the H1 phase slope.
 
 #include <complex>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -111,6 +112,17 @@ struct OutputComparison {
   std::vector<std::complex<double>> h_measured, h_model;
 };
 
+/// One order an `order = "auto"` fit tried (choose_order).
+struct OrderTried {
+  int order = 0;
+  std::size_t parameters = 0, residuals = 0;
+  double rss = 0.0;        // the solve's sum of squared (weighted) residuals
+  double criterion = 0.0;  // BIC n ln(rss / n) + k ln n, or AIC n ln(rss / n) + 2 k
+  double fit_percent = 0.0;  // of the first output, time domain
+  bool converged = false;
+  std::string note;  // why it was not a candidate, or empty
+};
+
 struct FitResult {
   std::string kind, domain, hold;
   std::string input;
@@ -129,7 +141,19 @@ struct FitResult {
   /// specimen_modal: the configured specimen's total mass [kg] (the modal specimen of
   /// fit.toml takes its effective masses as fractions of it); 0 if none is configured.
   double specimen_total_mass_kg = 0.0;
+  /// order = "auto": every order tried, and the criterion ("bic", "aic"); empty otherwise.
+  std::vector<OrderTried> orders_tried;
+  std::string order_criterion;
 };
+
+/// The order the data support: fit(k) for k = 1..max_order, each scored by the information
+/// criterion (`criterion` "bic" or "aic") of its solve, n ln(RSS / n) + k ln n (BIC) or
+/// + 2k (AIC), n the residuals and k the fitted parameters. The fit of least criterion
+/// among those that converged with every parameter identifiable is returned, with the
+/// table of every order tried; a fit that throws, does not converge or has a parameter the
+/// data cannot pin down (fit.hpp's identifiable) is listed, with why, and not chosen. Throws LabDataError if
+/// none converged.
+[[nodiscard]] FitResult choose_order(const std::function<FitResult(int)>& fit, int max_order, const std::string& criterion);
 
 [[nodiscard]] FitResult fit_hydraulic(const LabRecord& record, const HydraulicSpec& spec);
 [[nodiscard]] FitResult fit_modal(const LabRecord& record, const ModalSpec& spec);

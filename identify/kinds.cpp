@@ -258,7 +258,13 @@ void register_builtin_kinds(KindRegistry& registry) {
         ModalSpec spec;
         spec.common = ctx.common;
         spec.modes = ctx.options->modes;
-        FitResult r = fit_modal(record, spec);
+        FitResult r = ctx.options->order == "auto" ? choose_order(
+                                                         [&](int k) {
+                                                           spec.modes = k;
+                                                           return fit_modal(record, spec);
+                                                         },
+                                                         ctx.options->max_order, ctx.options->order_criterion)
+                                                   : fit_modal(record, spec);
         const Specimen& sp = ctx.model->specimen;
         double mass = sp.mass_kg.size() > 0 ? sp.mass_kg.trace() : 0.0;
         for (double m : sp.boundary_mass_kg) mass += m;
@@ -266,13 +272,19 @@ void register_builtin_kinds(KindRegistry& registry) {
         return r;
       },
       modal_fragment);
-  add("transfer", "gain, poles and a pure delay from any channel to any channel (frequency domain)",
+  add("transfer", "gain, poles and a pure delay from any channel to any channel",
       [](const LabRecord& record, const FitContext& ctx) {
         TransferSpec spec;
         spec.common = ctx.common;
         spec.poles = ctx.options->poles;
         spec.max_delay_s = ctx.options->max_delay_s;
-        FitResult r = fit_transfer(record, spec);
+        FitResult r = ctx.options->order == "auto" ? choose_order(
+                                                         [&](int k) {
+                                                           spec.poles = k;
+                                                           return fit_transfer(record, spec);
+                                                         },
+                                                         ctx.options->max_order, ctx.options->order_criterion)
+                                                   : fit_transfer(record, spec);
         if (const std::string why = transfer_not_a_plant(r); !why.empty())
           r.warnings.push_back("fit.toml holds no table model: this transfer cannot be a table's model (" + why + ")");
         return r;

@@ -200,6 +200,56 @@ inline std::complex<double> hold_response(double omega, double ts, Hold hold) {
   return (1.0 - std::exp(std::complex<double>(0.0, -x))) / std::complex<double>(0.0, x);
 }
 
+/// The frequency response of a zero-order-hold discrete model at z = e^{j omega ts}, per
+/// output: C (z I - Phi)^-1 G1 + D, by Gaussian elimination with partial pivoting over Cx<T>
+/// (exact for a staircase input, aliasing included, which the continuous FRF times the
+/// hold's response is not).
+template <class T>
+std::vector<Cx<T>> zoh_frf(const DiscreteModelT<T>& d, double omega_ts) {
+  using std::cos;
+  using std::sin;
+  const auto n = static_cast<std::size_t>(d.Phi.rows()), p = static_cast<std::size_t>(d.C.rows());
+  // [z I - Phi | G1], n x (n + 1), row-major.
+  std::vector<Cx<T>> a(n * (n + 1));
+  const Cx<T> z(T(cos(omega_ts)), T(sin(omega_ts)));
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t j = 0; j < n; ++j)
+      a[i * (n + 1) + j] = Cx<T>(T(0.0) - d.Phi(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)));
+    a[i * (n + 1) + i] = a[i * (n + 1) + i] + z;
+    a[i * (n + 1) + n] = Cx<T>(d.G1(static_cast<Eigen::Index>(i), 0));
+  }
+  for (std::size_t c = 0; c < n; ++c) {
+    std::size_t pivot = c;
+    double best = -1.0;
+    for (std::size_t r = c; r < n; ++r) {
+      const double m = std::abs(a[r * (n + 1) + c].value());
+      if (m > best) {
+        best = m;
+        pivot = r;
+      }
+    }
+    if (pivot != c)
+      for (std::size_t j = c; j <= n; ++j) std::swap(a[c * (n + 1) + j], a[pivot * (n + 1) + j]);
+    for (std::size_t r = c + 1; r < n; ++r) {
+      const Cx<T> f = a[r * (n + 1) + c] / a[c * (n + 1) + c];
+      for (std::size_t j = c; j <= n; ++j) a[r * (n + 1) + j] = a[r * (n + 1) + j] - f * a[c * (n + 1) + j];
+    }
+  }
+  std::vector<Cx<T>> x(n);
+  for (std::size_t c = n; c-- > 0;) {
+    Cx<T> v = a[c * (n + 1) + n];
+    for (std::size_t j = c + 1; j < n; ++j) v = v - a[c * (n + 1) + j] * x[j];
+    x[c] = v / a[c * (n + 1) + c];
+  }
+  std::vector<Cx<T>> y(p);
+  for (std::size_t j = 0; j < p; ++j) {
+    Cx<T> v(d.D(static_cast<Eigen::Index>(j), 0));
+    for (std::size_t i = 0; i < n; ++i) v = v + Cx<T>(d.C(static_cast<Eigen::Index>(j), static_cast<Eigen::Index>(i))) * x[i];
+    y[j] = v;
+  }
+  return y;
+}
+
 /// w^2 / (s^2 + 2 z w s + w^2) at s = j omega (a unit-DC-gain second-order low pass).
 template <class T>
 Cx<T> second_order_lowpass(double omega, const T& w, const T& z) {

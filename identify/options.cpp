@@ -52,6 +52,11 @@ const ParamTable<IdentifyOptions>& IdentifyOptions::table() {
       integer("modes", &O::modes, 1, 1000, "specimen_modal: modes in the band"),
       integer("poles", &O::poles, 1, 1000, "transfer: poles (pairs, and one real if odd)"),
       number("max_delay_s", &O::max_delay_s, "s", Range::above(0.0), "transfer: the delay's upper bound"),
+      choice("order", &O::order, {"given", "auto"},
+             "specimen_modal, transfer: given (modes, poles as set) or auto (the order the data support)"),
+      integer("max_order", &O::max_order, 1, 8, "order = auto: the orders tried, 1 to this"),
+      choice("order_criterion", &O::order_criterion, {"bic", "aic"},
+             "order = auto: the information criterion minimized (BIC or AIC)"),
   };
   return t;
 }

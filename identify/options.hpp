@@ -53,6 +53,9 @@ struct IdentifyOptions {
   int modes = 1;
   int poles = 2;
   double max_delay_s = 0.05;
+  std::string order = "given";  // given: modes/poles as set; auto: the order the data support
+  int max_order = 4;            // auto: orders 1..max_order tried
+  std::string order_criterion = "bic";  // auto: bic or aic
 
   std::vector<ChannelOptions> channels;  // by name; not in table(): read from the sub-tables
 

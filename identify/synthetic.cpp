@@ -97,9 +97,12 @@ LabRecord synthetic_table_record(const Config& config, const SyntheticTable& s) 
 
 
 LabRecord synthetic_specimen_record(const SyntheticSpecimen& s, SpecimenTruth* truth) {
-  Eigen::Matrix3d M = Eigen::Matrix3d::Zero(), K = Eigen::Matrix3d::Zero();
-  for (int i = 0; i < 3; ++i) M(i, i) = s.masses_kg[i];
-  for (int i = 0; i < 3; ++i) {  // storey i joins floor i-1 (the base for i = 0) and floor i
+  if (s.storeys < 1 || s.storeys > 3) throw std::invalid_argument("synthetic_specimen_record: storeys must be 1 to 3");
+  const int ns = s.storeys;
+  const auto N = static_cast<Eigen::Index>(ns);
+  Eigen::MatrixXd M = Eigen::MatrixXd::Zero(N, N), K = Eigen::MatrixXd::Zero(N, N);
+  for (int i = 0; i < ns; ++i) M(i, i) = s.masses_kg[i];
+  for (int i = 0; i < ns; ++i) {  // storey i joins floor i-1 (the base for i = 0) and floor i
     K(i, i) += s.stiffness_n_per_m[i];
     if (i > 0) {
       K(i - 1, i - 1) += s.stiffness_n_per_m[i];
@@ -107,40 +110,40 @@ LabRecord synthetic_specimen_record(const SyntheticSpecimen& s, SpecimenTruth* t
       K(i, i - 1) -= s.stiffness_n_per_m[i];
     }
   }
-  Eigen::GeneralizedSelfAdjointEigenSolver<Eigen::Matrix3d> eig(K, M);  // Phi^T M Phi = I
-  const Eigen::Vector3d w = eig.eigenvalues().cwiseSqrt();
-  const Eigen::Matrix3d Phi = eig.eigenvectors();
-  Eigen::Matrix3d Z = Eigen::Matrix3d::Zero();
-  for (int i = 0; i < 3; ++i) Z(i, i) = 2.0 * s.damping[i] * w(i);
-  const Eigen::Matrix3d C = M * Phi * Z * Phi.transpose() * M;
+  Eigen::GeneralizedSelfAdjointEigenSolver<Eigen::MatrixXd> eig(K, M);  // Phi^T M Phi = I
+  const Eigen::VectorXd w = eig.eigenvalues().cwiseSqrt();
+  const Eigen::MatrixXd Phi = eig.eigenvectors();
+  Eigen::MatrixXd Z = Eigen::MatrixXd::Zero(N, N);
+  for (int i = 0; i < ns; ++i) Z(i, i) = 2.0 * s.damping[i] * w(i);
+  const Eigen::MatrixXd C = M * Phi * Z * Phi.transpose() * M;
   truth->frequency_hz.clear();
   truth->damping_ratio.clear();
-  for (int i = 0; i < 3; ++i) {
+  for (int i = 0; i < ns; ++i) {
     truth->frequency_hz.push_back(w(i) / (2.0 * M_PI));
     truth->damping_ratio.push_back(s.damping[i]);
   }
   // States z, z'; input a_b; outputs z'' + a_b.
-  const Eigen::Matrix3d Minv = M.inverse();
+  const Eigen::MatrixXd Minv = M.inverse();
   StateSpace sys;
-  sys.A = Eigen::MatrixXd::Zero(6, 6);
-  sys.A.topRightCorner(3, 3) = Eigen::Matrix3d::Identity();
-  sys.A.bottomLeftCorner(3, 3) = -Minv * K;
-  sys.A.bottomRightCorner(3, 3) = -Minv * C;
-  sys.B = Eigen::MatrixXd::Zero(6, 1);
-  sys.B.bottomRows(3) = -Eigen::Vector3d::Ones();
-  sys.C = sys.A.bottomRows(3);
-  sys.D = Eigen::MatrixXd::Zero(3, 1);  // z'' + a_b = -M^-1 (K z + C z'): the base's own cancels
-  sys.states.assign(6, {"z", "m"});
+  sys.A = Eigen::MatrixXd::Zero(2 * N, 2 * N);
+  sys.A.topRightCorner(N, N) = Eigen::MatrixXd::Identity(N, N);
+  sys.A.bottomLeftCorner(N, N) = -Minv * K;
+  sys.A.bottomRightCorner(N, N) = -Minv * C;
+  sys.B = Eigen::MatrixXd::Zero(2 * N, 1);
+  sys.B.bottomRows(N) = -Eigen::VectorXd::Ones(N);
+  sys.C = sys.A.bottomRows(N);
+  sys.D = Eigen::MatrixXd::Zero(N, 1);  // z'' + a_b = -M^-1 (K z + C z'): the base's own cancels
+  sys.states.assign(static_cast<std::size_t>(2 * ns), {"z", "m"});
   sys.inputs = {{"base_acceleration", "m/s^2"}};
-  sys.outputs.assign(3, {"floor_acceleration", "m/s^2"});
+  sys.outputs.assign(static_cast<std::size_t>(ns), {"floor_acceleration", "m/s^2"});
   const DiscreteSystem d = discretize_zoh(sys, 1.0 / s.fs_hz);
   const auto n = static_cast<std::size_t>(std::llround(s.duration_s * s.fs_hz));
   std::vector<double> ab = band_limited_noise(n, s.fs_hz, s.band_lo_hz, s.band_hi_hz, s.seed);
-  std::vector<std::vector<double>> y(3, std::vector<double>(n));
-  Eigen::VectorXd x = Eigen::VectorXd::Zero(6);
+  std::vector<std::vector<double>> y(static_cast<std::size_t>(ns), std::vector<double>(n));
+  Eigen::VectorXd x = Eigen::VectorXd::Zero(2 * N);
   for (std::size_t k = 0; k < n; ++k) {
     const Eigen::VectorXd out = sys.C * x;
-    for (int j = 0; j < 3; ++j) y[static_cast<std::size_t>(j)][k] = out(j);
+    for (int j = 0; j < ns; ++j) y[static_cast<std::size_t>(j)][k] = out(j);
     x = d.Phi * x + d.Gamma.col(0) * ab[k];
   }
   std::mt19937_64 rng(s.seed + 1);
@@ -163,29 +166,53 @@ LabRecord synthetic_specimen_record(const SyntheticSpecimen& s, SpecimenTruth* t
     r.channels.push_back(std::move(ch));
   };
   add("base", ab);
-  for (int j = 0; j < 3; ++j) add("floor" + std::to_string(j + 1), y[static_cast<std::size_t>(j)]);
+  for (int j = 0; j < ns; ++j) add("floor" + std::to_string(j + 1), y[static_cast<std::size_t>(j)]);
   return r;
 }
 
 
 LabRecord synthetic_transfer_record(const SyntheticTransfer& s) {
-  const double w = 2.0 * M_PI * s.frequency_hz;
+  // A chain: the pair's two states (if any), then one state per real pole, each stage
+  // driven by the one before; the gain on the first.
+  const int pair_states = s.pole_pair ? 2 : 0;
+  const auto ns = static_cast<Eigen::Index>(pair_states + static_cast<int>(s.real_poles_hz.size()));
+  if (ns == 0) throw std::invalid_argument("synthetic_transfer_record: no pole");
   StateSpace sys;
-  sys.A = Eigen::MatrixXd(2, 2);
-  sys.A << 0.0, 1.0, -w * w, -2.0 * s.damping_ratio * w;
-  sys.B = Eigen::MatrixXd(2, 1);
-  sys.B << 0.0, s.gain * w * w;
-  sys.C = Eigen::MatrixXd(1, 2);
-  sys.C << 1.0, 0.0;
+  sys.A = Eigen::MatrixXd::Zero(ns, ns);
+  sys.B = Eigen::MatrixXd::Zero(ns, 1);
+  sys.C = Eigen::MatrixXd::Zero(1, ns);
   sys.D = Eigen::MatrixXd::Zero(1, 1);
-  sys.states.assign(2, {"x", "1"});
+  Eigen::Index out = -1;  // the state that is the chain's output so far (-1: the input)
+  double in_gain = s.gain;
+  if (s.pole_pair) {
+    const double w = 2.0 * M_PI * s.frequency_hz;
+    sys.A(0, 1) = 1.0;
+    sys.A(1, 0) = -w * w;
+    sys.A(1, 1) = -2.0 * s.damping_ratio * w;
+    sys.B(1, 0) = in_gain * w * w;
+    in_gain = 1.0;
+    out = 0;
+  }
+  for (std::size_t i = 0; i < s.real_poles_hz.size(); ++i) {
+    const double w = 2.0 * M_PI * s.real_poles_hz[i];
+    const Eigen::Index k = pair_states + static_cast<Eigen::Index>(i);
+    sys.A(k, k) = -w;
+    if (out < 0)
+      sys.B(k, 0) = in_gain * w;
+    else
+      sys.A(k, out) = w;
+    in_gain = 1.0;
+    out = k;
+  }
+  sys.C(0, out) = 1.0;
+  sys.states.assign(static_cast<std::size_t>(ns), {"x", "1"});
   sys.inputs = {{"command", "1"}};
   sys.outputs = {{"response", "1"}};
   const DiscreteSystem d = discretize_zoh(sys, 1.0 / s.fs_hz);
   const auto n = static_cast<std::size_t>(std::llround(s.duration_s * s.fs_hz));
   const std::vector<double> u = band_limited_noise(n, s.fs_hz, s.band_lo_hz, s.band_hi_hz, s.seed);
   std::vector<double> y(n, 0.0);
-  Eigen::Vector2d x = Eigen::Vector2d::Zero();
+  Eigen::VectorXd x = Eigen::VectorXd::Zero(ns);
   for (std::size_t k = 0; k < n; ++k) {
     if (k >= static_cast<std::size_t>(s.delay_samples)) y[k] = sys.C.row(0).dot(x);
     if (k >= static_cast<std::size_t>(s.delay_samples)) x = d.Phi * x + d.Gamma * u[k - static_cast<std::size_t>(s.delay_samples)];

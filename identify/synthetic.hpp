@@ -49,20 +49,24 @@ struct SyntheticSpecimen {
   double masses_kg[3] = {2000.0, 2000.0, 1500.0};
   double stiffness_n_per_m[3] = {8.0e6, 6.0e6, 4.0e6};
   double damping[3] = {0.02, 0.03, 0.04};
+  int storeys = 3;  // 1 to 3: the first storeys of the above (and as many modes)
 };
 struct SpecimenTruth {
   std::vector<double> frequency_hz, damping_ratio;  // by frequency
 };
-/// Channels: base, floor1, floor2, floor3 (acceleration, m/s^2).
+/// Channels: base, floor1 ... floor<storeys> (acceleration, m/s^2).
 [[nodiscard]] LabRecord synthetic_specimen_record(const SyntheticSpecimen& s, SpecimenTruth* truth);
 
 
-/// K w^2 / (s^2 + 2 z w s + w^2) e^{-s tau}, tau whole samples, ZOH at fs, from a
-/// band-limited command (role reference) to a response (acceleration).
+/// K w^2 / (s^2 + 2 z w s + w^2) prod_i w_i / (s + w_i) e^{-s tau} (the pair only if
+/// `pole_pair`), tau whole samples, ZOH at fs, from a band-limited command (role reference)
+/// to a response (acceleration).
 struct SyntheticTransfer {
   double fs_hz = 1024.0, duration_s = 60.0;
   double band_lo_hz = 0.5, band_hi_hz = 200.0;
   double gain = 2.0, frequency_hz = 20.0, damping_ratio = 0.5;
+  bool pole_pair = true;
+  std::vector<double> real_poles_hz;  // w_i / 2 pi
   int delay_samples = 5;
   double snr_db = 30.0;
   std::uint64_t seed = 5;

@@ -21,6 +21,7 @@ set(test_sources
   test_records.cpp
   test_fft.cpp
   test_metrics.cpp
+  test_order.cpp
   test_identify.cpp
   test_identify_cli.cpp
   test_identify_kind.cpp

@@ -1,6 +1,7 @@
 #include "shakearray/experiments/runs/identify_run.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <sstream>
 
@@ -159,6 +160,20 @@ nlohmann::json fit_json(const IdentifyRun& run) {
   j["frf_fit_percent"] = ffp;
   j["whiteness"] = white;
   j["warnings"] = f.warnings;
+  if (!f.orders_tried.empty()) {
+    nlohmann::json orders = nlohmann::json::array();
+    for (const identify::OrderTried& t : f.orders_tried)
+      orders.push_back({{"order", t.order},
+                        {"parameters", t.parameters},
+                        {"residuals", t.residuals},
+                        {"rss", t.rss},
+                        {f.order_criterion, std::isfinite(t.criterion) ? nlohmann::json(t.criterion) : nlohmann::json()},
+                        {"fit_percent", t.fit_percent},
+                        {"converged", t.converged},
+                        {"note", t.note}});
+    j["orders_tried"] = orders;
+    j["order_criterion"] = f.order_criterion;
+  }
   nlohmann::json channels = nlohmann::json::array();
   for (const identify::LabChannel& c : run.record.channels)
     channels.push_back({{"name", c.name},
@@ -217,6 +232,28 @@ void write_identify_report(const IdentifyRun& run, const std::filesystem::path& 
     r << " |\n";
   }
   r << "\n";
+  if (!f.orders_tried.empty()) {
+    std::size_t chosen = f.orders_tried.size();
+    double best = 0.0;
+    for (std::size_t i = 0; i < f.orders_tried.size(); ++i)
+      if (f.orders_tried[i].note.empty() && (chosen == f.orders_tried.size() || f.orders_tried[i].criterion < best)) {
+        chosen = i;
+        best = f.orders_tried[i].criterion;
+      }
+    std::string upper = f.order_criterion;
+    for (char& ch : upper) ch = static_cast<char>(std::toupper(static_cast<unsigned char>(ch)));
+    r << "## Order\n\n`identify.order = \"auto\"`: each order fitted, scored by " << upper
+      << (f.order_criterion == "bic" ? " = n ln(RSS/n) + k ln n" : " = n ln(RSS/n) + 2k")
+      << " (n residuals, k parameters); the least among those that converged is kept.\n\n"
+      << "| order | parameters | RSS | " << upper << " | fit [%] | |\n|---|---|---|---|---|---|\n";
+    for (std::size_t i = 0; i < f.orders_tried.size(); ++i) {
+      const identify::OrderTried& t = f.orders_tried[i];
+      r << "| " << t.order << " | " << t.parameters << " | " << g(t.rss, 5) << " | "
+        << (std::isfinite(t.criterion) ? g(t.criterion, 8) : std::string("-")) << " | " << g(t.fit_percent, 4) << " | "
+        << (i == chosen ? "**chosen**" : t.note) << " |\n";
+    }
+    r << "\n";
+  }
   if (!f.warnings.empty()) {
     r << "## Warnings\n\n";
     for (const std::string& w : f.warnings) r << "- " << w << "\n";
