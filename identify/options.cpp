@@ -35,8 +35,8 @@ ChannelSpec channel_spec(const ChannelOptions& c) {
 const ParamTable<IdentifyOptions>& IdentifyOptions::table() {
   using O = IdentifyOptions;
   static const ParamTable<O> t{
-      text("data", &O::data, "the record: .csv, .mat (v5 or v7.3) or an MTS-style text export"),
-      choice("format", &O::format, {"auto", "csv", "mts", "mat"}, "auto: by extension"),
+      text("data", &O::data, "the record: .csv, a text export (MTS DAQ, 793, TestSuite...), .lvm, .mat (v5, v7.3) or .h5"),
+      choice("format", &O::format, {"auto", "csv", "mts", "lvm", "mat", "h5"}, "auto: by extension"),
       text("time", &O::time, "time column or .mat variable (\"\": none, sample_rate_hz gives the rate)"),
       number("sample_rate_hz", &O::sample_rate_hz, "Hz", Range::at_least(0.0), "used only when time = \"\""),
       text("kind", &O::kind, "the model fitted (the registry of kinds.hpp)"),
