@@ -65,8 +65,47 @@ void quiet_ceres_logging() {
   });
 }
 
+namespace {
+
+// The block sandwich's score covariance M (fit.hpp), p x p, and its block length.
+Eigen::MatrixXd block_score_covariance(const ceres::CRSMatrix& crs, const std::vector<double>& r,
+                                       const std::vector<std::size_t>& position, Eigen::Index p, std::size_t* block) {
+  std::size_t T = 0;
+  for (int row = 0; row < crs.num_rows; ++row)
+    T = std::max(T, (position.empty() ? static_cast<std::size_t>(row) : position[static_cast<std::size_t>(row)]) + 1);
+  Eigen::MatrixXd g = Eigen::MatrixXd::Zero(p, static_cast<Eigen::Index>(T));  // scores by sample
+  for (int row = 0; row < crs.num_rows; ++row) {
+    const auto t = static_cast<Eigen::Index>(position.empty() ? static_cast<std::size_t>(row) : position[static_cast<std::size_t>(row)]);
+    for (int a = crs.rows[static_cast<std::size_t>(row)]; a < crs.rows[static_cast<std::size_t>(row) + 1]; ++a)
+      g(crs.cols[static_cast<std::size_t>(a)], t) += crs.values[static_cast<std::size_t>(a)] * r[static_cast<std::size_t>(row)];
+  }
+  double rho = 0.0;
+  for (Eigen::Index i = 0; i < p; ++i) {
+    const double ss = g.row(i).squaredNorm();
+    if (ss > 0.0 && T > 1)
+      rho = std::max(rho, g.row(i).head(static_cast<Eigen::Index>(T) - 1).dot(g.row(i).tail(static_cast<Eigen::Index>(T) - 1)) / ss);
+  }
+  rho = std::min(rho, 0.99);
+  const double Td = static_cast<double>(T);
+  double b = std::max(std::ceil(std::cbrt(Td)), std::ceil(10.0 * (1.0 + rho) / (1.0 - rho)));
+  b = std::max(1.0, std::min(b, std::floor(Td / 10.0)));
+  const auto B = static_cast<Eigen::Index>(b);
+  *block = static_cast<std::size_t>(B);
+  // Sliding sums of B scores by running sums.
+  Eigen::MatrixXd M = Eigen::MatrixXd::Zero(p, p);
+  Eigen::VectorXd G = g.leftCols(B).rowwise().sum();
+  const Eigen::Index windows = static_cast<Eigen::Index>(T) - B + 1;
+  for (Eigen::Index j = 0; j < windows; ++j) {
+    if (j > 0) G += g.col(j + B - 1) - g.col(j - 1);
+    M.noalias() += G * G.transpose();
+  }
+  return M * ((Td / b) / static_cast<double>(windows));
+}
+
+}  // namespace
+
 bool analyse(ceres::Problem& problem, double* theta, const std::vector<ParameterSpec>& specs,
-             const ceres::Solver::Summary& summary, SolveOutcome* out) {
+             const ceres::Solver::Summary& summary, const std::vector<std::size_t>& position, SolveOutcome* out) {
   const auto n = static_cast<Eigen::Index>(specs.size());
   out->converged = summary.termination_type == ceres::CONVERGENCE;
   out->termination = summary.message;
@@ -78,7 +117,8 @@ bool analyse(ceres::Problem& problem, double* theta, const std::vector<Parameter
   // The Jacobian's singular values name the directions the data cannot see.
   ceres::CRSMatrix crs;
   double cost = 0.0;
-  if (!problem.Evaluate(ceres::Problem::EvaluateOptions(), &cost, nullptr, nullptr, &crs) || !std::isfinite(cost))
+  std::vector<double> residual;
+  if (!problem.Evaluate(ceres::Problem::EvaluateOptions(), &cost, &residual, nullptr, &crs) || !std::isfinite(cost))
     return false;
   for (double v : crs.values)
     if (!std::isfinite(v)) return false;
@@ -121,6 +161,12 @@ bool analyse(ceres::Problem& problem, double* theta, const std::vector<Parameter
   std::vector<double> cov(static_cast<std::size_t>(n * n), std::numeric_limits<double>::quiet_NaN());
   std::vector<std::pair<const double*, const double*>> blocks{{theta, theta}};
   if (covariance.Compute(blocks, &problem)) covariance.GetCovarianceBlock(theta, theta, cov.data());
+  // The sandwich B M B with B = (J^T J)^-1 as ceres gave it.
+  Eigen::MatrixXd robust = Eigen::MatrixXd::Constant(n, n, std::numeric_limits<double>::quiet_NaN());
+  if (std::all_of(cov.begin(), cov.end(), [](double v) { return std::isfinite(v); }) && !residual.empty()) {
+    const Eigen::Map<const Eigen::MatrixXd> bread(cov.data(), n, n);
+    robust = bread * block_score_covariance(crs, residual, position, n, &out->robust_block) * bread;
+  }
 
   out->values.clear();
   out->parameters.clear();
@@ -135,6 +181,9 @@ bool analyse(ceres::Problem& problem, double* theta, const std::vector<Parameter
     const double std_theta = std::sqrt(std::max(0.0, var_theta));
     p.std = s.log_scale ? std::abs(p.value) * std_theta : s.scale * std_theta;
     if (!std::isfinite(var_theta)) p.std = std::numeric_limits<double>::quiet_NaN();
+    const double robust_theta = std::sqrt(std::max(0.0, robust(i, i)));
+    p.std_robust = std::isfinite(robust(i, i)) ? (s.log_scale ? std::abs(p.value) : s.scale) * robust_theta
+                                               : std::numeric_limits<double>::quiet_NaN();
     const double lo = to_theta(s, s.lower), hi = to_theta(s, s.upper);
     const double tol = 1e-3 * std::max(1.0, hi - lo);
     if (!null_note[static_cast<std::size_t>(i)].empty()) {

@@ -11,6 +11,18 @@
 // covariance; it is scaled by the residual variance s^2 = sum r^2 / (m - n), and taken
 // through the scaling (std(value) = value std(theta) for a log parameter).
 //
+// Standard errors that allow for residuals that are not white (std_robust): the sandwich
+// B M B, B = (J^T J)^-1 and M the covariance of the score sum_k J_k^T r_k estimated by
+// overlapping blocks of b consecutive samples (or bins) of the scores (overlapping batch
+// means; Meketon & Schmeiser 1984, asymptotically Bartlett's kernel of Newey & West 1987):
+// M = (T / b) / (T - b + 1) sum_j G_j G_j^T, G_j the scores summed over block j. The
+// residuals of several outputs at one sample (or bin) sum into one score. The block is
+// b = 10 (1 + rho) / (1 - rho) for the largest lag-1 autocorrelation rho of the score's
+// components (rho <= 0.99), at least T^(1/3) and at most T / 10. With white residuals it
+// agrees with the classical error; with coloured ones the classical error is too small
+// (tests/test_uncertainty.cpp, AR(1) input and noise at 0.9, 300 seeds: the classical 95 %
+// interval covers the truth 47 % of the time, std_robust's 94 %).
+//
 // Identifiable. A fitted parameter is reported identifiable = false, with the reason in
 // `note`, when:
 //   - the Jacobian is rank deficient (J^T J's reciprocal condition number below 1e-14,
@@ -55,6 +67,7 @@ struct FitParameter {
   double value = 0.0, std = 0.0;
   bool identifiable = true;
   std::string note;  // why not identifiable, or empty
+  double std_robust = 0.0;  // the block sandwich's (above): allows for residuals that are not white (last: aggregates keep their order)
 };
 
 struct Whiteness {
@@ -73,6 +86,7 @@ struct SolveOutcome {
   std::size_t residuals = 0;
   double residual_variance = 0.0;
   bool rank_deficient = false;
+  std::size_t robust_block = 0;  // the sandwich's block length (samples or bins)
 };
 
 [[nodiscard]] double fit_percent(const std::vector<double>& y, const std::vector<double>& yhat);
@@ -171,8 +185,10 @@ template <class Residuals>
 
 /// After a solve: the covariance, the identifiability and the outcome (fit.cpp). False,
 /// and nothing analysed, when the cost or the Jacobian at the solution is not finite.
+/// `position[k]`: the sample (or bin) of residual k, for the sandwich's blocks (empty: k).
 [[nodiscard]] bool analyse(ceres::Problem& problem, double* theta, const std::vector<ParameterSpec>& specs,
-                           const ceres::Solver::Summary& summary, SolveOutcome* out);
+                           const ceres::Solver::Summary& summary, const std::vector<std::size_t>& position,
+                           SolveOutcome* out);
 }  // namespace detail
 
 /// Fits from each start (values; empty = the specs' starts) and keeps the lowest cost.
@@ -225,7 +241,12 @@ SolveOutcome solve(const Residuals& residuals, const std::vector<ParameterSpec>&
       continue;
     }
     SolveOutcome out;
-    if (!detail::analyse(problem, theta.data(), specs, summary, &out))
+    std::vector<std::size_t> position;
+    if constexpr (requires { residuals.position(std::size_t{0}); }) {
+      position.resize(residuals.count());
+      for (std::size_t k = 0; k < position.size(); ++k) position[k] = residuals.position(k);
+    }
+    if (!detail::analyse(problem, theta.data(), specs, summary, position, &out))
       detail::refuse_non_finite(residuals, reached, "where the fit ended");
     out.starts = best.starts + 1;
     out.iterations = best.iterations + static_cast<int>(summary.iterations.size());

@@ -155,6 +155,10 @@ void finish(const SolveOutcome& outcome, FitResult* result) {
     result->warnings.push_back("the fit did not converge (" + outcome.termination + "): do not use these values");
   for (const FitParameter& p : outcome.parameters)
     if (!p.identifiable) result->warnings.push_back("parameter " + p.name + " is not identifiable from these data: " + p.note);
+  for (const FitParameter& p : outcome.parameters)
+    if (p.identifiable && std::isfinite(p.std_robust) && p.std > 0.0 && p.std_robust > 2.0 * p.std)
+      result->warnings.push_back("parameter " + p.name + ": its standard error allowing for residuals that are not white is " +
+                                 num(p.std_robust / p.std) + " times the white-noise one (std_robust in fit.json)");
   for (const OutputComparison& o : result->outputs) {
     if (o.fit_percent < 50.0)
       result->warnings.push_back("output " + o.channel + " fits only " + num(o.fit_percent) + " % in the time domain");

@@ -85,6 +85,10 @@ struct ModelResiduals {
   [[nodiscard]] std::size_t count() const {
     return frf ? 2 * frf->f_hz.size() * sig->outputs.size() : sig->input->si.size() * sig->outputs.size();
   }
+  /// Residual k's sample (or frequency bin), the time index of the sandwich's blocks (fit.hpp).
+  [[nodiscard]] std::size_t position(std::size_t k) const {
+    return frf ? (k / 2) % frf->f_hz.size() : k % sig->input->si.size();
+  }
   /// Residual k's output and sample (or frequency bin).
   [[nodiscard]] std::string describe(std::size_t k) const {
     if (frf) {

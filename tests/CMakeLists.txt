@@ -44,6 +44,7 @@ set(long_test_sources
   test_long_run.cpp
   test_bench_cli.cpp
   test_tune.cpp
+  test_uncertainty.cpp
 )
 if(NOT SHAKEARRAY_SANITIZE)
   list(APPEND test_sources ${long_test_sources})

@@ -116,10 +116,12 @@ nlohmann::json fit_json(const IdentifyRun& run) {
   j["residuals"] = f.solve.residuals;
   j["residual_variance"] = f.solve.residual_variance;
   j["rank_deficient"] = f.solve.rank_deficient;
+  j["robust_block"] = f.solve.robust_block;
   nlohmann::json params = nlohmann::json::array();
   for (const FitParameter& p : f.parameters) {
     nlohmann::json e = {{"name", p.name}, {"value", p.value}, {"unit", p.unit}, {"identifiable", p.identifiable}};
     e["std"] = std::isfinite(p.std) ? nlohmann::json(p.std) : nlohmann::json(nullptr);
+    e["std_robust"] = std::isfinite(p.std_robust) ? nlohmann::json(p.std_robust) : nlohmann::json(nullptr);
     if (!p.note.empty()) e["note"] = p.note;
     params.push_back(e);
   }
@@ -259,11 +261,15 @@ void write_identify_report(const IdentifyRun& run, const std::filesystem::path& 
     for (const std::string& w : f.warnings) r << "- " << w << "\n";
     r << "\n";
   }
-  r << "## Estimates\n\nStandard errors from `ceres::Covariance`, scaled by the residual variance ("
-    << g(f.solve.residual_variance, 4) << ").\n\n| parameter | value | std | unit | identifiable |\n|---|---|---|---|---|\n";
+  r << "## Estimates\n\nStandard errors: `std` from `ceres::Covariance`, scaled by the residual variance ("
+    << g(f.solve.residual_variance, 4)
+    << "), which holds for white residuals; `std (robust)` the sandwich over blocks of " << f.solve.robust_block
+    << " samples (bins) of the scores, which allows for residuals that are not white (identify/fit.hpp).\n\n"
+       "| parameter | value | std | std (robust) | unit | identifiable |\n|---|---|---|---|---|---|\n";
   for (const FitParameter& p : f.parameters)
-    r << "| " << p.name << " | " << g(p.value) << " | " << (std::isfinite(p.std) ? g(p.std, 3) : "-") << " | " << p.unit
-      << " | " << (p.identifiable ? "yes" : "**no**: " + p.note) << " |\n";
+    r << "| " << p.name << " | " << g(p.value) << " | " << (std::isfinite(p.std) ? g(p.std, 3) : "-") << " | "
+      << (std::isfinite(p.std_robust) ? g(p.std_robust, 3) : "-") << " | " << p.unit << " | "
+      << (p.identifiable ? "yes" : "**no**: " + p.note) << " |\n";
   if (!f.modes.empty()) {
     r << "\n## Modes\n\n| mode | frequency [Hz] | std | damping ratio | std |\n|---|---|---|---|---|\n";
     for (std::size_t i = 0; i < f.modes.size(); ++i)
