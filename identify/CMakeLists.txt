@@ -9,6 +9,7 @@ add_library(shakearray_identify STATIC
   fit.cpp
   hydraulic.cpp
   kinds.cpp
+  closed_loop.cpp
   lab_data.cpp
   lab_h5.cpp
   lab_text.cpp

@@ -54,6 +54,19 @@ Signals select_signals(const LabRecord& rec, const FitCommon& c, const std::vect
   Signals s;
   if (c.input.empty()) throw LabDataError("identify.input: no input channel named");
   s.input = &rec.channel(c.input);
+  if (!c.reference.empty()) {
+    const LabChannel& r = rec.channel(c.reference);
+    if (&r == s.input) throw LabDataError("identify.reference '" + c.reference + "' is the input itself");
+    if (!(c.projection_s > 0.0)) throw LabDataError("identify.projection_s = " + num(c.projection_s) + " must be > 0");
+    const auto taps = static_cast<int>(std::llround(c.projection_s * rec.fs_hz));
+    if (4 * static_cast<std::size_t>(taps) + 1 >= rec.samples)
+      throw LabDataError("identify.projection_s = " + num(c.projection_s) + " s is too long for a record of " +
+                         num(static_cast<double>(rec.samples) / rec.fs_hz) + " s");
+    auto p = std::make_shared<LabChannel>(*s.input);
+    p->si = project_on_reference(s.input->si, r.si, std::max(taps, 1));
+    s.projected = p;
+    s.input = p.get();
+  }
   auto allowed = [](const std::vector<Role>& roles, Role r) { return std::find(roles.begin(), roles.end(), r) != roles.end(); };
   auto role_list = [](const std::vector<Role>& roles) {
     std::string t;
@@ -84,13 +97,13 @@ Signals select_signals(const LabRecord& rec, const FitCommon& c, const std::vect
   return s;
 }
 
-MeasuredFrf measured_frf(const LabRecord& rec, const FitCommon& c) {
+MeasuredFrf measured_frf(const LabRecord& rec, const FitCommon& c, const Signals& s) {
   const auto L = static_cast<std::size_t>(std::llround(c.segment_s * rec.fs_hz));
   if (L < 16 || L > rec.samples)
     throw LabDataError("identify.segment_s = " + num(c.segment_s) + " s does not fit the record (" +
                        std::to_string(rec.samples) + " samples at " + num(rec.fs_hz) + " Hz)");
   MeasuredFrf m;
-  const LabChannel& in = rec.channel(c.input);
+  const LabChannel& in = *s.input;
   for (std::size_t j = 0; j < c.outputs.size(); ++j) {
     const FrfEstimate e = h1_estimate(in.si, rec.channel(c.outputs[j]).si, rec.fs_hz, L);
     m.segments = e.segments;

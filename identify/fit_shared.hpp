@@ -6,6 +6,7 @@
 #include <cmath>
 #include <complex>
 #include <functional>
+#include <memory>
 #include <type_traits>
 #include <string>
 #include <vector>
@@ -22,15 +23,19 @@ struct MeasuredFrf {
   int segments = 0;
 };
 
-/// Throws LabDataError when the record is too short for one segment, or the band holds
-/// fewer than 4 bins.
-[[nodiscard]] MeasuredFrf measured_frf(const LabRecord& rec, const FitCommon& c);
+struct Signals;
+
+/// H1 from the selected input (projected, for a closed loop) to each output. Throws
+/// LabDataError when the record is too short for one segment, or the band holds fewer
+/// than 4 bins.
+[[nodiscard]] MeasuredFrf measured_frf(const LabRecord& rec, const FitCommon& c, const Signals& s);
 
 /// The record's input and outputs, checked: present, of an allowed role, excited over the
 /// band ("why" names the fit for the messages).
 struct Signals {
   const LabChannel* input = nullptr;
   std::vector<const LabChannel*> outputs;
+  std::shared_ptr<const LabChannel> projected;  // the input projected onto FitCommon::reference, when given
 };
 [[nodiscard]] Signals select_signals(const LabRecord& rec, const FitCommon& c, const std::vector<Role>& input_roles,
                                      const std::vector<Role>& output_roles, const std::string& why);

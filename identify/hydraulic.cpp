@@ -207,7 +207,7 @@ FitResult fit_hydraulic(const LabRecord& rec, const HydraulicSpec& spec) {
     result.warnings.push_back(
         "displacement in a time-domain output-error fit: the model integrates the drive, so a small error drifts; "
         "the frequency domain is safer for it");
-  const MeasuredFrf frf = measured_frf(rec, c);  // fitted in the frequency domain, compared in both
+  const MeasuredFrf frf = measured_frf(rec, c, sig);  // fitted in the frequency domain, compared in both
   const bool delayed = model.index[kDelay] >= 0 || model.fixed[kDelay] != 0.0;
   const ModelResiduals<HydraulicModel> in_frequency(&model, &sig, &frf, 1.0 / rec.fs_hz, c.hold, delayed);
   const ModelResiduals<HydraulicModel> in_time(&model, &sig, nullptr, 1.0 / rec.fs_hz, c.hold, delayed);

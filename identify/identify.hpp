@@ -64,7 +64,19 @@ struct FitCommon {
   double band_lo_hz = 0.5, band_hi_hz = 300.0;
   double segment_s = 2.0;  // H1 segment length
   SolveOptions solver;
+  /// Closed loop: the loop's reference channel. When given, the input is replaced by its
+  /// part that the reference explains (project_on_reference), free of the sensor noise the
+  /// loop fed back into it, before every fit and comparison: the two-stage (projection)
+  /// method of Van den Hof & Schrama (1993) and Forssell & Ljung (2000).
+  std::string reference;
+  double projection_s = 0.2;  // the projection's FIR reaches this far each side [s]
 };
+
+/// The least-squares non-causal FIR h[-M..M] from r to u, M = taps_each_side, and u's part
+/// it explains, (h * r)[k]: what of u the reference accounts for, whatever the loop's
+/// controller (no model of it needed). r and u of equal length, longer than 4 M + 1.
+[[nodiscard]] std::vector<double> project_on_reference(const std::vector<double>& u, const std::vector<double>& r,
+                                                       int taps_each_side);
 
 struct HydraulicSpec {
   FitCommon common;

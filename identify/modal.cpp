@@ -95,7 +95,7 @@ FitResult fit_modal(const LabRecord& rec, const ModalSpec& spec) {
   FitResult result = begin_result("specimen_modal", rec, c);
   const Signals sig = select_signals(rec, c, {Role::kAcceleration, Role::kReference}, {Role::kAcceleration},
                                      "the specimen's modal fit");
-  const MeasuredFrf frf = measured_frf(rec, c);
+  const MeasuredFrf frf = measured_frf(rec, c, sig);
   ModalModel model;
   model.modes = spec.modes;
   model.outputs = sig.outputs.size();

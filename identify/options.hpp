@@ -53,6 +53,8 @@ struct IdentifyOptions {
   int modes = 1;
   int poles = 2;
   double max_delay_s = 0.05;
+  std::string reference;         // closed loop: the loop's reference channel (the input projected onto it)
+  double projection_s = 0.2;       // the projection's FIR length each side [s]
   std::string order = "given";  // given: modes/poles as set; auto: the order the data support
   int max_order = 4;            // auto: orders 1..max_order tried
   std::string order_criterion = "bic";  // auto: bic or aic

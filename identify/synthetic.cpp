@@ -231,6 +231,58 @@ LabRecord synthetic_transfer_record(const SyntheticTransfer& s) {
   return r;
 }
 
+LabRecord synthetic_closed_loop_record(const SyntheticClosedLoop& s) {
+  const double w = 2.0 * M_PI * s.frequency_hz;
+  StateSpace sys;
+  sys.A = Eigen::MatrixXd(2, 2);
+  sys.A << 0.0, 1.0, -w * w, -2.0 * s.damping_ratio * w;
+  sys.B = Eigen::MatrixXd(2, 1);
+  sys.B << 0.0, s.gain * w * w;
+  sys.C = Eigen::MatrixXd(1, 2);
+  sys.C << 1.0, 0.0;
+  sys.D = Eigen::MatrixXd::Zero(1, 1);
+  sys.states.assign(2, {"x", "1"});
+  sys.inputs = {{"drive", "1"}};
+  sys.outputs = {{"displacement", "m"}};
+  const DiscreteSystem d = discretize_zoh(sys, 1.0 / s.fs_hz);
+  const auto n = static_cast<std::size_t>(std::llround(s.duration_s * s.fs_hz));
+  std::vector<double> r = band_limited_noise(n, s.fs_hz, s.band_lo_hz, s.band_hi_hz, s.seed);
+  for (double& v : r) v *= 1e-3;  // 1 mm RMS
+  std::mt19937_64 rng(s.seed + 1);
+  std::normal_distribution<double> g(0.0, 1.0);
+  const auto delay = static_cast<std::size_t>(std::max(0, s.delay_samples));
+  std::vector<double> u(n, 0.0), ym(n, 0.0);
+  Eigen::Vector2d x = Eigen::Vector2d::Zero();
+  const double a = std::exp(-2.0 * M_PI * s.noise_corner_hz / s.fs_hz), sigma = s.noise_rms * 1e-3;
+  double noise = sigma * g(rng);
+  for (std::size_t k = 0; k < n; ++k) {
+    if (k > 0) noise = a * noise + std::sqrt(1.0 - a * a) * sigma * g(rng);  // stationary, RMS sigma
+    ym[k] = sys.C.row(0).dot(x) + noise;
+    u[k] = s.kp * (r[k] - ym[k]) + s.kff * r[k];
+    const double u_in = k >= delay ? u[k - delay] : 0.0;
+    x = d.Phi * x + d.Gamma * u_in;
+  }
+  LabRecord rec;
+  rec.file = "synthetic closed loop";
+  rec.format = "synthetic";
+  rec.fs_hz = s.fs_hz;
+  rec.samples = n;
+  auto add = [&](const char* name, Role role, const char* unit, std::vector<double> v, Quantity q) {
+    LabChannel ch;
+    ch.name = name;
+    ch.column = name;
+    ch.role = role;
+    ch.unit = unit;
+    ch.si = std::move(v);
+    ch.quantity = q;
+    rec.channels.push_back(std::move(ch));
+  };
+  add("r", Role::kReference, "m", r, Quantity::kLength);
+  add("u", Role::kDrive, "1", u, Quantity::kDrive);
+  add("y", Role::kDisplacement, "m", ym, Quantity::kLength);
+  return rec;
+}
+
 std::vector<std::string> SyntheticLab::truth_sets() {
   return {"array.tables=1",
           "table.model=transfer",

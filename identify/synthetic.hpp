@@ -73,6 +73,26 @@ struct SyntheticTransfer {
 };
 [[nodiscard]] LabRecord synthetic_transfer_record(const SyntheticTransfer& s);
 
+/// A table in a displacement loop, as TVC's displacement term closes one: the drive
+/// u = kp (r - y_m) + kff r; the plant K w^2 / (s^2 + 2 z w s + w^2) e^{-s tau} (tau whole
+/// samples, ZOH at fs) from u to the displacement y; the measured y_m = y + n, with sensor
+/// noise n of noise_rms times r's RMS, coloured as a sensor's conditioning colours it
+/// (white noise through a first-order low pass at noise_corner_hz), fed back. (Output
+/// error stays consistent in a loop with white noise, whose sample k is in no earlier
+/// drive; coloured noise correlates with the drives before it.) r: band-limited noise.
+/// Channels: r (reference, m), u (drive, 1), y (displacement, m: y_m).
+struct SyntheticClosedLoop {
+  double fs_hz = 1024.0, duration_s = 60.0;
+  double band_lo_hz = 0.5, band_hi_hz = 40.0;
+  double gain = 1.0, frequency_hz = 12.0, damping_ratio = 0.4;
+  int delay_samples = 3;
+  double kp = 1.5, kff = 0.0;
+  double noise_rms = 0.3;
+  double noise_corner_hz = 5.0;
+  std::uint64_t seed = 9;
+};
+[[nodiscard]] LabRecord synthetic_closed_loop_record(const SyntheticClosedLoop& s);
+
 /// A lab whose table runs under its own controller, with a two-mode specimen on it: the
 /// truth is a configuration (truth_sets, on the built-in default) of a transfer table (a
 /// 14 Hz pair, a 45 Hz real pole, a 6.5 ms delay) and a modal specimen (3.1 Hz and 9.4 Hz,

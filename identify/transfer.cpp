@@ -84,7 +84,7 @@ FitResult fit_transfer(const LabRecord& rec, const TransferSpec& spec) {
   FitResult result = begin_result("transfer", rec, c);
   const Signals sig = select_signals(rec, c, {}, {}, "the transfer fit");
   result.input_unit = si_unit(sig.input->quantity);
-  const MeasuredFrf frf = measured_frf(rec, c);
+  const MeasuredFrf frf = measured_frf(rec, c, sig);
   TransferModel model;
   model.poles = spec.poles;
   const double ts = 1.0 / rec.fs_hz;

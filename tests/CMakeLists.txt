@@ -11,6 +11,7 @@ set(test_sources
   test_frequency_views.cpp
   test_fuzz_replay.cpp
   test_tvc.cpp
+  test_closed_loop.cpp
   test_config.cpp
   test_cli.cpp
   test_time_view.cpp

@@ -24,6 +24,8 @@ identify::FitCommon common_of(const identify::IdentifyOptions& s) {
   c.band_hi_hz = s.band_hi_hz;
   c.segment_s = s.segment_s;
   c.solver.max_iterations = s.max_iterations;
+  c.reference = s.reference;
+  c.projection_s = s.projection_s;
   return c;
 }
 
