@@ -176,11 +176,15 @@ FrfEstimate h1_estimate(std::span<const double> x, std::span<const double> y, do
   std::vector<double> w(L);
   for (std::size_t i = 0; i < L; ++i)
     w[i] = 0.5 - 0.5 * std::cos(kTwoPi * static_cast<double>(i) / static_cast<double>(L));
-  const std::size_t hop = L / 2, nb = L / 2 + 1;
+  // Each windowed segment zero-padded to a fast length F >= L (F = L when L's prime
+  // factors are 2, 3 and 5): the same spectrum sampled at k fs / F, at the cost of a power
+  // of two whatever L is.
+  const std::size_t F = fast_fft_length(L);
+  const std::size_t hop = L / 2, nb = F / 2 + 1;
   std::vector<cd> sxy(nb, 0.0);
   std::vector<double> sxx(nb, 0.0), syy(nb, 0.0);
   Fft fft;
-  std::vector<double> xs(L), ys(L);
+  std::vector<double> xs(F, 0.0), ys(F, 0.0);
   std::vector<cd> X, Y;
   int m = 0;
   for (std::size_t start = 0; start + L <= x.size(); start += hop, ++m) {
@@ -201,9 +205,9 @@ FrfEstimate h1_estimate(std::span<const double> x, std::span<const double> y, do
   double w2 = 0.0;
   for (double wi : w) w2 += wi * wi;
   for (std::size_t k = 0; k < nb; ++k) {
-    const double one_sided = k == 0 || 2 * k == L ? 1.0 : 2.0;
+    const double one_sided = k == 0 || 2 * k == F ? 1.0 : 2.0;
     e.input_psd.push_back(one_sided * sxx[k] / (static_cast<double>(m) * w2 * fs));
-    e.f_hz.push_back(static_cast<double>(k) * fs / static_cast<double>(L));
+    e.f_hz.push_back(static_cast<double>(k) * fs / static_cast<double>(F));
     e.h.push_back(sxx[k] > 0.0 ? sxy[k] / sxx[k] : cd(0.0));
     e.coherence.push_back(sxx[k] > 0.0 && syy[k] > 0.0 ? std::norm(sxy[k]) / (sxx[k] * syy[k]) : 0.0);
   }
@@ -220,11 +224,12 @@ std::vector<FrfEstimate> h1_estimate(std::span<const std::span<const double>> in
   std::vector<double> w(L);
   for (std::size_t i = 0; i < L; ++i)
     w[i] = 0.5 - 0.5 * std::cos(kTwoPi * static_cast<double>(i) / static_cast<double>(L));
-  const std::size_t hop = L / 2, nb = L / 2 + 1;
+  const std::size_t F = fast_fft_length(L);  // zero-padded, as above
+  const std::size_t hop = L / 2, nb = F / 2 + 1;
   const auto M = static_cast<Eigen::Index>(m);
   std::vector<Eigen::MatrixXcd> sxx(nb, Eigen::MatrixXcd::Zero(M, M));
   std::vector<Eigen::VectorXcd> sxy(nb, Eigen::VectorXcd::Zero(M));
-  std::vector<double> syy(nb, 0.0), buf(L);
+  std::vector<double> syy(nb, 0.0), buf(F, 0.0);
   Fft fft;
   std::vector<std::vector<cd>> X(m);
   std::vector<cd> Y;
@@ -250,7 +255,7 @@ std::vector<FrfEstimate> h1_estimate(std::span<const std::span<const double>> in
   std::vector<FrfEstimate> out(m);
   for (FrfEstimate& e : out) e.segments = segs;
   for (std::size_t k = 0; k < nb; ++k) {
-    const double one_sided = k == 0 || 2 * k == L ? 1.0 : 2.0;
+    const double one_sided = k == 0 || 2 * k == F ? 1.0 : 2.0;
     const Eigen::FullPivLU<Eigen::MatrixXcd> lu(sxx[k]);
     const bool ok = lu.rank() == M;
     const Eigen::VectorXcd h = ok ? Eigen::VectorXcd(lu.solve(sxy[k])) : Eigen::VectorXcd::Zero(M);
@@ -259,7 +264,7 @@ std::vector<FrfEstimate> h1_estimate(std::span<const std::span<const double>> in
     for (std::size_t j = 0; j < m; ++j) {
       FrfEstimate& e = out[j];
       const auto ij = static_cast<Eigen::Index>(j);
-      e.f_hz.push_back(static_cast<double>(k) * fs / static_cast<double>(L));
+      e.f_hz.push_back(static_cast<double>(k) * fs / static_cast<double>(F));
       e.h.push_back(h(ij));
       e.coherence.push_back(coh);
       e.input_psd.push_back(one_sided * sxx[k](ij, ij).real() / (static_cast<double>(segs) * w2 * fs));

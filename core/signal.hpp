@@ -73,7 +73,10 @@ struct FrfEstimate {
 };
 
 /// Welch H1 estimate from input x to output y (same length, rate fs), segments of
-/// `segment_length` samples, Hann window, 50 % overlap. Throws std::invalid_argument if
+/// `segment_length` samples L, Hann window, 50 % overlap; each windowed segment
+/// zero-padded to the fast length F = fast_fft_length(L) >= L (F = L when L's prime
+/// factors are 2, 3 and 5), so the bins are k fs / F and any L costs what a power of two
+/// does. Throws std::invalid_argument if
 /// the signals are shorter than one segment or differ in length.
 [[nodiscard]] FrfEstimate h1_estimate(std::span<const double> x, std::span<const double> y, double fs_hz,
                                       std::size_t segment_length);
