@@ -48,7 +48,7 @@ TEST_CASE("fft: every length against the power of two above it", "[fft]") {
         padded_worst = padded;
         padded_n = n;
       }
-      if (n % (5 * step) != 1) continue;  // the exact DFT on every fifth of those lengths
+      if (count % 5 != 1) continue;  // the exact DFT on every fifth of those lengths
       const double exact = seconds_per_transform(one, n) / pow2;
       exact_sum += exact;
       ++exact_count;
