@@ -231,6 +231,18 @@ std::string transfer_fragment(const FitResult& f) {
   return o.str();
 }
 
+// The fit at its configured order, or (order = "auto") at the order the data support, the
+// order set through `order` before each fit.
+FitResult at_order(const IdentifyOptions& o, int* order, const std::function<FitResult()>& fit) {
+  if (o.order != "auto") return fit();
+  return choose_order(
+      [&](int k) {
+        *order = k;
+        return fit();
+      },
+      o.max_order, o.order_criterion);
+}
+
 }  // namespace
 
 void register_builtin_kinds(KindRegistry& registry) {
@@ -258,13 +270,7 @@ void register_builtin_kinds(KindRegistry& registry) {
         ModalSpec spec;
         spec.common = ctx.common;
         spec.modes = ctx.options->modes;
-        FitResult r = ctx.options->order == "auto" ? choose_order(
-                                                         [&](int k) {
-                                                           spec.modes = k;
-                                                           return fit_modal(record, spec);
-                                                         },
-                                                         ctx.options->max_order, ctx.options->order_criterion)
-                                                   : fit_modal(record, spec);
+        FitResult r = at_order(*ctx.options, &spec.modes, [&] { return fit_modal(record, spec); });
         const Specimen& sp = ctx.model->specimen;
         double mass = sp.mass_kg.size() > 0 ? sp.mass_kg.trace() : 0.0;
         for (double m : sp.boundary_mass_kg) mass += m;
@@ -278,13 +284,7 @@ void register_builtin_kinds(KindRegistry& registry) {
         spec.common = ctx.common;
         spec.poles = ctx.options->poles;
         spec.max_delay_s = ctx.options->max_delay_s;
-        FitResult r = ctx.options->order == "auto" ? choose_order(
-                                                         [&](int k) {
-                                                           spec.poles = k;
-                                                           return fit_transfer(record, spec);
-                                                         },
-                                                         ctx.options->max_order, ctx.options->order_criterion)
-                                                   : fit_transfer(record, spec);
+        FitResult r = at_order(*ctx.options, &spec.poles, [&] { return fit_transfer(record, spec); });
         if (const std::string why = transfer_not_a_plant(r); !why.empty())
           r.warnings.push_back("fit.toml holds no table model: this transfer cannot be a table's model (" + why + ")");
         return r;
