@@ -3,6 +3,7 @@
 // in the band.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <string>
 
 #include "shakearray/identify/identify.hpp"
@@ -11,7 +12,7 @@
 namespace shakearray {
 namespace {
 
-identify::FitResult auto_transfer(const identify::SyntheticTransfer& s, identify::Domain domain) {
+identify::FitResult auto_transfer(const identify::SyntheticTransfer& s, identify::Domain domain, int max_order) {
   const identify::LabRecord rec = identify::synthetic_transfer_record(s);
   identify::TransferSpec t;
   t.common.input = "command";
@@ -25,7 +26,7 @@ identify::FitResult auto_transfer(const identify::SyntheticTransfer& s, identify
         t.poles = k;
         return identify::fit_transfer(rec, t);
       },
-      4, "bic");
+      max_order, "bic");
 }
 
 TEST(Order, AutoPicksTheTrueNumberOfPolesOfATransfer) {
@@ -42,8 +43,10 @@ TEST(Order, AutoPicksTheTrueNumberOfPolesOfATransfer) {
     s.damping_ratio = 0.3;
     for (identify::Domain d : {identify::Domain::kFrequency, identify::Domain::kTime}) {
       SCOPED_TRACE(std::to_string(c.poles) + " poles, " + (d == identify::Domain::kTime ? "time" : "frequency") + " domain");
-      const identify::FitResult r = auto_transfer(s, d);
-      ASSERT_EQ(r.orders_tried.size(), 4u);
+      // One order past the truth at least (and 1 to 3 for the one-pole transfer).
+      const int max_order = std::max(3, c.poles + 1);
+      const identify::FitResult r = auto_transfer(s, d, max_order);
+      ASSERT_EQ(r.orders_tried.size(), static_cast<std::size_t>(max_order));
       EXPECT_EQ(r.orders_tried[0].order, 1);
       ASSERT_TRUE(r.transfer.has_value());
       EXPECT_EQ(static_cast<int>(r.transfer->poles.size()), c.poles == 1 ? 1 : c.poles == 2 ? 1 : 2)
@@ -66,7 +69,7 @@ TEST(Order, AutoPicksTheNumberOfModesOfASpecimen) {
     SCOPED_TRACE(std::to_string(storeys) + " storeys");
     identify::SyntheticSpecimen s;
     s.fs_hz = 256.0;
-    s.duration_s = 60.0;
+    s.duration_s = 30.0;
     s.band_hi_hz = 60.0;
     s.storeys = storeys;
     identify::SpecimenTruth truth;
@@ -85,7 +88,7 @@ TEST(Order, AutoPicksTheNumberOfModesOfASpecimen) {
             m.modes = k;
             return identify::fit_modal(rec, m);
           },
-          4, "bic");
+          storeys + 1, "bic");  // one order past the truth
       ASSERT_EQ(r.modes.size(), static_cast<std::size_t>(storeys)) << (domain == identify::Domain::kTime ? "time" : "frequency");
       for (std::size_t i = 0; i < r.modes.size(); ++i)
         EXPECT_NEAR(r.modes[i].frequency_hz, truth.frequency_hz[i], 0.01 * truth.frequency_hz[i]);

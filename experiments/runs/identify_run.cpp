@@ -197,6 +197,8 @@ nlohmann::json fit_json(const IdentifyRun& run) {
                {"duration_s", static_cast<double>(run.record.samples) / run.record.fs_hz},
                {"jitter_rms", run.record.jitter_rms},
                {"jitter_worst", run.record.jitter_worst},
+               {"time_source", run.record.time_source},
+               {"notes", run.record.notes},
                {"band_hz", {f.band_lo_hz, f.band_hi_hz}}};
   return j;
 }
@@ -220,9 +222,11 @@ void write_identify_report(const IdentifyRun& run, const std::filesystem::path& 
   r << "Record `" << run.record.file << "` (" << run.record.format << "), " << run.record.samples << " samples at "
     << g(run.record.fs_hz) << " Hz (" << g(static_cast<double>(run.record.samples) / run.record.fs_hz, 4)
     << " s; time-step jitter RMS " << g(100.0 * run.record.jitter_rms, 3) << " %, worst " << g(100.0 * run.record.jitter_worst, 3)
-    << " %). Input `" << f.input << "`; band " << g(f.band_lo_hz) << "-" << g(f.band_hi_hz) << " Hz; " << f.domain
+    << " %; timed by " << run.record.time_source << "). Input `" << f.input << "`; band " << g(f.band_lo_hz) << "-" << g(f.band_hi_hz) << " Hz; " << f.domain
     << " domain, " << f.hold << " hold. Ceres: " << f.solve.iterations << " iterations from " << f.started_from << " ("
     << f.solve.starts << " start(s) in the reported solve); " << f.solve.termination << "\n\n";
+  for (const std::string& note : run.record.notes) r << "- " << note << "\n";
+  if (!run.record.notes.empty()) r << "\n";
   r << "| channel | column | role | unit | removed before the fit |\n|---|---|---|---|---|\n";
   for (const identify::LabChannel& c : run.record.channels) {
     r << "| " << c.name << " | " << c.column << " | " << identify::to_string(c.role) << " | " << c.unit << " | ";
