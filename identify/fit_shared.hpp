@@ -72,7 +72,6 @@ struct ModelResiduals {
   Hold hold;
   bool has_delay = false;
   std::vector<double> rms;
-  std::vector<std::complex<double>> hold_at_bin;
   // Kept across evaluations (one residual block: Ceres evaluates it on one thread).
   mutable std::vector<double> y_value;
   mutable std::vector<ceres::Jet<double, 8>> y_jet;
@@ -84,8 +83,6 @@ struct ModelResiduals {
       for (double v : o->si) ss += v * v;
       rms.push_back(std::sqrt(ss / static_cast<double>(o->si.size())));
     }
-    if (f)
-      for (double fh : f->f_hz) hold_at_bin.push_back(hold_response(2.0 * M_PI * fh, ts, hold));
   }
   [[nodiscard]] std::size_t count() const {
     return frf ? 2 * frf->f_hz.size() * sig->outputs.size() : sig->input->si.size() * sig->outputs.size();
