@@ -55,6 +55,9 @@ endif()
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(tomlplusplus 3 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
+# Highway (Debian's libhwy-dev): the tick's SIMD products, built per x86 target and chosen
+# at run time (core/dense_kernel.hpp).
+find_package(hwy REQUIRED)
 # LAPACKE has no CMake package on Debian: balancing (dgebal) and eigenvalues (dgeev)
 # of the loop matrices, whose entries span 16 orders of magnitude in SI units.
 find_path(LAPACKE_INCLUDE_DIR lapacke.h REQUIRED)
@@ -191,6 +194,7 @@ set(shakearray_public_core
   core/time_history.hpp
   core/tvc.hpp
   core/validate.hpp
+  core/dense_kernel.hpp
   core/zoh_step.hpp)
 install(FILES ${shakearray_public_core} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/shakearray/core)
 set(shakearray_public_compensators

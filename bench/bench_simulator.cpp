@@ -23,6 +23,8 @@
 #include "shakearray/core/loop.hpp"
 #include "shakearray/core/metrics.hpp"
 #include "shakearray/core/simulator.hpp"
+#include "shakearray/core/plant.hpp"
+#include "shakearray/core/zoh_step.hpp"
 
 namespace {
 
@@ -148,4 +150,38 @@ TEST_CASE("64 tables on one specimen", "[speed][scale]") {
       "64 tables, %zu ticks: simulator set-up %.2f s, run with streamed metrics %.2f s (real-time factor %.1f); "
       "loop build and poles %.2f s, 1001 frequencies %.2f s\n",
       s.reference.size(), t_setup, t_run, s.reference.duration_s() / t_run, t_loop, t_freq);
+}
+
+// The zero-order-hold step of the paper's plant alone (20 states, 2 inputs), chained as in
+// the simulator (each step's state is the next one's input): the SIMD kernel the simulator
+// uses (dense_kernel.hpp) against Eigen's product; the mean of 10^6 steps.
+TEST_CASE("the plant's step alone: SIMD kernel against Eigen", "[speed][kernel]") {
+  const ModelParams p = Config().model();
+  const StateSpace plant = plant_state_space(p, PlantDelay::kNone);
+  std::vector<int> input_block{0, 1};
+  const ZohStep step(plant, 1.0 / 4096.0, plant_state_blocks(p), input_block, ZohStep::Form::kDense);
+  Eigen::VectorXd x = Eigen::VectorXd::Ones(plant.nx()), y(plant.nx()), u = Eigen::VectorXd::Ones(plant.nu());
+  const int steps = 1000000;
+  auto ns = [&](auto&& f) {
+    const auto t0 = std::chrono::steady_clock::now();
+    for (int k = 0; k < steps; ++k) f();
+    return std::chrono::duration<double, std::nano>(std::chrono::steady_clock::now() - t0).count() / steps;
+  };
+  const double t_kernel = ns([&] {
+    step.apply(x, u, &y);
+    x.swap(y);
+  });
+  const double t_unchained = ns([&] { step.apply(x, u, &y); });
+  const Eigen::MatrixXd& Phi = step.phi();
+  const Eigen::MatrixXd& Gamma = step.gamma();
+  const double t_eigen = ns([&] {
+    y.noalias() = Phi * x;
+    y.noalias() += Gamma * u;
+    x.swap(y);
+  });
+  std::printf(
+      "the plant's step (%ld states): SIMD kernel (%s) %.1f ns (%.1f ns a step when the steps do not wait on each "
+      "other), Eigen %.1f ns\n",
+      static_cast<long>(plant.nx()), DenseKernel::target(), t_kernel, t_unchained, t_eigen);
+  CHECK(x.allFinite());
 }

@@ -107,3 +107,40 @@ TEST_CASE("simulator tick and a 2000-point frequency response", "[suite][frf]") 
       static_cast<long>(loop.feedback_loop.nx()), static_cast<long>(accel.nu()), t_exact, t_modal, t_modal_build);
   CHECK(std::isfinite(sink));
 }
+
+// The metrics' parts on one El Centro run's rows (TVC): the four cross-correlation delays
+// (acceleration and displacement of two tables), the four FAS decimators, and the
+// amplitude spectra of the decimated records; the mean of 10 each.
+TEST_CASE("suite: the metrics' parts", "[suite][metrics]") {
+  ElCentro e;
+  TimeHistory log;
+  TimeHistorySink sink(&log);
+  (void)e.sim.run(std::span<const Reference>(&e.reference, 1), sink);
+  const std::size_t n = log.samples;
+  std::vector<std::vector<double>> cols;
+  for (const char* name : {"table1.acceleration_m_s2", "table1.reference_acceleration_m_s2", "table1.displacement_m",
+                           "table1.reference_displacement_m"})
+    cols.push_back(log.channel(name));
+  const double t_lag = mean_ms(10, [&] {
+    for (int t = 0; t < 2; ++t)
+      for (int s = 0; s < 2; ++s) {
+        LagCorrelator c(409);
+        for (std::size_t k = 0; k < n; ++k) c.push(cols[2 * s][k], cols[2 * s + 1][k]);
+        (void)c.delay_s(4096.0);
+      }
+  });
+  std::vector<double> dec;
+  const double t_fir = mean_ms(10, [&] {
+    for (int t = 0; t < 4; ++t) {
+      FasDecimator d(4096.0, 50.0);
+      for (std::size_t k = 0; k < n; ++k) d.push(cols[t % 2][k]);
+      dec = d.finish();
+    }
+  });
+  const double t_fas = mean_ms(10, [&] {
+    for (int t = 0; t < 4; ++t) (void)fourier_amplitude_spectrum(dec, 8.0 / 4096.0);
+  });
+  std::printf("metrics' parts, %zu rows: 4 delays %.1f ms, 4 FAS decimators %.1f ms (%zu outputs), 4 spectra %.1f ms\n",
+              n, t_lag, t_fir, dec.size(), t_fas);
+  CHECK(!dec.empty());
+}

@@ -14,6 +14,7 @@ add_library(shakearray_core STATIC
   analytic.cpp
   compensator.cpp
   config.cpp
+  dense_kernel.cpp
   fft.cpp
   frf_features.cpp
   loop.cpp
@@ -42,10 +43,14 @@ add_library(shakearray_core STATIC
 shakearray_library(shakearray_core core)
 target_link_libraries(shakearray_core
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
-  PRIVATE tomlplusplus::tomlplusplus "${LAPACKE_LIBRARY}" PkgConfig::MATIO)
+  PRIVATE tomlplusplus::tomlplusplus "${LAPACKE_LIBRARY}" PkgConfig::MATIO hwy::hwy)
 target_include_directories(shakearray_core PRIVATE "${LAPACKE_INCLUDE_DIR}" "${KISSFFT_INCLUDE_DIR}")
 # The installed location of the shipped datasets/ and tools/ (resources.hpp): the last
 # place searched, for programs linked against the installed package.
 target_compile_definitions(shakearray_core PRIVATE
   SHAKEARRAY_INSTALL_DATA_DIR="${CMAKE_INSTALL_FULL_DATADIR}/shakearray")
 shakearray_precompile(shakearray_core <Eigen/Dense> <nlohmann/json.hpp>)
+# The FFT's complex products without C99 Annex G's recovery of infinite results from NaN
+# (a test and a library call per product otherwise): the same values for finite inputs,
+# which are all it is given (signals are checked finite before they get here).
+set_source_files_properties(fft.cpp metrics.cpp PROPERTIES COMPILE_OPTIONS "-fcx-limited-range")

@@ -31,6 +31,12 @@ std::size_t fast_fft_length(std::size_t n) {
   }
 }
 
+Fft& thread_fft() {
+  thread_local Fft fft;
+  if (fft.plan_count() > kThreadFftPlans) fft = Fft();
+  return fft;
+}
+
 bool Fft::uses_bluestein(std::size_t n) noexcept { return largest_prime_factor(n) > kMaxDirectRadix; }
 
 // A complex transform of one length n: KISS FFT's, or Bluestein's over a fast length m.
@@ -146,11 +152,14 @@ void Fft::forward_real(std::span<const double> x, std::vector<cd>& X) {
   const std::vector<cd>& W = split_twiddles(half);
   const std::vector<cd>& Z = d_;
   X.resize(n + 1);
-  for (std::size_t k = 0; k <= n; ++k) {
-    const cd zk = Z[k % n], znk = std::conj(Z[(n - k) % n]);
-    const cd e = 0.5 * (zk + znk), o = cd(0.0, -0.5) * (zk - znk);
+  // Z is periodic in n: Z_n = Z_0 (bins 0 and n apart, so that the loop has no modulo).
+  auto split = [&](std::size_t k, const cd& zk, const cd& znk_conj) {
+    const cd e = 0.5 * (zk + znk_conj), o = cd(0.0, -0.5) * (zk - znk_conj);
     X[k] = e + W[k] * o;
-  }
+  };
+  split(0, Z[0], std::conj(Z[0]));
+  for (std::size_t k = 1; k < n; ++k) split(k, Z[k], std::conj(Z[n - k]));
+  split(n, Z[0], std::conj(Z[0]));
 }
 
 void Fft::inverse_real(std::span<const cd> X, std::size_t N, std::vector<double>& x) {

@@ -38,6 +38,16 @@ inline constexpr std::size_t kMaxDirectRadix = 13;
 /// The largest prime factor of n (1 for n <= 1).
 [[nodiscard]] std::size_t largest_prime_factor(std::size_t n) noexcept;
 
+class Fft;
+
+/// This thread's own Fft, shared by the calls on it that transform records of the same
+/// lengths over and over (a suite's metrics, amplitude spectra): each length's plan is
+/// made once per thread. It holds the plans of at most kThreadFftPlans lengths and starts
+/// afresh past that, so that a sweep over many lengths does not grow it without bound. Not
+/// to be held across a call that might itself use it.
+[[nodiscard]] Fft& thread_fft();
+inline constexpr std::size_t kThreadFftPlans = 16;
+
 class Fft {
  public:
   using cd = std::complex<double>;
@@ -64,6 +74,9 @@ class Fft {
   [[nodiscard]] static bool uses_bluestein(std::size_t n) noexcept;
 
   struct Plan;  // defined in fft.cpp
+
+  /// Lengths whose plans this object holds (a Bluestein length counts its inner one too).
+  [[nodiscard]] std::size_t plan_count() const noexcept { return plans_.size(); }
 
  private:
   [[nodiscard]] Plan& plan(std::size_t n);

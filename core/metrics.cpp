@@ -13,7 +13,9 @@ LagCorrelator::LagCorrelator(std::size_t max_lag) : L_(max_lag), F_(8192) {
   while (F_ < 4 * L_ + 4) F_ *= 2;
   B_ = F_ - 2 * L_;
   x_.assign(L_, 0.0);  // x before the record starts
-  c_.assign(2 * L_ + 1, 0.0);
+  xs_.assign(F_, 0.0);
+  rs_.assign(F_, 0.0);
+  S_.assign(F_ / 2 + 1, {0.0, 0.0});
 }
 
 void LagCorrelator::push(double x, double r) {
@@ -25,15 +27,17 @@ void LagCorrelator::push(double x, double r) {
 
 void LagCorrelator::flush_block(std::size_t rows) {
   // r over [t0, t0 + rows) against x over [t0 - L, t0 + B + L), zeros past what has come.
-  xs_.assign(F_, 0.0);
-  rs_.assign(F_, 0.0);
-  std::copy(x_.begin(), x_.begin() + static_cast<std::ptrdiff_t>(std::min(x_.size(), F_)), xs_.begin());
+  // The sums of all blocks are one inverse transform of the summed cross spectra
+  // (linearity), taken once in delay_s().
+  const std::size_t nx = std::min(x_.size(), F_);
+  std::copy(x_.begin(), x_.begin() + static_cast<std::ptrdiff_t>(nx), xs_.begin());
+  std::fill(xs_.begin() + static_cast<std::ptrdiff_t>(nx), xs_.end(), 0.0);
   std::copy(r_.begin(), r_.begin() + static_cast<std::ptrdiff_t>(rows), rs_.begin());
-  fft_.forward_real(xs_, X_);
-  fft_.forward_real(rs_, R_);
-  for (std::size_t k = 0; k < X_.size(); ++k) X_[k] *= std::conj(R_[k]);
-  fft_.inverse_real(X_, F_, out_);  // out[k] = sum_u r(t0 + u) x(t0 + u + k - L), no wrap for k <= 2L
-  for (std::size_t k = 0; k <= 2 * L_; ++k) c_[k] += out_[k];
+  std::fill(rs_.begin() + static_cast<std::ptrdiff_t>(rows), rs_.begin() + static_cast<std::ptrdiff_t>(B_), 0.0);
+  Fft& fft = thread_fft();
+  fft.forward_real(xs_, X_);
+  fft.forward_real(rs_, R_);
+  for (std::size_t k = 0; k < X_.size(); ++k) S_[k] += X_[k] * std::conj(R_[k]);
   const auto drop = static_cast<std::ptrdiff_t>(std::min(rows, r_.size()));
   r_.erase(r_.begin(), r_.begin() + drop);
   x_.erase(x_.begin(), x_.begin() + std::min<std::ptrdiff_t>(drop, static_cast<std::ptrdiff_t>(x_.size())));
@@ -42,9 +46,11 @@ void LagCorrelator::flush_block(std::size_t rows) {
 double LagCorrelator::delay_s(double fs) {
   while (!r_.empty()) flush_block(std::min(B_, r_.size()));
   if (n_ < 3) return 0.0;
+  // c[k] = sum_u r(t0 + u) x(t0 + u + k - L) over the blocks, no wrap for k <= 2L
+  thread_fft().inverse_real(S_, F_, out_);
   const auto max_lag = static_cast<long>(std::min(L_, n_ - 2));
   const auto L = static_cast<long>(L_);
-  auto at = [&](long m) { return c_[static_cast<std::size_t>(m + L)]; };
+  auto at = [&](long m) { return out_[static_cast<std::size_t>(m + L)]; };
   long best = 0;
   for (long m = -max_lag; m <= max_lag; ++m)
     if (at(m) > at(best)) best = m;
@@ -82,10 +88,11 @@ FasDecimator::FasDecimator(double fs, double hi) : D_(1), dt_(1.0 / fs) {
 void FasDecimator::emit() {
   // The newest input is x[m D + c]; y[m] = sum_q h[q] x[m D + c - q] (h is symmetric, so
   // the oldest-first window of the doubled ring can be read in order).
-  const std::size_t M = h_.size();
+  // h[q] = h[M - 1 - q]: each pair of taps once.
+  const std::size_t M = h_.size(), c = M / 2;
   const double* w = hist_.data() + head_ + 1;  // x[m D + c - 2c] .. x[m D + c]
-  double y = 0.0;
-  for (std::size_t q = 0; q < M; ++q) y += h_[q] * w[q];
+  double y = h_[c] * w[c];
+  for (std::size_t q = 0; q < c; ++q) y += h_[q] * (w[q] + w[M - 1 - q]);
   out_.push_back(y);
 }
 

@@ -102,11 +102,10 @@ class LagCorrelator {
   std::size_t L_, B_, F_;
   std::vector<double> x_, r_;  // x from t0 - L, r from t0
   std::size_t n_ = 0;
-  std::vector<double> c_;  // 2L + 1 sums, lag -L first
-  // Kept from block to block: the FFT (its plan) and its buffers.
-  Fft fft_;
+  // Kept from block to block: the FFT's buffers (rs_ zero past B_ rows) and
+  // the sum of the blocks' cross spectra, whose inverse holds the 2L + 1 sums (lag -L first).
   std::vector<double> xs_, rs_, out_;
-  std::vector<std::complex<double>> X_, R_;
+  std::vector<std::complex<double>> X_, R_, S_;
 };
 
 /// Decimation by D for the FAS (above): zero-phase FIR, outputs y[m] at input index m D.

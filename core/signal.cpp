@@ -132,7 +132,7 @@ std::vector<double> resample(std::span<const double> x, double fs_in, double fs_
 FourierAmplitude fourier_amplitude_spectrum(std::span<const double> x, double dt) {
   if (x.empty()) return {};
   if (x.size() == 1) return FourierAmplitude{{0.0}, {dt * std::abs(x[0])}};
-  Fft fft;
+  Fft& fft = thread_fft();  // a record's length is transformed again and again (suites)
   // Zero padding to a fast length samples the same spectrum more finely.
   std::vector<double> xs(x.begin(), x.end());
   xs.resize(fast_fft_length(x.size()), 0.0);

@@ -100,6 +100,7 @@ Simulator::Simulator(const ModelParams& params, const SimulationOptions& options
   for (const std::string& name : params_.specimen.output_names)
     channels_.push_back("specimen." + name + ".acceleration_m_s2");
   points_.setZero(static_cast<Eigen::Index>(params_.specimen.output_names.size()));
+  outputs_.setZero(y_.size() + logv_.size() + points_.size());
   block_.assign(kBlockRows * channels_.size(), 0.0);
   for (auto* b : {&ref_a_, &ref_v_, &ref_d_}) b->assign(kBlockRows * static_cast<std::size_t>(N), 0.0);
   correction_.assign(static_cast<std::size_t>(N), 0.0);
@@ -171,13 +172,15 @@ Simulator::PlantTerms Simulator::plant_terms(const ModelParams& p, Eigen::Matrix
   t.B = sparse(*B);
   t.C_meas = sparse(*C_meas);
   t.C_log = sparse(*C_log);
-  // A black-box table's measured rows read most of its block (its derivatives, the
-  // specimen's force): a dense product is then the cheaper one.
-  const auto dense_enough = [](const Sparse& m) {
-    return m.size() > 0 && static_cast<double>(m.nonZeros()) > 0.25 * static_cast<double>(m.size());
-  };
-  if (p.lti && dense_enough(t.C_meas)) t.C_meas_dense = *C_meas;
-  if (p.lti && dense_enough(t.C_log)) t.C_log_dense = *C_log;
+  // The output rows in one dense SIMD product where its multiply-adds, about eight a cycle,
+  // take no longer than the sparse products' entries and rows, about one a cycle: a few
+  // tables, or a black-box table, whose measured rows read most of its block (its
+  // derivatives, the specimen's force).
+  Eigen::MatrixXd out(C_meas->rows() + C_log->rows() + t.C_points.rows(), plant.nx());
+  out << *C_meas, *C_log, t.C_points;
+  const auto nonzeros = static_cast<double>((out.array() != 0.0).count());
+  if (static_cast<double>(out.size()) <= 8.0 * (nonzeros + static_cast<double>(out.rows())))
+    t.outputs = DenseKernel(out);
   return t;
 }
 
@@ -361,10 +364,12 @@ Simulator::TickResult Simulator::tick(std::size_t k, std::size_t slot, bool shar
   // 1. sensors: m = C_m x (+ noise) (-> ADC); the delta-P sensor (and the load cell, which
   //    sees A_p times the same measured pressure) only when something reads them: a
   //    compensator, or a delta-P or force interlock or fault (its noise is drawn only then)
-  if (pt.C_meas_dense.size() > 0)
-    y_.noalias() = pt.C_meas_dense * x_;
-  else
+  if (!pt.outputs.empty()) {
+    pt.outputs.apply(x_, &outputs_);
+    y_ = outputs_.head(y_.size());
+  } else {
     y_.noalias() = pt.C_meas * x_;
+  }
   if (lti_) {
     // the drive each table's model felt just before t_k (its delayed drive of the tick before)
     for (int i = 0; i < N; ++i) u_old_(i) = ring_(i, ring_slot(input_delay_[static_cast<std::size_t>(i)] + 1));
@@ -434,8 +439,8 @@ Simulator::TickResult Simulator::tick(std::size_t k, std::size_t slot, bool shar
     u_applied_ = delay_line_.col(static_cast<Eigen::Index>(delay_head_));  // the oldest
   }
   // 5. log
-  if (pt.C_log_dense.size() > 0)
-    logv_.noalias() = pt.C_log_dense * x_;
+  if (!pt.outputs.empty())
+    logv_ = outputs_.segment(y_.size(), logv_.size());
   else
     logv_.noalias() = pt.C_log * x_;
   if (feedthrough_) logv_.noalias() += pt.D_log * u_old_;
@@ -452,7 +457,10 @@ Simulator::TickResult Simulator::tick(std::size_t k, std::size_t slot, bool shar
     c[static_cast<int>(Channel::kDeltaP)] = logv_(3 * i + 2);
   }
   if (points_.size() > 0) {
-    points_.noalias() = pt.C_points * x_;
+    if (!pt.outputs.empty())
+      points_ = outputs_.tail(points_.size());
+    else
+      points_.noalias() = pt.C_points * x_;
     // the plant's feedthrough at t_k^-: the drive held just before (a black-box table's), or
     // none (the hydraulic plant's D is zero)
     if (lti_) points_.noalias() += pt.D_points * u_old_;

@@ -41,6 +41,7 @@
 #include "shakearray/core/motion.hpp"
 #include "shakearray/core/simulation_options.hpp"
 #include "shakearray/core/time_history.hpp"
+#include "shakearray/core/dense_kernel.hpp"
 #include "shakearray/core/zoh_step.hpp"
 
 namespace shakearray {
@@ -146,7 +147,9 @@ class Simulator {
     Eigen::MatrixXd gamma_head;       // n x N: the part of Gamma the previous drive acts over (fractional delay)
     Eigen::MatrixXd D_meas, D_log;    // 5N x N, 3N x N: feedthrough of the drive held at t_k^- (u_old)
     Sparse C_motion;                  // 2N x n: each table's displacement and velocity
-    Eigen::MatrixXd C_meas_dense, C_log_dense;  // C_meas, C_log when most of their entries are not zero (empty: use the sparse ones)
+    // [C_meas; C_log; C_points] in one SIMD product (dense_kernel.hpp), where that is no
+    // slower than the sparse products (small arrays, a black box's dense rows); else empty.
+    DenseKernel outputs;
     // The specimen's named points (Specimen::output_names): their absolute accelerations.
     Eigen::MatrixXd C_points, D_points;
   };
@@ -192,6 +195,7 @@ class Simulator {
   Eigen::MatrixXd ring_;
   std::size_t ring_head_ = 0;
   Eigen::VectorXd u_old_, du_, motion_, points_;
+  Eigen::VectorXd outputs_;  // PlantTerms::outputs' result: measurements, log rows, points
   std::vector<double> block_;                  // kBlockRows rows for the sink
   std::vector<double> ref_a_, ref_v_, ref_d_;  // per source, kBlockRows references
   std::vector<std::string> channels_;

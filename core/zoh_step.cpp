@@ -25,6 +25,7 @@ ZohStep::ZohStep(const StateSpace& sys, double T_s, std::span<const StateBlock> 
   for (int b : input_block)
     if (b < 0 || b >= static_cast<int>(blocks.size()))
       throw std::logic_error("ZohStep: an input's block is out of range");
+  dense_ = DenseKernel(phi_, gamma_);
   if (form == Form::kDense || n == 0) return;
 
   // Cost of the two forms, in multiply-adds per step.
@@ -92,6 +93,7 @@ ZohStep::ZohStep(const StateSpace& sys, double T_s, std::span<const StateBlock> 
   if (block_cost + static_cast<double>(r) * static_cast<double>(2 * n + m) >= 0.5 * dense_cost) return;
 
   structured_ = true;
+  dense_ = DenseKernel();
   blocks_ = std::move(bl);
   left_ = t.asDiagonal() * U.leftCols(r) * s.head(r).asDiagonal();
   const Eigen::MatrixXd Rt = VT.topRows(r) * col_scale.cwiseInverse().asDiagonal();
@@ -102,8 +104,7 @@ ZohStep::ZohStep(const StateSpace& sys, double T_s, std::span<const StateBlock> 
 
 void ZohStep::apply(const Eigen::VectorXd& x, const Eigen::VectorXd& u, Eigen::VectorXd* out) const noexcept {
   if (!structured_) {
-    out->noalias() = phi_ * x;
-    out->noalias() += gamma_ * u;
+    dense_.apply(x, u, out);
     return;
   }
   for (const Block& b : blocks_) {

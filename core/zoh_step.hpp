@@ -15,7 +15,8 @@
 // per-block products plus L (R^T [x; u]), O(n (b + r)) in place of O(n^2).
 //
 // Where that is not cheaper by half (small N: the paper's two tables; a specimen tied to
-// every state), the step is the dense product, Phi and Gamma as computed.
+// every state), the step is the dense product of Phi and Gamma as computed, by the SIMD
+// kernel of dense_kernel.hpp.
 //
 // Phi and Gamma are computed as in discretize_zoh (balanced, matrix exponential).
 
@@ -23,6 +24,7 @@
 #include <span>
 #include <vector>
 
+#include "shakearray/core/dense_kernel.hpp"
 #include "shakearray/core/state_space.hpp"
 
 namespace shakearray {
@@ -58,6 +60,7 @@ class ZohStep {
     Eigen::MatrixXd phi, gamma;  // size x size, size x inputs.size()
   };
   Eigen::MatrixXd phi_, gamma_;
+  DenseKernel dense_;  // [Phi Gamma], the dense form's product
   bool structured_ = false;
   std::vector<Block> blocks_;
   Eigen::MatrixXd left_;               // n x r: L

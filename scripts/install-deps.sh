@@ -5,6 +5,7 @@ set -euo pipefail
 packages=(
   build-essential cmake ccache
   libeigen3-dev            # Eigen 3.4: linear algebra, state space
+  libhwy-dev               # Highway: SIMD with run-time dispatch for the tick (core/dense_kernel.hpp)
   libkissfft-dev           # KISS FFT (BSD-3-Clause): every FFT (core/fft.hpp)
   libhdf5-dev              # HDF5 records (.h5) for identify (identify/lab_data)
   libceres-dev             # Ceres 2.1: identification (identify/)

@@ -20,6 +20,7 @@ set(test_sources
   test_zoh_step.cpp
   test_output_sinks.cpp
   test_records.cpp
+  test_dense_kernel.cpp
   test_fft.cpp
   test_metrics.cpp
   test_order.cpp
@@ -52,7 +53,7 @@ if(NOT SHAKEARRAY_SANITIZE)
 endif()
 add_subdirectory(plugins)
 add_executable(shakearray_tests ${test_sources})
-target_link_libraries(shakearray_tests PRIVATE shakearray_experiments shakearray_alloc_counter shakearray_fuzz_entries GTest::gtest_main shakearray_warnings PkgConfig::LIBHDF5
+target_link_libraries(shakearray_tests PRIVATE shakearray_experiments shakearray_alloc_counter shakearray_fuzz_entries GTest::gtest_main shakearray_warnings PkgConfig::LIBHDF5 hwy::hwy
   PkgConfig::MATIO)
 target_compile_definitions(shakearray_tests PRIVATE SHAKEARRAY_BIN="$<TARGET_FILE:shakearray>"
   SHAKEARRAY_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SHAKEARRAY_TEST_PLUGIN_DIR="$<TARGET_FILE_DIR:test_plugin_clash>"

@@ -7,6 +7,7 @@
 #include <thread>
 
 #include "cli_fixture.hpp"
+#include "results_csv.hpp"
 
 namespace shakearray {
 namespace {
@@ -23,7 +24,7 @@ TEST_F(Cli, BenchRunsTheTinySuiteWithItsTableAndSummary) {
   const RunResult r = run({"bench", "--suite", kTiny.string(), "--out", out.string(), "--jobs", "2", "--no-plots"});
   ASSERT_EQ(r.rc, 0) << r.err;
   EXPECT_NE(r.out.find("bench: 24 runs (24 now, 0 from an earlier call)"), std::string::npos) << r.out;
-  EXPECT_EQ(slurp(out / "results.csv"), slurp(kTinyResults));
+  EXPECT_EQ(testing::results_differ_beyond_rounding(slurp(out / "results.csv"), slurp(kTinyResults)), "");
   EXPECT_NE(slurp(out / "summary.md").find("# Robustness suite \"tiny\": 24 runs"), std::string::npos);
   EXPECT_NE(slurp(out / "manifest.json").find("\"complete\": true"), std::string::npos);
   EXPECT_TRUE(fs::exists(out / ".shakearray-output"));
@@ -60,7 +61,7 @@ TEST_F(Cli, BenchKilledBySigkillResumesToTheSameTable) {
   ASSERT_EQ(resumed.rc, 0) << resumed.err;
   EXPECT_NE(resumed.out.find("from an earlier call"), std::string::npos);
   const std::string whole = slurp(out / "results.csv");
-  EXPECT_EQ(whole, slurp(kTinyResults));
+  EXPECT_EQ(testing::results_differ_beyond_rounding(whole, slurp(kTinyResults)), "");
   // What the killed run had written whole was kept.
   const std::size_t kept = cut.rfind('\n') + 1;
   EXPECT_EQ(whole.substr(0, kept), cut.substr(0, kept));
@@ -77,7 +78,7 @@ TEST_F(Cli, BenchShardsMergeIntoTheWholeTable) {
   const RunResult m = run({"bench", "merge", (dir_ / "s3").string(), (dir_ / "s1").string(), (dir_ / "s2").string(),
                            "--out", (dir_ / "m").string(), "--no-plots"});
   ASSERT_EQ(m.rc, 0) << m.err;
-  EXPECT_EQ(slurp(dir_ / "m" / "results.csv"), slurp(kTinyResults));
+  EXPECT_EQ(testing::results_differ_beyond_rounding(slurp(dir_ / "m" / "results.csv"), slurp(kTinyResults)), "");
   EXPECT_TRUE(fs::exists(dir_ / "m" / "summary.md"));
   EXPECT_EQ(slurp(dir_ / "m" / "config.json"), slurp(dir_ / "s1" / "config.json"));
   // Two of three shards: refused, naming what is missing; nothing written.

@@ -12,6 +12,7 @@
 #include "shakearray/experiments/runs/config_run.hpp"
 #include "shakearray/experiments/suite/suite.hpp"
 #include "shakearray/experiments/suite/suite_report.hpp"
+#include "results_csv.hpp"
 #include "temp_folder.hpp"
 
 namespace shakearray {
@@ -167,8 +168,9 @@ TEST_F(Suite, TheTinySuiteReproducesItsStoredResults) {
   EXPECT_TRUE(o.complete);
   EXPECT_EQ(o.ran, 24u);
   const std::string csv = slurp_file(dir_ / "out" / "results.csv");
-  EXPECT_EQ(csv, slurp_file(kTinyResults)) << "regenerate with: shakearray bench --suite tests/data/suite_tiny.toml "
-                                              "and compare before replacing tests/data/suite_tiny_results.csv";
+  EXPECT_EQ(testing::results_differ_beyond_rounding(csv, slurp_file(kTinyResults)), "")
+      << "regenerate with: shakearray bench --suite tests/data/suite_tiny.toml and compare before replacing "
+         "tests/data/suite_tiny_results.csv";
   // One worker writes the same bytes as two.
   (void)run(dir_ / "serial", 1);
   EXPECT_EQ(slurp_file(dir_ / "serial" / "results.csv"), csv);

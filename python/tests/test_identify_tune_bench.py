@@ -1,6 +1,7 @@
 """identify, iterate, tune and bench return what their JSON and CSV files hold."""
 
 import json
+import math
 import os
 import signal
 from pathlib import Path
@@ -88,12 +89,41 @@ def test_iterate_returns_iterate_json(cli_and_config, tmp_path):
     assert mine["best_iteration"] >= 1 and len(mine["runs"]) >= 2
 
 
+def assert_results_equal_to_rounding(actual, expected):
+    """Text fields equal; numbers within a unit of their 6th digit or 1e-6 of their column's
+    largest magnitude (the rule of tests/results_csv.hpp and bench/compare_results.py)."""
+    a = [line.split(",") for line in actual.splitlines()]
+    e = [line.split(",") for line in expected.splitlines()]
+    assert len(a) == len(e) and a[0] == e[0]
+
+    def number(t):
+        try:
+            v = float(t)
+        except ValueError:
+            return None
+        return v if math.isfinite(v) else None
+
+    scale = [max((abs(number(r[c])) for r in e[1:] if c < len(r) and number(r[c]) is not None), default=0.0)
+             for c in range(len(e[0]))]
+    for ra, re_ in zip(a[1:], e[1:]):
+        assert len(ra) == len(re_)
+        for c, (ta, te) in enumerate(zip(ra, re_)):
+            if ta == te:
+                continue
+            va, ve = number(ta), number(te)
+            assert va is not None and ve is not None, (e[0][c], ta, te)
+            unit = 10.0 ** (math.floor(math.log10(max(abs(va), abs(ve)))) - 5)
+            assert abs(va - ve) <= unit * (1 + 1e-9) or abs(va - ve) <= 1e-6 * scale[c], (e[0][c], ta, te)
+
+
 def test_bench_writes_the_clis_results_and_returns_them(tmp_path):
     suite = SOURCE / "tests" / "data" / "suite_tiny.toml"
     out = tmp_path / "bench"
     r = sa.bench(str(suite), out, jobs=2)
     stored = (SOURCE / "tests" / "data" / "suite_tiny_results.csv").read_text()
-    assert (out / "results.csv").read_text() == stored  # the CLI's file, byte for byte
+    # the CLI's file: equal to the stored one to rounding (tests/results_csv.hpp: results
+    # differ between CPUs in the last digits, the tick's SIMD products)
+    assert_results_equal_to_rounding((out / "results.csv").read_text(), stored)
     assert r["manifest"]["complete"] is True and r["manifest"]["runs"] == 24
     assert r["folder"] == str(out) and (out / "summary.md").exists()
     header = stored.splitlines()[0].split(",")
