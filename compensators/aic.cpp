@@ -52,6 +52,9 @@ AdaptiveInverseControl::AdaptiveInverseControl(const ModelParams& model, const A
   A_ = S.A;
   B_ = S.B;
   C_ = S.C;
+  step_ = DenseKernel(A_, B_);
+  out_ = DenseKernel(C_);
+  bin_ = Eigen::VectorXd::Zero(B_.cols());
   const auto N = static_cast<Eigen::Index>(N_);
   Z_ = Eigen::MatrixXd::Zero(A_.rows(), N * N);
   zc_ = Eigen::VectorXd::Zero(A_.rows());
@@ -109,7 +112,7 @@ void AdaptiveInverseControl::step(const LoopSignals& in, std::span<double> drive
     phi[j] = ka_ref_ * in.get(static_cast<int>(j), LoopSignal::kReferenceAcceleration) +
              kd_ref_ * in.get(static_cast<int>(j), LoopSignal::kReferenceDisplacement);
   }
-  F_.noalias() = C_ * Z_;
+  for (Eigen::Index c = 0; c < Z_.cols(); ++c) out_.apply(Z_.col(c).data(), nullptr, F_.col(c).data());
   double* x = &x_[head_ * X];
   double p_now = 0.0;
   for (std::size_t c = 0; c < NN; ++c)
@@ -122,7 +125,7 @@ void AdaptiveInverseControl::step(const LoopSignals& in, std::span<double> drive
   // The error each table would have with the weights now (modified filtered-x): the
   // measured error with the model's share of the corrections so far taken out, less what
   // the weights now would add.
-  yc_.noalias() = C_ * zc_;
+  out_.apply(zc_, &yc_);
   for (std::size_t k = 0; k < N; ++k) {
     const int t = static_cast<int>(k);
     double want = in.get(t, LoopSignal::kReferenceAcceleration);
@@ -132,15 +135,25 @@ void AdaptiveInverseControl::step(const LoopSignals& in, std::span<double> drive
     }
     e_[k] = want - in.get(t, LoopSignal::kMeasuredAcceleration) + yc_(static_cast<Eigen::Index>(k));
   }
+  // Each sum over the taps in four chains, held in registers (a sum kept in e_ itself would
+  // wait on its own store at every tap).
+  const auto tap_sum = [&](const double* w, std::size_t stride, const double* base) {
+    double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+    std::size_t l = 0;
+    for (; l + 4 <= L_; l += 4) {
+      s0 += w[l] * base[slot_[l] * stride];
+      s1 += w[l + 1] * base[slot_[l + 1] * stride];
+      s2 += w[l + 2] * base[slot_[l + 2] * stride];
+      s3 += w[l + 3] * base[slot_[l + 3] * stride];
+    }
+    for (; l < L_; ++l) s0 += w[l] * base[slot_[l] * stride];
+    return (s0 + s1) + (s2 + s3);
+  };
   for (std::size_t i = 0; i < N; ++i)
     for (std::size_t j = 0; j < N; ++j) {
       if (!p_.cross && i != j) continue;
-      const double* w = &w_[(i * N + j) * L_];
       const std::size_t c = i * N + j;
-      for (std::size_t l = 0; l < L_; ++l) {
-        const double* xs = &x_[slot_[l] * X + c * N];
-        for (std::size_t k = 0; k < N; ++k) e_[k] -= w[l] * xs[k];
-      }
+      for (std::size_t k = 0; k < N; ++k) e_[k] -= tap_sum(&w_[c * L_], X, &x_[c * N + k]);
     }
   // The normalized LMS update, then the correction with the new weights.
   const double mu = p_.step_size / (eps_ + static_cast<double>(L_) * power_);
@@ -159,21 +172,22 @@ void AdaptiveInverseControl::step(const LoopSignals& in, std::span<double> drive
     double c = 0.0;
     for (std::size_t j = 0; j < N; ++j) {
       if (!p_.cross && i != j) continue;
-      const double* w = &w_[(i * N + j) * L_];
-      for (std::size_t l = 0; l < L_; ++l) c += w[l] * phi_[slot_[l] * N + j];
+      c += tap_sum(&w_[(i * N + j) * L_], N, &phi_[j]);
     }
     drive[i] = c;
     cvec_(static_cast<Eigen::Index>(i)) = c;
   }
   // The model's share of the corrections to the next tick.
-  zcn_.noalias() = A_ * zc_;
-  zcn_.noalias() += B_ * cvec_;
+  step_.apply(zc_, cvec_, &zcn_);
   zc_.swap(zcn_);
-  // The filtered-x state to the next tick: Z(:, i N + j) <- A Z + B(:, i) phi_j.
-  Zn_.noalias() = A_ * Z_;
+  // The filtered-x state to the next tick: Z(:, i N + j) <- A Z(:, i N + j) + B(:, i) phi_j.
   for (std::size_t i = 0; i < N; ++i)
-    for (std::size_t j = 0; j < N; ++j)
-      Zn_.col(static_cast<Eigen::Index>(i * N + j)) += B_.col(static_cast<Eigen::Index>(i)) * phi[j];
+    for (std::size_t j = 0; j < N; ++j) {
+      const auto c = static_cast<Eigen::Index>(i * N + j);
+      bin_(static_cast<Eigen::Index>(i)) = phi[j];
+      step_.apply(Z_.col(c).data(), bin_.data(), Zn_.col(c).data());
+      bin_(static_cast<Eigen::Index>(i)) = 0.0;
+    }
   Z_.swap(Zn_);
   head_ = (head_ + 1) % span_;
 }

@@ -42,6 +42,7 @@
 #include "shakearray/compensators/framework/lti.hpp"
 #include "shakearray/compensators/framework/registry.hpp"
 #include "shakearray/core/compensator.hpp"
+#include "shakearray/core/dense_kernel.hpp"
 #include "shakearray/core/model.hpp"
 
 namespace shakearray {
@@ -77,6 +78,11 @@ class AdaptiveInverseControl final : public Compensator {
   double ka_ref_ = 0.0;                   // the loop's acceleration reference gain (TVC's)
   double kd_ref_ = 0.0;                   // a black-box table's displacement command gain (lti_table.hpp)
   Eigen::MatrixXd A_, B_, C_;             // the correction path S, one tick a step
+  // S's step [A B] and output C as SIMD products (core/dense_kernel.hpp), one column of the
+  // states at a time: the N^2 filtered-x states and the corrections' state, each a product
+  // of the same A.
+  DenseKernel step_, out_;
+  Eigen::VectorXd bin_;                   // N: the input of one state column's step
   Eigen::MatrixXd Z_, Zn_;                // its state per (i, j) pair: nz x N^2
   Eigen::MatrixXd F_;                     // this tick's filtered regressors: N x N^2, (k, i N + j)
   Eigen::VectorXd zc_, zcn_, yc_, cvec_;  // the path's state under the corrections applied, its output

@@ -49,6 +49,29 @@ class UnstableLoopError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// A loop's N x N transfer matrix H_ij(f) (as ClosedLoop::acceleration_frf) from its
+/// feedback loop, at any frequency: in the modal form (ModalEvaluator: one eigendecomposition,
+/// then a few hundred operations a point) if it agrees with a direct solve to `tol` of the
+/// largest entry at `check_hz`, by the exact evaluator otherwise (tune's band_checks for a
+/// band; loop_frequency_response's own for freq). Not thread-safe
+/// (one scratch matrix); copy it for another thread.
+class LoopResponse {
+ public:
+  LoopResponse(const StateSpace& feedback_loop, int n_tables, std::span<const double> check_hz, double tol = 1e-6);
+  [[nodiscard]] Eigen::MatrixXcd operator()(double f_hz, bool diagonal_only = false) const;
+  [[nodiscard]] const Eigen::VectorXcd& poles() const noexcept { return poles_; }
+  [[nodiscard]] bool modal() const noexcept { return modal_; }
+  [[nodiscard]] int n_tables() const noexcept { return n_; }
+
+ private:
+  int n_ = 0;
+  bool modal_ = false;
+  Eigen::VectorXcd poles_;
+  Eigen::MatrixXcd CV_, VB_;
+  Eigen::MatrixXd D_;
+  mutable Eigen::MatrixXcd G_;
+  FrequencyEvaluator exact_;
+};
 /// ClosedLoop::feedback_loop alone (no poles, no evaluator): the plant closed by the TVC law
 /// and the compensator, inputs the 3N references. `params` is validated first.
 [[nodiscard]] StateSpace feedback_loop(const ModelParams& params, const StateSpace* compensator = nullptr);
@@ -75,7 +98,13 @@ void require_stable(const ClosedLoop& loop);
 
 /// H(f) of the loop at each frequency [Hz]: N x N, H(i, j) the acceleration of table i per
 /// reference acceleration of table j. Throws std::runtime_error naming the first frequency
-/// whose response is not finite.
+/// whose response is not finite. On more than kModalMinPoints frequencies, by the modal form
+/// (LoopResponse) where it agrees with the exact evaluator to kModalTolerance of the largest
+/// entry at kModalChecks frequencies log-spaced over the grid; by the exact evaluator at
+/// every frequency otherwise (a defective or ill-conditioned eigenbasis).
+inline constexpr std::size_t kModalMinPoints = 50;
+inline constexpr int kModalChecks = 9;
+inline constexpr double kModalTolerance = 1e-9;
 [[nodiscard]] std::vector<Eigen::MatrixXcd> loop_frequency_response(const ClosedLoop& loop,
                                                                     std::span<const double> f_hz);
 

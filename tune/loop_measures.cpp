@@ -15,65 +15,7 @@ namespace shakearray::tune {
 namespace {
 double db(std::complex<double> h) { return 20.0 * std::log10(std::abs(h)); }
 
-std::vector<Eigen::Index> acceleration_rows(int n_tables) {
-  std::vector<Eigen::Index> acc;
-  for (int i = 0; i < n_tables; ++i) acc.push_back(plant_output(i, PlantOutput::kAcceleration));
-  return acc;
-}
 }  // namespace
-
-LoopResponse::LoopResponse(const StateSpace& feedback_loop, int n_tables, std::span<const double> check_hz)
-    : n_(n_tables) {
-  // The loop's 3N reference inputs weighted by the reference generator W0 + W1/s + W2/s^2:
-  // one system with the 3 N weighted inputs side by side, recombined per frequency.
-  const StateSpace acc = select_outputs(feedback_loop, acceleration_rows(n_tables));
-  StateSpace sys = acc;
-  const auto W = reference_generator_coefficients(n_tables);
-  Eigen::MatrixXd B(sys.nx(), 3 * n_tables), D(sys.ny(), 3 * n_tables);
-  B << sys.B * W[0], sys.B * W[1], sys.B * W[2];
-  D << sys.D * W[0], sys.D * W[1], sys.D * W[2];
-  sys.B = B;
-  sys.D = D;
-  sys.inputs.resize(static_cast<std::size_t>(3 * n_tables));
-  ModalEvaluator modal(sys);
-  modal_ = modal.agrees(check_hz);
-  if (!modal_) {
-    exact_ = FrequencyEvaluator(acc);
-    poles_ = shakearray::poles(acc);
-    return;
-  }
-  poles_ = modal.poles();
-  CV_ = modal.left();
-  VB_ = modal.right();
-  D_ = std::move(D);
-  G_.resize(CV_.cols(), n_tables);
-}
-
-Eigen::MatrixXcd LoopResponse::operator()(double f_hz, bool diagonal_only) const {
-  const int N = n_;
-  if (!modal_) return exact_.weighted(f_hz, reference_generator_response(N, f_hz));
-  // H(s) = CV diag(1 / (s - lambda)) (VB0 + VB1 / s + VB2 / s^2), VBk the columns of input
-  // group k: the weights combined first, then one product over the modes.
-  const Eigen::Index n = CV_.cols();
-  const double w = 2.0 * std::numbers::pi * f_hz;
-  const std::complex<double> inv_s(0.0, -1.0 / w), inv_s2(-1.0 / (w * w), 0.0);
-  for (Eigen::Index k = 0; k < n; ++k) {
-    const std::complex<double> lam = poles_(k);
-    const double re = -lam.real(), im = w - lam.imag(), d = re * re + im * im;
-    const std::complex<double> g(re / d, -im / d);
-    for (Eigen::Index j = 0; j < N; ++j)
-      G_(k, j) = g * (VB_(k, j) + VB_(k, N + j) * inv_s + VB_(k, 2 * N + j) * inv_s2);
-  }
-  Eigen::MatrixXcd H = Eigen::MatrixXcd::Zero(N, N);
-  for (Eigen::Index i = 0; i < N; ++i)
-    for (Eigen::Index j = 0; j < N; ++j) {
-      if (diagonal_only && i != j) continue;
-      std::complex<double> h = D_(i, j) + D_(i, N + j) * inv_s + D_(i, 2 * N + j) * inv_s2;
-      for (Eigen::Index k = 0; k < n; ++k) h += CV_(i, k) * G_(k, j);
-      H(i, j) = h;
-    }
-  return H;
-}
 
 std::array<double, 3> band_checks(const Band& band) {
   return {band.lo_hz, std::sqrt(band.lo_hz * band.hi_hz), band.hi_hz};

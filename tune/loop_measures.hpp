@@ -53,26 +53,7 @@ struct BandResponse {
 [[nodiscard]] BandResponse band_response(const StateSpace& feedback_loop, int n_tables, const Band& band,
                                          bool diagonal_only = false);
 
-/// The same H_ij(f) at any frequency: in the modal form if it agrees with a direct solve at
-/// `check_hz` (band_checks for a band), by the exact evaluator otherwise. Not thread-safe
-/// (one scratch matrix); copy it for another thread.
-class LoopResponse {
- public:
-  LoopResponse(const StateSpace& feedback_loop, int n_tables, std::span<const double> check_hz);
-  [[nodiscard]] Eigen::MatrixXcd operator()(double f_hz, bool diagonal_only = false) const;
-  [[nodiscard]] const Eigen::VectorXcd& poles() const noexcept { return poles_; }
-  [[nodiscard]] bool modal() const noexcept { return modal_; }
-  [[nodiscard]] int n_tables() const noexcept { return n_; }
-
- private:
-  int n_ = 0;
-  bool modal_ = false;
-  Eigen::VectorXcd poles_;
-  Eigen::MatrixXcd CV_, VB_;
-  Eigen::MatrixXd D_;
-  mutable Eigen::MatrixXcd G_;
-  FrequencyEvaluator exact_;
-};
+using shakearray::LoopResponse;  // core/loop.hpp
 /// The frequencies band_response checks the modal form at: f_lo, sqrt(f_lo f_hi), f_hi.
 [[nodiscard]] std::array<double, 3> band_checks(const Band& band);
 /// band_response on a loop already decomposed (its checks are the caller's).

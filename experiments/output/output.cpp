@@ -309,15 +309,20 @@ void write_complex_csv(const fs::path& path, const std::vector<double>& f, const
     text += "," + c.prefix + "_re," + c.prefix + "_im";
   }
   text += "\n";
-  char buf[64];
+  // The shortest text that reads back to the same double (std::to_chars), several times
+  // faster than printf's "%.17g".
+  text.reserve(text.size() + f.size() * (2 * cols.size() + 1) * 24);  // 24 characters a value at most
+  char buf[32];
+  const auto put = [&](double v) { text.append(buf, std::to_chars(buf, buf + sizeof buf, v).ptr); };
   for (std::size_t k = 0; k < f.size(); ++k) {
-    std::snprintf(buf, sizeof buf, "%.17g", f[k]);
-    text += buf;
+    put(f[k]);
     for (const auto& c : cols) {
-      std::snprintf(buf, sizeof buf, ",%.17g,%.17g", c.values[k].real(), c.values[k].imag());
-      text += buf;
+      text += ',';
+      put(c.values[k].real());
+      text += ',';
+      put(c.values[k].imag());
     }
-    text += "\n";
+    text += '\n';
   }
   write_text(path, text);
 }
