@@ -22,6 +22,7 @@ set(test_sources
   test_records.cpp
   test_dense_kernel.cpp
   test_fft.cpp
+  test_figures.cpp
   test_metrics.cpp
   test_order.cpp
   test_identify.cpp

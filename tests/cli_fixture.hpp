@@ -40,8 +40,12 @@ class Cli : public TempFolderTest {
  protected:
   Cli() : TempFolderTest("cli") {}
 
-  RunResult run(const std::vector<std::string>& args) const {
-    std::string cmd = quote(SHAKEARRAY_BIN);
+  /// `env`: "NAME=value" settings for this run alone.
+  RunResult run(const std::vector<std::string>& args, const std::vector<std::string>& env = {}) const {
+    std::string cmd;
+    for (const auto& e : env) cmd += quote(e) + " ";
+    if (!env.empty()) cmd = "env " + cmd;
+    cmd += quote(SHAKEARRAY_BIN);
     for (const auto& a : args) cmd += " " + quote(a);
     cmd += " > " + quote((dir_ / "stdout").string()) + " 2> " + quote((dir_ / "stderr").string());
     const int status = std::system(cmd.c_str());

@@ -46,6 +46,21 @@ TEST_F(Cli, FreqOnTheDefaultWritesCsvConfigAndBodeFigures) {
   }
 }
 
+// The figures are drawn by Python processes beside the computation (FigureBatch): one that
+// fails fails the command, naming its script, and leaves no result folder behind.
+TEST_F(Cli, AFigureThatFailsFailsTheCommandAndLeavesNoResult) {
+  const fs::path python = dir_ / "failing_python";
+  std::ofstream(python) << "#!/bin/sh\n# every figure fails: the jobs read, the first one named\ncat > /dev/null\n"
+                           "echo 'failed 0 bode.py'\nexit 1\n";
+  fs::permissions(python, fs::perms::owner_all);
+  const fs::path out = dir_ / "freq";
+  const RunResult r = run({"freq", "--set", "freq.points=20", "--out", out.string()},
+                          {"SHAKEARRAY_PYTHON=" + python.string()});
+  EXPECT_EQ(r.rc, 1) << r.err;
+  EXPECT_NE(r.err.find("tools/bode.py failed"), std::string::npos) << r.err;
+  expect_no_output_left(out);
+}
+
 TEST_F(Cli, SeveralConfigFilesOverlayInOrderThenTheSets) {
   std::ofstream(dir_ / "a.toml") << "[specimen]\nmass_kg = 7000.0\nnatural_frequency_hz = 7.0\n";
   std::ofstream(dir_ / "b.toml") << "[specimen]\nmass_kg = 8000.0\n";

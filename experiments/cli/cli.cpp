@@ -9,6 +9,7 @@
 #include "shakearray/core/validate.hpp"
 #include "shakearray/experiments/cli/cli.hpp"
 #include "shakearray/experiments/cli/commands.hpp"
+#include "shakearray/experiments/output/figures.hpp"
 #include "shakearray/experiments/output/output.hpp"
 #include "shakearray/experiments/runs/config_run.hpp"
 #include "shakearray/experiments/runs/plugins.hpp"
@@ -144,6 +145,8 @@ int shakearray::run_cli(int argc, char** argv) {
   try {
     shakearray::app::CommandLine cl = parse(argc, argv);
     if (cl.subcommand.empty()) throw UsageError("no subcommand given");
+    // The command's figures by two Python processes beside its computation (figures.hpp).
+    shakearray::FigureBatch figures(2);
     // Compensator plugins: SHAKEARRAY_PLUGIN_PATH, then --plugin, then (as each subcommand
     // loads its configuration) [plugins] load.
     shakearray::load_environment_plugins();

@@ -1,6 +1,7 @@
 #include <iostream>
 
 #include "shakearray/experiments/cli/commands.hpp"
+#include "shakearray/experiments/output/figures.hpp"
 #include "shakearray/experiments/paper/paper.hpp"
 #include "shakearray/experiments/paper/paper_report.hpp"
 
@@ -9,6 +10,7 @@ namespace shakearray::app {
 int run_paper(const CommandLine& cl) {
   const Config config = load_config(cl);
   check_output_target(cl.out);                               // before minutes of computing
+  if (cl.plots) prepare_figures();                           // Python loads while the paper computes
   const paper::Paper result = paper::compute_paper(config);  // bad input fails before any output exists
   StagedOutput out(cl.out);
   paper::write_paper(result, resolved_config_json(config), out, cl.plots);

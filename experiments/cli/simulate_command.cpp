@@ -72,7 +72,7 @@ int run_simulate(const CommandLine& cl) {
     draw_run_figures(out, "figure_data.csv", shown,
                      shown < N ? "simulate (tables 1-" + std::to_string(shown) + " of " + std::to_string(N) + ")"
                                : std::string("simulate"));
-    std::filesystem::remove(out.file("figure_data.csv"));
+    remove_after_figures(out.file("figure_data.csv"));
   }
   if (stopped) out.retarget(failed);
   out.commit();

@@ -4,6 +4,7 @@
 // (CMake cache SHAKEARRAY_PYTHON, /usr/bin/python3 by default).
 
 #include <filesystem>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -48,7 +49,58 @@ void draw_loop_bodes(const std::filesystem::path& dir, const std::filesystem::pa
                                     bool is_h11, double h12_floor_db);
 
 /// Runs tools/SCRIPT with arguments; throws std::runtime_error naming the script on failure.
+/// While a FigureBatch is alive, hands the figure to it instead (drawn later; a failure is
+/// thrown by FigureBatch::finish()).
 void run_tool(const std::string& script, const std::vector<std::string>& args);
+
+/// A command's figures drawn by a few long-lived Python processes (tools/figures.py) as the
+/// command asks for them, beside its computation, instead of one Python process per figure
+/// (each of which imports matplotlib again: about 0.5 s). At most one is alive at a time
+/// (the command line makes one per command); run_tool hands it every figure, round-robin.
+/// The processes start with the first figure, so a run without figures starts none.
+///
+/// finish() waits for every figure and throws as run_tool does if one failed;
+/// StagedOutput::commit() calls it, so that a result folder never appears without its
+/// figures, and an uncommitted StagedOutput stops the processes (abandon()) before it
+/// removes its staging folder, so that no figure is written into a folder being removed.
+class FigureBatch {
+ public:
+  explicit FigureBatch(int processes = 2);
+  ~FigureBatch();  // abandon()
+  FigureBatch(const FigureBatch&) = delete;
+  FigureBatch& operator=(const FigureBatch&) = delete;
+
+  void submit(const std::string& script, const std::vector<std::string>& args);
+  /// Starts the processes now, so that Python and matplotlib load while the command
+  /// computes (for a command that will draw).
+  void prepare();
+  /// Waits for the figures submitted so far; throws std::runtime_error naming the first
+  /// script that failed. The batch can take more figures afterwards (new processes).
+  void finish();
+  /// Stops the processes without waiting for their figures.
+  void abandon() noexcept;
+  /// The batch alive, or nullptr.
+  [[nodiscard]] static FigureBatch* active() noexcept;
+
+ private:
+  struct Worker;
+  void start();
+  int processes_;
+  std::vector<Worker> workers_;
+  std::vector<std::string> scripts_;        // every job's script, by index
+  std::vector<std::filesystem::path> remove_;  // to remove once the figures are drawn
+  std::size_t next_ = 0;
+  std::mutex mutex_;  // submit() from any thread
+  friend void remove_after_figures(const std::filesystem::path& path);
+};
+
+/// Removes `path` (a figure's data file) once the figures submitted so far are drawn: at the
+/// active batch's finish() or abandon(), or now if no batch is alive.
+void remove_after_figures(const std::filesystem::path& path);
+/// The active batch's prepare(), finish() or abandon(), if a batch is alive.
+void prepare_figures();
+void finish_figures();
+void abandon_figures() noexcept;
 
 }  // namespace shakearray
 

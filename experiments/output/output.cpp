@@ -1,5 +1,7 @@
 #include "shakearray/experiments/output/output.hpp"
 
+#include "shakearray/experiments/output/figures.hpp"
+
 #include <cmath>
 #include <cstdio>
 
@@ -155,6 +157,7 @@ StagedOutput::StagedOutput(fs::path target) : target_(std::move(target)) {
 }
 
 StagedOutput::~StagedOutput() {
+  if (!committed_) abandon_figures();  // no figure written into a folder being removed
   const std::lock_guard<std::mutex> lock(g_staging_mutex);
   g_staging.erase(staging_);
   if (committed_) return;
@@ -168,6 +171,7 @@ void StagedOutput::retarget(fs::path target) {
 }
 
 void StagedOutput::commit() {
+  finish_figures();  // the figures drawn beside the computation are all in, or this throws
   check_output_target(target_);  // still ours, or still absent
   std::error_code ec;
   fs::path old;

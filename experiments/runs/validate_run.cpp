@@ -261,7 +261,7 @@ void write_validation(const ValidationRun& run, const std::filesystem::path& dir
       fig.series = {{0, "measured", "measured"}, {0, "predicted", "predicted (" + c.predicted + ")"}, {1, "error", "predicted - measured"}};
       fig.panel_labels = {c.channel + " [" + c.unit + "]", "error [" + c.unit + "]"};
       draw_lines(fig);
-      std::filesystem::remove(csv);
+      remove_after_figures(csv);
       // Amplitude spectra of the error and of the measurement (one FFT of the whole record).
       Fft fft;
       std::vector<std::complex<double>> E, Y;
@@ -289,7 +289,7 @@ void write_validation(const ValidationRun& run, const std::filesystem::path& dir
       sf.x_min = f.empty() ? 0.0 : f.front();
       sf.x_max = 0.5 * r.fs_hz;
       draw_lines(sf);
-      std::filesystem::remove(scsv);
+      remove_after_figures(scsv);
     }
   }
 }
