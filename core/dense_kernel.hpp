@@ -26,6 +26,17 @@ namespace shakearray {
 /// vectors are capped at that width).
 inline constexpr std::size_t kPadLanes = 8;
 
+/// Whether the kernel's dense product of `m` is no slower than a sparse one, by a count of
+/// operations measured to order them on this project's machine: a vector multiply-add per
+/// block of kPadLanes rows and column, and a call's overhead of about 8, against one per
+/// entry not zero and two per row for the sparse product. True for a few tables' sensor and
+/// log rows (16 x 20), false for TVC's law (2 x 16, 10 entries) and a large array's rows.
+[[nodiscard]] inline bool dense_product_pays(const Eigen::MatrixXd& m) {
+  const auto nonzeros = static_cast<double>((m.array() != 0.0).count());
+  const auto blocks = static_cast<double>((static_cast<std::size_t>(m.rows()) + kPadLanes - 1) / kPadLanes);
+  return blocks * static_cast<double>(m.cols()) + 8.0 <= nonzeros + 2.0 * static_cast<double>(m.rows());
+}
+
 /// Storage aligned to a cache line, so that no vector load of the matrix splits over two.
 template <class T>
 struct CacheAligned {

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
+#include <deque>
 #include <numbers>
 #include <stdexcept>
 
@@ -25,6 +27,45 @@ void LagCorrelator::push(double x, double r) {
   if (r_.size() >= B_ + L_) flush_block(B_);  // x known to L past the block's end
 }
 
+namespace {
+// The reference's block spectra, by content. Every run of a suite on one record, and every
+// table of a run that shares its reference, correlates against the same reference blocks,
+// so each block's transform is taken once per thread. A block is looked up by its transform
+// length, its length and three of its samples, and used only if all of its samples are
+// equal (memcmp): the spectrum used is always the transform of these very samples, so the
+// results are the same bit for bit as without it. At most kCapacity blocks are kept (the
+// oldest goes first): about 8 MB a thread, a 55 s record's 31 blocks of 7374 samples at
+// 4096 Hz for its two channels (acceleration and displacement).
+class ReferenceSpectra {
+ public:
+  static constexpr std::size_t kCapacity = 64;
+  const std::vector<std::complex<double>>* find(std::size_t F, const std::vector<double>& r, std::size_t rows) const {
+    for (const Entry& e : entries_)
+      if (e.F == F && e.block.size() == rows && e.block[0] == r[0] && e.block[rows / 2] == r[rows / 2] &&
+          e.block[rows - 1] == r[rows - 1] && std::memcmp(e.block.data(), r.data(), rows * sizeof(double)) == 0)
+        return &e.spectrum;
+    return nullptr;
+  }
+  void add(std::size_t F, const std::vector<double>& r, std::size_t rows, const std::vector<std::complex<double>>& R) {
+    if (entries_.size() == kCapacity) entries_.pop_front();
+    entries_.push_back(Entry{F, std::vector<double>(r.begin(), r.begin() + static_cast<std::ptrdiff_t>(rows)), R});
+  }
+
+ private:
+  struct Entry {
+    std::size_t F;
+    std::vector<double> block;
+    std::vector<std::complex<double>> spectrum;
+  };
+  std::deque<Entry> entries_;
+};
+
+ReferenceSpectra& reference_spectra() {
+  thread_local ReferenceSpectra memo;
+  return memo;
+}
+}  // namespace
+
 void LagCorrelator::flush_block(std::size_t rows) {
   // r over [t0, t0 + rows) against x over [t0 - L, t0 + B + L), zeros past what has come.
   // The sums of all blocks are one inverse transform of the summed cross spectra
@@ -36,8 +77,14 @@ void LagCorrelator::flush_block(std::size_t rows) {
   std::fill(rs_.begin() + static_cast<std::ptrdiff_t>(rows), rs_.begin() + static_cast<std::ptrdiff_t>(B_), 0.0);
   Fft& fft = thread_fft();
   fft.forward_real(xs_, X_);
-  fft.forward_real(rs_, R_);
-  for (std::size_t k = 0; k < X_.size(); ++k) S_[k] += X_[k] * std::conj(R_[k]);
+  ReferenceSpectra& memo = reference_spectra();
+  const std::vector<std::complex<double>>* R = rows > 0 ? memo.find(F_, r_, rows) : nullptr;
+  if (!R) {
+    fft.forward_real(rs_, R_);
+    if (rows > 0) memo.add(F_, r_, rows, R_);
+    R = &R_;
+  }
+  for (std::size_t k = 0; k < X_.size(); ++k) S_[k] += X_[k] * std::conj((*R)[k]);
   const auto drop = static_cast<std::ptrdiff_t>(std::min(rows, r_.size()));
   r_.erase(r_.begin(), r_.begin() + drop);
   x_.erase(x_.begin(), x_.begin() + std::min<std::ptrdiff_t>(drop, static_cast<std::ptrdiff_t>(x_.size())));
@@ -104,13 +151,16 @@ void FasDecimator::push(double x) {
   }
   // A ring of the last M inputs stored twice (hist_ has 2M slots), so that the window
   // ending at the newest input is contiguous: it is hist_[head_ + 1, head_ + M].
+  // (Counters rather than divisions: a push is a few operations, four of them a tick.)
   const std::size_t M = h_.size(), c = M / 2;
-  head_ = (head_ + 1) % M;
+  if (++head_ == M) head_ = 0;
   hist_[head_] = x;
   hist_[head_ + M] = x;
   ++n_;
-  // Input index n_ - 1 completes output m when m D + c == n_ - 1.
-  if (n_ - 1 >= c && (n_ - 1 - c) % D_ == 0) emit();
+  // Input index n_ - 1 completes output m when m D + c == n_ - 1: the first at c, then every D.
+  if (n_ - 1 < c) return;
+  if (phase_ == 0) emit();
+  if (++phase_ == D_) phase_ = 0;
 }
 
 std::vector<double> FasDecimator::finish() {

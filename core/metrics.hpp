@@ -127,6 +127,7 @@ class FasDecimator {
   std::vector<double> h_;     // taps, length 2c + 1
   std::vector<double> hist_;  // ring of the last 2c + 1 inputs, each stored twice
   std::size_t n_ = 0, head_ = 0, taken_ = 0;
+  std::size_t phase_ = 0;  // (n_ - 1 - c) mod D once n_ - 1 >= c
   std::vector<double> out_;
   void emit();  // the next output, once the ring holds the inputs up to its index D + c
 };

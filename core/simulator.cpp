@@ -86,6 +86,13 @@ Simulator::Simulator(const ModelParams& params, const SimulationOptions& options
   K_fb_sparse_ = sparse(K_fb_);
   S_ref_sparse_ = sparse(S_ref_);
   S_meas_sparse_ = sparse(S_meas_);
+  // TVC's law u = K_ref r - K_fb y and the compensator's signals S_ref r + S_meas y, each one
+  // SIMD product where that pays (a few tables).
+  Eigen::MatrixXd law(K_ref_.rows(), K_ref_.cols() + K_fb_.cols()), sig(S_ref_.rows(), S_ref_.cols() + S_meas_.cols());
+  law << K_ref_, -K_fb_;
+  sig << S_ref_, S_meas_;
+  if (dense_product_pays(law)) control_ = DenseKernel(K_ref_, -K_fb_);
+  if (dense_product_pays(sig)) signals_kernel_ = DenseKernel(S_ref_, S_meas_);
   for (auto* v : {&x_, &xt_, &k1_, &k2_, &k3_, &k4_}) v->setZero(nx);
   y_.setZero(kMeasurementsPerTable * N);
   r_.setZero(kReferencesPerTable * N);
@@ -172,15 +179,11 @@ Simulator::PlantTerms Simulator::plant_terms(const ModelParams& p, Eigen::Matrix
   t.B = sparse(*B);
   t.C_meas = sparse(*C_meas);
   t.C_log = sparse(*C_log);
-  // The output rows in one dense SIMD product where its multiply-adds, about eight a cycle,
-  // take no longer than the sparse products' entries and rows, about one a cycle: a few
-  // tables, or a black-box table, whose measured rows read most of its block (its
-  // derivatives, the specimen's force).
+  // The output rows in one dense SIMD product where that pays: a few tables, or a black-box
+  // table, whose measured rows read most of its block (its derivatives, the specimen's force).
   Eigen::MatrixXd out(C_meas->rows() + C_log->rows() + t.C_points.rows(), plant.nx());
   out << *C_meas, *C_log, t.C_points;
-  const auto nonzeros = static_cast<double>((out.array() != 0.0).count());
-  if (static_cast<double>(out.size()) <= 8.0 * (nonzeros + static_cast<double>(out.rows())))
-    t.outputs = DenseKernel(out);
+  if (dense_product_pays(out)) t.outputs = DenseKernel(out);
   return t;
 }
 
@@ -402,12 +405,20 @@ Simulator::TickResult Simulator::tick(std::size_t k, std::size_t slot, bool shar
   if (!faults_.empty())
     faults_.apply(k, y_, std::span<const double>(pt.area.data(), pt.area.size()));
   // 2. controller
-  u_.noalias() = K_ref_sparse_ * r_;
-  u_.noalias() -= K_fb_sparse_ * y_;
+  if (!control_.empty()) {
+    control_.apply(r_, y_, &u_);
+  } else {
+    u_.noalias() = K_ref_sparse_ * r_;
+    u_.noalias() -= K_fb_sparse_ * y_;
+  }
   // 3. compensator, on the loop signals of this tick (loop_signals.hpp)
   if (compensator_) {
-    signals_.noalias() = S_ref_sparse_ * r_;
-    signals_.noalias() += S_meas_sparse_ * y_;
+    if (!signals_kernel_.empty()) {
+      signals_kernel_.apply(r_, y_, &signals_);
+    } else {
+      signals_.noalias() = S_ref_sparse_ * r_;
+      signals_.noalias() += S_meas_sparse_ * y_;
+    }
     const LoopSignals in{N, static_cast<double>(k) * T_, T_, std::span<const double>(signals_.data(), signals_.size())};
     compensator_->step_with_command(in, command_correction_, correction_);
     for (int i = 0; i < N; ++i) u_(i) += correction_[static_cast<std::size_t>(i)];

@@ -18,16 +18,19 @@ TustinFilter::TustinFilter(const StateSpace& sys, double fs) {
   Cd_ = C * lu.solve(I);
   Dd_ = sys.D + Cd_ * B * (0.5 * T);
   x_.setZero(n);
-  xn_.setZero(n);
   y_.setZero(sys.ny());
+  // [y; x'] = [Cd Dd; Ad Bd] [x; u]: one SIMD product a sample (core/dense_kernel.hpp).
+  Eigen::MatrixXd left(sys.ny() + n, n), right(sys.ny() + n, Bd_.cols());
+  left << Cd_, Ad_;
+  right << Dd_, Bd_;
+  step_ = DenseKernel(left, right);
+  out_.setZero(sys.ny() + n);
 }
 
 const Eigen::VectorXd& TustinFilter::step(const Eigen::VectorXd& u) noexcept {
-  y_.noalias() = Cd_ * x_;
-  y_.noalias() += Dd_ * u;
-  xn_.noalias() = Ad_ * x_;
-  xn_.noalias() += Bd_ * u;
-  x_.swap(xn_);
+  step_.apply(x_, u, &out_);
+  y_ = out_.head(y_.size());
+  x_ = out_.tail(x_.size());
   return y_;
 }
 

@@ -9,6 +9,7 @@
 #include <Eigen/Dense>
 
 #include "shakearray/core/compensator.hpp"
+#include "shakearray/core/dense_kernel.hpp"
 
 namespace shakearray {
 
@@ -27,7 +28,8 @@ class TustinFilter {
 
  private:
   Eigen::MatrixXd Ad_, Bd_, Cd_, Dd_;
-  Eigen::VectorXd x_, xn_, y_;
+  DenseKernel step_;  // [Cd Dd; Ad Bd]
+  Eigen::VectorXd x_, y_, out_;
 };
 
 /// The continuous state space whose Tustin discretization (above) at `sample_rate_hz` is

@@ -44,9 +44,12 @@ def configured_twin(force_error=0.0):
 
 
 def assert_same_run(a, b):
+    # The C++ filter's step is one SIMD product with fused multiply-adds
+    # (core/dense_kernel.hpp), the twin's numpy's: they round apart, and the loop carries
+    # that over the run (3.7e-11 of a column's peak measured; 1e-12 before the kernel).
     assert a.channels == b.channels and a.samples == b.samples
     scale = np.max(np.abs(a.data), axis=0) + 1e-300
-    assert np.max(np.abs(a.data - b.data) / scale) <= 1e-12
+    assert np.max(np.abs(a.data - b.data) / scale) <= 1e-10
 
 
 def test_a_python_compensator_changes_a_run_as_its_cpp_twin_does():
@@ -60,7 +63,9 @@ def test_a_python_compensator_changes_a_run_as_its_cpp_twin_does():
         # and the change is real: FFC moves the table accelerations by a tenth of their size
         col = tvc.channels.index("table1.acceleration_m_s2")
         assert np.max(np.abs(py.data[:, col] - tvc.data[:, col])) > 0.1 * np.max(np.abs(tvc.data[:, col]))
-        assert py.metrics["tables"][0]["acceleration"] == cpp.metrics["tables"][0]["acceleration"]
+        # the metrics of the two runs, equal to the rounding that separates them (above)
+        a, b = py.metrics["tables"][0]["acceleration"], cpp.metrics["tables"][0]["acceleration"]
+        assert a.keys() == b.keys() and all(a[k] == pytest.approx(b[k], rel=1e-9) for k in a)
 
 
 @pytest.fixture(scope="module")
