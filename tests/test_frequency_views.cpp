@@ -168,3 +168,31 @@ TEST(FrequencyViews, BareTablesDoNotInteract) {
 
 }  // namespace
 }  // namespace shakearray
+
+namespace shakearray {
+namespace {
+
+// freq's grid of many points goes through the modal form (loop_frequency_response, checked
+// at kModalChecks frequencies against the exact evaluator); at every one of its 2000 points
+// it equals the exact evaluator's answer to kModalTolerance of the largest entry, for the
+// default loop, a stiff specimen and three tables.
+TEST(FrequencyViews, TheModalFormOfAManyPointGridEqualsTheExactEvaluatorAtEveryPoint) {
+  for (const std::vector<std::string>& sets : std::vector<std::vector<std::string>>{
+           {}, {"specimen.natural_frequency_hz=30", "specimen.damping_ratio=0.01"}, {"array.tables=3"}}) {
+    const ClosedLoop loop = build_closed_loop(testing::model_with(sets));
+    const std::vector<double> f = log_frequencies(0.1, 200.0, 2000);
+    const std::vector<Eigen::MatrixXcd> H = loop_frequency_response(loop, f);
+    ASSERT_EQ(H.size(), f.size());
+    double scale = 0.0, err = 0.0;
+    for (std::size_t k = 0; k < f.size(); ++k) {
+      const Eigen::MatrixXcd exact = loop.acceleration_frf(f[k]);
+      scale = std::max(scale, exact.cwiseAbs().maxCoeff());
+      err = std::max(err, (H[k] - exact).cwiseAbs().maxCoeff());
+    }
+    EXPECT_LE(err, kModalTolerance * scale) << ::testing::PrintToString(sets);
+    EXPECT_GT(err, 0.0) << "the modal form was not used";  // it is another computation
+  }
+}
+
+}  // namespace
+}  // namespace shakearray
