@@ -67,6 +67,22 @@ TEST_F(Cli, BenchKilledBySigkillResumesToTheSameTable) {
   EXPECT_EQ(whole.substr(0, kept), cut.substr(0, kept));
 }
 
+// With its figures, drawn by the command's figure processes (FigureBatch) and put in place
+// once all are drawn: the summary links each, and no temporary file is left.
+TEST_F(Cli, BenchDrawsItsFiguresIntoTheSuitesFolder) {
+  const fs::path out = dir_ / "b";
+  const RunResult r = run({"bench", "--suite", kTiny.string(), "--out", out.string(), "--jobs", "2"});
+  ASSERT_EQ(r.rc, 0) << r.err;
+  const std::string summary = slurp(out / "summary.md");
+  for (const char* png : {"heatmap_j2.png", "box_j2.png", "box_h12.png", "box_h11.png"}) {
+    ASSERT_TRUE(fs::exists(out / png)) << png;
+    EXPECT_GT(fs::file_size(out / png), 10000u) << png;
+    EXPECT_NE(summary.find(std::string("(") + png + ")"), std::string::npos) << png;
+  }
+  for (const auto& e : fs::directory_iterator(out))
+    EXPECT_EQ(e.path().filename().string().find(".tmp-"), std::string::npos) << e.path();
+}
+
 TEST_F(Cli, BenchShardsMergeIntoTheWholeTable) {
   for (const char* k : {"1", "2", "3"}) {
     const RunResult r = run({"bench", "--suite", kTiny.string(), "--out", (dir_ / ("s" + std::string(k))).string(),

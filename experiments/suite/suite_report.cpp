@@ -285,13 +285,17 @@ void write_suite_report(const fs::path& dir, const std::string& suite_name, bool
   std::vector<std::string> figures;
   if (plots && !t.rows.empty()) {
     const fs::path csv = dir / "results.csv";
+    // Each figure drawn under a temporary name and put in place once all are drawn: they
+    // may be drawn later, by the command's figure processes (FigureBatch), and `dir` may be
+    // the suite's own folder rather than a staged one.
+    std::vector<std::pair<fs::path, fs::path>> drawn;
     auto draw = [&](const std::vector<std::string>& args, const std::string& png) {
       const fs::path tmp = dir / (png + ".tmp-" + std::to_string(::getpid()) + ".png");
       std::vector<std::string> a = args;
       a.push_back("--csv=" + csv.string());
       a.push_back("--out=" + tmp.string());
       run_tool("suite_figures.py", a);
-      fs::rename(tmp, dir / png);
+      drawn.emplace_back(tmp, dir / png);
       figures.push_back(png);
     };
     if (const std::string study = alpha_gamma_study(t); !study.empty()) {
@@ -305,6 +309,14 @@ void write_suite_report(const fs::path& dir, const std::string& suite_name, bool
     draw({"box", "--metric=j2_nrms_pct", "--label=J2, acceleration NRMS error [%]"}, "box_j2.png");
     draw({"box", "--metric=h12_peak_db", "--label=H12 peak, 0.4-50 Hz [dB]"}, "box_h12.png");
     draw({"box", "--metric=h11_dev_db", "--label=worst |H11| deviation from the bare table [dB]"}, "box_h11.png");
+    try {
+      finish_figures();  // every figure drawn, or this throws naming its script
+    } catch (...) {
+      std::error_code ec;
+      for (const auto& d : drawn) fs::remove(d.first, ec);  // no figure half-made is left
+      throw;
+    }
+    for (const auto& [tmp, png] : drawn) fs::rename(tmp, png);
   }
   const fs::path tmp = dir / ("summary.md.tmp-" + std::to_string(::getpid()));
   write_text(tmp, suite_summary_markdown(t, suite_name, figures));
