@@ -16,10 +16,13 @@ mkdir -p "$out"
 here=$(cd "$(dirname "$0")" && pwd)
 python=${SHAKEARRAY_PYTHON:-/usr/bin/python3}
 
-seconds() {  # wall seconds of a command
+seconds() {  # wall seconds of a command, or FAILED
   local t0 t1
   t0=$(date +%s.%N)
-  "$@" > /dev/null 2>&1
+  if ! "$@" > /dev/null 2>&1; then
+    echo "FAILED"
+    return
+  fi
   t1=$(date +%s.%N)
   "$python" -c "print(f'{$t1 - $t0:.2f}')"
 }
