@@ -9,15 +9,15 @@ synchronization error of two identical tables (1e-9 %), carries no digits of its
 
 usage: compare_results.py OLD/results.csv NEW/results.csv
 exit 0 when every field passes, 1 otherwise; prints the worst numeric difference per column.
+compare(old_text, new_text) does the same for a caller (python/tests use it).
 """
 import csv
 import math
 import sys
 
 
-def read(path):
-    with open(path, newline="") as f:
-        rows = list(csv.reader(f))
+def rows_of(text):
+    rows = list(csv.reader(text.splitlines()))
     return rows[0], rows[1:]
 
 
@@ -29,31 +29,33 @@ def number(text):
     return v if math.isfinite(v) else None
 
 
-def main():
-    if len(sys.argv) != 3:
-        raise SystemExit(__doc__)
-    head_a, rows_a = read(sys.argv[1])
-    head_b, rows_b = read(sys.argv[2])
+def compare(old_text, new_text):
+    """(failures, worst, differing): a line per field beyond rounding, the worst difference
+    per column (units of the 6th digit, row, old, new) and the count of rows that differ."""
+    head_a, rows_a = rows_of(old_text)
+    head_b, rows_b = rows_of(new_text)
     if head_a != head_b:
-        raise SystemExit("compare_results.py: the columns differ")
+        return ["the columns differ"], {}, 0
     if len(rows_a) != len(rows_b):
-        raise SystemExit(f"compare_results.py: {len(rows_a)} rows against {len(rows_b)}")
+        return [f"{len(rows_a)} rows against {len(rows_b)}"], {}, 0
     scale = [0.0] * len(head_a)
     for row in rows_a:
         for c, t in enumerate(row):
             v = number(t)
-            if v is not None:
+            if v is not None and c < len(scale):
                 scale[c] = max(scale[c], abs(v))
-    worst = {}  # column -> (units of the 6th digit, row, old, new)
-    failures = 0
+    worst = {}
+    failures = []
     for r, (ra, rb) in enumerate(zip(rows_a, rows_b)):
+        if len(ra) != len(rb):
+            failures.append(f"row {r}: a field count differs")
+            continue
         for c, (ta, tb) in enumerate(zip(ra, rb)):
             if ta == tb:
                 continue
             va, vb = number(ta), number(tb)
             if va is None or vb is None:
-                print(f"row {r} {head_a[c]}: '{ta}' against '{tb}'")
-                failures += 1
+                failures.append(f"row {r} {head_a[c]}: '{ta}' against '{tb}'")
                 continue
             big = max(abs(va), abs(vb))
             unit = 10.0 ** (math.floor(math.log10(big)) - 5) if big > 0 else 0.0
@@ -62,14 +64,26 @@ def main():
             if units > worst.get(head_a[c], (0.0,))[0]:
                 worst[head_a[c]] = (units, r, ta, tb)
             if units > 1.0 + 1e-9 and not noise:
-                print(f"row {r} {head_a[c]}: {ta} against {tb} ({units:.1f} units of the 6th digit)")
-                failures += 1
+                failures.append(f"row {r} {head_a[c]}: {ta} against {tb} ({units:.1f} units of the 6th digit)")
     differing = sum(1 for ra, rb in zip(rows_a, rows_b) if ra != rb)
-    print(f"{len(rows_a)} rows, {differing} with a field that differs; worst difference per column:")
+    return failures, worst, differing
+
+
+def main():
+    if len(sys.argv) != 3:
+        raise SystemExit(__doc__)
+    with open(sys.argv[1], newline="") as f:
+        old = f.read()
+    with open(sys.argv[2], newline="") as f:
+        new = f.read()
+    failures, worst, differing = compare(old, new)
+    for line in failures:
+        print(line)
+    print(f"{len(rows_of(old)[1])} rows, {differing} with a field that differs; worst difference per column:")
     for name, (units, r, ta, tb) in sorted(worst.items()):
         print(f"  {name}: {units:.2f} units of the 6th digit (row {r}: {ta} -> {tb})")
-    print("PASS" if failures == 0 else f"FAIL: {failures} fields beyond rounding")
-    return 0 if failures == 0 else 1
+    print("PASS" if not failures else f"FAIL: {len(failures)} fields beyond rounding")
+    return 0 if not failures else 1
 
 
 if __name__ == "__main__":

@@ -77,10 +77,9 @@ class AdaptiveInverseControl final : public Compensator {
   std::size_t L_ = 0, D_ = 1, span_ = 1;  // taps, spacing, history length (L - 1) D + 1
   double ka_ref_ = 0.0;                   // the loop's acceleration reference gain (TVC's)
   double kd_ref_ = 0.0;                   // a black-box table's displacement command gain (lti_table.hpp)
-  Eigen::MatrixXd A_, B_, C_;             // the correction path S, one tick a step
-  // S's step [A B] and output C as SIMD products (core/dense_kernel.hpp), one column of the
-  // states at a time: the N^2 filtered-x states and the corrections' state, each a product
-  // of the same A.
+  // The correction path S, one tick a step: its step [A B] and output C as SIMD products
+  // (core/dense_kernel.hpp), one column of the states at a time: the N^2 filtered-x states
+  // and the corrections' state, each a product of the same A.
   DenseKernel step_, out_;
   Eigen::VectorXd bin_;                   // N: the input of one state column's step
   Eigen::MatrixXd Z_, Zn_;                // its state per (i, j) pair: nz x N^2

@@ -86,12 +86,11 @@ Simulator::Simulator(const ModelParams& params, const SimulationOptions& options
   K_fb_sparse_ = sparse(K_fb_);
   S_ref_sparse_ = sparse(S_ref_);
   S_meas_sparse_ = sparse(S_meas_);
-  // TVC's law u = K_ref r - K_fb y and the compensator's signals S_ref r + S_meas y, each one
-  // SIMD product where that pays (a few tables).
-  Eigen::MatrixXd law(K_ref_.rows(), K_ref_.cols() + K_fb_.cols()), sig(S_ref_.rows(), S_ref_.cols() + S_meas_.cols());
-  law << K_ref_, -K_fb_;
+  // The compensator's signals S_ref r + S_meas y in one SIMD product where that pays (a few
+  // tables). TVC's law stays sparse: N rows of about 5 entries each, where a dense product
+  // never pays (dense_product_pays).
+  Eigen::MatrixXd sig(S_ref_.rows(), S_ref_.cols() + S_meas_.cols());
   sig << S_ref_, S_meas_;
-  if (dense_product_pays(law)) control_ = DenseKernel(K_ref_, -K_fb_);
   if (dense_product_pays(sig)) signals_kernel_ = DenseKernel(S_ref_, S_meas_);
   for (auto* v : {&x_, &xt_, &k1_, &k2_, &k3_, &k4_}) v->setZero(nx);
   y_.setZero(kMeasurementsPerTable * N);
@@ -405,12 +404,8 @@ Simulator::TickResult Simulator::tick(std::size_t k, std::size_t slot, bool shar
   if (!faults_.empty())
     faults_.apply(k, y_, std::span<const double>(pt.area.data(), pt.area.size()));
   // 2. controller
-  if (!control_.empty()) {
-    control_.apply(r_, y_, &u_);
-  } else {
-    u_.noalias() = K_ref_sparse_ * r_;
-    u_.noalias() -= K_fb_sparse_ * y_;
-  }
+  u_.noalias() = K_ref_sparse_ * r_;
+  u_.noalias() -= K_fb_sparse_ * y_;
   // 3. compensator, on the loop signals of this tick (loop_signals.hpp)
   if (compensator_) {
     if (!signals_kernel_.empty()) {

@@ -196,7 +196,7 @@ class Simulator {
   std::size_t ring_head_ = 0;
   Eigen::VectorXd u_old_, du_, motion_, points_;
   Eigen::VectorXd outputs_;  // PlantTerms::outputs' result: measurements, log rows, points
-  DenseKernel control_, signals_kernel_;  // [K_ref -K_fb], [S_ref S_meas] where dense pays (else empty)
+  DenseKernel signals_kernel_;  // [S_ref S_meas] where a dense product pays (else empty)
   std::vector<double> block_;                  // kBlockRows rows for the sink
   std::vector<double> ref_a_, ref_v_, ref_d_;  // per source, kBlockRows references
   std::vector<std::string> channels_;

@@ -165,7 +165,6 @@ void FigureBatch::submit(const std::string& script, const std::vector<std::strin
   job.push_back(script);
   for (const auto& a : args) job.push_back(a);
   Worker& w = workers_[next_++ % workers_.size()];
-  scripts_.push_back(script);
   if (!write_all(w.to, job.dump() + "\n")) throw figure_failed(script);  // the worker is gone
 }
 
@@ -195,7 +194,6 @@ void FigureBatch::finish() {
   }
   workers_.clear();
   next_ = 0;
-  scripts_.clear();
   for (const auto& p : remove_) {
     std::error_code ec;
     std::filesystem::remove(p, ec);
@@ -214,7 +212,6 @@ void FigureBatch::abandon() noexcept {
     }
   }
   workers_.clear();
-  scripts_.clear();
   next_ = 0;
   for (const auto& p : remove_) {
     std::error_code ec;

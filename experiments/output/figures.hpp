@@ -87,7 +87,6 @@ class FigureBatch {
   void start();
   int processes_;
   std::vector<Worker> workers_;
-  std::vector<std::string> scripts_;        // every job's script, by index
   std::vector<std::filesystem::path> remove_;  // to remove once the figures are drawn
   std::size_t next_ = 0;
   std::mutex mutex_;  // submit() from any thread

@@ -1,7 +1,7 @@
 """identify, iterate, tune and bench return what their JSON and CSV files hold."""
 
+import importlib.util
 import json
-import math
 import os
 import signal
 from pathlib import Path
@@ -90,30 +90,13 @@ def test_iterate_returns_iterate_json(cli_and_config, tmp_path):
 
 
 def assert_results_equal_to_rounding(actual, expected):
-    """Text fields equal; numbers within a unit of their 6th digit or 1e-6 of their column's
-    largest magnitude (the rule of tests/results_csv.hpp and bench/compare_results.py)."""
-    a = [line.split(",") for line in actual.splitlines()]
-    e = [line.split(",") for line in expected.splitlines()]
-    assert len(a) == len(e) and a[0] == e[0]
-
-    def number(t):
-        try:
-            v = float(t)
-        except ValueError:
-            return None
-        return v if math.isfinite(v) else None
-
-    scale = [max((abs(number(r[c])) for r in e[1:] if c < len(r) and number(r[c]) is not None), default=0.0)
-             for c in range(len(e[0]))]
-    for ra, re_ in zip(a[1:], e[1:]):
-        assert len(ra) == len(re_)
-        for c, (ta, te) in enumerate(zip(ra, re_)):
-            if ta == te:
-                continue
-            va, ve = number(ta), number(te)
-            assert va is not None and ve is not None, (e[0][c], ta, te)
-            unit = 10.0 ** (math.floor(math.log10(max(abs(va), abs(ve)))) - 5)
-            assert abs(va - ve) <= unit * (1 + 1e-9) or abs(va - ve) <= 1e-6 * scale[c], (e[0][c], ta, te)
+    """The rule of bench/compare_results.py (and tests/results_csv.hpp): text fields equal,
+    numbers within a unit of their 6th digit or 1e-6 of their column's largest magnitude."""
+    spec = importlib.util.spec_from_file_location("compare_results", SOURCE / "bench" / "compare_results.py")
+    compare_results = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(compare_results)
+    failures, _, _ = compare_results.compare(expected, actual)
+    assert failures == []
 
 
 def test_bench_writes_the_clis_results_and_returns_them(tmp_path):
