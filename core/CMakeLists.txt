@@ -51,6 +51,6 @@ target_compile_definitions(shakearray_core PRIVATE
   SHAKEARRAY_INSTALL_DATA_DIR="${CMAKE_INSTALL_FULL_DATADIR}/shakearray")
 shakearray_precompile(shakearray_core <Eigen/Dense> <nlohmann/json.hpp>)
 # The FFT's complex products without C99 Annex G's recovery of infinite results from NaN
-# (a test and a library call per product otherwise): the same values for finite inputs,
-# which are all it is given (signals are checked finite before they get here).
-set_source_files_properties(fft.cpp metrics.cpp PROPERTIES COMPILE_OPTIONS "-fcx-limited-range")
+# (a test and a library call per product otherwise): the same values wherever the products
+# are finite. GCC only: clang 14, the sanitizer build's compiler, has no such flag.
+set_source_files_properties(fft.cpp metrics.cpp PROPERTIES COMPILE_OPTIONS "$<$<CXX_COMPILER_ID:GNU>:-fcx-limited-range>")
