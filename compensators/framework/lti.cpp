@@ -20,9 +20,11 @@ TustinFilter::TustinFilter(const StateSpace& sys, double fs) {
   x_.setZero(n);
   y_.setZero(sys.ny());
   // [y; x'] = [Cd Dd; Ad Bd] [x; u]: one SIMD product a sample (core/dense_kernel.hpp).
+  // (A comma initializer only for a matrix with entries: blocks placed in one without
+  // any, a gain's or a system's without inputs, would offset its null data.)
   Eigen::MatrixXd left(sys.ny() + n, n), right(sys.ny() + n, Bd_.cols());
-  left << Cd_, Ad_;
-  right << Dd_, Bd_;
+  if (left.size() > 0) left << Cd_, Ad_;
+  if (right.size() > 0) right << Dd_, Bd_;
   step_ = DenseKernel(left, right);
   out_.setZero(sys.ny() + n);
 }
