@@ -195,6 +195,7 @@ set(shakearray_public_core
   core/tvc.hpp
   core/validate.hpp
   core/dense_kernel.hpp
+  core/sparse_rows.hpp
   core/zoh_step.hpp)
 install(FILES ${shakearray_public_core} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/shakearray/core)
 set(shakearray_public_compensators
@@ -239,6 +240,7 @@ set(shakearray_public_tune
 install(FILES ${shakearray_public_tune} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/shakearray/tune)
 set(shakearray_public_experiments_output
   experiments/output/figures.hpp
+  experiments/output/mat_file.hpp
   experiments/output/output.hpp)
 install(FILES ${shakearray_public_experiments_output} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/shakearray/experiments/output)
 set(shakearray_public_experiments_paper

@@ -154,9 +154,10 @@ TEST_CASE("control tick: FFC under the fallback guard, 2 tables at 4096 Hz", "[t
   CHECK(g.own_worst_ns < 1000.0);
 }
 
-// The online adaptive inverse: N^2 + 1 steps of the loop model's state space
-// (26 states with the specimen) and 2 N^3 x 64 taps a tick. No target in the issue; the
-// 4096 Hz tick is 244 us, and this reports how much of it aic takes.
+// The online adaptive inverse: its loop model's path (20 states, in modal coordinates: N
+// diagonal steps and N^3 modal sums, one dense step for the corrections' share) and
+// 2 N^3 x 64 taps a tick. Target (issue 33): a mean of at most 1 us; the 4096 Hz tick is
+// 244 us, and the check is a tenth of it.
 TEST_CASE("control tick: aic (online adaptive inverse), 2 tables at 4096 Hz", "[tick][aic]") {
   const std::size_t n = 228312;
   const ModelParams m = Config().model();
@@ -168,9 +169,9 @@ TEST_CASE("control tick: aic (online adaptive inverse), 2 tables at 4096 Hz", "[
 
 // Every registered compensator's step() (target: worst <= 1 us), 10^6 calls
 // each, on the same moving signals; built by name from the registry at its defaults, the
-// adaptive ones in their real-time mode (wait_for_estimate = false, as above). aic, about
-// 2 us a tick (N^2 + 1 steps of its 26-state path model), misses the 1 us target; it is
-// reported, not checked against it (bench/RESULTS.md).
+// adaptive ones in their real-time mode (wait_for_estimate = false, as above). aic (a mean
+// of about 0.5 us, its worst call above 1 us) is reported, not checked against the target
+// (bench/RESULTS.md).
 TEST_CASE("control tick: step() of every registered compensator, 10^6 calls", "[tick][step]") {
   const std::size_t n = 1000000;
   const ModelParams m = Config().model();

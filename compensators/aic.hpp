@@ -33,7 +33,9 @@
 // span (times the taps), eps = taps N^2 (1e-3 m/s^2)^2 so that nothing adapts while the
 // references rest.
 //
-// Cost per tick: N^2 + 1 state-space steps of the loop's size plus 2 N^3 taps multiply-adds;
+// Cost per tick: N^2 + 1 state-space steps of the loop's size plus 2 N^3 taps multiply-adds,
+// or, where the loop's modes are well conditioned (modal()), one dense step and N diagonal
+// ones, N^3 modal sums and the taps;
 // nothing is allocated in step(). The loop model's error is what limits it: the
 // filtered-x gradient is right while the phase error of S stays below 90 degrees.
 
@@ -66,12 +68,22 @@ class AdaptiveInverseControl final : public Compensator {
   void step(const LoopSignals& in, std::span<double> drive_correction) noexcept override;
   [[nodiscard]] std::vector<std::string> required_signals() const override;
   /// The weights, w(i, j, l) at [(i N + j) taps + l].
-  [[nodiscard]] const std::vector<double>& weights() const noexcept { return w_; }
+  [[nodiscard]] std::vector<double> weights() const;
   /// Starting weights for the next reset() (a warm start, e.g. from an earlier run's
   /// weights()); std::invalid_argument for another size.
   void set_initial_weights(std::vector<double> w);
+  /// Whether the filtered regressors run in the loop's modal coordinates (N state vectors)
+  /// rather than as N^2 dense state steps: see set_up_modal.
+  [[nodiscard]] bool modal() const noexcept { return modal_; }
+  /// The dense form instead (the modal form's check in the tests); call before reset() and
+  /// the first step.
+  void use_dense_form() noexcept { modal_ = false; }
 
  private:
+  void set_up_modal(const StateSpace& S);
+  // The taps, this tick (aic.cpp): kN the table count if the compiler knows it, else 0.
+  template <std::size_t kN>
+  void taps(double mu) noexcept;
   AicParams p_;
   int N_ = 0;
   std::size_t L_ = 0, D_ = 1, span_ = 1;  // taps, spacing, history length (L - 1) D + 1
@@ -83,13 +95,28 @@ class AdaptiveInverseControl final : public Compensator {
   DenseKernel step_, out_;
   Eigen::VectorXd bin_;                   // N: the input of one state column's step
   Eigen::MatrixXd Z_, Zn_;                // its state per (i, j) pair: nz x N^2
+  // The same filtered regressors in the loop's modal coordinates (where they pass set_up_modal's
+  // check of the impulse response against the dense form), with A = V diag(lambda)
+  // V^-1 (modal_): the pair (i, j)'s state is V diag(V^-1 B e_i) r_j,
+  // with r_j[n+1] = diag(lambda) r_j[n] + phi_j[n] for all modes at once, so N state
+  // vectors replace N^2, and x_kij = Re sum_m G(k N + i, m) r_jm, G(kN+i, m) = (C V)(k, m)
+  // (V^-1 B)(m, i), times 2 for a complex pair (of which one mode is kept). Real and
+  // imaginary parts apart, mode-major: lr_, li_ (M), rr_, ri_ (N x M), gr_, gi_ (N^2 x M).
+  bool modal_ = false;
+  std::size_t M_ = 0;
+  std::vector<double> lr_, li_, rr_, ri_, gr_, gi_;
   Eigen::MatrixXd F_;                     // this tick's filtered regressors: N x N^2, (k, i N + j)
   Eigen::VectorXd zc_, zcn_, yc_, cvec_;  // the path's state under the corrections applied, its output
   std::vector<double> phi_;               // span x N ring of phi_j
   std::vector<double> x_;                 // span x (N N^2) ring of the filtered regressors
   std::size_t head_ = 0;
   std::vector<std::size_t> slot_;  // this tick's ring slot of each tap
-  std::vector<double> w_, w0_;
+  std::vector<double> w_, w0_;  // tap-major: w(i, j, l) at [l N^2 + i N + j]
+  struct Pair {
+    std::size_t c, i, j;  // c = i N + j
+  };
+  std::vector<Pair> pairs_;  // the pairs with a filter (all, or i = j without cross)
+  std::vector<double> acc_;  // N^3: the taps' sums
   std::vector<TustinFilter> sensor_;  // G_sen per table, for the error
   Eigen::VectorXd one_;
   std::vector<double> e_;

@@ -82,8 +82,17 @@ bool scaled_solve(const Eigen::Matrix<double, K, K>& S, const Eigen::Matrix<doub
   const Eigen::Matrix<double, K, 1> diag = S.diagonal();
   if (!(diag.minCoeff() > 0.0) || !diag.allFinite()) return false;
   const Eigen::Matrix<double, K, 1> d = diag.cwiseSqrt().cwiseInverse();
-  const Eigen::LDLT<Eigen::Matrix<double, K, K>> ldlt(d.asDiagonal() * S * d.asDiagonal());
-  if (ldlt.info() != Eigen::Success || !(ldlt.rcond() > 1e-9)) return false;
+  const Eigen::Matrix<double, K, K> Ss = d.asDiagonal() * S * d.asDiagonal();
+  const Eigen::LDLT<Eigen::Matrix<double, K, K>> ldlt(Ss);
+  if (ldlt.info() != Eigen::Success) return false;
+  // rcond() estimates 1 / (|S|_1 |S^-1|_1) with a lower bound of |S^-1|_1, so it is never
+  // below the exact value: where the exact one, from the K x K inverse, is twice the
+  // threshold, the estimate passes too, and its gradient iterations are not needed (a
+  // tick's fit is mostly this check). The decision is the estimate's in every case.
+  const double norm = Ss.cwiseAbs().colwise().sum().maxCoeff();
+  const double inverse_norm = ldlt.solve(Eigen::Matrix<double, K, K>::Identity()).cwiseAbs().colwise().sum().maxCoeff();
+  const bool clearly = norm > 0.0 && std::isfinite(inverse_norm) && 1.0 / (norm * inverse_norm) > 2e-9;
+  if (!clearly && !(ldlt.rcond() > 1e-9)) return false;
   const Eigen::Matrix<double, K, 1> sol = d.asDiagonal() * ldlt.solve(d.asDiagonal() * r);
   if (!sol.allFinite()) return false;
   x = sol;

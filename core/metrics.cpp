@@ -182,14 +182,58 @@ std::vector<double> FasDecimator::take(std::size_t n) {
 
 namespace {
 // The FAS error's numerator and denominator sums over one record (or segment).
-void fas_sums(const std::vector<double>& x, const std::vector<double>& r, double dt, double lo, double hi, double* se,
-              double* sr) {
-  const FourierAmplitude X = fourier_amplitude_spectrum(x, dt), R = fourier_amplitude_spectrum(r, dt);
+void fas_sums(const FourierAmplitude& X, const FourierAmplitude& R, double lo, double hi, double* se, double* sr) {
   for (std::size_t k = 0; k < X.f_hz.size(); ++k) {
     if (X.f_hz[k] < lo || X.f_hz[k] > hi) continue;
     *se += std::pow(X.amplitude[k] - R.amplitude[k], 2);
     *sr += std::pow(R.amplitude[k], 2);
   }
+}
+void fas_sums(const std::vector<double>& x, const std::vector<double>& r, double dt, double lo, double hi, double* se,
+              double* sr) {
+  fas_sums(fourier_amplitude_spectrum(x, dt), fourier_amplitude_spectrum(r, dt), lo, hi, se, sr);
+}
+
+// The reference's segment spectra, by content (as ReferenceSpectra): every run of a suite
+// on one record, and every table of a run that shares its reference, decimates and
+// transforms the same reference. An entry is used only if the sample rate, the band's top
+// (the decimator's design) and every raw sample are equal, so the spectra are those of
+// these very samples: the results are the same bit for bit. At most kCapacity entries
+// (the oldest goes first): a 55 s record at 4096 Hz is about 2 MB.
+class ReferenceFas {
+ public:
+  static constexpr std::size_t kCapacity = 8;
+  const std::vector<FourierAmplitude>& get(double fs, double hi, const std::vector<double>& raw) {
+    for (const Entry& e : entries_)
+      if (e.fs == fs && e.hi == hi && e.raw.size() == raw.size() &&
+          (raw.empty() || std::memcmp(e.raw.data(), raw.data(), raw.size() * sizeof(double)) == 0))
+        return e.segments;
+    // As MetricsAccumulator::write takes a segment: once more than a segment is ready.
+    Entry e{fs, hi, raw, {}};
+    FasDecimator d(fs, hi);
+    for (double v : raw) {
+      d.push(v);
+      if (d.ready() > kFasSegment) e.segments.push_back(fourier_amplitude_spectrum(d.take(kFasSegment), d.dt_s()));
+    }
+    const double dt = d.dt_s();
+    e.segments.push_back(fourier_amplitude_spectrum(d.finish(), dt));
+    if (entries_.size() == kCapacity) entries_.pop_front();
+    entries_.push_back(std::move(e));
+    return entries_.back().segments;
+  }
+
+ private:
+  struct Entry {
+    double fs, hi;
+    std::vector<double> raw;
+    std::vector<FourierAmplitude> segments;
+  };
+  std::deque<Entry> entries_;
+};
+
+ReferenceFas& reference_fas() {
+  thread_local ReferenceFas memo;
+  return memo;
 }
 
 std::size_t lag_samples(double max_lag_s, double fs) {
@@ -244,7 +288,8 @@ double fas_error_percent(const std::vector<double>& x, const std::vector<double>
   return sr > 0.0 ? 100.0 * std::sqrt(se / sr) : 0.0;
 }
 
-void MetricsAccumulator::begin(const std::vector<std::string>& channels, double fs_hz, int n_tables, std::size_t) {
+void MetricsAccumulator::begin(const std::vector<std::string>& channels, double fs_hz, int n_tables,
+                               std::size_t max_rows) {
   fs_ = fs_hz;
   N_ = n_tables;
   width_ = channels.size();
@@ -261,7 +306,14 @@ void MetricsAccumulator::begin(const std::vector<std::string>& channels, double 
                             LagCorrelator(lag_samples(0.1, fs_)),
                             LagCorrelator(lag_samples(0.1, fs_)),
                             FasDecimator(fs_, hi_),
-                            FasDecimator(fs_, hi_)});
+                            FasDecimator(fs_, hi_),
+                            0.0,
+                            0.0,
+                            {},
+                            {}});
+  defer_reference_ = max_rows > 0 && static_cast<std::size_t>(N_) * max_rows <= kDeferredReferenceValues;
+  if (defer_reference_)
+    for (Table& t : tables_) t.ref_raw.reserve(max_rows);
   const auto pairs = static_cast<std::size_t>(N_) * static_cast<std::size_t>(N_ - 1) / 2;
   sync_a_.assign(pairs, 0.0);
   sync_d_.assign(pairs, 0.0);
@@ -280,14 +332,21 @@ void MetricsAccumulator::write(const double* rows, std::size_t n_rows) {
       t.disp.add(c[kD], c[kRd]);
       t.peak_drive = std::max(t.peak_drive, std::abs(c[kU]));
       t.acc_lag.push(c[kA], c[kRa]);
-      t.disp_lag.push(c[kD], c[kRd]);
+      if (displacement_delay_) t.disp_lag.push(c[kD], c[kRd]);
       t.fas_x.push(c[kA]);
-      t.fas_r.push(c[kRa]);
       // A full segment (and at least one sample after it, so that a run of exactly one
-      // segment is taken whole at the end): its sums, and it is dropped.
-      if (t.fas_x.ready() > kFasSegment)
-        fas_sums(t.fas_x.take(kFasSegment), t.fas_r.take(kFasSegment), t.fas_x.dt_s(), lo_, hi_, &t.fas_se,
-                 &t.fas_sr);
+      // segment is taken whole at the end): its sums (or, deferred, its spectrum), and it
+      // is dropped.
+      if (defer_reference_) {
+        t.ref_raw.push_back(c[kRa]);
+        if (t.fas_x.ready() > kFasSegment)
+          t.x_segments.push_back(fourier_amplitude_spectrum(t.fas_x.take(kFasSegment), t.fas_x.dt_s()));
+      } else {
+        t.fas_r.push(c[kRa]);
+        if (t.fas_x.ready() > kFasSegment)
+          fas_sums(t.fas_x.take(kFasSegment), t.fas_r.take(kFasSegment), t.fas_x.dt_s(), lo_, hi_, &t.fas_se,
+                   &t.fas_sr);
+      }
     }
     std::size_t p = 0;
     for (int i = 0; i < N_; ++i) {
@@ -311,9 +370,16 @@ void MetricsAccumulator::end() {
   for (Table& t : tables_) {
     TableMetrics tm;
     tm.acceleration = t.acc.result(t.acc_lag.delay_s(fs_));
-    tm.displacement = t.disp.result(t.disp_lag.delay_s(fs_));
+    tm.displacement = t.disp.result(displacement_delay_ ? t.disp_lag.delay_s(fs_) : std::nan(""));
     const double dt = t.fas_x.dt_s();
-    fas_sums(t.fas_x.finish(), t.fas_r.finish(), dt, lo_, hi_, &t.fas_se, &t.fas_sr);
+    if (defer_reference_) {
+      // The segments' sums in order, as write() would have taken them.
+      t.x_segments.push_back(fourier_amplitude_spectrum(t.fas_x.finish(), dt));
+      const std::vector<FourierAmplitude>& R = reference_fas().get(fs_, hi_, t.ref_raw);
+      for (std::size_t s = 0; s < t.x_segments.size(); ++s) fas_sums(t.x_segments[s], R[s], lo_, hi_, &t.fas_se, &t.fas_sr);
+    } else {
+      fas_sums(t.fas_x.finish(), t.fas_r.finish(), dt, lo_, hi_, &t.fas_se, &t.fas_sr);
+    }
     tm.fas_error_percent = t.fas_sr > 0.0 ? 100.0 * std::sqrt(t.fas_se / t.fas_sr) : 0.0;
     tm.peak_acceleration_m_s2 = t.acc.px;
     tm.peak_displacement_m = t.disp.px;

@@ -40,6 +40,7 @@
 #include <vector>
 
 #include "shakearray/core/fft.hpp"
+#include "shakearray/core/signal.hpp"
 #include "shakearray/core/time_history.hpp"
 
 namespace shakearray {
@@ -139,6 +140,10 @@ inline constexpr std::size_t kFasSegment = std::size_t{1} << 16;
 class MetricsAccumulator final : public RunSink {
  public:
   MetricsAccumulator(double band_lo_hz = 0.4, double band_hi_hz = 50.0) : lo_(band_lo_hz), hi_(band_hi_hz) {}
+  /// Whether the displacement's delay (its J1) is computed, before begin(); without it,
+  /// displacement.time_delay_ms is NaN (a suite, whose rows do not report it, saves half
+  /// of the correlations).
+  void set_displacement_delay(bool on) noexcept { displacement_delay_ = on; }
   void begin(const std::vector<std::string>& channels, double fs_hz, int n_tables, std::size_t max_rows) override;
   void write(const double* rows, std::size_t n_rows) override;
   void end() override;
@@ -152,7 +157,17 @@ class MetricsAccumulator final : public RunSink {
     LagCorrelator acc_lag, disp_lag;
     FasDecimator fas_x, fas_r;
     double fas_se = 0.0, fas_sr = 0.0;  // of the segments done
+    // Deferred reference (defer_reference_): its raw samples, and the spectra of x's
+    // full segments, summed against the reference's at end().
+    std::vector<double> ref_raw;
+    std::vector<FourierAmplitude> x_segments;
   };
+  // The reference's FAS taken at end() from its raw samples, where a run's references fit
+  // kDeferredReferenceValues: a thread's earlier run (or table) with the very same
+  // reference samples (memcmp) gives its spectra without a decimation or a transform.
+  static constexpr std::size_t kDeferredReferenceValues = std::size_t{1} << 22;
+  bool defer_reference_ = false;
+  bool displacement_delay_ = true;
   double lo_, hi_, fs_ = 0.0;
   int N_ = 0;
   std::size_t width_ = 0, rows_ = 0;

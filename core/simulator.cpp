@@ -81,7 +81,7 @@ Simulator::Simulator(const ModelParams& params, const SimulationOptions& options
   K_fb_ = layout.tvc_feedback;
   S_ref_ = layout.from_reference;
   S_meas_ = layout.from_measurement;
-  const auto sparse = [](const Eigen::MatrixXd& m) -> Sparse { return m.sparseView(0.0, 0.0); };
+  const auto sparse = [](const Eigen::MatrixXd& m) { return SparseRows(Sparse(m.sparseView(0.0, 0.0))); };
   K_ref_sparse_ = sparse(K_ref_);
   K_fb_sparse_ = sparse(K_fb_);
   S_ref_sparse_ = sparse(S_ref_);
@@ -404,15 +404,15 @@ Simulator::TickResult Simulator::tick(std::size_t k, std::size_t slot, bool shar
   if (!faults_.empty())
     faults_.apply(k, y_, std::span<const double>(pt.area.data(), pt.area.size()));
   // 2. controller
-  u_.noalias() = K_ref_sparse_ * r_;
-  u_.noalias() -= K_fb_sparse_ * y_;
+  K_ref_sparse_.assign(r_.data(), u_.data());
+  K_fb_sparse_.subtract(y_.data(), u_.data());
   // 3. compensator, on the loop signals of this tick (loop_signals.hpp)
   if (compensator_) {
     if (!signals_kernel_.empty()) {
       signals_kernel_.apply(r_, y_, &signals_);
     } else {
-      signals_.noalias() = S_ref_sparse_ * r_;
-      signals_.noalias() += S_meas_sparse_ * y_;
+      S_ref_sparse_.assign(r_.data(), signals_.data());
+      S_meas_sparse_.add(y_.data(), signals_.data());
     }
     const LoopSignals in{N, static_cast<double>(k) * T_, T_, std::span<const double>(signals_.data(), signals_.size())};
     compensator_->step_with_command(in, command_correction_, correction_);
@@ -420,7 +420,7 @@ Simulator::TickResult Simulator::tick(std::size_t k, std::size_t slot, bool shar
     if (shapes_command_) {
       // The command port: TVC's reference gains on the command's correction.
       for (Eigen::Index j = 0; j < command_shift_.size(); ++j) command_shift_(j) = command_correction_[static_cast<std::size_t>(j)];
-      u_.noalias() += K_ref_sparse_ * command_shift_;
+      K_ref_sparse_.add(command_shift_.data(), u_.data());
     }
   }
   // interlocks, on what the controller sees, and a stop's drive scaling

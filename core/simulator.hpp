@@ -42,6 +42,7 @@
 #include "shakearray/core/simulation_options.hpp"
 #include "shakearray/core/time_history.hpp"
 #include "shakearray/core/dense_kernel.hpp"
+#include "shakearray/core/sparse_rows.hpp"
 #include "shakearray/core/zoh_step.hpp"
 
 namespace shakearray {
@@ -182,7 +183,7 @@ class Simulator {
   Eigen::MatrixXd K_ref_, K_fb_;    // N x 3N, N x 5N: the TVC law on r and m
   Eigen::MatrixXd S_ref_, S_meas_;  // loop signals from r and m (loop_signals.hpp)
   // The same, sparse, for the tick: each row reads a few states of one table.
-  Sparse K_ref_sparse_, K_fb_sparse_, S_ref_sparse_, S_meas_sparse_;
+  SparseRows K_ref_sparse_, K_fb_sparse_, S_ref_sparse_, S_meas_sparse_;  // the same, for the tick (sparse_rows.hpp)
   // Run state, sized in the constructor.
   Eigen::VectorXd x_, y_, r_, u_, u_applied_, k1_, k2_, k3_, k4_, xt_, logv_;
   Eigen::MatrixXd delay_line_;                 // N x (delay + 1), ring buffer

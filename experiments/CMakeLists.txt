@@ -27,6 +27,7 @@ add_library(shakearray_experiments STATIC
   cli/tune_command.cpp
   cli/validate_command.cpp
   output/figures.cpp
+  output/mat_file.cpp
   output/output.cpp
   paper/paper.cpp
   paper/paper_report.cpp
@@ -48,7 +49,7 @@ shakearray_library(shakearray_experiments experiments)
 find_package(Threads REQUIRED)
 find_package(OpenSSL REQUIRED COMPONENTS Crypto)  # the SHA-256 of a plugin's file
 target_link_libraries(shakearray_experiments PUBLIC shakearray_compensators shakearray_identify shakearray_iterate shakearray_tune Threads::Threads
-  PRIVATE tomlplusplus::tomlplusplus OpenSSL::Crypto ${CMAKE_DL_LIBS})
+  PRIVATE tomlplusplus::tomlplusplus OpenSSL::Crypto PkgConfig::MATIO ${CMAKE_DL_LIBS})
 target_compile_definitions(shakearray_experiments PRIVATE SHAKEARRAY_DEFAULT_PYTHON="${SHAKEARRAY_PYTHON}")
 
 # ShakeArray::alloc_counter: the counting operator new (runs/alloc_counter.hpp), compiled into

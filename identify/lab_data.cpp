@@ -25,6 +25,17 @@
 #include "shakearray/core/validate.hpp"
 
 namespace shakearray::identify {
+// HDF5 (libmatio's v7.3 backend) prints its error stack to stderr on every failure: a
+// truncated v7.3 file gave 14 lines of diagnostics before our one-line error. Its automatic
+// printing is turned off for the calling thread, through the library libmatio has loaded
+// (looked up at run time: ShakeArray does not link HDF5 itself); where it is not loaded,
+// nothing is done.
+void quiet_hdf5() noexcept {
+  using SetAuto = int (*)(std::int64_t, void*, void*);  // H5Eset_auto2(hid_t, H5E_auto2_t, void*)
+  static const auto set_auto = reinterpret_cast<SetAuto>(::dlsym(RTLD_DEFAULT, "H5Eset_auto2"));
+  if (set_auto) (void)set_auto(0 /* H5E_DEFAULT */, nullptr, nullptr);
+}
+
 namespace {
 
 using detail::Columns;
@@ -284,17 +295,6 @@ class V5Walk {
   bool swap_ = false;
   int count_ = 0;
 };
-
-// HDF5 (libmatio's v7.3 backend) prints its error stack to stderr on every failure: a
-// truncated v7.3 file gave 14 lines of diagnostics before our one-line error. Its automatic
-// printing is turned off for the calling thread, through the library libmatio has loaded
-// (looked up at run time: ShakeArray does not link HDF5 itself); where it is not loaded,
-// nothing is done.
-void quiet_hdf5() {
-  using SetAuto = int (*)(std::int64_t, void*, void*);  // H5Eset_auto2(hid_t, H5E_auto2_t, void*)
-  static const auto set_auto = reinterpret_cast<SetAuto>(::dlsym(RTLD_DEFAULT, "H5Eset_auto2"));
-  if (set_auto) (void)set_auto(0 /* H5E_DEFAULT */, nullptr, nullptr);
-}
 
 // Reads every variable the spec names from a .mat file into columns named by `column`.
 Columns read_mat(const LabDataSpec& spec, std::vector<std::string> wanted, const std::string& file) {

@@ -78,6 +78,11 @@ inline constexpr double kMinLabRateHz = 1.0, kMaxLabRateHz = 1.0e4;
 inline constexpr double kMinScale = 1e-15, kMaxScale = 1e15;
 
 enum class Quantity { kLength, kAcceleration, kForce, kPressure, kDrive };
+/// Turns off HDF5's printing of its error stack for the calling thread (libmatio's v7.3
+/// backend prints it on every failure, before our one-line error); nothing where HDF5 is
+/// not loaded.
+void quiet_hdf5() noexcept;
+
 [[nodiscard]] const char* to_string(Quantity q) noexcept;
 [[nodiscard]] const char* si_unit(Quantity q) noexcept;  // "m", "m/s^2", "N", "Pa", "1"
 

@@ -23,6 +23,7 @@ set(test_sources
   test_dense_kernel.cpp
   test_fft.cpp
   test_figures.cpp
+  test_mat_file.cpp
   test_metrics.cpp
   test_order.cpp
   test_identify.cpp

@@ -23,7 +23,12 @@ TEST_F(Cli, BenchRunsTheTinySuiteWithItsTableAndSummary) {
   const fs::path out = dir_ / "b";
   const RunResult r = run({"bench", "--suite", kTiny.string(), "--out", out.string(), "--jobs", "2", "--no-plots"});
   ASSERT_EQ(r.rc, 0) << r.err;
-  EXPECT_NE(r.out.find("bench: 24 runs (24 now, 0 from an earlier call)"), std::string::npos) << r.out;
+  // 5 rows are another's run, computed once: TVC alone reads no sensor, so its alpha x gamma
+  // plane is one run (3 rows more), and the DOB reads no force signal, so gamma changes
+  // nothing (2). The stored table, computed before runs were shared, agrees with them.
+  EXPECT_NE(r.out.find("bench: 24 runs (24 now, 0 from an earlier call; 5 of them the same run as another row)"),
+            std::string::npos)
+      << r.out;
   EXPECT_EQ(testing::results_differ_beyond_rounding(slurp(out / "results.csv"), slurp(kTinyResults)), "");
   EXPECT_NE(slurp(out / "summary.md").find("# Robustness suite \"tiny\": 24 runs"), std::string::npos);
   EXPECT_NE(slurp(out / "manifest.json").find("\"complete\": true"), std::string::npos);

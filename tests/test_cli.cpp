@@ -17,6 +17,7 @@
 
 #include "shakearray/core/loop.hpp"
 #include "cli_fixture.hpp"
+#include "mat_read.hpp"
 #include "test_support.hpp"
 
 namespace shakearray {
@@ -469,9 +470,28 @@ namespace {
 // and what was done in DIR.failed; simulate plays the drive back.
 TEST_F(Cli, IterateWritesItsFilesAndSimulatePlaysTheDriveBack) {
   const fs::path out = dir_ / "it";
-  const RunResult r = run({"iterate", "--no-plots", "--out", out.string(), "--set", "iterate.online=\"\""});
+  const RunResult r =
+      run({"iterate", "--no-plots", "--format", "mat", "--out", out.string(), "--set", "iterate.online=\"\""});
   ASSERT_EQ(r.rc, 0) << r.err;
   EXPECT_NE(r.out.find("reached the target"), std::string::npos) << r.out;
+  {
+    // iterate.mat: iterate.json's struct, and the best drive as drive.csv holds it (its
+    // values written to round trip: bit for bit)
+    testing::MatReader mat(out / "iterate.mat");
+    ASSERT_TRUE(mat.open());
+    const matvar_t* it = mat["iterate"];
+    ASSERT_NE(it, nullptr);
+    EXPECT_EQ(testing::field_number(it, "beta"),
+              nlohmann::json::parse(slurp(out / "iterate.json"))["beta"].get<double>());
+    const std::vector<std::string> names = mat.texts("channels");
+    ASSERT_EQ(names.size(), 7u);
+    EXPECT_EQ(names[1], "table1.drive_acceleration_m_s2");
+    const std::vector<double> data = mat.values("data");
+    const std::vector<std::vector<double>> rows = testing::numbers(testing::split_csv(slurp(out / "drive.csv")).rows);
+    ASSERT_EQ(data.size(), rows.size() * 7);
+    for (std::size_t k = 0; k < rows.size(); k += 97)
+      for (std::size_t c = 1; c < 7; ++c) ASSERT_EQ(data[c * rows.size() + k], rows[k][c]) << k << " " << c;
+  }
   for (const char* f : {"iterations.csv", "drive.csv", "matrix.csv", "iterate.json", "report.md", "config.json"})
     EXPECT_TRUE(fs::exists(out / f)) << f;
   const std::string csv = slurp(out / "iterations.csv");
@@ -541,10 +561,20 @@ namespace {
 
 TEST_F(Cli, TuneWritesItsFilesAndEverySubcommandTakesTheFragment) {
   const fs::path out = dir_ / "tu";
-  const RunResult r = run({"tune", "--no-plots", "--out", out.string()});
+  const RunResult r = run({"tune", "--no-plots", "--format", "mat", "--out", out.string()});
   ASSERT_EQ(r.rc, 0) << r.err;
-  for (const char* f : {"tuned.toml", "tune.json", "trajectory.csv", "report.md", "config.json"})
+  for (const char* f : {"tuned.toml", "tune.json", "trajectory.csv", "report.md", "config.json", "tune.mat"})
     EXPECT_TRUE(fs::exists(out / f)) << f;
+  {
+    // tune.mat: tune.json's struct and the trajectory's table
+    testing::MatReader mat(out / "tune.mat");
+    ASSERT_TRUE(mat.open());
+    const nlohmann::json j = nlohmann::json::parse(slurp(out / "tune.json"));
+    EXPECT_EQ(testing::field_number(mat["tune"], "evaluations"), j["evaluations"].get<double>());
+    EXPECT_EQ(testing::field_number(mat["tune"], "objective_final"), j["objective_final"].get<double>());
+    EXPECT_EQ(mat.texts("channels"), (std::vector<std::string>{"evaluation", "objective", "best"}));
+    EXPECT_EQ(mat.values("data").size(), 3 * static_cast<std::size_t>(j["evaluations"].get<int>()));
+  }
   const std::string json = slurp(out / "tune.json");
   for (const char* key : {"\"algorithm\": \"LN_COBYLA\"", "\"evaluations\"", "\"objective_initial\"", "\"objective_final\"",
                           "\"stopped\"", "\"constraints\"", "\"satisfied\"", "\"parameters\"", "\"lower\"",

@@ -20,7 +20,7 @@ class Conformance : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(Conformance, EveryRuleHoldsForOneTwoAndThreeTables) {
   const ConformanceReport r = check_conformance(registry(), GetParam(), with_counter());
-  EXPECT_EQ(r.checks.size(), 18u);  // six checks, three table counts
+  EXPECT_EQ(r.checks.size(), 21u);  // seven checks, three table counts
   for (const ConformanceCheck& c : r.checks) {
     EXPECT_TRUE(c.passed || c.skipped) << r.text();
     if (c.name == "no allocation") {
@@ -39,7 +39,7 @@ INSTANTIATE_TEST_SUITE_P(EveryRegisteredCompensator, Conformance, ::testing::Val
 
 // The variations on purpose: each breaks one rule.
 struct Flaw {
-  bool allocate = false, keep_state = false, wrong_realization = false;
+  bool allocate = false, keep_state = false, wrong_realization = false, undeclared_read = false;
 };
 struct FlawedParams {
   double gain = 1.0;
@@ -60,6 +60,8 @@ class Flawed final : public LtiCompensator {
   void step(const LoopSignals& in, std::span<double> out) noexcept override {
     if (flaw_.allocate) scratch_.push_back(1.0);
     LtiCompensator::step(in, out);
+    if (flaw_.undeclared_read)  // the force, which required_signals() does not name
+      for (int i = 0; i < in.n_tables; ++i) out[static_cast<std::size_t>(i)] += 1e-9 * in.get(i, LoopSignal::kMeasuredForce);
   }
   const StateSpace* realization() const noexcept override {
     return flaw_.wrong_realization ? &wrong_ : LtiCompensator::realization();
@@ -105,6 +107,10 @@ TEST(ConformanceSuite, PassesASoundCompensatorAndFailsEachFlaw) {
   const ConformanceReport views = check_flawed({.wrong_realization = true});
   EXPECT_TRUE(check_failed(views, "views agree")) << views.text();
   EXPECT_FALSE(check_failed(views, "reset"));
+  const ConformanceReport undeclared = check_flawed({.undeclared_read = true});
+  EXPECT_TRUE(check_failed(undeclared, "declared signals")) << undeclared.text();
+  EXPECT_FALSE(check_failed(undeclared, "reset"));
+  EXPECT_FALSE(check_failed(check_flawed({}), "declared signals"));
 }
 
 TEST(ConformanceSuite, AnUnknownNameFailsToBuildNamingTheKnownOnes) {

@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli_fixture.hpp"
+#include "mat_read.hpp"
 #include "shakearray/identify/synthetic.hpp"
 
 namespace shakearray {
@@ -111,9 +112,23 @@ TEST_F(IdentifyCli, TransferFromAnMtsTextExport) {
                                     "[identify.channels.cmd]\ncolumn = \"Command\"\nrole = \"reference\"\n"
                                     "[identify.channels.resp]\ncolumn = \"Response\"\nrole = \"acceleration\"\n";
   const fs::path out = dir_ / "tf";
-  const RunResult r = run({"identify", "--no-plots", "--config", (dir_ / "t.toml").string(), "--out", out.string()});
+  const RunResult r = run({"identify", "--no-plots", "--format", "mat", "--config", (dir_ / "t.toml").string(),
+                           "--out", out.string()});
   ASSERT_EQ(r.rc, 0) << r.err;
   const auto j = nlohmann::json::parse(slurp(out / "fit.json"));
+  {
+    // identify.mat: fit.json's struct, its parameters with their standard errors
+    testing::MatReader mat(out / "identify.mat");
+    ASSERT_TRUE(mat.open());
+    const matvar_t* fit = mat["fit"];
+    EXPECT_EQ(testing::field_number(fit, "gain"), j["gain"].get<double>());
+    const matvar_t* params = Mat_VarGetStructFieldByName(const_cast<matvar_t*>(fit), "parameters", 0);
+    ASSERT_NE(params, nullptr);
+    ASSERT_EQ(params->class_type, MAT_C_CELL);
+    ASSERT_EQ(params->dims[1], j["parameters"].size());
+    EXPECT_EQ(testing::field_number(Mat_VarGetCell(const_cast<matvar_t*>(params), 0), "std"),
+              j["parameters"][0]["std"].get<double>());
+  }
   EXPECT_EQ(j["data"]["format"], "mts");
   EXPECT_NEAR(j["gain"].get<double>(), 2.0, 0.02);
   ASSERT_EQ(j["poles"].size(), 1u);

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <numbers>
+#include <random>
 
 #include "shakearray/experiments/runs/alloc_counter.hpp"
 #include "shakearray/compensators/aic.hpp"
@@ -378,6 +379,70 @@ TEST(AdaptiveInverse, StepsWithoutAllocatingAndCutsTheDefaultRunsError) {
   AicParams bad;
   bad.tap_spacing_s = 1e-5;
   EXPECT_THROW(AdaptiveInverseControl(m, bad, 4096.0), std::invalid_argument);
+}
+
+// The filtered regressors in the loop's modal coordinates (N state vectors) against the N^2
+// dense state steps: the same corrections and weights to rounding over 20000 ticks of
+// seeded references and measurements, with the cross filters (the taps in registers) and
+// without (the taps for any pairs). The loops whose poles are near-defective fail the
+// modal form's impulse-response check and run dense: a delay chain's, and three identical
+// tables' (their repeated poles).
+TEST(AdaptiveInverse, TheModalFormGivesTheDenseFormsCorrections) {
+  for (const int N : {2})
+    for (const bool cross : {true, false}) {
+      Config c;
+      c.set("array.tables=" + std::to_string(N));
+      const ModelParams m = c.model();
+      AicParams p;
+      p.cross = cross;
+      p.step_size = 0.05;
+      AdaptiveInverseControl modal(m, p, 4096.0), dense(m, p, 4096.0);
+      ASSERT_TRUE(modal.modal()) << N;
+      dense.use_dense_form();
+      std::mt19937_64 rng(20261222);
+      std::normal_distribution<double> g(0.0, 1.0);
+      std::vector<double> values(static_cast<std::size_t>(N * kLoopSignalsPerTable), 0.0);
+      std::vector<double> a(static_cast<std::size_t>(N)), b(static_cast<std::size_t>(N));
+      const LoopSignals in{N, 0.0, 1.0 / 4096.0, values};
+      double largest = 0.0, worst = 0.0;
+      for (int k = 0; k < 20000; ++k) {
+        for (int i = 0; i < N; ++i) {
+          const double t = k / 4096.0;
+          values[loop_signal_index(i, LoopSignal::kReferenceAcceleration)] = std::sin(2.0 * std::numbers::pi * (3.0 + i) * t);
+          values[loop_signal_index(i, LoopSignal::kReferenceDisplacement)] = 1e-3 * std::cos(2.0 * std::numbers::pi * 3.0 * t);
+          values[loop_signal_index(i, LoopSignal::kMeasuredAcceleration)] =
+              0.9 * values[loop_signal_index(i, LoopSignal::kReferenceAcceleration)] + 0.01 * g(rng);
+        }
+        modal.step(in, a);
+        dense.step(in, b);
+        for (int i = 0; i < N; ++i) {
+          largest = std::max(largest, std::abs(b[static_cast<std::size_t>(i)]));
+          worst = std::max(worst, std::abs(a[static_cast<std::size_t>(i)] - b[static_cast<std::size_t>(i)]));
+        }
+      }
+      EXPECT_GT(largest, 1e-4) << "the weights adapted";
+      EXPECT_LE(worst, 1e-9 * largest) << N << " tables, cross " << cross;
+      const std::vector<double> wa = modal.weights(), wb = dense.weights();
+      ASSERT_EQ(wa.size(), wb.size());
+      double wl = 0.0, wd = 0.0;
+      for (std::size_t k = 0; k < wa.size(); ++k) {
+        wl = std::max(wl, std::abs(wb[k]));
+        wd = std::max(wd, std::abs(wa[k] - wb[k]));
+      }
+      EXPECT_LE(wd, 1e-9 * wl);
+    }
+  Config c;
+  const ModelParams m = c.model();
+  EXPECT_FALSE(AdaptiveInverseControl(m, AicParams{}, 4096.0, 2).modal());
+  Config three;
+  three.set("array.tables=3");
+  EXPECT_FALSE(AdaptiveInverseControl(three.model(), AicParams{}, 4096.0).modal());
+  // weights() and set_initial_weights() speak the same layout, w(i, j, l) at (i N + j) taps + l.
+  AdaptiveInverseControl w(m, AicParams{}, 4096.0);
+  std::vector<double> start(w.weights().size());
+  for (std::size_t k = 0; k < start.size(); ++k) start[k] = static_cast<double>(k);
+  w.set_initial_weights(start);
+  EXPECT_EQ(w.weights(), start);
 }
 
 // The drive file refuses, naming the line, what it cannot play back as written.

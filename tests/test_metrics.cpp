@@ -152,6 +152,54 @@ TEST(Metrics, FasDecimatorKeepsTheBandAndStopsAliases) {
   for (double f : {210.0, 300.0, 1000.0}) EXPECT_LT(amplitude_after(f), 3e-7) << f;
 }
 
+// The reference's FAS taken at a run's end from its raw samples (a run whose length is
+// known, kept per thread by content) equals the one streamed through the decimator, bit for
+// bit: over two FAS segments (600000 samples at 4096 Hz, 73 s decimated by 8 per segment),
+// on two tables sharing their reference, and again from the kept spectra. Without the
+// displacement delay, only that is NaN.
+TEST(Metrics, TheReferenceFasTakenAtTheEndIsTheStreamedOneBitForBit) {
+  const double fs = 4096.0;
+  const std::size_t n = 600000;
+  const int N = 2;
+  const std::size_t w = static_cast<std::size_t>(N * kChannelsPerTable);
+  std::vector<double> rows(n * w, 0.0);
+  for (std::size_t k = 0; k < n; ++k) {
+    const double t = static_cast<double>(k) / fs;
+    const double r = std::sin(2.0 * std::numbers::pi * (1.0 + 0.05 * t) * t);
+    for (int i = 0; i < N; ++i) {
+      double* c = &rows[k * w + static_cast<std::size_t>(i * kChannelsPerTable)];
+      c[static_cast<int>(Channel::kReferenceAcceleration)] = r;
+      c[static_cast<int>(Channel::kAcceleration)] = (0.9 + 0.05 * i) * r + 0.02 * std::sin(2.0 * std::numbers::pi * 7.0 * t);
+      c[static_cast<int>(Channel::kReferenceDisplacement)] = 1e-3 * r;
+      c[static_cast<int>(Channel::kDisplacement)] = 0.95e-3 * r;
+    }
+  }
+  const std::vector<std::string> channels(w, "x");
+  const auto metrics_of = [&](std::size_t max_rows, bool displacement_delay) {
+    MetricsAccumulator m;
+    m.set_displacement_delay(displacement_delay);
+    m.begin(channels, fs, N, max_rows);
+    for (std::size_t k = 0; k < n; k += 1000) m.write(&rows[k * w], std::min<std::size_t>(1000, n - k));
+    m.end();
+    return m.metrics();
+  };
+  const RunMetrics streamed = metrics_of(0, true), deferred = metrics_of(n, true), again = metrics_of(n, true);
+  const RunMetrics no_disp_delay = metrics_of(n, false);
+  for (int i = 0; i < N; ++i) {
+    const auto t = static_cast<std::size_t>(i);
+    EXPECT_GT(streamed.tables[t].fas_error_percent, 1.0);
+    EXPECT_EQ(streamed.tables[t].fas_error_percent, deferred.tables[t].fas_error_percent) << i;
+    EXPECT_EQ(streamed.tables[t].fas_error_percent, again.tables[t].fas_error_percent) << i;
+    EXPECT_EQ(streamed.tables[t].acceleration.time_delay_ms, deferred.tables[t].acceleration.time_delay_ms);
+    EXPECT_EQ(no_disp_delay.tables[t].fas_error_percent, deferred.tables[t].fas_error_percent);
+    EXPECT_EQ(no_disp_delay.tables[t].acceleration.time_delay_ms, deferred.tables[t].acceleration.time_delay_ms);
+    EXPECT_EQ(no_disp_delay.tables[t].displacement.nrms_error_percent, deferred.tables[t].displacement.nrms_error_percent);
+    EXPECT_TRUE(std::isfinite(deferred.tables[t].displacement.time_delay_ms));
+    EXPECT_TRUE(std::isnan(no_disp_delay.tables[t].displacement.time_delay_ms));
+  }
+  EXPECT_NE(streamed.tables[0].fas_error_percent, streamed.tables[1].fas_error_percent);
+}
+
 // The FAS error from the decimated record against the one from the full-rate spectra (the
 // same definition, without the decimation).
 TEST(Metrics, FasErrorOfTheDecimatedRecordIsTheFullRateOne) {

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "shakearray/compensators/ffc_adaptive.hpp"
+#include "shakearray/compensators/framework/online_estimator.hpp"
 #include "shakearray/compensators/rfc_adaptive.hpp"
 #include "shakearray/core/simulator.hpp"
 #include "shakearray/experiments/runs/plant_change_runs.hpp"
@@ -153,6 +154,31 @@ TEST(OnlineFfc, RunsAreBitIdenticalAcrossRepeats) {
   const SimulationRun a = run_simulation(c), b = run_simulation(c);
   ASSERT_EQ(a.report.status, RunStatus::kOk);
   EXPECT_EQ(a.log.channel("table2.acceleration_m_s2"), b.log.channel("table2.acceleration_m_s2"));
+}
+
+// A suite's runs process the estimator's blocks on the tick's thread (no worker: the cores
+// are busy with runs already): the same run, bit for bit, as with the worker thread, for the
+// adaptive FFC and RFC, their logs and their estimates.
+TEST(OnlineFfc, EstimatorsOnTheTicksThreadGiveTheThreadedRunBitForBit) {
+  Config c;
+  for (const char* name : {"ffc_adaptive", "rfc_adaptive"}) {
+    c.set(std::string("compensator.name=") + name);
+    c.set("simulate.time_scale=0.25");
+    std::vector<SimulationRun> runs;
+    for (const bool on : {false, true}) {
+      const bool was = run_estimators_inline(on);
+      runs.push_back(run_simulation(c));
+      run_estimators_inline(was);
+    }
+    ASSERT_EQ(runs[0].report.status, RunStatus::kOk) << name;
+    EXPECT_EQ(runs[0].log.data, runs[1].log.data) << name;
+    ASSERT_EQ(runs[0].estimates.size(), runs[1].estimates.size());
+    for (std::size_t k = 0; k < runs[0].estimates.size(); ++k) {
+      EXPECT_EQ(runs[0].estimates[k].t_s, runs[1].estimates[k].t_s) << name;
+      EXPECT_EQ(runs[0].estimates[k].value, runs[1].estimates[k].value) << name;
+    }
+    EXPECT_FALSE(runs[1].estimates.empty());
+  }
 }
 
 // The real-time hand-over never waits: a run that steps faster than the estimator drops

@@ -128,6 +128,16 @@ std::vector<EstimateTrack> EstimateHistory::snapshot() const {
   return tracks_;
 }
 
+namespace {
+thread_local bool estimators_inline = false;
+}  // namespace
+
+bool run_estimators_inline(bool on) noexcept {
+  const bool was = estimators_inline;
+  estimators_inline = on;
+  return was;
+}
+
 BlockWorker::BlockWorker(std::size_t block_samples, std::size_t sample_width, double sample_rate_hz,
                          std::vector<double> initial, Process process, std::function<void()> reset_worker_state,
                          bool wait)
@@ -141,7 +151,8 @@ BlockWorker::BlockWorker(std::size_t block_samples, std::size_t sample_width, do
   for (auto& b : buffers_) b.assign(block_ * width_, 0.0);
   for (auto& e : estimates_) e = initial_;
   adopted_ = initial_;
-  thread_ = std::thread([this] { run(); });
+  inline_ = wait_ && estimators_inline;
+  if (!inline_) thread_ = std::thread([this] { run(); });
 }
 
 BlockWorker::~BlockWorker() {
@@ -167,6 +178,13 @@ bool BlockWorker::commit() noexcept {
     adopted = true;
   }
   handed_.store(block_index_, std::memory_order_release);
+  if (inline_) {
+    // The worker's step, here: block k into the estimate adopted at the end of block k+1.
+    const auto slot = static_cast<std::size_t>(block_index_ % 2);
+    process_(buffers_[slot], estimates_[slot],
+             static_cast<double>(block_index_ + 2) * static_cast<double>(block_) / fs_, history_);
+    done_.store(block_index_, std::memory_order_release);
+  }
   ++block_index_;
   fill_ = &buffers_[static_cast<std::size_t>(block_index_ % 2)];
   return adopted;
@@ -184,9 +202,16 @@ std::vector<EstimateTrack> BlockWorker::estimates() noexcept {
 
 void BlockWorker::reset() noexcept {
   handed_.store(-1, std::memory_order_release);
-  const std::uint64_t request = reset_request_.load(std::memory_order_relaxed) + 1;
-  reset_request_.store(request, std::memory_order_release);
-  while (reset_ack_.load(std::memory_order_acquire) != request) std::this_thread::yield();
+  if (inline_) {
+    reset_state_();
+    history_.clear();
+    for (auto& e : estimates_) e = initial_;
+    done_.store(-1, std::memory_order_release);
+  } else {
+    const std::uint64_t request = reset_request_.load(std::memory_order_relaxed) + 1;
+    reset_request_.store(request, std::memory_order_release);
+    while (reset_ack_.load(std::memory_order_acquire) != request) std::this_thread::yield();
+  }
   block_index_ = 0;
   filled_ = 0;
   dropped_ = 0;

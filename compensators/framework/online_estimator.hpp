@@ -25,6 +25,12 @@
 //              estimate it has and drops block k (dropped_blocks() counts them).
 //              The hand-over is two buffers and three atomics; the tick never locks, never
 //              allocates and never makes a system call.
+//              Inline (deterministic timing only, where the thread that builds the worker
+//              has called run_estimators_inline(true), as a suite's workers do: they keep
+//              every core busy already): no thread; at the end of block k the tick
+//              processes block k itself, and adopts the estimate at the end of block k+1
+//              as above, so the results are the threaded ones, bit for bit (the tick then
+//              does the worker's work, its allocations included).
 
 #include <atomic>
 #include <condition_variable>
@@ -110,6 +116,11 @@ class EstimateHistory {
   std::vector<EstimateTrack> tracks_;
 };
 
+/// For BlockWorkers built on the calling thread from now on: with deterministic timing,
+/// process the blocks on the tick's thread instead of a worker's (above). Returns the
+/// previous setting.
+bool run_estimators_inline(bool on) noexcept;
+
 class BlockWorker {
  public:
   /// Processes one block of `block_samples` samples of `sample_width` doubles each (row
@@ -155,6 +166,7 @@ class BlockWorker {
   Process process_;
   std::function<void()> reset_state_;
   bool wait_;
+  bool inline_ = false;  // no thread: the tick processes each block (above)
   std::vector<double> buffers_[2], estimates_[2], initial_, adopted_;
   std::vector<double>* fill_ = &buffers_[0];
   std::size_t filled_ = 0;

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "shakearray/experiments/cli/commands.hpp"
+#include "shakearray/experiments/output/mat_file.hpp"
 #include "shakearray/experiments/output/output.hpp"
 #include "shakearray/experiments/runs/plugins.hpp"
 #include "shakearray/experiments/suite/suite.hpp"
@@ -60,6 +61,23 @@ class ProgressPrinter {
   std::chrono::steady_clock::time_point drawn_{};
 };
 
+// results.mat (--format mat): the results.csv in `dir` as a struct of its columns, written
+// under a temporary name and renamed, so that a half-written file never stands there.
+void write_results_mat(const std::filesystem::path& dir) {
+  const SuiteTable t = read_suite_table(read_text(dir / "results.csv"));
+  const std::filesystem::path part = dir / ("results.mat.partial-" + std::to_string(::getpid()));
+  try {
+    MatFile mat(part);
+    write_suite_results(mat, t.header, t.rows);
+    mat.close();
+    std::filesystem::rename(part, dir / "results.mat");
+  } catch (...) {
+    std::error_code ec;
+    std::filesystem::remove(part, ec);
+    throw;
+  }
+}
+
 int merge(const CommandLine& cl) {
   std::vector<std::filesystem::path> dirs(cl.operands.begin() + 1, cl.operands.end());
   // The merge writes a new folder: never one of its inputs (it would replace a shard).
@@ -78,6 +96,7 @@ int merge(const CommandLine& cl) {
   write_text(out.file("config.json"), m.config_json);
   const SuiteSpec spec = SuiteSpec::parse(m.suite_toml, "suite.toml of " + dirs.front().string(), dirs.front());
   write_suite_report(out.staging(), spec.name, cl.plots);
+  if (cl.mat) write_results_mat(out.staging());
   out.commit();
   std::printf("bench merge: %zu shards -> %s\n", dirs.size(), (out.target() / "results.csv").string().c_str());
   return 0;
@@ -103,8 +122,9 @@ int run_bench(const CommandLine& cl) {
   opt.progress = [&](const SuiteProgress& p) { printer(p); };
   const SuiteOutcome o = run_suite(spec, suite.text, cl.out, opt);
   if (opt.shard.n == 1) write_suite_report(cl.out, spec.name, cl.plots);
-  std::printf("bench: %zu runs (%zu now, %zu from an earlier call) in %.1f s -> %s%s\n", o.runs, o.ran, o.resumed,
-              o.elapsed_s, o.results.string().c_str(),
+  if (cl.mat && o.complete) write_results_mat(cl.out);
+  std::printf("bench: %zu runs (%zu now, %zu from an earlier call; %zu of them the same run as another row) in %.1f s -> %s%s\n",
+              o.runs, o.ran, o.resumed, o.shared, o.elapsed_s, o.results.string().c_str(),
               opt.shard.n == 1 ? "" : " (a shard: join the shards with `shakearray bench merge`)");
   return 0;
 }

@@ -51,6 +51,8 @@ constexpr const char* kUsage =
     "  --out DIR                   output folder; written only when complete\n"
     "  --export-state-space FILE   (freq) write A, B, C, D with named, unit-carrying signals as JSON\n"
     "  --no-plots                  skip the PNG figures (no python needed)\n"
+    "  --format mat                also write the data as a MATLAB v7.3 file (simulate.mat, ...;\n"
+    "                              docs/cli.md); csv is always written\n"
     "  --suite FILE|default|faults (bench) the suite to run (the built-in robustness or fault suite)\n"
     "  --jobs N                    (bench) worker threads (default: every core)\n"
     "  --shard k/n                 (bench) run the k-th of n interleaved parts of the suite\n"
@@ -93,6 +95,20 @@ shakearray::app::CommandLine parse(int argc, char** argv) {
       cl.export_state_space = value(a);
     else if (a == "--no-plots")
       cl.plots = false;
+    else if (a == "--format") {
+      // csv (always written: the figures read it) and mat, comma-separated
+      const std::string v = value(a);
+      std::size_t from = 0;
+      while (from <= v.size()) {
+        const std::size_t comma = std::min(v.find(',', from), v.size());
+        const std::string f = v.substr(from, comma - from);
+        if (f == "mat")
+          cl.mat = true;
+        else if (f != "csv")
+          throw UsageError("--format '" + v + "': the formats are csv and mat (e.g. --format mat or --format csv,mat)");
+        from = comma + 1;
+      }
+    }
     else if (a == "--suite")
       cl.suite = value(a);
     else if (a == "--shard") {
@@ -154,6 +170,9 @@ int shakearray::run_cli(int argc, char** argv) {
     if (cl.export_state_space && cl.subcommand != "freq") throw UsageError("--export-state-space belongs to 'freq'");
     if (cl.subcommand != "bench" && (!cl.suite.empty() || cl.jobs != 0 || !cl.shard.empty()))
       throw UsageError("--suite, --jobs and --shard belong to 'bench'");
+    if (cl.mat && (cl.subcommand == "paper" || cl.subcommand == "validate" || cl.subcommand == "compensators"))
+      throw UsageError("--format mat belongs to simulate, freq, identify, iterate, tune and bench, not '" +
+                       cl.subcommand + "'");
     if (cl.subcommand == "freq") {
       if (cl.out.empty()) cl.out = "freq_out";
       return shakearray::app::run_freq(cl);

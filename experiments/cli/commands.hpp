@@ -21,6 +21,7 @@ struct CommandLine {
   std::filesystem::path out;
   std::optional<std::filesystem::path> export_state_space;  // freq only
   bool plots = true;
+  bool mat = false;  // --format mat: a MATLAB v7.3 file of the data beside the CSV and JSON
   // bench only
   std::string suite;               // --suite FILE or "default"
   int jobs = 0;                    // --jobs N (0: every core)

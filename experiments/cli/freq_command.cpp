@@ -4,6 +4,7 @@
 #include "shakearray/experiments/cli/commands.hpp"
 #include "shakearray/core/loop.hpp"
 #include "shakearray/experiments/output/figures.hpp"
+#include "shakearray/experiments/output/mat_file.hpp"
 #include "shakearray/experiments/output/output.hpp"
 #include "shakearray/experiments/runs/config_run.hpp"
 #include "shakearray/experiments/runs/plugins.hpp"
@@ -46,6 +47,23 @@ int run_freq(const CommandLine& cl) {
                     configured.compensator.empty() ? configured.model.loop_name()
                                                    : configured.model.loop_name() + " + " + configured.compensator,
                     grid.f_min_hz, grid.f_max_hz);
+  if (cl.mat) {
+    // frequency_response.mat: the response, the loop's state space and the configuration
+    MatFile mat(out.file("frequency_response.mat"));
+    std::vector<std::string> names;
+    std::vector<std::vector<std::complex<double>>> values;
+    for (const ComplexColumn& c : cols) names.push_back(c.prefix), values.push_back(c.values);
+    write_frequency_response(mat, f, names, values);
+    const auto pairs = [](const std::vector<Signal>& s) {
+      std::vector<std::pair<std::string, std::string>> p;
+      for (const Signal& x : s) p.emplace_back(x.name, x.unit);
+      return p;
+    };
+    const StateSpace& ss = loop.system;
+    write_state_space(mat, ss.A, ss.B, ss.C, ss.D, pairs(ss.states), pairs(ss.inputs), pairs(ss.outputs));
+    mat.json("config", cfg);
+    mat.close();
+  }
   // The state-space export sits outside DIR: staged whole first, put in place once DIR is.
   if (exported) exported->stage(state_space_json(loop).dump(1) + "\n");
   out.commit();

@@ -2,6 +2,7 @@
 #include <cstdio>
 
 #include "shakearray/experiments/cli/commands.hpp"
+#include "shakearray/experiments/output/mat_file.hpp"
 #include "shakearray/experiments/runs/identify_run.hpp"
 
 namespace shakearray::app {
@@ -12,7 +13,13 @@ int run_identify(const CommandLine& cl) {
   const auto [run, target] = run_staged(
       cl, [](const Config& c) { return shakearray::run_identify(c); },
       [&](const Config&, const IdentifyRun& r, const std::filesystem::path& dir) {
-        write_text(dir / "fit.json", fit_json(r).dump(2) + "\n");
+        const nlohmann::json fit = fit_json(r);
+        write_text(dir / "fit.json", fit.dump(2) + "\n");
+        if (cl.mat) {  // identify.mat: the fit, its parameters with their standard errors
+          MatFile mat(dir / "identify.mat");
+          mat.json("fit", fit);
+          mat.close();
+        }
         write_text(dir / "fit.toml", fit_toml(r));
         write_identify_report(r, dir, cl.plots);
         return r.fit.solve.converged;

@@ -1,6 +1,8 @@
 #include <cstdio>
 
 #include "shakearray/experiments/cli/commands.hpp"
+#include "shakearray/experiments/output/mat_file.hpp"
+#include "shakearray/iterate/drive_file.hpp"
 #include "shakearray/experiments/runs/iterate_report.hpp"
 #include "shakearray/experiments/runs/config_run.hpp"
 
@@ -16,6 +18,22 @@ int run_iterate(const CommandLine& cl) {
         write_iterate_outputs(r, dir, cl.plots);
         if (r.failure.empty() && r.result.best_iteration >= 0)
           write_drive_csv(dir / "drive.csv", r.result.best_drive, r.fs_hz);
+        if (cl.mat) {  // iterate.mat: iterate.json's struct and the best drive's table
+          MatFile mat(dir / "iterate.mat");
+          mat.json("iterate", iterate_json(r));
+          const iterate::Drive& d = r.result.best_drive;
+          std::vector<std::string> names{"t_s"};
+          std::vector<std::vector<double>> cols(1);
+          if (r.failure.empty() && r.result.best_iteration >= 0) {
+            for (const std::string& column : iterate::drive_columns(static_cast<int>(d.a.size()))) names.push_back(column);
+            for (std::size_t k = 0; k < (d.a.empty() ? 0 : d.a[0].size()); ++k)
+              cols[0].push_back(static_cast<double>(k) / r.fs_hz);
+            for (std::size_t i = 0; i < d.a.size(); ++i)
+              for (const auto* x : {&d.a[i], &d.v[i], &d.d[i]}) cols.push_back(*x);
+          }
+          write_table(mat, names, cols);
+          mat.close();
+        }
         return r.ok();
       });
   if (!run.failure.empty()) {

@@ -1,10 +1,12 @@
 #include <algorithm>
 #include <cstdio>
 #include <iostream>
+#include <optional>
 #include <vector>
 
 #include "shakearray/experiments/cli/commands.hpp"
 #include "shakearray/experiments/output/figures.hpp"
+#include "shakearray/experiments/output/mat_file.hpp"
 #include "shakearray/experiments/output/output.hpp"
 #include "shakearray/experiments/runs/config_run.hpp"
 
@@ -62,12 +64,27 @@ int run_simulate(const CommandLine& cl) {
   FigureDataSink figure_data(out.file("figure_data.csv"), plotted);
   std::vector<RunSink*> sinks{&csv};
   if (cl.plots) sinks.push_back(&figure_data);
+  // --format mat: simulate.mat, the time history as it comes, then the metrics and the
+  // configuration (mat_file.hpp)
+  std::optional<MatFile> mat;
+  std::optional<MatHistorySink> mat_history;
+  if (cl.mat) {
+    mat.emplace(out.file("simulate.mat"));
+    mat_history.emplace(*mat, output.log_decimation);
+    sinks.push_back(&*mat_history);
+  }
   TeeSink sink(sinks);
   const SimulationRun run = run_simulation(config, &sink);
   const bool stopped = run.report.status == RunStatus::kDiverged || run.report.status == RunStatus::kInterlock;
-  write_text(out.file("metrics.json"), metrics_json(run).dump(2) + "\n");
+  const nlohmann::json metrics = metrics_json(run), resolved = resolved_config_json(config);
+  write_text(out.file("metrics.json"), metrics.dump(2) + "\n");
   write_estimates_csv(out.file("estimates.csv"), run.estimates);
-  write_text(out.file("config.json"), resolved_config_json(config).dump(2) + "\n");
+  write_text(out.file("config.json"), resolved.dump(2) + "\n");
+  if (mat) {
+    mat->json("metrics", metrics);
+    mat->json("config", resolved);
+    mat->close();
+  }
   if (cl.plots) {
     draw_run_figures(out, "figure_data.csv", shown,
                      shown < N ? "simulate (tables 1-" + std::to_string(shown) + " of " + std::to_string(N) + ")"

@@ -1,6 +1,7 @@
 #include <cstdio>
 
 #include "shakearray/experiments/cli/commands.hpp"
+#include "shakearray/experiments/output/mat_file.hpp"
 #include "shakearray/experiments/runs/config_run.hpp"
 #include "shakearray/experiments/runs/tune_report.hpp"
 
@@ -13,6 +14,18 @@ int run_tune(const CommandLine& cl) {
       [&](const Config& c, const TuneRun& r, const std::filesystem::path& dir) {
         write_text(dir / "config.json", resolved_config_json(c).dump(2) + "\n");
         write_tune_outputs(r, dir, cl.plots);
+        if (cl.mat) {  // tune.mat: tune.json's struct and the trajectory's table
+          MatFile mat(dir / "tune.mat");
+          mat.json("tune", tune_json(r));
+          std::vector<std::vector<double>> cols(3);
+          for (const tune::TrajectoryPoint& t : r.result.trajectory) {
+            cols[0].push_back(t.evaluation);
+            cols[1].push_back(t.objective);
+            cols[2].push_back(t.best);
+          }
+          write_table(mat, {"evaluation", "objective", "best"}, cols);
+          mat.close();
+        }
         return r.ok();
       });
   if (!run.ok()) {

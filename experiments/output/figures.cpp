@@ -192,13 +192,7 @@ void FigureBatch::finish() {
       failed = script;
     }
   }
-  workers_.clear();
-  next_ = 0;
-  for (const auto& p : remove_) {
-    std::error_code ec;
-    std::filesystem::remove(p, ec);
-  }
-  remove_.clear();
+  forget_workers();
   if (!failed.empty()) throw figure_failed(failed);
 }
 
@@ -211,6 +205,10 @@ void FigureBatch::abandon() noexcept {
     while (waitpid(w.pid, &status, 0) < 0 && errno == EINTR) {
     }
   }
+  forget_workers();
+}
+
+void FigureBatch::forget_workers() noexcept {
   workers_.clear();
   next_ = 0;
   for (const auto& p : remove_) {

@@ -83,6 +83,8 @@ class FigureBatch {
   [[nodiscard]] static FigureBatch* active() noexcept;
 
  private:
+  // After the processes have ended: none left, and the files kept for them removed.
+  void forget_workers() noexcept;
   struct Worker;
   void start();
   int processes_;

@@ -263,7 +263,7 @@ SimulationRun run_simulation(const Config& config, RunSink* sink) {
 
 namespace {
 SimulationRun run_simulation(const Config& config, std::unique_ptr<Compensator> compensator, RunSink* sink,
-                             ReferenceCache* cache, const GroundMotion* given = nullptr);
+                             ReferenceCache* cache, const GroundMotion* given = nullptr, bool displacement_delay = true);
 }  // namespace
 
 SimulationRun run_simulation(const Config& config, std::unique_ptr<Compensator> compensator, RunSink* sink) {
@@ -275,11 +275,11 @@ SimulationRun run_simulation(const Config& config, const GroundMotion& record, s
   return run_simulation(config, std::move(compensator), sink, nullptr, &record);
 }
 
-SimulationRun run_simulation(const Config& config, RunSink& sink, ReferenceCache& cache) {
+SimulationRun run_simulation(const Config& config, RunSink& sink, ReferenceCache& cache, bool displacement_delay) {
   if (!config.drive_file().empty())
     throw std::invalid_argument("simulate.drive: a run with shared references takes no drive file");
   return run_simulation(config, make_compensator(config, config.model(), config.simulation_options().sample_rate_hz),
-                        &sink, &cache);
+                        &sink, &cache, nullptr, displacement_delay);
 }
 
 std::shared_ptr<const ReferenceCache::Entry> ReferenceCache::get(const RecordSpec& spec,
@@ -305,7 +305,7 @@ std::shared_ptr<const ReferenceCache::Entry> ReferenceCache::get(const RecordSpe
 
 namespace {
 SimulationRun run_simulation(const Config& config, std::unique_ptr<Compensator> compensator, RunSink* sink,
-                             ReferenceCache* cache, const GroundMotion* given) {
+                             ReferenceCache* cache, const GroundMotion* given, bool displacement_delay) {
   const ModelParams params = config.model();
   const std::optional<Config::PlantChange> change = config.plant_change();
   const SimulationOptions options = config.simulation_options();
@@ -339,6 +339,7 @@ SimulationRun run_simulation(const Config& config, std::unique_ptr<Compensator> 
   Simulator& sim = *simulator;  // an unstable loop is refused, as `freq` refuses it
   if (change) sim.change_plant_at(change->at_s, change->after);
   MetricsAccumulator metrics(output.band_lo_hz, output.band_hi_hz);
+  metrics.set_displacement_delay(displacement_delay);
   if (!drive_file.empty()) {
     // The loop is fed the drive; the record's references are the target.
     run.reference = prepare_reference(run.record, processing, options.sample_rate_hz);

@@ -172,8 +172,10 @@ class ReferenceCache {
                                            std::unique_ptr<Compensator> compensator, RunSink* sink = nullptr);
 /// The run to a sink with the record and its references from `cache` (prepared there once
 /// for every run that shares them) rather than streamed: for many runs on a few records.
-/// No drive file (simulate.drive) is taken here.
-[[nodiscard]] SimulationRun run_simulation(const Config& config, RunSink& sink, ReferenceCache& cache);
+/// No drive file (simulate.drive) is taken here. Without `displacement_delay` the metrics'
+/// displacement.time_delay_ms is NaN, not computed (MetricsAccumulator).
+[[nodiscard]] SimulationRun run_simulation(const Config& config, RunSink& sink, ReferenceCache& cache,
+                                           bool displacement_delay = true);
 
 /// How measure_frf excites the loop.
 struct FrfMeasurementOptions {

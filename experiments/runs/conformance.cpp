@@ -2,6 +2,7 @@
 
 #include "shakearray/compensators/framework/chain.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <numbers>
@@ -185,6 +186,30 @@ ConformanceReport check_conformance(const std::string& label, const ConformanceF
       detail += std::string(detail.empty() ? "" : "; ") + e.what();
     }
     add("reset", same, detail);
+
+    // declared signals: the same corrections, bit for bit, from a fresh instance whose
+    // undeclared signals carry other values (a suite computes once the runs that differ
+    // only in a signal no compensator of theirs reads: suite.hpp).
+    try {
+      const std::vector<std::string> req = c->required_signals();
+      std::vector<double> other = values;
+      const std::vector<double> noise = seeded_signals(N, 1000, 20261222);
+      std::string undeclared;
+      for (int s = 0; s < kLoopSignalsPerTable; ++s) {
+        const std::string_view sname = kLoopSignalNames[s];
+        if (std::find(req.begin(), req.end(), sname) != req.end()) continue;
+        undeclared += (undeclared.empty() ? "" : ", ") + std::string(sname);
+        for (std::size_t k = static_cast<std::size_t>(s); k < other.size(); k += kLoopSignalsPerTable)
+          other[k] = noise[k];
+      }
+      const std::unique_ptr<Compensator> fresh = make(ctx);
+      const bool declared = step_through(*fresh, N, fs, other) == first;
+      add("declared signals", declared,
+          declared ? "" : "its corrections change with a signal it does not declare in required_signals() (one of: " +
+                              undeclared + ")");
+    } catch (const std::exception& e) {
+      add("declared signals", false, e.what());
+    }
 
     // Time view against frequency view, for LTI compensators.
     const StateSpace* real = c->realization();

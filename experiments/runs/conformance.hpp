@@ -12,6 +12,10 @@
 //   reset           reset() gives the same run again: two time-view runs (1 s of seeded
 //                   noise, core/simulator.hpp, which resets the compensator) log the same
 //                   samples, bit for bit, and so do two step sequences around a reset();
+//   declared signals  a fresh instance, stepped on the same signals except every one that
+//                   required_signals() does not name, gives the same corrections bit for bit
+//                   (so a suite may compute once the runs that differ only in what it does
+//                   not read: experiments/suite/suite.hpp);
 //   views agree     (LTI compensators, realization() given) the time view (step()) and
 //                   the frequency view (the realization) agree, on the drive and the command
 //                   corrections alike: each input driven alone by
@@ -29,7 +33,7 @@
 namespace shakearray {
 
 struct ConformanceCheck {
-  std::string name;  // "builds", "finite", "no allocation", "reset", "views agree"
+  std::string name;  // "builds", "finite", "no allocation", "reset", "declared signals", "views agree"
   int n_tables = 0;
   bool passed = false;
   bool skipped = false;

@@ -12,6 +12,8 @@
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
+#include <functional>
+#include <future>
 #include <cstdio>
 #include <map>
 #include <mutex>
@@ -20,6 +22,7 @@
 #include <stdexcept>
 #include <thread>
 
+#include "shakearray/compensators/framework/online_estimator.hpp"
 #include "shakearray/core/loop.hpp"
 #include "shakearray/core/suggest.hpp"
 #include "shakearray/experiments/output/output.hpp"
@@ -663,7 +666,90 @@ FrequencyMeasures frequency_measures(const Config& c, const ModelParams& model, 
 
 }  // namespace
 
+namespace {
+
+// Every compensator name of the built-in registry: their required_signals() are what they
+// read (the conformance suite's "declared signals" check, run on each by the tests).
+bool builtin_compensators_only(const Config& c) {
+  static const std::vector<std::string> names = [] {
+    std::vector<std::string> n{"none"};
+    const CompensatorRegistry builtins = builtin_registry();
+    for (const CompensatorEntry& e : builtins.entries()) n.push_back(e.name);
+    return n;
+  }();
+  std::vector<Config::CompensatorSpec> specs = c.compensator_chain();
+  if (specs.empty()) specs.push_back(c.compensator_spec());
+  for (const Config::CompensatorSpec& s : specs)
+    if (std::find(names.begin(), names.end(), s.name) == names.end()) return false;
+  return true;
+}
+
+// What makes the run: its configuration, resolved, with the compensator's sensor errors
+// (sensors.compensator_acceleration_error, _force_error) at zero where it reads none of
+// their signals, since then they change nothing. The guard's consistency rule reads the
+// acceleration with the velocity (fallback.hpp), so a compensator reading the velocity
+// counts as reading the acceleration. Empty: no key (a plugin's or Python's compensator,
+// whose reads are not vouched for), so the run is not shared.
+std::string run_key(const Config& c, const Compensator* comp) {
+  if (!builtin_compensators_only(c)) return {};
+  const std::vector<std::string> req = comp ? comp->required_signals() : std::vector<std::string>{};
+  const auto reads = [&](LoopSignal s) { return std::find(req.begin(), req.end(), loop_signal_name(s)) != req.end(); };
+  Config k = c;
+  if (!reads(LoopSignal::kMeasuredAcceleration) && !reads(LoopSignal::kMeasuredVelocity))
+    k.set("sensors.compensator_acceleration_error=0");
+  if (!reads(LoopSignal::kMeasuredDeltaP) && !reads(LoopSignal::kMeasuredForce))
+    k.set("sensors.compensator_force_error=0");
+  return k.resolved_json().dump();
+}
+
+}  // namespace
+
+// Runs that are one run (run_key): the first computes the row's result fields, the others
+// wait for it and take them.
+class RunMemo {
+ public:
+  std::string get(const std::string& key, const std::function<std::string()>& compute) {
+    if (key.empty()) return compute();
+    std::promise<std::string> mine;
+    std::shared_future<std::string> result;
+    bool first = false;
+    {
+      const std::lock_guard<std::mutex> g(mu_);
+      const auto [it, fresh] = rows_.try_emplace(key);
+      if (fresh)
+        it->second = mine.get_future().share();
+      else
+        ++shared_;
+      result = it->second;
+      first = fresh;
+    }
+    if (first) {
+      try {
+        mine.set_value(compute());
+      } catch (...) {
+        mine.set_exception(std::current_exception());
+      }
+    }
+    return result.get();
+  }
+  [[nodiscard]] std::size_t shared() const {
+    const std::lock_guard<std::mutex> g(mu_);
+    return shared_;
+  }
+
+ private:
+  mutable std::mutex mu_;
+  std::map<std::string, std::shared_future<std::string>> rows_;
+  std::size_t shared_ = 0;
+};
+
+std::string run_suite_row(const SuiteSpec& spec, const SuiteRun& run, ReferenceCache* cache, RunMemo* memo);
+
 std::string run_suite_row(const SuiteSpec& spec, const SuiteRun& run, ReferenceCache* cache) {
+  return run_suite_row(spec, run, cache, nullptr);
+}
+
+std::string run_suite_row(const SuiteSpec& spec, const SuiteRun& run, ReferenceCache* cache, RunMemo* memo) {
   Config c = base_config(spec);
   for (const auto& s : run.assignments) c.set(s);
   // A Python compensator's runs, one at a time (they would only contend for the
@@ -683,67 +769,75 @@ std::string run_suite_row(const SuiteSpec& spec, const SuiteRun& run, ReferenceC
     status = "refused";
     note = e.what();
   }
-  const bool lti = status.empty() && (!comp || comp->realization() != nullptr);
-  FrequencyMeasures fm;
-  if (lti) fm = frequency_measures(c, model, options, std::move(comp));
+  // The row's result fields (status .. note), computed once for runs that are one run.
+  const std::string key = memo ? run_key(c, comp.get()) : std::string();
+  const auto compute = [&]() -> std::string {
+    const bool lti = status.empty() && (!comp || comp->realization() != nullptr);
+    FrequencyMeasures fm;
+    if (lti) fm = frequency_measures(c, model, options, std::move(comp));
 
-  RunMetrics metrics;
-  double fallback_s = kNan, detect_s = kNan, trip_s = kNan;
-  std::string trip;
-  if (!status.empty()) {
-    // refused: no run
-  } else if (fm.stable == 0) {
-    status = "unstable";
-    note = fm.unstable;
-  } else {
-    try {
-      DiscardSink discard;
-      const SimulationRun r = cache ? run_simulation(c, discard, *cache) : run_simulation(c, &discard);
-      status = r.report.status == RunStatus::kInterlock ? "interlock" : to_string(r.report.status);
-      metrics = r.metrics;
-      if (r.stopped()) note = r.report.message;
-      double onset = kNan;
-      for (const SafetyEvent& e : r.report.events) {
-        if (e.kind == SafetyEvent::Kind::kFault && !std::isfinite(onset)) onset = e.t_s;
-        if (e.kind == SafetyEvent::Kind::kFallback && !std::isfinite(fallback_s)) fallback_s = e.t_s;
-        if (e.kind == SafetyEvent::Kind::kInterlock && trip.empty()) {
-          trip = e.name + "@table" + std::to_string(e.table);
-          trip_s = e.t_s;
-        }
-      }
-      if (std::isfinite(onset) && fallback_s >= onset) detect_s = fallback_s - onset;
-    } catch (const UnstableLoopError& e) {
+    RunMetrics metrics;
+    double fallback_s = kNan, detect_s = kNan, trip_s = kNan;
+    std::string trip;
+    if (!status.empty()) {
+      // refused: no run
+    } else if (fm.stable == 0) {
       status = "unstable";
-      note = e.what();
-    } catch (const LimitError& e) {
-      status = "interlock";
-      note = std::string("refused before the run: ") + e.what();
+      note = fm.unstable;
+    } else {
+      try {
+        DiscardSink discard;
+        // (A row reports the acceleration's delay only: the displacement's is not computed.)
+        const SimulationRun r =
+            cache ? run_simulation(c, discard, *cache, false) : run_simulation(c, &discard);
+        status = r.report.status == RunStatus::kInterlock ? "interlock" : to_string(r.report.status);
+        metrics = r.metrics;
+        if (r.stopped()) note = r.report.message;
+        double onset = kNan;
+        for (const SafetyEvent& e : r.report.events) {
+          if (e.kind == SafetyEvent::Kind::kFault && !std::isfinite(onset)) onset = e.t_s;
+          if (e.kind == SafetyEvent::Kind::kFallback && !std::isfinite(fallback_s)) fallback_s = e.t_s;
+          if (e.kind == SafetyEvent::Kind::kInterlock && trip.empty()) {
+            trip = e.name + "@table" + std::to_string(e.table);
+            trip_s = e.t_s;
+          }
+        }
+        if (std::isfinite(onset) && fallback_s >= onset) detect_s = fallback_s - onset;
+      } catch (const UnstableLoopError& e) {
+        status = "unstable";
+        note = e.what();
+      } catch (const LimitError& e) {
+        status = "interlock";
+        note = std::string("refused before the run: ") + e.what();
+      }
     }
-  }
-  double j1 = kNan, j2 = kNan, j3 = kNan, fas = kNan, disp = kNan, sync = kNan, drive = kNan;
-  for (const TableMetrics& t : metrics.tables) {
-    auto worst = [](double& acc, double v) { acc = std::isfinite(acc) ? std::max(acc, v) : v; };
-    worst(j1, t.acceleration.time_delay_ms);
-    worst(j2, t.acceleration.nrms_error_percent);
-    worst(j3, t.acceleration.normalized_peak_error_percent);
-    worst(fas, t.fas_error_percent);
-    worst(disp, t.displacement.nrms_error_percent);
-    worst(drive, t.peak_drive);
-  }
-  for (const SyncMetrics& s : metrics.sync)
-    sync = std::isfinite(sync) ? std::max(sync, s.acceleration_percent) : s.acceleration_percent;
+    double j1 = kNan, j2 = kNan, j3 = kNan, fas = kNan, disp = kNan, sync = kNan, drive = kNan;
+    for (const TableMetrics& t : metrics.tables) {
+      auto worst = [](double& acc, double v) { acc = std::isfinite(acc) ? std::max(acc, v) : v; };
+      worst(j1, t.acceleration.time_delay_ms);
+      worst(j2, t.acceleration.nrms_error_percent);
+      worst(j3, t.acceleration.normalized_peak_error_percent);
+      worst(fas, t.fas_error_percent);
+      worst(disp, t.displacement.nrms_error_percent);
+      worst(drive, t.peak_drive);
+    }
+    for (const SyncMetrics& s : metrics.sync)
+      sync = std::isfinite(sync) ? std::max(sync, s.acceleration_percent) : s.acceleration_percent;
 
+    std::string tail = status;
+    for (double v : {j1, j2, j3, fas, disp, sync, drive, fm.h11_dev_db, fm.h12_peak_db, fm.bandwidth_hz})
+      tail += "," + number_field(v);
+    tail += "," + (fm.stable < 0 ? std::string() : std::to_string(fm.stable));
+    tail += "," + number_field(fm.least_damping);
+    tail += "," + number_field(fallback_s) + "," + number_field(detect_s) + "," + csv_field(trip) + "," +
+            number_field(trip_s);
+    tail += "," + csv_field(note);
+    return tail;
+  };
+  const std::string tail = memo ? memo->get(key, compute) : compute();
   std::string row = std::to_string(run.index) + "," + run.study;
   for (const auto& l : run.labels) row += "," + l;
-  row += "," + status;
-  for (double v : {j1, j2, j3, fas, disp, sync, drive, fm.h11_dev_db, fm.h12_peak_db, fm.bandwidth_hz})
-    row += "," + number_field(v);
-  row += "," + (fm.stable < 0 ? std::string() : std::to_string(fm.stable));
-  row += "," + number_field(fm.least_damping);
-  row += "," + number_field(fallback_s) + "," + number_field(detect_s) + "," + csv_field(trip) + "," +
-         number_field(trip_s);
-  row += "," + csv_field(note);
-  return row;
+  return row + "," + tail;
 }
 
 SuiteShard SuiteShard::parse(const std::string& text) {
@@ -953,15 +1047,21 @@ SuiteOutcome run_suite(const SuiteSpec& spec, std::string_view suite_text, const
   std::atomic<std::size_t> next{written};
   std::atomic<bool> stop{false};
   ReferenceCache cache;
+  RunMemo memo;
   std::vector<std::thread> workers;
+  // With a run per core, an adaptive compensator's estimator thread would only contend
+  // for one: the estimators run on the run's own thread (online_estimator.hpp), bit for bit
+  // the same.
+  const bool busy = static_cast<unsigned>(jobs) >= std::max(1u, std::thread::hardware_concurrency());
   for (int w = 0; w < jobs; ++w)
     workers.emplace_back([&] {
+      run_estimators_inline(busy);
       while (!stop) {
         const std::size_t j = next++;
         if (j >= mine.size()) return;
         std::string row;
         try {
-          row = run_suite_row(spec, runs[mine[j]], &cache);
+          row = run_suite_row(spec, runs[mine[j]], &cache, &memo);
         } catch (...) {
           const std::lock_guard<std::mutex> g(mu);
           if (!failure || j < failed_at) failure = std::current_exception(), failed_at = j;
@@ -1022,6 +1122,7 @@ SuiteOutcome run_suite(const SuiteSpec& spec, std::string_view suite_text, const
     write_atomically(manifest_path,
                      manifest(spec.name, fingerprint, runs.size(), mine.size(), opt.shard, true).dump(2) + "\n");
   out.elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  out.shared = memo.shared();
   return out;
 }
 

@@ -207,6 +207,7 @@ struct SuiteOptions {
 struct SuiteOutcome {
   std::size_t runs = 0;  // the shard's
   std::size_t ran = 0, resumed = 0;
+  std::size_t shared = 0;  // rows of `ran` that are another row's run, computed once (run_suite)
   bool complete = false;
   double elapsed_s = 0.0;
   std::filesystem::path results;
@@ -219,6 +220,15 @@ struct SuiteOutcome {
 /// the same suite and shard (it is then resumed); anything else is refused before any
 /// run. Another process working in the same folder is refused (a lock). Throws
 /// std::runtime_error for those, and for a run that throws.
+///
+/// Rows that are one run are computed once: two runs of built-in compensators whose
+/// configurations, resolved, differ only in a sensor error of a signal the compensator does
+/// not read (sensors.compensator_acceleration_error without measured_acceleration or
+/// _velocity, which the fallback guard's consistency rule pairs with it;
+/// compensator_force_error without measured_delta_p or _force) give the same row but for
+/// its labels (TVC alone over the alpha x gamma plane is one run). The conformance suite's
+/// "declared signals" check vouches for the built-ins' required_signals(); a plugin's or a
+/// Python compensator's runs are always computed.
 SuiteOutcome run_suite(const SuiteSpec& spec, std::string_view suite_text, const std::filesystem::path& dir,
                        const SuiteOptions& options);
 
