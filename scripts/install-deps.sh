@@ -22,6 +22,7 @@ packages=(
   clang libclang-rt-14-dev                   # libFuzzer targets (fuzz/, scripts/fuzz.sh)
   slurm-wlm munge          # a one-node Slurm for the suite's cluster test (tests/slurm_test.sh)
   doxygen                  # the API reference from the headers (docs/Doxyfile)
+  octave octave-control    # the Octave client of --format mat (tests/octave/) and example 11
 )
 missing=()
 for p in "${packages[@]}"; do

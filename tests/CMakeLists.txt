@@ -88,6 +88,14 @@ if(NOT SHAKEARRAY_SANITIZE)
   set_tests_properties(docs_examples_run PROPERTIES TIMEOUT 600)
 endif()
 
+# The Octave client of --format mat (tests/octave/check_outputs.m): each .mat read in Octave
+# equals the CSV; skipped, saying so, where octave-cli or octave-control is missing.
+if(NOT SHAKEARRAY_SANITIZE)
+  add_test(NAME octave_client_reads_the_mat_files
+    COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/octave_client.sh" "$<TARGET_FILE:shakearray>" "${PROJECT_SOURCE_DIR}")
+  set_tests_properties(octave_client_reads_the_mat_files PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+endif()
+
 # The API reference (Doxygen) builds from the headers; skipped where doxygen is missing.
 add_test(NAME api_reference_builds COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/api_reference_test.sh" "${PROJECT_SOURCE_DIR}")
 set_tests_properties(api_reference_builds PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)

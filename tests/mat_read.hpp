@@ -24,6 +24,21 @@ inline std::string text_of(const matvar_t* v) {
   return s;
 }
 
+/// A char matrix's rows (one text a row, padded with spaces), the padding trimmed.
+inline std::vector<std::string> rows_of(const matvar_t* v) {
+  std::vector<std::string> out;
+  if (!v || v->class_type != MAT_C_CHAR) return out;
+  const std::size_t rows = v->dims[0], cols = v->dims[1];
+  const std::string all = text_of(v);  // column-major
+  for (std::size_t r = 0; r < rows; ++r) {
+    std::string s;
+    for (std::size_t c = 0; c < cols; ++c) s += all[c * rows + r];
+    s.erase(s.find_last_not_of(' ') + 1);
+    out.push_back(s);
+  }
+  return out;
+}
+
 /// A CSV of the project's numeric outputs (no quoted fields; a suite's results.csv, which
 /// has them, is read_suite_table's): its header's names, then each row's fields.
 struct SplitCsv {
@@ -79,14 +94,8 @@ class MatReader {
     const auto* d = static_cast<const double*>(v->data);
     return {d, d + v->dims[0] * v->dims[1]};
   }
-  /// A cell variable's texts, column-major.
-  std::vector<std::string> texts(const char* name) {
-    matvar_t* v = (*this)[name];
-    std::vector<std::string> out;
-    if (!v || v->class_type != MAT_C_CELL) return out;
-    for (std::size_t k = 0; k < v->dims[0] * v->dims[1]; ++k) out.push_back(text_of(Mat_VarGetCell(v, static_cast<int>(k))));
-    return out;
-  }
+  /// A char matrix variable's rows, their padding trimmed.
+  std::vector<std::string> texts(const char* name) { return rows_of((*this)[name]); }
 
  private:
   mat_t* mat_;
@@ -98,6 +107,14 @@ inline double field_number(const matvar_t* s, const char* field) {
   const matvar_t* f = s ? Mat_VarGetStructFieldByName(const_cast<matvar_t*>(s), field, 0) : nullptr;
   return f && f->class_type == MAT_C_DOUBLE && f->dims[0] * f->dims[1] == 1 ? *static_cast<const double*>(f->data)
                                                                               : std::nan("");
+}
+
+/// A struct's double field's values (column-major), or none.
+inline std::vector<double> field_values(const matvar_t* s, const char* field) {
+  const matvar_t* f = s ? Mat_VarGetStructFieldByName(const_cast<matvar_t*>(s), field, 0) : nullptr;
+  if (!f || f->class_type != MAT_C_DOUBLE || f->isComplex) return {};
+  const auto* d = static_cast<const double*>(f->data);
+  return {d, d + f->dims[0] * f->dims[1]};
 }
 
 }  // namespace shakearray::testing

@@ -124,10 +124,10 @@ TEST_F(IdentifyCli, TransferFromAnMtsTextExport) {
     EXPECT_EQ(testing::field_number(fit, "gain"), j["gain"].get<double>());
     const matvar_t* params = Mat_VarGetStructFieldByName(const_cast<matvar_t*>(fit), "parameters", 0);
     ASSERT_NE(params, nullptr);
-    ASSERT_EQ(params->class_type, MAT_C_CELL);
-    ASSERT_EQ(params->dims[1], j["parameters"].size());
-    EXPECT_EQ(testing::field_number(Mat_VarGetCell(const_cast<matvar_t*>(params), 0), "std"),
-              j["parameters"][0]["std"].get<double>());
+    ASSERT_EQ(params->class_type, MAT_C_STRUCT);  // a struct of columns, a parameter a row
+    const std::vector<double> std_errors = testing::field_values(params, "std");
+    ASSERT_EQ(std_errors.size(), j["parameters"].size());
+    for (std::size_t k = 0; k < std_errors.size(); ++k) EXPECT_EQ(std_errors[k], j["parameters"][k]["std"].get<double>());
   }
   EXPECT_EQ(j["data"]["format"], "mts");
   EXPECT_NEAR(j["gain"].get<double>(), 2.0, 0.02);

@@ -38,8 +38,9 @@ TEST_F(MatFileTest, EveryKindOfVariableReadsBackAsWritten) {
     f.complex_matrix("h", 2, 1, std::vector<std::complex<double>>{{1, -2}, {0.5, 3}});
     f.texts("channels", {"t_s", "table1.acceleration_m_s2"});
     f.text("name", "default");
-    f.json("metrics", nlohmann::json::parse(R"({"a": 1.5, "tables": [{"j2": 29.7}], "v": [1, 2], "ok": true,
-                                                 "table1.x": "s", "2nd": null})"));
+    f.json("metrics", nlohmann::json::parse(R"({"a": 1.5, "tables": [{"j2": 29.7, "name": "t1"}, {"name": "t22", "note": "x"}],
+                                                 "v": [1, 2], "ok": true, "table1.x": "s", "2nd": null,
+                                                 "m": [[1, 2], [3, 4], [5, 6]], "names": ["x", "±5 %"], "mixed": [1, "a"]})"));
     for (int block = 0; block < 3; ++block) {
       std::vector<double> rows;
       for (int r = 0; r < 4; ++r)
@@ -66,8 +67,10 @@ TEST_F(MatFileTest, EveryKindOfVariableReadsBackAsWritten) {
   Mat_VarFree(h);
   matvar_t* ch = Mat_VarRead(mat, "channels");
   ASSERT_NE(ch, nullptr);
-  ASSERT_EQ(ch->class_type, MAT_C_CELL);
-  EXPECT_EQ(text_of(Mat_VarGetCell(ch, 1)), "table1.acceleration_m_s2");
+  ASSERT_EQ(ch->class_type, MAT_C_CHAR);  // a char matrix, a name a row padded with spaces
+  ASSERT_EQ(ch->dims[0], 2u);
+  ASSERT_EQ(ch->dims[1], 24u);
+  EXPECT_EQ(testing::rows_of(ch), (std::vector<std::string>{"t_s", "table1.acceleration_m_s2"}));
   Mat_VarFree(ch);
   matvar_t* name = Mat_VarRead(mat, "name");
   ASSERT_NE(name, nullptr);
@@ -81,22 +84,48 @@ TEST_F(MatFileTest, EveryKindOfVariableReadsBackAsWritten) {
   EXPECT_EQ(*static_cast<const double*>(a->data), 1.5);
   const matvar_t* tables = Mat_VarGetStructFieldByName(s, "tables", 0);
   ASSERT_NE(tables, nullptr);
-  ASSERT_EQ(tables->class_type, MAT_C_CELL);
-  const matvar_t* j2 = Mat_VarGetStructFieldByName(Mat_VarGetCell(const_cast<matvar_t*>(tables), 0), "j2", 0);
+  // objects: a struct of columns, a missing number NaN, texts a char matrix
+  ASSERT_EQ(tables->class_type, MAT_C_STRUCT);
+  const matvar_t* j2 = Mat_VarGetStructFieldByName(const_cast<matvar_t*>(tables), "j2", 0);
   ASSERT_NE(j2, nullptr);
-  EXPECT_EQ(*static_cast<const double*>(j2->data), 29.7);
+  ASSERT_EQ(j2->dims[0], 2u);
+  ASSERT_EQ(j2->dims[1], 1u);
+  EXPECT_EQ(static_cast<const double*>(j2->data)[0], 29.7);
+  EXPECT_TRUE(std::isnan(static_cast<const double*>(j2->data)[1]));
+  EXPECT_EQ(testing::rows_of(Mat_VarGetStructFieldByName(const_cast<matvar_t*>(tables), "name", 0)),
+            (std::vector<std::string>{"t1", "t22"}));
+  EXPECT_EQ(testing::rows_of(Mat_VarGetStructFieldByName(const_cast<matvar_t*>(tables), "note", 0)),
+            (std::vector<std::string>{"", "x"}));  // a key one lacks: blank there
+  // rows of numbers: a matrix, one a row
+  const matvar_t* mm = Mat_VarGetStructFieldByName(s, "m", 0);
+  ASSERT_NE(mm, nullptr);
+  ASSERT_EQ(mm->dims[0], 3u);
+  ASSERT_EQ(mm->dims[1], 2u);
+  EXPECT_EQ(static_cast<const double*>(mm->data)[1], 3.0);  // (2, 1), column-major
+  EXPECT_EQ(static_cast<const double*>(mm->data)[3], 2.0);  // (1, 2)
+  // strings (UTF-8 in, UTF-16 stored): a char matrix
+  const matvar_t* names = Mat_VarGetStructFieldByName(s, "names", 0);
+  ASSERT_NE(names, nullptr);
+  ASSERT_EQ(names->dims[0], 2u);
+  ASSERT_EQ(names->dims[1], 4u);  // "±5 %" is 4 UTF-16 units
+  ASSERT_EQ(names->data_type, MAT_T_UINT16);
+  EXPECT_EQ(static_cast<const std::uint16_t*>(names->data)[1], 0x00B1u);  // (2, 1): '±'
+  // anything else: a struct of item1 ... itemN
+  const matvar_t* mixed = Mat_VarGetStructFieldByName(s, "mixed", 0);
+  ASSERT_NE(mixed, nullptr);
+  ASSERT_EQ(mixed->class_type, MAT_C_STRUCT);
+  EXPECT_EQ(testing::field_number(mixed, "item1"), 1.0);
+  EXPECT_EQ(text_of(Mat_VarGetStructFieldByName(const_cast<matvar_t*>(mixed), "item2", 0)), "a");
   EXPECT_NE(Mat_VarGetStructFieldByName(s, "table1_x", 0), nullptr);
   EXPECT_NE(Mat_VarGetStructFieldByName(s, "x2nd", 0), nullptr);
   Mat_VarFree(s);
   matvar_t* renamed = Mat_VarRead(mat, "renamed");
   ASSERT_NE(renamed, nullptr);
-  EXPECT_EQ(renamed->dims[0], 2u);
-  EXPECT_EQ(renamed->dims[1], 2u);
-  // in the document's key order (nlohmann::json's: sorted), key above its field name
-  EXPECT_EQ(text_of(Mat_VarGetCell(renamed, 0)), "2nd");
-  EXPECT_EQ(text_of(Mat_VarGetCell(renamed, 1)), "x2nd");
-  EXPECT_EQ(text_of(Mat_VarGetCell(renamed, 2)), "table1.x");
-  EXPECT_EQ(text_of(Mat_VarGetCell(renamed, 3)), "table1_x");
+  // in the document's key order (nlohmann::json's: sorted), row k of key renamed to row k of field
+  EXPECT_EQ(testing::rows_of(Mat_VarGetStructFieldByName(renamed, "key", 0)),
+            (std::vector<std::string>{"2nd", "table1.x"}));
+  EXPECT_EQ(testing::rows_of(Mat_VarGetStructFieldByName(renamed, "field", 0)),
+            (std::vector<std::string>{"x2nd", "table1_x"}));
   Mat_VarFree(renamed);
   matvar_t* d = Mat_VarRead(mat, "data");
   ASSERT_NE(d, nullptr);
@@ -150,11 +179,10 @@ TEST_F(Cli, SimulateFormatMatHoldsTheCsvToItsLastDigit) {
   matvar_t* units = Mat_VarRead(mat, "units");
   matvar_t* data = Mat_VarRead(mat, "data");
   ASSERT_TRUE(channels && units && data);
-  ASSERT_EQ(channels->dims[1], header.size());
-  for (std::size_t c = 0; c < header.size(); ++c) {
-    EXPECT_EQ(text_of(Mat_VarGetCell(channels, static_cast<int>(c))), header[c]);
-    EXPECT_EQ(text_of(Mat_VarGetCell(units, static_cast<int>(c))), unit_of_column(header[c]));
-  }
+  const std::vector<std::string> names = testing::rows_of(channels), unit_names = testing::rows_of(units);
+  ASSERT_EQ(names, header);
+  ASSERT_EQ(unit_names.size(), header.size());
+  for (std::size_t c = 0; c < header.size(); ++c) EXPECT_EQ(unit_names[c], unit_of_column(header[c]));
   ASSERT_EQ(data->dims[0], rows.size());
   ASSERT_EQ(data->dims[1], header.size());
   const auto* d = static_cast<const double*>(data->data);
@@ -169,17 +197,18 @@ TEST_F(Cli, SimulateFormatMatHoldsTheCsvToItsLastDigit) {
       ++checked;
     }
   EXPECT_EQ(checked, rows.size() * header.size());
-  EXPECT_EQ(text_of(Mat_VarGetCell(units, 1)), "m/s^2");
+  EXPECT_EQ(unit_names[1], "m/s^2");
   matvar_t* metrics = Mat_VarRead(mat, "metrics");
   ASSERT_NE(metrics, nullptr);
   const nlohmann::json m = nlohmann::json::parse(slurp(out / "metrics.json"));
   const matvar_t* tables = Mat_VarGetStructFieldByName(metrics, "tables", 0);
   ASSERT_NE(tables, nullptr);
-  const matvar_t* acc = Mat_VarGetStructFieldByName(Mat_VarGetCell(const_cast<matvar_t*>(tables), 0), "acceleration", 0);
-  ASSERT_NE(acc, nullptr);
-  const matvar_t* j2 = Mat_VarGetStructFieldByName(const_cast<matvar_t*>(acc), "nrms_error_percent_J2", 0);
-  ASSERT_NE(j2, nullptr);
-  EXPECT_EQ(*static_cast<const double*>(j2->data), m["tables"][0]["acceleration"]["nrms_error_percent_J2"].get<double>());
+  const matvar_t* acc = Mat_VarGetStructFieldByName(const_cast<matvar_t*>(tables), "acceleration", 0);
+  ASSERT_NE(acc, nullptr);  // tables: a struct of columns, a table a row
+  const std::vector<double> j2 = testing::field_values(acc, "nrms_error_percent_J2");
+  ASSERT_EQ(j2.size(), m["tables"].size());
+  for (std::size_t k = 0; k < j2.size(); ++k)
+    EXPECT_EQ(j2[k], m["tables"][k]["acceleration"]["nrms_error_percent_J2"].get<double>());
   for (matvar_t* v : {channels, units, data, metrics}) Mat_VarFree(v);
   Mat_Close(mat);
   const RunResult xlsx = run({"simulate", "--format", "xlsx", "--out", (dir_ / "x").string()});
@@ -212,7 +241,7 @@ TEST_F(Cli, FreqFormatMatHoldsTheResponseAndAStateSpaceThatRebuildsIt) {
   ASSERT_TRUE(f && H && channels);
   ASSERT_EQ(f->dims[0], rows.size());
   ASSERT_EQ(H->dims[1], 4u);
-  EXPECT_EQ(text_of(Mat_VarGetCell(channels, 1)), "H12");
+  EXPECT_EQ(testing::rows_of(channels), (std::vector<std::string>{"H11", "H12", "H21", "H22"}));
   const auto* split = static_cast<const mat_complex_split_t*>(H->data);
   const auto* re = static_cast<const double*>(split->Re);
   const auto* im = static_cast<const double*>(split->Im);
@@ -236,11 +265,12 @@ TEST_F(Cli, FreqFormatMatHoldsTheResponseAndAStateSpaceThatRebuildsIt) {
   const Eigen::MatrixXd A = matrix("A"), B = matrix("B"), C = matrix("C"), D = matrix("D");
   matvar_t* outputs = Mat_VarRead(mat, "outputs");
   ASSERT_NE(outputs, nullptr);
+  const std::vector<std::string> output_names = testing::rows_of(outputs);
+  ASSERT_EQ(output_names.size(), static_cast<std::size_t>(C.rows()));
   std::vector<Eigen::Index> acc;
-  for (std::size_t k = 0; k < outputs->dims[1]; ++k)
+  for (std::size_t k = 0; k < output_names.size(); ++k)
     for (int i = 1; i <= 2; ++i)
-      if (text_of(Mat_VarGetCell(outputs, static_cast<int>(k))) == "table" + std::to_string(i) + ".acceleration")
-        acc.push_back(static_cast<Eigen::Index>(k));
+      if (output_names[k] == "table" + std::to_string(i) + ".acceleration") acc.push_back(static_cast<Eigen::Index>(k));
   ASSERT_EQ(acc.size(), 2u);
   double worst = 0.0, largest = 0.0;
   for (std::size_t k = 0; k < F; k += F / 7) {
@@ -287,7 +317,9 @@ TEST_F(Cli, BenchFormatMatHoldsTheResultsColumns) {
   const matvar_t* mc = Mat_VarGetStructFieldByName(results, "compensator", 0);
   ASSERT_TRUE(mj2 && mc);
   ASSERT_EQ(mj2->dims[0], 24u);
-  ASSERT_EQ(mc->class_type, MAT_C_CELL);
+  ASSERT_EQ(mc->class_type, MAT_C_CHAR);
+  const std::vector<std::string> mcompensator = testing::rows_of(mc);
+  ASSERT_EQ(mcompensator.size(), 24u);
   std::size_t nan = 0;
   for (std::size_t k = 0; k < 24; ++k) {
     const double v = static_cast<const double*>(mj2->data)[k];
@@ -297,7 +329,7 @@ TEST_F(Cli, BenchFormatMatHoldsTheResultsColumns) {
     } else {
       EXPECT_EQ(v, std::stod(j2[k])) << k;
     }
-    EXPECT_EQ(text_of(Mat_VarGetCell(const_cast<matvar_t*>(mc), static_cast<int>(k))), compensator[k]);
+    EXPECT_EQ(mcompensator[k], compensator[k]);
   }
   EXPECT_GT(nan, 0u);  // the unstable DOB's rows have no J2
   EXPECT_FALSE(fs::exists(out / ("results.mat.partial-" + std::to_string(::getpid()))));

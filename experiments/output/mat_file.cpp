@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cctype>
 #include <charconv>
+#include <cstdint>
 #include <limits>
 #include <stdexcept>
 
@@ -22,17 +23,57 @@ matvar_t* real_matrix(const char* name, std::size_t rows, std::size_t cols, cons
   return Mat_VarCreate(name, MAT_C_DOUBLE, MAT_T_DOUBLE, 2, dims, const_cast<double*>(values), 0);
 }
 
-matvar_t* char_row(const char* name, const std::string& s) {
-  std::size_t dims[2] = {1, s.size()};
-  return Mat_VarCreate(name, MAT_C_CHAR, MAT_T_UTF8, 2, dims, const_cast<char*>(s.data()), 0);
+// UTF-16 code units of UTF-8 text (v7.3 stores char as UTF-16); a malformed byte is kept as
+// its own code unit.
+std::vector<std::uint16_t> utf16(const std::string& s) {
+  std::vector<std::uint16_t> out;
+  for (std::size_t k = 0; k < s.size();) {
+    const auto b = static_cast<unsigned char>(s[k]);
+    const int extra = b >= 0xF0 ? 3 : b >= 0xE0 ? 2 : b >= 0xC0 ? 1 : 0;
+    char32_t c = extra == 0 ? b : b & (0x3F >> extra);
+    bool ok = k + static_cast<std::size_t>(extra) < s.size();
+    for (int i = 1; ok && i <= extra; ++i) {
+      const auto n = static_cast<unsigned char>(s[k + static_cast<std::size_t>(i)]);
+      ok = (n & 0xC0) == 0x80;
+      c = (c << 6) | (n & 0x3F);
+    }
+    if (!ok) {
+      out.push_back(b);
+      ++k;
+      continue;
+    }
+    if (c >= 0x10000) {
+      c -= 0x10000;
+      out.push_back(static_cast<std::uint16_t>(0xD800 + (c >> 10)));
+      out.push_back(static_cast<std::uint16_t>(0xDC00 + (c & 0x3FF)));
+    } else {
+      out.push_back(static_cast<std::uint16_t>(c));
+    }
+    k += static_cast<std::size_t>(extra) + 1;
+  }
+  return out;
 }
 
-matvar_t* cell_of_texts(const char* name, const std::vector<std::string>& values, std::size_t rows = 1) {
-  std::size_t dims[2] = {rows, rows == 0 ? 0 : values.size() / rows};
-  matvar_t* cell = Mat_VarCreate(name, MAT_C_CELL, MAT_T_CELL, 2, dims, nullptr, 0);
-  // column-major: element (r, c) at c rows + r
-  for (std::size_t k = 0; k < values.size(); ++k) Mat_VarSetCell(cell, static_cast<int>(k), char_row(nullptr, values[k]));
-  return cell;
+// A rows x L char matrix, one text a row, padded with spaces (what MATLAB's char({...})
+// gives); 0 x 0 for no texts.
+matvar_t* char_matrix(const char* name, const std::vector<std::string>& values) {
+  std::vector<std::vector<std::uint16_t>> rows;
+  std::size_t width = 0;
+  for (const std::string& v : values) {
+    rows.push_back(utf16(v));
+    width = std::max(width, rows.back().size());
+  }
+  std::vector<std::uint16_t> data(rows.size() * width, u' ');
+  for (std::size_t r = 0; r < rows.size(); ++r)
+    for (std::size_t c = 0; c < rows[r].size(); ++c) data[c * rows.size() + r] = rows[r][c];
+  std::size_t dims[2] = {width == 0 ? 0 : rows.size(), width};
+  return Mat_VarCreate(name, MAT_C_CHAR, MAT_T_UINT16, 2, dims, data.data(), 0);
+}
+
+matvar_t* char_row(const char* name, const std::string& s) {
+  matvar_t* v = char_matrix(name, {s});
+  if (v && s.empty()) v->dims[0] = 1;  // '' is 1 x 0 in MATLAB
+  return v;
 }
 
 }  // namespace
@@ -89,52 +130,122 @@ void MatFile::complex_matrix(const std::string& name, std::size_t rows, std::siz
 }
 
 void MatFile::texts(const std::string& name, const std::vector<std::string>& values) {
-  write_var(cell_of_texts(name.c_str(), values), name);
+  write_var(char_matrix(name.c_str(), values), name);
 }
 
 void MatFile::text(const std::string& name, const std::string& value) { write_var(char_row(name.c_str(), value), name); }
 
 namespace {
-matvar_t* json_var(const char* name, const nlohmann::json& v, std::vector<std::pair<std::string, std::string>>& renamed) {
-  if (v.is_object()) {
-    std::vector<std::string> fields;
-    for (auto it = v.begin(); it != v.end(); ++it) {
-      std::string f = matlab_name(it.key());
-      // two keys that map to one name: the later gets a number
-      for (int k = 2; std::find(fields.begin(), fields.end(), f) != fields.end(); ++k)
-        f = matlab_name(it.key()).substr(0, 60) + "_" + std::to_string(k);
-      if (f != it.key() && std::find(renamed.begin(), renamed.end(), std::pair{it.key(), f}) == renamed.end())
-        renamed.emplace_back(it.key(), f);
-      fields.push_back(f);
+using Renamed = std::vector<std::pair<std::string, std::string>>;
+matvar_t* json_var(const char* name, const nlohmann::json& v, Renamed& renamed);
+
+// The MATLAB field names of an object's keys, the renamed ones noted; two keys that map
+// to one name: the later gets a number.
+std::vector<std::string> field_names(const nlohmann::json& object, Renamed& renamed) {
+  std::vector<std::string> fields;
+  for (auto it = object.begin(); it != object.end(); ++it) {
+    std::string f = matlab_name(it.key());
+    for (int k = 2; std::find(fields.begin(), fields.end(), f) != fields.end(); ++k)
+      f = matlab_name(it.key()).substr(0, 60) + "_" + std::to_string(k);
+    if (f != it.key() && std::find(renamed.begin(), renamed.end(), std::pair{it.key(), f}) == renamed.end())
+      renamed.emplace_back(it.key(), f);
+    fields.push_back(f);
+  }
+  return fields;
+}
+
+matvar_t* make_struct(const char* name, const std::vector<std::string>& fields) {
+  std::vector<const char*> names;
+  for (const std::string& f : fields) names.push_back(f.c_str());
+  std::size_t dims[2] = {1, 1};
+  return Mat_VarCreateStruct(name, 2, dims, names.empty() ? nullptr : names.data(), static_cast<unsigned>(names.size()));
+}
+
+matvar_t* logical_matrix(const char* name, std::size_t rows, std::size_t cols, const std::vector<std::uint8_t>& b) {
+  std::size_t dims[2] = {rows, cols};
+  return Mat_VarCreate(name, MAT_C_UINT8, MAT_T_UINT8, 2, dims, const_cast<std::uint8_t*>(b.data()), MAT_F_LOGICAL);
+}
+
+template <class Pred>
+bool all_of(const nlohmann::json& a, Pred p) {
+  return std::all_of(a.begin(), a.end(), p);
+}
+
+// A JSON array: `column` lays one element a row (a field of a struct of columns), otherwise
+// numbers and logicals are a row vector (a top-level array).
+matvar_t* array_var(const char* name, const nlohmann::json& a, Renamed& renamed, bool column) {
+  const std::size_t n = a.size();
+  const auto shape = [&](std::size_t k, std::size_t& rows, std::size_t& cols) {
+    rows = column ? k : 1;
+    cols = column ? 1 : k;
+  };
+  std::size_t rows = 0, cols = 0;
+  if (n == 0) return real_matrix(name, 0, 0, nullptr);
+  // numbers, null among them NaN
+  if (all_of(a, [](const auto& e) { return e.is_number() || e.is_null(); })) {
+    std::vector<double> x;
+    for (const auto& e : a) x.push_back(e.is_null() ? std::numeric_limits<double>::quiet_NaN() : e.template get<double>());
+    shape(n, rows, cols);
+    return real_matrix(name, rows, cols, x.data());
+  }
+  if (all_of(a, [](const auto& e) { return e.is_boolean(); })) {
+    std::vector<std::uint8_t> b;
+    for (const auto& e : a) b.push_back(e.template get<bool>() ? 1 : 0);
+    shape(n, rows, cols);
+    return logical_matrix(name, rows, cols, b);
+  }
+  // strings, null among them blank
+  if (all_of(a, [](const auto& e) { return e.is_string() || e.is_null(); })) {
+    std::vector<std::string> t;
+    for (const auto& e : a) t.push_back(e.is_null() ? std::string() : e.template get<std::string>());
+    return char_matrix(name, t);
+  }
+  // rows of numbers of one length: a matrix, one element a row
+  const std::size_t width = a[0].is_array() ? a[0].size() : 0;
+  if (width > 0 && all_of(a, [&](const auto& e) {
+        return e.is_array() && e.size() == width && all_of(e, [](const auto& x) { return x.is_number(); });
+      })) {
+    std::vector<double> x(n * width);
+    for (std::size_t r = 0; r < n; ++r)
+      for (std::size_t c = 0; c < width; ++c) x[c * n + r] = a[r][c].template get<double>();
+    return real_matrix(name, n, width, x.data());
+  }
+  // objects: a struct of columns (table2struct(T, 'ToScalar', true)), a field for each key
+  // of any of them (in nlohmann::json's order, sorted), null where an element lacks it
+  if (all_of(a, [](const auto& e) { return e.is_object(); })) {
+    nlohmann::json keys = nlohmann::json::object();  // their union
+    for (const auto& e : a)
+      for (auto it = e.begin(); it != e.end(); ++it) keys[it.key()] = nullptr;
+    const std::vector<std::string> fields = field_names(keys, renamed);
+    matvar_t* s = make_struct(name, fields);
+    std::size_t k = 0;
+    for (auto key = keys.begin(); key != keys.end(); ++key, ++k) {
+      nlohmann::json col = nlohmann::json::array();
+      for (const auto& e : a) col.push_back(e.contains(key.key()) ? e.at(key.key()) : nlohmann::json());
+      Mat_VarSetStructFieldByName(s, fields[k].c_str(), 0, array_var(nullptr, col, renamed, true));
     }
-    std::vector<const char*> names;
-    for (const std::string& f : fields) names.push_back(f.c_str());
-    std::size_t dims[2] = {1, 1};
-    matvar_t* s = Mat_VarCreateStruct(name, 2, dims, names.empty() ? nullptr : names.data(),
-                                      static_cast<unsigned>(names.size()));
+    return s;
+  }
+  // anything else: a struct of its elements, item1 ... itemN
+  std::vector<std::string> fields;
+  for (std::size_t k = 0; k < n; ++k) fields.push_back("item" + std::to_string(k + 1));
+  matvar_t* s = make_struct(name, fields);
+  for (std::size_t k = 0; k < n; ++k) Mat_VarSetStructFieldByName(s, fields[k].c_str(), 0, json_var(nullptr, a[k], renamed));
+  return s;
+}
+
+matvar_t* json_var(const char* name, const nlohmann::json& v, Renamed& renamed) {
+  if (v.is_object()) {
+    const std::vector<std::string> fields = field_names(v, renamed);
+    matvar_t* s = make_struct(name, fields);
     std::size_t k = 0;
     for (auto it = v.begin(); it != v.end(); ++it, ++k)
       Mat_VarSetStructFieldByName(s, fields[k].c_str(), 0, json_var(nullptr, *it, renamed));
     return s;
   }
-  if (v.is_array()) {
-    const bool numbers = !v.empty() && std::all_of(v.begin(), v.end(), [](const nlohmann::json& e) { return e.is_number(); });
-    if (numbers) {
-      std::vector<double> x;
-      for (const auto& e : v) x.push_back(e.get<double>());
-      return real_matrix(name, 1, x.size(), x.data());
-    }
-    std::size_t dims[2] = {1, v.size()};
-    matvar_t* cell = Mat_VarCreate(name, MAT_C_CELL, MAT_T_CELL, 2, dims, nullptr, 0);
-    for (std::size_t k = 0; k < v.size(); ++k) Mat_VarSetCell(cell, static_cast<int>(k), json_var(nullptr, v[k], renamed));
-    return cell;
-  }
+  if (v.is_array()) return array_var(name, v, renamed, false);
   if (v.is_string()) return char_row(name, v.get<std::string>());
-  if (v.is_boolean()) {
-    std::size_t dims[2] = {1, 1};
-    std::uint8_t b = v.get<bool>() ? 1 : 0;
-    return Mat_VarCreate(name, MAT_C_UINT8, MAT_T_UINT8, 2, dims, &b, MAT_F_LOGICAL);
-  }
+  if (v.is_boolean()) return logical_matrix(name, 1, 1, {static_cast<std::uint8_t>(v.get<bool>() ? 1 : 0)});
   if (v.is_number()) {
     const double x = v.get<double>();
     return real_matrix(name, 1, 1, &x);
@@ -165,12 +276,13 @@ void MatFile::append_rows(const std::string& name, std::size_t width, std::span<
 void MatFile::close() {
   if (!mat_) return;
   if (!renamed_.empty()) {
-    std::vector<std::string> pairs;  // 2 x K, column-major: key, then field, per column
-    for (const auto& [key, field] : renamed_) {
-      pairs.push_back(key);
-      pairs.push_back(field);
-    }
-    write_var(cell_of_texts("renamed", pairs, 2), "renamed");
+    // a struct of two char matrices, row k of each one renaming
+    std::vector<std::string> keys, fields;
+    for (const auto& [key, field] : renamed_) keys.push_back(key), fields.push_back(field);
+    matvar_t* s = make_struct("renamed", {"key", "field"});
+    Mat_VarSetStructFieldByName(s, "key", 0, char_matrix(nullptr, keys));
+    Mat_VarSetStructFieldByName(s, "field", 0, char_matrix(nullptr, fields));
+    write_var(s, "renamed");
     renamed_.clear();
   }
   const int rc = Mat_Close(static_cast<mat_t*>(mat_));
@@ -293,7 +405,7 @@ void write_suite_results(MatFile& file, const std::vector<std::string>& header,
     } else {
       std::vector<std::string> texts;
       for (const auto& r : rows) texts.push_back(c < r.size() ? r[c] : std::string());
-      field = cell_of_texts(nullptr, texts, texts.size());
+      field = char_matrix(nullptr, texts);
     }
     Mat_VarSetStructFieldByName(s, names[c].c_str(), 0, field);
   }

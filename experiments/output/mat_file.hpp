@@ -3,19 +3,27 @@
 // same data as a command's CSV and JSON, loadable in one call (`load('simulate.mat')`) in
 // MATLAB and in Octave.
 //
-// The conventions, the same in every file:
+// The conventions, the same in every file, chosen so that Octave's loader, which reads
+// MATLAB v7.3's numbers, text and structs but not its cell arrays, loads all of it:
 //   - a table of numbers (a time history, a frequency response, a suite's results) is a
-//     matrix `data` with one column per CSV column, and `channels`, a 1 x M cell array of
-//     the CSV header's names as they are ("table1.acceleration_m_s2"), with `units`, a
-//     1 x M cell array of their units (the unit a name ends in: "m/s^2"; "" for none);
+//     matrix `data` with one column per CSV column, and `channels`, an M x L char matrix
+//     of the CSV header's names as they are ("table1.acceleration_m_s2"), one a row padded
+//     with spaces (as MATLAB's char({...}) pads: cellstr(channels) gives them back), with
+//     `units`, the M units likewise (the unit a name ends in: "m/s^2"; blank for none);
 //     complex columns are complex;
 //   - a JSON document (metrics.json, fit.json, ...) is a struct of the same shape: an
-//     object a struct, a number a double, a string a char row, true/false a logical, an
-//     array of numbers a row vector, any other array a cell array, null an empty double.
+//     object a struct, a number a double, a string a char row, true/false a logical, null
+//     an empty double; an array of numbers (null NaN) or of logicals a row vector, of
+//     strings a char matrix (null a blank row), of equal-length number arrays a matrix (an
+//     element a row), of objects a struct of columns (a field per key, an element a row of
+//     each: as table2struct(T, 'ToScalar', true) gives; a key an element lacks is null
+//     there), any other a struct of item1 ... itemN.
 //     A key that is not a MATLAB name (it must start with a letter, then letters, digits
 //     and underscores, at most 63 of them) has every other character replaced by '_' and
-//     a leading "x" where it starts otherwise; the file's `renamed` cell array (2 x K)
-//     lists each such key beside its field name.
+//     a leading "x" where it starts otherwise; the file's `renamed` struct lists them, row
+//     k of `renamed.key` renamed to row k of `renamed.field`.
+// Octave's loader gives char as its uint16 codes (char() turns them back into text) and an
+// empty array as a uint64 pair of its dimensions; MATLAB reads all of it as written.
 // A file is written in the output's staging folder (output.hpp) or under a temporary name
 // and renamed, so a half-written file never looks like a result.
 
@@ -44,7 +52,7 @@ class MatFile {
   /// A rows x cols complex matrix from column-major values.
   void complex_matrix(const std::string& name, std::size_t rows, std::size_t cols,
                       std::span<const std::complex<double>> column_major);
-  /// A 1 x n cell array of char rows.
+  /// An n x L char matrix, one text a row padded with spaces.
   void texts(const std::string& name, const std::vector<std::string>& values);
   /// A char row.
   void text(const std::string& name, const std::string& value);
@@ -92,7 +100,7 @@ class MatHistorySink final : public RunSink {
 void write_table(MatFile& file, const std::vector<std::string>& names, const std::vector<std::vector<double>>& columns);
 
 /// A suite's results.csv as a struct `results` of its columns: a column of numbers (empty
-/// fields NaN) a double column vector, any other a cell column of its texts.
+/// fields NaN) a double column vector, any other a char matrix of its texts (a row each).
 void write_suite_results(MatFile& file, const std::vector<std::string>& header,
                          const std::vector<std::vector<std::string>>& rows);
 
