@@ -13,29 +13,47 @@ if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
   find_package(ShakeArray 0.2 REQUIRED)
 endif()
 
-add_executable(example_01_own_compensator 01_own_compensator.cpp)
-target_link_libraries(example_01_own_compensator PRIVATE ShakeArray::experiments ShakeArray::alloc_counter)
-if(SHAKEARRAY_BUILD_TESTS)
-  add_test(NAME example_01_own_compensator COMMAND example_01_own_compensator)
-endif()
+# example(NAME): NAME.cpp built as example_NAME, linked with the package's experiments
+# library, and run as a test in the main build.
+function(shakearray_example name)
+  add_executable(example_${name} ${name}.cpp)
+  target_link_libraries(example_${name} PRIVATE ShakeArray::experiments ${ARGN})
+  if(SHAKEARRAY_BUILD_TESTS)
+    add_test(NAME example_${name} COMMAND example_${name})
+  endif()
+endfunction()
 
-add_executable(example_02_drive_iteration 02_drive_iteration.cpp)
-target_link_libraries(example_02_drive_iteration PRIVATE ShakeArray::experiments)
-if(SHAKEARRAY_BUILD_TESTS)
-  add_test(NAME example_02_drive_iteration COMMAND example_02_drive_iteration)
-endif()
-
-add_executable(example_03_tune 03_tune.cpp)
-target_link_libraries(example_03_tune PRIVATE ShakeArray::experiments)
-if(SHAKEARRAY_BUILD_TESTS)
-  add_test(NAME example_03_tune COMMAND example_03_tune)
-endif()
-
+shakearray_example(01_own_compensator ShakeArray::alloc_counter)
 # A plugin: a MODULE library the tool loads (--plugin); the test runs it in the tool.
-shakearray_add_compensator_plugin(example_04_lead_plugin 04_lead_plugin.cpp)
+shakearray_add_compensator_plugin(example_02_lead_plugin 02_lead_plugin.cpp)
 if(SHAKEARRAY_BUILD_TESTS)
-  add_test(NAME example_04_lead_plugin
-    COMMAND shakearray simulate --no-plots --plugin $<TARGET_FILE:example_04_lead_plugin>
-            --set compensator.name=lead --set simulate.time_scale=0.25 --out example_04_out)
-  set_tests_properties(example_04_lead_plugin PROPERTIES WORKING_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}")
+  add_test(NAME example_02_lead_plugin
+    COMMAND shakearray simulate --no-plots --plugin $<TARGET_FILE:example_02_lead_plugin>
+            --set compensator.name=lead --set simulate.time_scale=0.25 --out example_02_out)
+  set_tests_properties(example_02_lead_plugin PROPERTIES WORKING_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}")
+endif()
+shakearray_example(03_fit_from_csv)
+shakearray_example(04_fit_from_dspace_mat)
+shakearray_example(05_lab_as_plant)
+shakearray_example(06_drive_iteration)
+shakearray_example(07_tune)
+shakearray_example(08_suite_heatmap)
+shakearray_example(09_fault_study)
+
+# The Python twins (NN_*.py) and example 10, run against this build's module; and example
+# 11, the Octave script, on the files the CLI writes with --format mat (skipped, saying so,
+# where Octave is absent).
+if(SHAKEARRAY_BUILD_TESTS AND SHAKEARRAY_HAVE_PYTHON_MODULE)
+  file(GLOB python_examples CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/[0-9][0-9]_*.py")
+  foreach(py ${python_examples})
+    get_filename_component(name "${py}" NAME_WE)
+    add_test(NAME example_${name}_py COMMAND "${SHAKEARRAY_PYTHON}" "${py}")
+    set_tests_properties(example_${name}_py PROPERTIES TIMEOUT 600 ENVIRONMENT
+      "PYTHONPATH=${PROJECT_BINARY_DIR}/python;PYTHONDONTWRITEBYTECODE=1;MPLBACKEND=Agg")
+  endforeach()
+endif()
+if(SHAKEARRAY_BUILD_TESTS)
+  add_test(NAME example_11_octave_loads_results
+    COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/11_octave_loads_results.sh" $<TARGET_FILE:shakearray>)
+  set_tests_properties(example_11_octave_loads_results PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 endif()

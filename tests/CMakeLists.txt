@@ -59,8 +59,8 @@ target_link_libraries(shakearray_tests PRIVATE shakearray_experiments shakearray
   PkgConfig::MATIO)
 target_compile_definitions(shakearray_tests PRIVATE SHAKEARRAY_BIN="$<TARGET_FILE:shakearray>"
   SHAKEARRAY_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SHAKEARRAY_TEST_PLUGIN_DIR="$<TARGET_FILE_DIR:test_plugin_clash>"
-  SHAKEARRAY_LEAD_PLUGIN="$<TARGET_FILE:example_04_lead_plugin>")
-add_dependencies(shakearray_tests shakearray example_04_lead_plugin test_plugin_throwing test_plugin_clash test_plugin_foreign
+  SHAKEARRAY_LEAD_PLUGIN="$<TARGET_FILE:example_02_lead_plugin>")
+add_dependencies(shakearray_tests shakearray example_02_lead_plugin test_plugin_throwing test_plugin_clash test_plugin_foreign
   test_plugin_none)
 gtest_discover_tests(shakearray_tests DISCOVERY_TIMEOUT 60)
 

@@ -28,12 +28,12 @@ cmake -S "$src/examples" -B "$tmp/examples" -DCMAKE_PREFIX_PATH="$prefix" >/dev/
 cmake --build "$tmp/examples" -j2 >/dev/null
 # A program of one's own finds the shipped data where the package was installed, with no
 # SHAKEARRAY_DATA_DIR and from another folder (the prefix is not the configured one).
-for e in example_01_own_compensator example_02_drive_iteration example_03_tune; do
+for e in example_01_own_compensator example_06_drive_iteration example_07_tune; do
   (cd / && env -u SHAKEARRAY_DATA_DIR "$tmp/examples/$e" | tail -1)
 done
-# A plugin built out of the project against the package (example 04, with
+# A plugin built out of the project against the package (example 02, with
 # shakearray_add_compensator_plugin) runs in the installed tool's subcommands.
-plugin="$tmp/examples/example_04_lead_plugin.so"
+plugin="$tmp/examples/example_02_lead_plugin.so"
 [ -f "$plugin" ] || { echo "install_test: the example plugin was not built"; exit 1; }
 sa="$prefix/bin/shakearray"
 (cd "$tmp" && "$sa" simulate --no-plots --plugin "$plugin" --set compensator.name=lead --set simulate.time_scale=0.25 \

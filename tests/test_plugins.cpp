@@ -1,4 +1,4 @@
-// Compensator plugins (experiments/runs/plugins.hpp): example 04 and the tests' plugins
+// Compensator plugins (experiments/runs/plugins.hpp): example 02 and the tests' plugins
 // (tests/plugins/, built with shakearray_add_compensator_plugin as a user builds one) loaded by the CLI
 // through --plugin, [plugins] load and SHAKEARRAY_PLUGIN_PATH, and every way a plugin is
 // refused.
@@ -14,7 +14,7 @@ namespace shakearray {
 namespace {
 
 const fs::path kPlugins = SHAKEARRAY_TEST_PLUGIN_DIR;
-const fs::path kLead = SHAKEARRAY_LEAD_PLUGIN;  // examples/04_lead_plugin.cpp
+const fs::path kLead = SHAKEARRAY_LEAD_PLUGIN;  // examples/02_lead_plugin.cpp
 
 // The file's SHA-256 by coreutils, independently of the tool's OpenSSL.
 std::string sha256sum(const fs::path& file, const fs::path& scratch) {

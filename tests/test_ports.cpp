@@ -1,6 +1,6 @@
 // The command port and compensator chains (core/compensator.hpp, compensators/framework/
 // chain.hpp): against answers that do not use them (a reference scaled by hand), between
-// the chain's stepping and its composed realization, and the chain of example 04's lead and
+// the chain's stepping and its composed realization, and the chain of example 02's lead and
 // FFC in both views.
 #include <gtest/gtest.h>
 
@@ -226,7 +226,7 @@ TEST(Chain, EachMemberSeesTheSignalsAsTheMembersBeforeItLeftThemAndTheChainIsIts
 }
 
 TEST(Chain, LeadThenFfcFromAPluginIsTheSameLoopInTheFrequencyAndTheTimeView) {
-  (void)load_plugin(SHAKEARRAY_LEAD_PLUGIN);  // example 04: "lead"
+  (void)load_plugin(SHAKEARRAY_LEAD_PLUGIN);  // example 02: "lead"
   Config c;
   c.merge_text("[[compensators]]\nname = \"lead\"\n[[compensators]]\nname = \"ffc\"\n", "chain");
   c.set("safety.fallback=false");
@@ -246,7 +246,7 @@ TEST(Chain, LeadThenFfcFromAPluginIsTheSameLoopInTheFrequencyAndTheTimeView) {
     const Eigen::MatrixXcd H = loop.loop.acceleration_frf(fb);
     EXPECT_NEAR(testing::db(h1.outputs[0].h[b]), testing::db(H(0, 0)), 0.5) << fb;
   }
-  // The chain's conformance, with example 04's lead as its first member.
+  // The chain's conformance, with example 02's lead as its first member.
   ConformanceOptions opt;
   opt.n_tables = {2};
   const ConformanceReport rep = check_chain_conformance(registry(), {"lead", "ffc"}, opt);

@@ -1,5 +1,5 @@
 # The tests' compensator plugins (tests/test_plugins.cpp), built with the package's own
-# function as a user builds one; the one that works is example 04 (examples/).
+# function as a user builds one; the one that works is example 02 (examples/).
 shakearray_add_compensator_plugin(test_plugin_throwing throwing.cpp)
 shakearray_add_compensator_plugin(test_plugin_clash clash.cpp)
 add_library(test_plugin_foreign MODULE foreign.cpp)

@@ -1,4 +1,4 @@
-// 03: tuning from a program. Two problems on the default dual tables with the specimen:
+// 07: tuning from a program. Two problems on the default dual tables with the specimen:
 //   1. the library's optimizer on a problem of your own: the DOB's Q-filter cutoff by
 //      NLopt (LN_BOBYQA) on the frequency view's H12 peak, a loop measure;
 //   2. the configured [tune] section (the flat objective over design_tvc's targets), as
@@ -51,6 +51,6 @@ int main() {
 
   const bool ok = r.feasible() && r.optimum.objective <= r.initial.objective && t.feasible() &&
                   t.optimum.objective <= t.initial.objective;
-  std::printf("example 03: %s\n", ok ? "ok" : "FAILED");
+  std::printf("example 07: %s\n", ok ? "ok" : "FAILED");
   return ok ? 0 : 1;
 }

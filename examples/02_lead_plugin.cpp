@@ -1,5 +1,5 @@
-// 04: a compensator of your own as a plugin, built out of the project against the installed
-// package and used by every subcommand: `shakearray simulate --plugin example_04_lead_plugin.so
+// 02: a compensator of your own as a plugin, built out of the project against the installed
+// package and used by every subcommand: `shakearray simulate --plugin example_02_lead_plugin.so
 // --set compensator.name=lead` (and freq, bench, tune, iterate; docs/plugins.md).
 //
 // The compensator: a phase lead on TVC's drive. Each table's drive becomes L(s) u_tvc with
@@ -54,7 +54,7 @@ class Lead final : public shakearray::LtiCompensator {
 
 SHAKEARRAY_PLUGIN_COMPENSATORS(registry) {
   registry.add(shakearray::compensator_entry<LeadParams>(
-      "lead", "a phase lead on TVC's drive (example 04, a plugin)", LeadParams::table(),
+      "lead", "a phase lead on TVC's drive (example 02, a plugin)", LeadParams::table(),
       [](const LeadParams& p, const shakearray::CompensatorContext& ctx) {
         if (!(p.pole_hz > p.zero_hz)) throw std::invalid_argument("compensator.pole_hz must be above zero_hz (a lead)");
         return std::make_unique<Lead>(ctx.model->n_tables(), p, ctx.sample_rate_hz);

@@ -1,4 +1,4 @@
-// 02: drive iteration from a program: the default dual tables with the 12000 kg specimen on
+// 06: drive iteration from a program: the default dual tables with the 12000 kg specimen on
 // El Centro, the 2 x 2 matrix measured from a noise run with sensor noise, the full
 // iteration against the diagonal one, and the best drive played back by a second run.
 // Checks: the full iteration tracks within 5 % (J2) on both tables, the diagonal one does
@@ -27,7 +27,7 @@ int main() {
   diagonal.set("iterate.mode=\"diagonal\"");
   const sa::IterateRun f = sa::run_drive_iteration(full), d = sa::run_drive_iteration(diagonal);
   if (!f.ok() || !d.ok()) {
-    std::printf("example 02: FAILED (%s%s)\n", f.result.message.c_str(), d.result.message.c_str());
+    std::printf("example 06: FAILED (%s%s)\n", f.result.message.c_str(), d.result.message.c_str());
     return 1;
   }
   const double jf = worst_j2(f.result.steps[static_cast<std::size_t>(f.result.best_iteration)].metrics);
@@ -36,9 +36,9 @@ int main() {
               worst_j2(f.result.steps[0].metrics), f.result.best_iteration, jf, d.result.best_iteration, jd);
   // The drive written and played back, as `simulate --set simulate.drive=...` does.
   // In a folder of its own (mkdtemp), removed after.
-  std::string folder = (std::filesystem::temp_directory_path() / "shakearray_example_02_XXXXXX").string();
+  std::string folder = (std::filesystem::temp_directory_path() / "shakearray_example_06_XXXXXX").string();
   if (mkdtemp(folder.data()) == nullptr) {
-    std::printf("example 02: FAILED (no temporary folder)\n");
+    std::printf("example 06: FAILED (no temporary folder)\n");
     return 1;
   }
   const std::filesystem::path file = std::filesystem::path(folder) / "drive.csv";
@@ -49,6 +49,6 @@ int main() {
   std::filesystem::remove_all(folder);
   std::printf("played back: worst J2 %.2f %%\n", jp);
   const bool ok = jf < 5.0 && jd > jf && jp == jf;
-  std::printf("%s\n", ok ? "example 02: ok" : "example 02: FAILED");
+  std::printf("%s\n", ok ? "example 06: ok" : "example 06: FAILED");
   return ok ? 0 : 1;
 }
