@@ -15,6 +15,7 @@ include(GNUInstallDirs)
 
 option(SHAKEARRAY_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(SHAKEARRAY_BUILD_BENCH "Build the Catch2 speed benchmarks (bench/)" OFF)
+option(SHAKEARRAY_BUILD_EXAMPLES "Build the gallery (examples/; its plugin, which the tests load, always)" ON)
 option(SHAKEARRAY_WERROR "Treat compiler warnings as errors (CI)" OFF)
 set(SHAKEARRAY_SANITIZE "" CACHE STRING "Sanitizers for every target, e.g. address,undefined (empty: none)")
 option(SHAKEARRAY_PYTHON_MODULE "Build the Python module (python/), when pybind11 is found" ON)

@@ -23,8 +23,8 @@ function(shakearray_example name)
   endif()
 endfunction()
 
-shakearray_example(01_own_compensator ShakeArray::alloc_counter)
-# A plugin: a MODULE library the tool loads (--plugin); the test runs it in the tool.
+# A plugin: a MODULE library the tool loads (--plugin); the test runs it in the tool. Built
+# always: the test suite loads it.
 shakearray_add_compensator_plugin(example_02_lead_plugin 02_lead_plugin.cpp)
 if(SHAKEARRAY_BUILD_TESTS)
   add_test(NAME example_02_lead_plugin
@@ -32,6 +32,12 @@ if(SHAKEARRAY_BUILD_TESTS)
             --set compensator.name=lead --set simulate.time_scale=0.25 --out example_02_out)
   set_tests_properties(example_02_lead_plugin PROPERTIES WORKING_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}")
 endif()
+# The rest, unless SHAKEARRAY_BUILD_EXAMPLES is OFF (CI's sanitizer build: the examples'
+# library code is the tests', and they run in the release build).
+if(DEFINED SHAKEARRAY_BUILD_EXAMPLES AND NOT SHAKEARRAY_BUILD_EXAMPLES)
+  return()
+endif()
+shakearray_example(01_own_compensator ShakeArray::alloc_counter)
 shakearray_example(03_fit_from_csv)
 shakearray_example(04_fit_from_dspace_mat)
 shakearray_example(05_lab_as_plant)

@@ -28,7 +28,7 @@ cmake -S "$src/examples" -B "$tmp/examples" -DCMAKE_PREFIX_PATH="$prefix" >/dev/
 cmake --build "$tmp/examples" -j2 >/dev/null
 # A program of one's own finds the shipped data where the package was installed, with no
 # SHAKEARRAY_DATA_DIR and from another folder (the prefix is not the configured one).
-for e in example_01_own_compensator example_06_drive_iteration example_07_tune; do
+for e in example_01_own_compensator example_03_fit_from_csv example_04_fit_from_dspace_mat example_06_drive_iteration example_07_tune; do
   (cd / && env -u SHAKEARRAY_DATA_DIR "$tmp/examples/$e" | tail -1)
 done
 # A plugin built out of the project against the package (example 02, with
