@@ -36,7 +36,7 @@ run() { "$bin" "$@" --no-plots --format mat >"$dir/log" 2>&1 || { cat "$dir/log"
 run simulate --set simulate.time_scale=0.25 --out sim
 run freq --export-state-space ss.json --out fr
 run identify --config id.toml --out id
-run iterate --set 'iterate.online=""' --out it
+run iterate --set 'iterate.online=""' --set simulate.time_scale=0.25 --out it
 run tune --set tune.max_evaluations=8 --out tu
 run bench --suite "$src/tests/data/suite_tiny.toml" --jobs 2 --out be
 # Octave 7 prints "ignoring const execution_exception& while preparing to exit" at every
