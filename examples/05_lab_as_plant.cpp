@@ -14,7 +14,6 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 
 #include "shakearray/experiments/runs/config_run.hpp"
 #include "shakearray/experiments/runs/identify_run.hpp"
@@ -26,24 +25,6 @@ namespace sa = shakearray;
 namespace fs = std::filesystem;
 
 namespace {
-// A lab's CSV export: a time column, then each channel in SI.
-void write_csv(const fs::path& path, const sa::identify::LabRecord& r) {
-  std::ofstream o(path);
-  o << "time";
-  for (const auto& c : r.channels) o << "," << c.name;
-  o << "\n";
-  for (std::size_t k = 0; k < r.samples; ++k) {
-    char buf[40];
-    std::snprintf(buf, sizeof buf, "%.9g", static_cast<double>(k) / r.fs_hz);
-    o << buf;
-    for (const auto& c : r.channels) {
-      std::snprintf(buf, sizeof buf, ",%.12g", c.si[k]);
-      o << buf;
-    }
-    o << "\n";
-  }
-}
-
 // The CSV's channel map ([identify] data, time and channels), and one fit of it.
 sa::Config lab_map(const fs::path& csv) {
   sa::Config c;
@@ -64,9 +45,9 @@ int main() {
   const fs::path dir(folder);
   sa::identify::SyntheticLab lab;
   lab.duration_s = 120.0;
-  write_csv(dir / "run1.csv", sa::identify::synthetic_lab_record(lab));
+  sa::identify::write_lab_csv(dir / "run1.csv", sa::identify::synthetic_lab_record(lab));
   lab.duration_s = 60.0, lab.seed = 99, lab.snr_db = 300.0;  // held out: another reference, no noise
-  write_csv(dir / "run2.csv", sa::identify::synthetic_lab_record(lab));
+  sa::identify::write_lab_csv(dir / "run2.csv", sa::identify::synthetic_lab_record(lab));
 
   // 1. The table's tracking (reference to displacement) and the specimen's modes (table
   //    acceleration to the floors), each fit.toml a configuration fragment.

@@ -1,6 +1,9 @@
 #include "shakearray/identify/synthetic.hpp"
 
 #include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <stdexcept>
 #include <numeric>
 #include <random>
 
@@ -370,6 +373,24 @@ LabRecord synthetic_lab_record(const SyntheticLab& s) {
   add("floor1", Role::kAcceleration, Quantity::kAcceleration, log.channel("specimen.floor1.acceleration_m_s2"), true);
   add("floor2", Role::kAcceleration, Quantity::kAcceleration, log.channel("specimen.floor2.acceleration_m_s2"), true);
   return r;
+}
+
+void write_lab_csv(const std::filesystem::path& path, const LabRecord& r) {
+  std::ofstream o(path);
+  o << "time";
+  for (const auto& c : r.channels) o << "," << c.name;
+  o << "\n";
+  char buf[40];
+  for (std::size_t k = 0; k < r.samples; ++k) {
+    std::snprintf(buf, sizeof buf, "%.9g", static_cast<double>(k) / r.fs_hz);
+    o << buf;
+    for (const auto& c : r.channels) {
+      std::snprintf(buf, sizeof buf, ",%.12g", c.si[k]);
+      o << buf;
+    }
+    o << "\n";
+  }
+  if (!o.flush()) throw std::runtime_error("cannot write the lab record '" + path.string() + "'");
 }
 
 }  // namespace shakearray::identify

@@ -5,6 +5,7 @@
 // models, their discretization and their exponential. Every generator is seeded.
 
 #include <cstdint>
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -108,5 +109,10 @@ struct SyntheticLab {
   [[nodiscard]] static std::vector<std::string> truth_sets();
 };
 [[nodiscard]] LabRecord synthetic_lab_record(const SyntheticLab& s);
+
+/// A record as a lab's CSV export: a `time` column (seconds, %.9g), then each channel by its
+/// name in SI (%.12g), one row per sample. std::runtime_error naming the file if it cannot be
+/// written.
+void write_lab_csv(const std::filesystem::path& path, const LabRecord& record);
 
 }  // namespace shakearray::identify

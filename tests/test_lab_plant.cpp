@@ -13,23 +13,6 @@
 namespace shakearray {
 namespace {
 
-void write_csv(const fs::path& path, const identify::LabRecord& r) {
-  std::ofstream o(path);
-  o << "time";
-  for (const auto& c : r.channels) o << "," << c.name;
-  o << "\n";
-  char buf[64];
-  for (std::size_t k = 0; k < r.samples; ++k) {
-    std::snprintf(buf, sizeof buf, "%.9g", static_cast<double>(k) / r.fs_hz);
-    o << buf;
-    for (const auto& c : r.channels) {
-      std::snprintf(buf, sizeof buf, ",%.12g", c.si[k]);
-      o << buf;
-    }
-    o << "\n";
-  }
-}
-
 // The [identify] channel map of the lab's CSV export.
 std::string channel_map(const fs::path& data) {
   std::string s = "[identify]\ndata = \"" + data.string() + "\"\ntime = \"time\"\n";
@@ -52,8 +35,8 @@ TEST_F(LabPlant, IdentifiedTableAndSpecimenReproduceAHeldOutRecordWithinTwoPerce
   lab.seed = 99;
   lab.snr_db = 300.0;
   const identify::LabRecord held = identify::synthetic_lab_record(lab);
-  write_csv(dir_ / "train.csv", train);
-  write_csv(dir_ / "held.csv", held);
+  identify::write_lab_csv(dir_ / "train.csv", train);
+  identify::write_lab_csv(dir_ / "held.csv", held);
   std::ofstream(dir_ / "map.toml") << channel_map(dir_ / "train.csv");
 
   // The table's tracking: reference to displacement, a pair and a real pole with a delay.

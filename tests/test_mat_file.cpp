@@ -173,13 +173,11 @@ TEST_F(Cli, SimulateFormatMatHoldsTheCsvToItsLastDigit) {
   ASSERT_EQ(r.rc, 0) << r.err;
   const auto [header, rows] = testing::split_csv(slurp(out / "time_history.csv"));
   ASSERT_GT(rows.size(), 100u);
-  mat_t* mat = Mat_Open((out / "simulate.mat").c_str(), MAT_ACC_RDONLY);
-  ASSERT_NE(mat, nullptr);
-  matvar_t* channels = Mat_VarRead(mat, "channels");
-  matvar_t* units = Mat_VarRead(mat, "units");
-  matvar_t* data = Mat_VarRead(mat, "data");
-  ASSERT_TRUE(channels && units && data);
-  const std::vector<std::string> names = testing::rows_of(channels), unit_names = testing::rows_of(units);
+  testing::MatReader mat(out / "simulate.mat");
+  ASSERT_TRUE(mat.open());
+  const std::vector<std::string> names = mat.texts("channels"), unit_names = mat.texts("units");
+  const matvar_t* data = mat["data"];
+  ASSERT_NE(data, nullptr);
   ASSERT_EQ(names, header);
   ASSERT_EQ(unit_names.size(), header.size());
   for (std::size_t c = 0; c < header.size(); ++c) EXPECT_EQ(unit_names[c], unit_of_column(header[c]));
@@ -198,7 +196,7 @@ TEST_F(Cli, SimulateFormatMatHoldsTheCsvToItsLastDigit) {
     }
   EXPECT_EQ(checked, rows.size() * header.size());
   EXPECT_EQ(unit_names[1], "m/s^2");
-  matvar_t* metrics = Mat_VarRead(mat, "metrics");
+  matvar_t* metrics = mat["metrics"];
   ASSERT_NE(metrics, nullptr);
   const nlohmann::json m = nlohmann::json::parse(slurp(out / "metrics.json"));
   const matvar_t* tables = Mat_VarGetStructFieldByName(metrics, "tables", 0);
@@ -209,8 +207,6 @@ TEST_F(Cli, SimulateFormatMatHoldsTheCsvToItsLastDigit) {
   ASSERT_EQ(j2.size(), m["tables"].size());
   for (std::size_t k = 0; k < j2.size(); ++k)
     EXPECT_EQ(j2[k], m["tables"][k]["acceleration"]["nrms_error_percent_J2"].get<double>());
-  for (matvar_t* v : {channels, units, data, metrics}) Mat_VarFree(v);
-  Mat_Close(mat);
   const RunResult xlsx = run({"simulate", "--format", "xlsx", "--out", (dir_ / "x").string()});
   EXPECT_EQ(xlsx.rc, 2);
   EXPECT_NE(xlsx.err.find("the formats are csv and mat"), std::string::npos) << xlsx.err;
@@ -233,39 +229,34 @@ TEST_F(Cli, FreqFormatMatHoldsTheResponseAndAStateSpaceThatRebuildsIt) {
   ASSERT_EQ(csv.header, (std::vector<std::string>{"f_hz", "H11_re", "H11_im", "H12_re", "H12_im", "H21_re", "H21_im",
                                                   "H22_re", "H22_im"}));
   const std::vector<std::vector<double>> rows = testing::numbers(csv.rows);
-  mat_t* mat = Mat_Open((out / "frequency_response.mat").c_str(), MAT_ACC_RDONLY);
-  ASSERT_NE(mat, nullptr);
-  matvar_t* f = Mat_VarRead(mat, "f_hz");
-  matvar_t* H = Mat_VarRead(mat, "H");
-  matvar_t* channels = Mat_VarRead(mat, "channels");
-  ASSERT_TRUE(f && H && channels);
-  ASSERT_EQ(f->dims[0], rows.size());
+  testing::MatReader mat(out / "frequency_response.mat");
+  ASSERT_TRUE(mat.open());
+  const std::vector<double> f = mat.values("f_hz");
+  const matvar_t* H = mat["H"];
+  ASSERT_NE(H, nullptr);
+  ASSERT_EQ(f.size(), rows.size());
   ASSERT_EQ(H->dims[1], 4u);
-  EXPECT_EQ(testing::rows_of(channels), (std::vector<std::string>{"H11", "H12", "H21", "H22"}));
+  EXPECT_EQ(mat.texts("channels"), (std::vector<std::string>{"H11", "H12", "H21", "H22"}));
   const auto* split = static_cast<const mat_complex_split_t*>(H->data);
   const auto* re = static_cast<const double*>(split->Re);
   const auto* im = static_cast<const double*>(split->Im);
   const std::size_t F = rows.size();
   for (std::size_t k = 0; k < F; ++k) {
-    ASSERT_EQ(static_cast<const double*>(f->data)[k], rows[k][0]);
+    ASSERT_EQ(f[k], rows[k][0]);
     for (std::size_t c = 0; c < 4; ++c) {
       ASSERT_EQ(re[c * F + k], rows[k][1 + 2 * c]) << k << " " << c;
       ASSERT_EQ(im[c * F + k], rows[k][2 + 2 * c]) << k << " " << c;
     }
   }
   const auto matrix = [&](const char* name) {
-    matvar_t* v = Mat_VarRead(mat, name);
+    const matvar_t* v = mat[name];
     EXPECT_NE(v, nullptr) << name;
-    Eigen::MatrixXd m = Eigen::Map<const Eigen::MatrixXd>(static_cast<const double*>(v->data),
-                                                          static_cast<Eigen::Index>(v->dims[0]),
-                                                          static_cast<Eigen::Index>(v->dims[1]));
-    Mat_VarFree(v);
-    return m;
+    return Eigen::MatrixXd(Eigen::Map<const Eigen::MatrixXd>(static_cast<const double*>(v->data),
+                                                             static_cast<Eigen::Index>(v->dims[0]),
+                                                             static_cast<Eigen::Index>(v->dims[1])));
   };
   const Eigen::MatrixXd A = matrix("A"), B = matrix("B"), C = matrix("C"), D = matrix("D");
-  matvar_t* outputs = Mat_VarRead(mat, "outputs");
-  ASSERT_NE(outputs, nullptr);
-  const std::vector<std::string> output_names = testing::rows_of(outputs);
+  const std::vector<std::string> output_names = mat.texts("outputs");
   ASSERT_EQ(output_names.size(), static_cast<std::size_t>(C.rows()));
   std::vector<Eigen::Index> acc;
   for (std::size_t k = 0; k < output_names.size(); ++k)
@@ -289,8 +280,6 @@ TEST_F(Cli, FreqFormatMatHoldsTheResponseAndAStateSpaceThatRebuildsIt) {
   }
   EXPECT_GT(largest, 0.5);
   EXPECT_LE(worst, 1e-9 * largest);
-  for (matvar_t* v : {f, H, channels, outputs}) Mat_VarFree(v);
-  Mat_Close(mat);
 }
 
 // `bench --format mat`: results.mat's struct holds results.csv's columns, a column of numbers
